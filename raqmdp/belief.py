@@ -1,0 +1,99 @@
+"""The belief b(s) the behavior planner receives, and the samples drawn from it.
+
+The planner's model is 1-D along the road: the EV (position, speed, acceleration) and other
+vehicles (position, speed, length, `lane_from_m`: see `raqmdp.world`). The belief holds the
+mean of every object's state, one covariance over the stacked continuous variables
+[position_0, speed_0, position_1, speed_1, ...], and the discrete variable of each object's
+existence (`existence_prob` < 1: present with that probability, else absent).
+Positions are front-bumper road coordinates [m]; speeds [m/s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .world import IN_LANE
+
+
+@dataclass(frozen=True)
+class EgoState:
+    position_m: float  # front bumper, road coordinate [m]
+    speed_mps: float  # [m/s]
+    accel_mps2: float = 0.0  # acceleration applied over the last step (for jerk) [m/s^2]
+
+
+@dataclass(frozen=True)
+class ObjectEstimate:
+    """Mean estimate of one other object."""
+
+    id: str
+    position_m: float  # front bumper [m]
+    speed_mps: float  # [m/s]
+    length_m: float = 5.0  # [m]
+    lane_from_m: float = IN_LANE  # road coordinate from which it is in the EV's lane [m]
+    existence_prob: float = 1.0  # discrete variable: probability the object is there
+
+    def __post_init__(self) -> None:
+        for name in ("position_m", "speed_mps", "length_m"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"ObjectEstimate {self.id!r}: {name} = {value!r} must be finite")
+        if self.length_m < 0:
+            raise ValueError(f"ObjectEstimate {self.id!r}: length_m must be >= 0")
+        if not 0.0 <= self.existence_prob <= 1.0:
+            raise ValueError(f"ObjectEstimate {self.id!r}: existence_prob = "
+                             f"{self.existence_prob!r} must be in [0, 1]")
+
+
+@dataclass(frozen=True)
+class Belief:
+    """b(s): mean mu_s (ego and objects), covariance Sigma_s, existence probabilities.
+
+    covariance: float64 [2K, 2K] over [position_0, speed_0, ..., position_K-1, speed_K-1]
+    for the K objects in order; None means all zero (a point belief).
+    """
+
+    ego: EgoState
+    objects: tuple[ObjectEstimate, ...] = ()
+    covariance: np.ndarray | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        k = len(self.objects)
+        if self.covariance is not None:
+            cov = np.asarray(self.covariance, dtype=np.float64)
+            if cov.shape != (2 * k, 2 * k):
+                raise ValueError(f"Belief.covariance has shape {cov.shape}, expected "
+                                 f"({2 * k}, {2 * k}) for {k} objects")
+            if not np.all(np.isfinite(cov)) or not np.allclose(cov, cov.T, atol=1e-9):
+                raise ValueError("Belief.covariance must be finite and symmetric")
+            object.__setattr__(self, "covariance", cov)
+
+    def mean_vector(self) -> np.ndarray:
+        """mu over the continuous variables, [2K]."""
+        out = np.empty(2 * len(self.objects))
+        for j, obj in enumerate(self.objects):
+            out[2 * j] = obj.position_m
+            out[2 * j + 1] = obj.speed_mps
+        return out
+
+    def covariance_matrix(self) -> np.ndarray:
+        if self.covariance is None:
+            return np.zeros((2 * len(self.objects), 2 * len(self.objects)))
+        return self.covariance
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One state drawn from the belief (a sigma point x a discrete realization).
+
+    objects: float64 [K, 4] with columns position_m, speed_mps, length_m, lane_from_m;
+    only the objects present in this realization.
+    """
+
+    ego: EgoState
+    objects: np.ndarray
+    weight: float
+    label: str = ""

@@ -1,0 +1,169 @@
+"""Parameters of the models and of the planner, each in one frozen dataclass.
+
+`IDMParams` is the paper's Table 1, `CostWeights` the cost function of section 4 (the
+weights are not in the paper: see docs/cost.md for why these values), `PlannerConfig`
+the tree-search settings of section 4. Everything else reads them from here; the numba
+kernels receive them as the NamedTuples built by `kernel_params`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import NamedTuple
+
+
+def _check(condition: bool, owner: str, name: str, value, allowed: str) -> None:
+    if not condition:
+        raise ValueError(f"{owner}.{name} = {value!r}: must be {allowed}")
+
+
+def _check_finite_positive(obj, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        _check(isinstance(value, (int, float)) and math.isfinite(value) and value > 0,
+               type(obj).__name__, name, value, "a finite number > 0")
+
+
+def _check_finite_nonnegative(obj, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        _check(isinstance(value, (int, float)) and math.isfinite(value) and value >= 0,
+               type(obj).__name__, name, value, "a finite number >= 0")
+
+
+@dataclass(frozen=True)
+class IDMParams:
+    """Intelligent driver model with the RSS safe distance (paper eq. 7-8, Table 1).
+
+    a = a_max [1 - (v / v_desired)^4 - (s*(v, v_lead) / s)^2]
+    s*(v, v_lead) = max{s_0, v rho + a_max rho^2 / 2 + (v + rho a_max)^2 / (2 b_safe)
+                        - v_lead^2 / (2 b_max)}
+    """
+
+    s0_m: float = 2.0  # s_0, minimum distance in jammed traffic [m]
+    rho_s: float = 0.25  # rho, response time [s]
+    v_desired_mps: float = 29.17  # v_desired, desired velocity (105 km/h) [m/s]
+    a_max_mps2: float = 2.0  # a_max, maximum acceleration [m/s^2]
+    b_safe_mps2: float = 4.0  # b_safe, safe deceleration [m/s^2]
+    b_max_mps2: float = 8.0  # b_max, maximum deceleration [m/s^2]
+
+    def __post_init__(self) -> None:
+        _check_finite_positive(self, "s0_m", "rho_s", "v_desired_mps", "a_max_mps2",
+                               "b_safe_mps2", "b_max_mps2")
+        _check(self.b_safe_mps2 <= self.b_max_mps2, "IDMParams", "b_safe_mps2",
+               self.b_safe_mps2, f"<= b_max_mps2 ({self.b_max_mps2})")
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    """Weights of the per-step cost (paper section 4: safety, comfort, performance).
+
+    Per planner step of `step_s` seconds, with v the EV speed, a its effective acceleration
+    (zero once stopped), j = (a - a_prev) / step_s its jerk, g the bumper gap to a vehicle
+    in the EV's lane (ahead or behind) and s* the RSS safe distance toward it:
+
+    speed     = speed * ((v_desired - v) / v_desired)^2           (performance)
+    closeness = closeness * max(0, 1 - g / s*)^2                  (safety, per vehicle)
+    crash     = crash + crash_per_mps * |v - v_other|             (safety, ends the search)
+    brake     = hard_brake * max(0, -a - hard_brake_threshold)^2  (comfort)
+    jerk      = jerk * j^2                                        (comfort)
+
+    Only alpha times the cost scale matters; these values put a crash and a full brake at
+    order 100 against a speed cost of order 1 per step (docs/cost.md).
+    """
+
+    speed: float = 1.0
+    closeness: float = 5.0
+    crash: float = 200.0
+    crash_per_mps: float = 20.0
+    hard_brake: float = 2.0
+    hard_brake_threshold_mps2: float = 2.0
+    jerk: float = 0.02
+
+    def __post_init__(self) -> None:
+        _check_finite_nonnegative(self, *(f.name for f in fields(self)))
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Tree-search and risk settings (paper sections 3-4).
+
+    depth: tree depth, planner steps (15 at 0.5 s = 7.5 s horizon).
+    step_s: planner step (the behavior planner runs at 2 Hz).
+    queries: tree queries per decision, split evenly over the belief samples (20K).
+    uct_c: C, exploration constant of the UCT bound, in cost units.
+    epsilon: epsilon of the epsilon-greedy rule at the root (1 = always least visited).
+    alpha: risk-aversion coefficient of eq. 1 (Q mean - alpha * Q variance).
+    discount: per-step discount of the cost (1 = plain sum over the horizon).
+    rollout_a_min_mps2 / rollout_a_max_mps2: the rollout policy's IDM clip, [-8, 0].
+    seed: seed of the planner's random stream (epsilon-greedy draws).
+    """
+
+    depth: int = 15
+    step_s: float = 0.5
+    queries: int = 20_000
+    uct_c: float = 10.0
+    epsilon: float = 1.0
+    alpha: float = 0.01
+    discount: float = 1.0
+    rollout_a_min_mps2: float = -8.0
+    rollout_a_max_mps2: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        name = "PlannerConfig"
+        for key in ("depth", "queries", "seed"):
+            value = getattr(self, key)
+            _check(isinstance(value, int) and not isinstance(value, bool), name, key, value,
+                   "an integer")
+        _check(1 <= self.depth <= 64, name, "depth", self.depth, "an integer in [1, 64]")
+        _check(self.queries >= 1, name, "queries", self.queries, "an integer >= 1")
+        _check(self.seed >= 0, name, "seed", self.seed, "an integer >= 0")
+        _check_finite_positive(self, "step_s")
+        _check_finite_nonnegative(self, "uct_c", "alpha")
+        _check(isinstance(self.epsilon, (int, float)) and 0.0 <= self.epsilon <= 1.0,
+               name, "epsilon", self.epsilon, "a number in [0, 1]")
+        _check(isinstance(self.discount, (int, float)) and 0.0 < self.discount <= 1.0,
+               name, "discount", self.discount, "a number in (0, 1]")
+        _check(self.rollout_a_min_mps2 <= self.rollout_a_max_mps2, name,
+               "rollout_a_min_mps2", self.rollout_a_min_mps2, "<= rollout_a_max_mps2")
+
+
+class KernelParams(NamedTuple):
+    """Flat float parameters for the numba kernels (built by `kernel_params`)."""
+
+    s0: float
+    rho: float
+    v_des: float
+    a_max: float
+    b_safe: float
+    b_max: float
+    dt: float
+    w_speed: float
+    w_close: float
+    w_crash: float
+    w_crash_dv: float
+    w_brake: float
+    brake_thr: float
+    w_jerk: float
+    discount: float
+    uct_c: float
+    epsilon: float
+    rollout_lo: float
+    rollout_hi: float
+
+
+def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(),
+                  planner: PlannerConfig = PlannerConfig()) -> KernelParams:
+    return KernelParams(
+        s0=float(idm.s0_m), rho=float(idm.rho_s), v_des=float(idm.v_desired_mps),
+        a_max=float(idm.a_max_mps2), b_safe=float(idm.b_safe_mps2),
+        b_max=float(idm.b_max_mps2), dt=float(planner.step_s),
+        w_speed=float(cost.speed), w_close=float(cost.closeness), w_crash=float(cost.crash),
+        w_crash_dv=float(cost.crash_per_mps), w_brake=float(cost.hard_brake),
+        brake_thr=float(cost.hard_brake_threshold_mps2), w_jerk=float(cost.jerk),
+        discount=float(planner.discount), uct_c=float(planner.uct_c),
+        epsilon=float(planner.epsilon), rollout_lo=float(planner.rollout_a_min_mps2),
+        rollout_hi=float(planner.rollout_a_max_mps2),
+    )

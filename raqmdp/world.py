@@ -1,0 +1,47 @@
+"""The world as the co-simulation reads it from SUMO: ground truth, in the road frame.
+
+Road frame: `position_m` is the front bumper's longitudinal coordinate along the main road
+(the scenarios lay it along the x axis); a vehicle on an on-ramp has the coordinate it
+will have at the merge point minus its remaining distance to it. `lane_from_m` says from
+which road coordinate the vehicle occupies the EV's lane: -inf if it is on it now, the
+merge point for a vehicle on a ramp that merges into it, +inf for a vehicle that never
+shares it (another lane). These types carry no libsumo object: perception and the planner
+read them with libsumo absent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+IN_LANE = -math.inf  # lane_from_m of a vehicle on the EV's lane
+NEVER_IN_LANE = math.inf  # lane_from_m of a vehicle that never shares the EV's lane
+
+
+@dataclass(frozen=True)
+class VehicleTruth:
+    """One vehicle's true state at one instant (SI units, road frame)."""
+
+    id: str
+    position_m: float  # front bumper, road coordinate [m]
+    speed_mps: float  # longitudinal speed [m/s]
+    accel_mps2: float  # longitudinal acceleration [m/s^2]
+    length_m: float  # [m]
+    lane_index: int  # lane index on its current edge (0 = rightmost)
+    edge_id: str  # SUMO edge (or internal edge) it is on
+    lane_from_m: float = IN_LANE  # see module docstring
+
+
+@dataclass(frozen=True)
+class WorldSnapshot:
+    """Ground truth of one simulation step: the EV and every other vehicle."""
+
+    time_s: float
+    ego: VehicleTruth
+    others: tuple[VehicleTruth, ...]
+
+    def other(self, vehicle_id: str) -> VehicleTruth | None:
+        for vehicle in self.others:
+            if vehicle.id == vehicle_id:
+                return vehicle
+        return None
