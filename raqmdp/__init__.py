@@ -1,3 +1,21 @@
-"""raqmdp: risk-averse behavior planning (RA-QMDP) and its SUMO co-simulation testbed."""
+"""raqmdp: risk-averse behavior planning (RA-QMDP) and its SUMO co-simulation testbed.
+
+The planner API (this package's top level) never imports libsumo; the co-simulation
+layer (`raqmdp.cosim`) does.
+"""
+
+from .actions import LANE_KEEP_FIVE, Action, ActionSpace, HighLevel
+from .belief import Belief, EgoState, ObjectEstimate, Sample
+from .models import idm_acceleration, safe_distance
+from .params import CostWeights, IDMParams, PlannerConfig
+from .planner import Decision, RAQMDPPlanner, combine
+from .unscented import SamplingConfig, belief_samples, sigma_points
 
 __version__ = "0.1.0"
+
+__all__ = [
+    "Action", "ActionSpace", "Belief", "CostWeights", "Decision", "EgoState", "HighLevel",
+    "IDMParams", "LANE_KEEP_FIVE", "ObjectEstimate", "PlannerConfig", "RAQMDPPlanner",
+    "Sample", "SamplingConfig", "belief_samples", "combine", "idm_acceleration",
+    "safe_distance", "sigma_points",
+]

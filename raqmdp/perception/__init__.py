@@ -1,0 +1,58 @@
+"""Perception: the sensor model and the tracker between the world and the planner.
+
+`Perception(params, rng, objects_of_interest).observe(world)` is called every 20 Hz frame
+and returns the tracks the behavior and motion planners see; they never see the world
+snapshot. Objects of interest go through detection (range), field of view and noise; every
+other vehicle is passed through with exact measurements (speed variance 0). numpy/scipy
+only: this layer never imports libsumo. See docs/sensor_model.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..world import WorldSnapshot
+from .sensor import (EPISODE_STREAMS, PERCEPTION_STREAM, PLANNER_STREAM, Detection, Sensor,
+                     SensorParams, SpeedNoise, detection_probability, episode_seed_sequences,
+                     paper_realization_seed, perception_rng)
+from .tracker import SpeedFilter, Track, Tracker, TrackerParams
+
+__all__ = [
+    "EPISODE_STREAMS", "PERCEPTION_STREAM", "PLANNER_STREAM", "Detection", "Perception",
+    "Sensor", "SensorParams", "SpeedFilter", "SpeedNoise", "Track", "Tracker",
+    "TrackerParams", "detection_probability", "episode_seed_sequences",
+    "paper_realization_seed", "perception_rng",
+]
+
+
+class Perception:
+    """Sensor + tracker of one episode.
+
+    params: the sensor model. rng: the perception stream, `perception_rng(seed)`.
+    objects_of_interest: ids subject to the sensor model; None means every other vehicle.
+    tracker_params: speed-filter tuning (default TrackerParams()).
+    """
+
+    def __init__(self, params: SensorParams, rng: np.random.Generator,
+                 objects_of_interest: set[str] | frozenset[str] | None = None,
+                 tracker_params: TrackerParams | None = None):
+        self.params = params
+        self.sensor = Sensor(params, rng, objects_of_interest)
+        self.tracker = Tracker(params, tracker_params or TrackerParams())
+
+    def observe(self, world: WorldSnapshot) -> tuple[Track, ...]:
+        """One frame: detect, measure, track. Tracks sorted by id."""
+        detections = self.sensor.measure(world)
+        present = frozenset(v.id for v in world.others)
+        return self.tracker.update(world.time_s, detections, present)
+
+    def detected(self, vehicle_id: str) -> bool:
+        """True once the object has been detected (pass-through vehicles: while present)."""
+        return self.sensor.detected(vehicle_id)
+
+    def undetected_objects_of_interest(self) -> tuple[str, ...]:
+        return self.sensor.undetected_objects_of_interest()
+
+    def standardized_bias_draws(self, vehicle_id: str) -> np.ndarray:
+        """u_t = b_t / sigma_b of every speed measurement of this object so far, [n]."""
+        return self.sensor.standardized_bias_draws(vehicle_id)

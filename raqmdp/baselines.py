@@ -1,0 +1,104 @@
+"""The planners of the paper as beliefs handed to one RA-QMDP planner.
+
+| planner    | belief                                                                 |
+|------------|------------------------------------------------------------------------|
+| ra-qmdp    | tracks with their variances; an undetected stationary object of        |
+|            | interest is present at the sensor range R with probability p(R) = 0.1  |
+| mcts-p0    | tracks' means; the undetected object is present at R with probability 0|
+| mcts-p1    | tracks' means; the undetected object is present at R with probability 1|
+| mcts-genie | the true state of every object of interest (noise-free observations)   |
+| mcts-noisy | tracks' means only (one sample), no undetected object                  |
+| idm        | no tree search: the motion planner's IDM with the widest interval      |
+
+Only `ra-qmdp` has more than one sample, so alpha matters only there; epsilon and the
+query budget are the same for all. The belief is built from what perception reports,
+except for mcts-genie, which is defined by seeing the truth.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Protocol
+
+import numpy as np
+
+from .belief import Belief, EgoState, ObjectEstimate
+from .world import IN_LANE, WorldSnapshot
+
+PLANNERS = ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm")
+TREE_PLANNERS = PLANNERS[:-1]
+
+
+class TrackLike(Protocol):
+    id: str
+    position_m: float
+    speed_mps: float
+    speed_var_mps2: float
+    length_m: float
+    lane_from_m: float
+
+
+@dataclass(frozen=True)
+class BeliefContext:
+    """What a belief builder may know besides the tracks.
+
+    sensor_range_m: R. detection_at_range: p(R), the detection probability at R (0.1).
+    undetected_stationary: ids of stationary objects of interest not detected yet; while
+        any is, a stationary object may stand just beyond R (the phantom).
+    phantom_length_m: the length assumed for it.
+    """
+
+    sensor_range_m: float = math.inf
+    detection_at_range: float = 0.1
+    undetected_stationary: tuple[str, ...] = ()
+    phantom_length_m: float = 5.0
+
+
+def phantom_probability(planner: str, context: BeliefContext) -> float:
+    if planner == "ra-qmdp":
+        return context.detection_at_range
+    if planner == "mcts-p1":
+        return 1.0
+    return 0.0
+
+
+def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
+                 context: BeliefContext, truth: WorldSnapshot | None = None,
+                 objects_of_interest: Iterable[str] = ()) -> Belief:
+    """The belief that `planner` plans with (see the module table)."""
+    if planner not in TREE_PLANNERS:
+        raise ValueError(f"planner {planner!r}: must be one of {', '.join(TREE_PLANNERS)}")
+    tracks = list(tracks)
+    objects: list[ObjectEstimate] = []
+    variances: list[float] = []
+    if planner == "mcts-genie":
+        if truth is None:
+            raise ValueError("mcts-genie needs the true world state")
+        interest = set(objects_of_interest)
+        truth_by_id = {v.id: v for v in truth.others}
+        track_ids = {t.id for t in tracks}
+        for vid in sorted(interest | track_ids):
+            v = truth_by_id.get(vid)
+            if v is None:
+                continue
+            objects.append(ObjectEstimate(v.id, v.position_m, v.speed_mps, v.length_m,
+                                          v.lane_from_m))
+            variances += [0.0, 0.0]
+    else:
+        for t in tracks:
+            objects.append(ObjectEstimate(t.id, t.position_m, t.speed_mps, t.length_m,
+                                          t.lane_from_m))
+            if planner == "ra-qmdp":
+                variances += [float(getattr(t, "position_var_m2", 0.0)),
+                              float(t.speed_var_mps2)]
+            else:
+                variances += [0.0, 0.0]
+        p = phantom_probability(planner, context)
+        if context.undetected_stationary and p > 0.0 and math.isfinite(context.sensor_range_m):
+            front = ego.position_m + context.sensor_range_m + context.phantom_length_m
+            objects.append(ObjectEstimate("phantom", front, 0.0, context.phantom_length_m,
+                                          IN_LANE, existence_prob=p))
+            variances += [0.0, 0.0]
+    cov = np.diag(variances) if variances else None
+    return Belief(ego, tuple(objects), cov)

@@ -1,0 +1,293 @@
+"""Monte Carlo tree search over the planner's 1-D road model (numba kernels).
+
+The model is deterministic given a sample: the EV follows its own exact kinematics and the
+other vehicles drive at constant velocity (paper section 4), so a tree node is reached by
+one action sequence and stores the EV state it leads to. Inside the tree an action
+[lo, hi] acts as IDM toward the sample's own lead, clipped to the interval; the rollout
+policy is IDM clipped to [rollout_lo, rollout_hi] = [-8, 0]. Rewards are negative costs.
+
+Selection is UCT, Q + C sqrt(log N(s) / N(s, a)), everywhere; at the root only, with
+probability epsilon the least-visited action instead (paper eq. 6). Unvisited actions are
+tried first, in index order; ties go to the lowest index.
+
+Objects: float64 [K, 4], columns position_m (front bumper at the root time), speed_mps,
+length_m, lane_from_m (road coordinate from which the object is in the EV's lane;
+-BIG in it now, +BIG never). The tree is a struct of preallocated arrays, `TreeBuffers`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .jit import BIG, kernel
+from .models import advance_k, idm_k, safe_distance_k
+from .params import KernelParams
+
+ROOT = 0
+UNVISITED = -1
+POS, SPEED, LENGTH, LANE_FROM = 0, 1, 2, 3
+
+
+@kernel(inline="always")
+def lead_k(x, t, objs):
+    """(gap, lead speed) of the nearest object ahead of the EV front at time t.
+
+    Objects that are in the EV's lane, or will merge into it (lane_from finite), count;
+    gap >= BIG when there is none.
+    """
+    best_gap = BIG
+    best_v = 0.0
+    for j in range(objs.shape[0]):
+        if objs[j, LANE_FROM] >= BIG:
+            continue
+        xj = objs[j, POS] + objs[j, SPEED] * t
+        if xj <= x:
+            continue
+        gap = xj - objs[j, LENGTH] - x
+        if gap < best_gap:
+            best_gap = gap
+            best_v = objs[j, SPEED]
+    return best_gap, best_v
+
+
+@kernel(inline="always")
+def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
+    """One planner step of dt under action [lo, hi].
+
+    Returns (x1, v1, a_eff, cost, crashed). The cost is the weighted sum documented in
+    `raqmdp.params.CostWeights`, evaluated at the end of the step; crashes are detected
+    on the swept interval (a vehicle jumped over within one step is a crash too).
+    """
+    gap, v_lead = lead_k(x, t0, objs)
+    a = idm_k(v, gap, v_lead, p)
+    if a < lo:
+        a = lo
+    elif a > hi:
+        a = hi
+    x1, v1, ae = advance_k(x, v, a, p.dt)
+    t1 = t0 + p.dt
+
+    dv = (p.v_des - v1) / p.v_des
+    cost = p.w_speed * dv * dv
+    brake = -ae - p.brake_thr
+    if brake > 0.0:
+        cost += p.w_brake * brake * brake
+    jerk = (ae - a_prev) / p.dt
+    cost += p.w_jerk * jerk * jerk
+
+    crashed = False
+    for j in range(objs.shape[0]):
+        lane_from = objs[j, LANE_FROM]
+        if lane_from >= BIG:
+            continue
+        vj = objs[j, SPEED]
+        xj1 = objs[j, POS] + vj * t1
+        if xj1 < lane_from:
+            continue  # not (yet) in the EV's lane
+        lj = objs[j, LENGTH]
+        d1 = xj1 - x1
+        hit = -ego_len < d1 < lj
+        if not hit:
+            xj0 = objs[j, POS] + vj * t0
+            if xj0 >= lane_from:
+                d0 = xj0 - x
+                hit = (d0 >= lj and d1 <= -ego_len) or (d0 <= -ego_len and d1 >= lj)
+        if hit:
+            crashed = True
+            cost += p.w_crash + p.w_crash_dv * abs(v1 - vj)
+            continue
+        if d1 > 0.0:
+            g = d1 - lj
+            s_star = safe_distance_k(v1, vj, p)
+        else:
+            g = -d1 - ego_len
+            s_star = safe_distance_k(vj, v1, p)
+        close = 1.0 - g / s_star
+        if close > 0.0:
+            cost += p.w_close * close * close
+    return x1, v1, ae, cost, crashed
+
+
+@kernel
+def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
+    """Discounted reward of the rollout policy from depth d0 to the horizon."""
+    free_road = True
+    for j in range(objs.shape[0]):
+        if objs[j, LANE_FROM] < BIG:
+            free_road = False
+    total = 0.0
+    scale = 1.0
+    for d in range(d0, depth):
+        a_before = a_prev
+        x, v, a_prev, cost, crashed = step_k(x, v, a_prev, d * p.dt, p.rollout_lo,
+                                             p.rollout_hi, objs, ego_len, p)
+        total -= scale * cost
+        if crashed:
+            break
+        scale *= p.discount
+        if free_road and a_prev == 0.0 and a_before == 0.0:
+            # Steady state on a free road: every remaining step costs the same.
+            for _ in range(d + 1, depth):
+                total -= scale * cost
+                scale *= p.discount
+            break
+    return total
+
+
+@kernel
+def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
+             sqrt_log, inv_sqrt, inv_n, p, child, edge_n, edge_q, node_x, node_v, node_a,
+             node_r, node_term, node_n, path_node, path_act, path_rew, out_q, out_n):
+    """Run `n_queries` MCTS queries from the root state; write root Q and visits.
+
+    bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
+    (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n), inv_n[n] = 1 / n.
+    Tree arrays have at least n_queries + 1 rows. Returns the number of nodes used.
+    """
+    n_act = bounds.shape[0]
+    c = p.uct_c
+    for a in range(n_act):
+        child[ROOT, a] = UNVISITED
+        edge_n[ROOT, a] = 0
+        edge_q[ROOT, a] = 0.0
+    node_x[ROOT] = ego_x
+    node_v[ROOT] = ego_v
+    node_a[ROOT] = ego_a
+    node_r[ROOT] = 0.0
+    node_term[ROOT] = False
+    node_n[ROOT] = 0
+    n_nodes = 1
+
+    for q in range(n_queries):
+        node = ROOT
+        d = 0
+        plen = 0
+        leaf = 0.0
+        while d < depth and not node_term[node]:
+            # ---- selection
+            a_sel = -1
+            if d == 0 and uniforms[q] < p.epsilon:
+                best_n = edge_n[node, 0]
+                a_sel = 0
+                for a in range(1, n_act):
+                    if edge_n[node, a] < best_n:
+                        best_n = edge_n[node, a]
+                        a_sel = a
+            else:
+                bonus = c * sqrt_log[node_n[node]]
+                best = -1.0e300
+                for a in range(n_act):
+                    n_a = edge_n[node, a]
+                    if n_a == 0:
+                        a_sel = a
+                        break
+                    score = edge_q[node, a] + bonus * inv_sqrt[n_a]
+                    if score > best:
+                        best = score
+                        a_sel = a
+            path_node[plen] = node
+            path_act[plen] = a_sel
+            nxt = child[node, a_sel]
+            if nxt == UNVISITED:
+                # ---- expansion
+                nxt = n_nodes
+                n_nodes += 1
+                x1, v1, a1, cost, crashed = step_k(
+                    node_x[node], node_v[node], node_a[node], d * p.dt,
+                    bounds[a_sel, 0], bounds[a_sel, 1], objs, ego_len, p)
+                node_x[nxt] = x1
+                node_v[nxt] = v1
+                node_a[nxt] = a1
+                node_r[nxt] = -cost
+                node_term[nxt] = crashed
+                node_n[nxt] = 0
+                for a in range(n_act):
+                    child[nxt, a] = UNVISITED
+                    edge_n[nxt, a] = 0
+                    edge_q[nxt, a] = 0.0
+                child[node, a_sel] = nxt
+                path_rew[plen] = -cost
+                plen += 1
+                if not crashed and d + 1 < depth:
+                    leaf = rollout_k(x1, v1, a1, d + 1, depth, objs, ego_len, p)
+                break
+            path_rew[plen] = node_r[nxt]
+            plen += 1
+            node = nxt
+            d += 1
+        # ---- backpropagation
+        g = leaf
+        for i in range(plen - 1, -1, -1):
+            g = path_rew[i] + p.discount * g
+            nd = path_node[i]
+            a = path_act[i]
+            n_a = edge_n[nd, a] + 1
+            edge_n[nd, a] = n_a
+            edge_q[nd, a] += (g - edge_q[nd, a]) * inv_n[n_a]
+            node_n[nd] += 1
+
+    for a in range(n_act):
+        out_n[a] = edge_n[ROOT, a]
+        out_q[a] = edge_q[ROOT, a] if edge_n[ROOT, a] > 0 else np.nan
+    return n_nodes
+
+
+class TreeBuffers:
+    """Preallocated arrays of one tree (reused across decisions)."""
+
+    def __init__(self, max_queries: int, n_actions: int, depth: int):
+        m = max_queries + 2
+        self.capacity = max_queries
+        self.child = np.full((m, n_actions), UNVISITED, dtype=np.int32)
+        self.edge_n = np.zeros((m, n_actions), dtype=np.int64)
+        self.edge_q = np.zeros((m, n_actions), dtype=np.float64)
+        self.node_x = np.zeros(m)
+        self.node_v = np.zeros(m)
+        self.node_a = np.zeros(m)
+        self.node_r = np.zeros(m)
+        self.node_term = np.zeros(m, dtype=np.bool_)
+        self.node_n = np.zeros(m, dtype=np.int64)
+        self.path_node = np.zeros(depth + 1, dtype=np.int64)
+        self.path_act = np.zeros(depth + 1, dtype=np.int64)
+        self.path_rew = np.zeros(depth + 1)
+        n = np.arange(max_queries + 2, dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.sqrt_log = np.sqrt(np.log(np.maximum(n, 1.0)))
+            self.inv_sqrt = np.where(n > 0, 1.0 / np.sqrt(np.maximum(n, 1.0)), 0.0)
+            self.inv_n = np.where(n > 0, 1.0 / np.maximum(n, 1.0), 0.0)
+
+
+def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_length: float,
+           bounds: np.ndarray, depth: int, n_queries: int, uniforms: np.ndarray,
+           params: KernelParams, buffers: TreeBuffers | None = None):
+    """One MCTS from a sample; returns (q [A], visits [A], nodes used).
+
+    q[a] is the mean discounted reward (negative cost) of the root edge a, NaN if a was
+    never tried. Validates and converts the inputs; the kernel does the work.
+    """
+    objs = np.ascontiguousarray(objects, dtype=np.float64).reshape(-1, 4).copy()
+    objs[:, LANE_FROM] = np.clip(objs[:, LANE_FROM], -BIG, BIG)
+    bounds = np.ascontiguousarray(bounds, dtype=np.float64)
+    if bounds.ndim != 2 or bounds.shape[1] != 2 or bounds.shape[0] < 1:
+        raise ValueError("bounds must be an [A, 2] array of action intervals")
+    if n_queries < 1:
+        raise ValueError("n_queries must be >= 1")
+    uniforms = np.ascontiguousarray(uniforms, dtype=np.float64)
+    if uniforms.shape[0] < n_queries:
+        raise ValueError("need one uniform draw per query")
+    if buffers is None or buffers.capacity < n_queries or buffers.child.shape[1] != len(bounds) \
+            or buffers.path_node.shape[0] < depth + 1:
+        buffers = TreeBuffers(n_queries, len(bounds), depth)
+    for value, name in ((ego_x, "ego_x"), (ego_v, "ego_v"), (ego_a, "ego_a")):
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+    out_q = np.empty(len(bounds))
+    out_n = np.empty(len(bounds), dtype=np.int64)
+    b = buffers
+    used = search_k(float(ego_x), float(ego_v), float(ego_a), objs, float(ego_length), bounds,
+                    int(depth), int(n_queries), uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params,
+                    b.child, b.edge_n, b.edge_q, b.node_x, b.node_v, b.node_a, b.node_r,
+                    b.node_term, b.node_n, b.path_node, b.path_act, b.path_rew, out_q, out_n)
+    return out_q, out_n, int(used)

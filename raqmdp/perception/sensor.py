@@ -1,0 +1,261 @@
+"""Sensor model: range-limited detection, field of view, noisy speed and position.
+
+Detection (paper section 4.1): every frame (20 Hz) an object of interest not yet detected
+is detected with probability p(d) = 1 / (1 + exp((d - d50) / k)), d the gap from the EV's
+front bumper to the object's rear, d50 = R - k ln 9 so that p(R) = 0.1: R is the paper's
+sensor range, "the distance at which the probability of detecting a stationary object is
+10%". Once detected an object stays detected (lock-on) and is measured every frame in
+which it is in the field of view.
+
+Field of view (paper section 4.2): an object whose road coordinate (front bumper) is below
+`visible_from_m` is hidden (trees or elevation along a ramp): neither detected nor measured.
+
+Measurement: position z_x = x + N(0, position_noise_m^2); speed z_v = v + b + w with b a
+first-order Gauss-Markov bias, b_t = phi b_{t-1} + sqrt(1 - phi^2) sigma_b e_t,
+phi = exp(-dt / tau), b_0 ~ N(0, sigma_b^2) (its stationary law) at first detection, and
+w ~ N(0, sigma_w^2) white. The standardized bias u_t = b_t / sigma_b is drawn whatever
+sigma_b is (b = sigma_b u), so a noise realization is a property of the seed alone.
+
+Randomness: `perception_rng(seed)` is the perception stream of an episode. `Sensor` spawns
+two children from it: [detection, noise]; the n-th object of interest to be detected (in
+order of first detection; objects detected in the same frame in order of id) measures
+with the n-th child spawned from the noise stream. Each measurement draws, in this order,
+e (bias innovation), the white-noise normal, the position-noise normal, always all three.
+Vehicles that are not objects of interest are passed through with exact measurements.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import expit
+
+from ..world import VehicleTruth, WorldSnapshot
+
+EPISODE_STREAMS = 3  # numpy.random.SeedSequence(seed).spawn(EPISODE_STREAMS)
+PERCEPTION_STREAM = 0  # index of the perception stream (detection + sensor noise)
+PLANNER_STREAM = 1  # index of the planner stream (epsilon-greedy draws)
+# index 2 is reserved (e.g. scenario randomisation); SUMO gets its own --seed.
+
+
+def _fail(name: str, value, allowed: str) -> None:
+    raise ValueError(f"SensorParams.{name} = {value!r}: must be {allowed}")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and not math.isnan(value)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Sensor model parameters (SI units); the scenario file's [sensor] table.
+
+    range_m: R, sensor range, the gap at which the per-frame detection probability is 0.1.
+    detection_width_m: k, width of the logistic detection curve (docs/sensor_model.md).
+    speed_bias_std_mps / speed_bias_corr_s: sigma_b and tau of the Gauss-Markov speed bias.
+    speed_white_std_mps: sigma_w of the white speed noise.
+    """
+
+    range_m: float  # R, > 0, may be inf (always detected) [m]
+    detection_width_m: float = 3.0  # k, logistic width [m]
+    position_noise_m: float = 0.0  # std of the per-frame position noise [m]
+    visible_from_m: float = -math.inf  # objects with road coordinate below it are hidden [m]
+    speed_bias_std_mps: float = 0.0  # sigma_b, stationary std of the speed bias [m/s]
+    speed_bias_corr_s: float = 2.0  # tau, correlation time of the speed bias [s]
+    speed_white_std_mps: float = 0.0  # sigma_w, std of the white speed noise [m/s]
+    frame_s: float = 0.05  # sensor frame (the 20 Hz simulation step) [s]
+
+    def __post_init__(self) -> None:
+        if not (_is_number(self.range_m) and self.range_m > 0):
+            _fail("range_m", self.range_m, "a number > 0 (inf allowed)")
+        for name in ("detection_width_m", "speed_bias_corr_s", "frame_s"):
+            value = getattr(self, name)
+            if not (_is_number(value) and math.isfinite(value) and value > 0):
+                _fail(name, value, "a finite number > 0")
+        for name in ("position_noise_m", "speed_bias_std_mps", "speed_white_std_mps"):
+            value = getattr(self, name)
+            if not (_is_number(value) and math.isfinite(value) and value >= 0):
+                _fail(name, value, "a finite number >= 0")
+        if not (_is_number(self.visible_from_m) and self.visible_from_m < math.inf):
+            _fail("visible_from_m", self.visible_from_m, "a number < inf (-inf allowed)")
+
+    @property
+    def d50_m(self) -> float:
+        """Gap at which the per-frame detection probability is 0.5: R - k ln 9 [m]."""
+        return self.range_m - self.detection_width_m * math.log(9.0)
+
+
+def detection_probability(distance_m, params: SensorParams):
+    """Per-frame probability p(d) of detecting an object at gap d (vectorised).
+
+    p(d) = 1 / (1 + exp((d - d50) / k)), d50 = R - k ln 9: p(R) = 0.1, p -> 1 as d -> -inf,
+    p -> 0 as d -> inf, strictly decreasing. R = inf gives 1 everywhere.
+    distance_m: float or array [m]; returns a float or an array of the same shape.
+    """
+    d = np.asarray(distance_m, dtype=np.float64)
+    if math.isinf(params.range_m):
+        p = np.ones_like(d)
+    else:
+        p = expit(-(d - params.d50_m) / params.detection_width_m)
+    return float(p) if p.ndim == 0 else p
+
+
+def episode_seed_sequences(seed: int) -> list[np.random.SeedSequence]:
+    """The episode's independent streams: SeedSequence(seed).spawn(EPISODE_STREAMS)."""
+    return np.random.SeedSequence(seed).spawn(EPISODE_STREAMS)
+
+
+def perception_rng(seed: int) -> np.random.Generator:
+    """The perception Generator of the episode with this seed (stream PERCEPTION_STREAM)."""
+    return np.random.Generator(np.random.PCG64(episode_seed_sequences(seed)[PERCEPTION_STREAM]))
+
+
+class SpeedNoise:
+    """One object's measurement noise stream: AR(1) standardized bias u, white and position.
+
+    `draw(dt_s)` returns (u, white, position), the last two standard normals. The first draw
+    is u_0 ~ N(0, 1) (stationary); afterwards u_t = phi u_{t-1} + sqrt(1 - phi^2) e_t with
+    phi = exp(-dt_s / tau). Every call draws three normals.
+    """
+
+    def __init__(self, rng: np.random.Generator, corr_s: float):
+        self._rng = rng
+        self._corr_s = corr_s
+        self._u: float | None = None
+        self.standardized_bias: list[float] = []  # u_t, one per measurement
+
+    def draw(self, dt_s: float) -> tuple[float, float, float]:
+        e, white, position = self._rng.standard_normal(3)
+        if self._u is None:
+            self._u = float(e)
+        else:
+            phi = math.exp(-dt_s / self._corr_s)
+            self._u = phi * self._u + math.sqrt(1.0 - phi * phi) * float(e)
+        self.standardized_bias.append(self._u)
+        return self._u, float(white), float(position)
+
+
+def _child_generator(rng: np.random.Generator) -> np.random.Generator:
+    return rng.spawn(1)[0]
+
+
+def paper_realization_seed(params: SensorParams, n_draws: int = 20, threshold: float = -0.4,
+                           start_seed: int = 0, max_seed: int = 10_000) -> int:
+    """First seed in [start_seed, max_seed) whose first object of interest's first `n_draws`
+    standardized speed-bias draws u_t = b_t / sigma_b average `threshold` or less.
+
+    The paper's experiment 2 shows "a realization of the noise under which initial
+    measurements of MV velocity are lower than its actual value": with the defaults, the
+    first second (20 frames) of bias is on average 0.4 sigma_b or more below zero. Uses the
+    sensor's stream derivation (perception_rng -> noise child -> first object's child) with
+    the frame spacing of `params`, so it holds for an MV measured every frame from its
+    first detection on. Raises ValueError if no seed in the range qualifies.
+    """
+    if n_draws < 1:
+        raise ValueError(f"paper_realization_seed: n_draws = {n_draws!r}: must be >= 1")
+    for seed in range(start_seed, max_seed):
+        _, noise_rng = perception_rng(seed).spawn(2)
+        stream = SpeedNoise(_child_generator(noise_rng), params.speed_bias_corr_s)
+        for _ in range(n_draws):
+            stream.draw(params.frame_s)
+        if float(np.mean(stream.standardized_bias)) <= threshold:
+            return seed
+    raise ValueError(f"paper_realization_seed: no seed in [{start_seed}, {max_seed}) has "
+                     f"its first {n_draws} standardized bias draws average <= {threshold}")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One measurement of one object in one frame (road frame, SI units).
+
+    exact: True for pass-through vehicles (not objects of interest): the values are exact.
+    """
+
+    id: str
+    time_s: float  # [s]
+    position_m: float  # measured front bumper road coordinate [m]
+    speed_mps: float  # measured longitudinal speed [m/s]
+    length_m: float  # [m]
+    lane_from_m: float  # map knowledge: see raqmdp.world [m]
+    exact: bool = False
+
+
+class Sensor:
+    """Detection, field of view and noise for one episode (state: who is detected, noise).
+
+    objects_of_interest: ids subject to the sensor model; None means every other vehicle.
+    """
+
+    def __init__(self, params: SensorParams, rng: np.random.Generator,
+                 objects_of_interest: set[str] | frozenset[str] | None = None):
+        self.params = params
+        self._detection_rng, self._noise_rng = rng.spawn(2)
+        self._interest = None if objects_of_interest is None else frozenset(objects_of_interest)
+        self._noise: dict[str, SpeedNoise] = {}  # id -> stream, insertion = detection order
+        self._last_measured_s: dict[str, float] = {}
+        self._last_ids: tuple[str, ...] = ()
+
+    def is_of_interest(self, vehicle_id: str) -> bool:
+        return self._interest is None or vehicle_id in self._interest
+
+    def detected(self, vehicle_id: str) -> bool:
+        """True once an object of interest is detected; a pass-through vehicle while it is
+        in the last snapshot."""
+        if self.is_of_interest(vehicle_id):
+            return vehicle_id in self._noise
+        return vehicle_id in self._last_ids
+
+    def undetected_objects_of_interest(self) -> tuple[str, ...]:
+        """Ids of objects of interest not detected yet, sorted. With objects_of_interest
+        None these are the vehicles of the last snapshot (for metrics, not the planner)."""
+        pool = self._interest if self._interest is not None else self._last_ids
+        return tuple(sorted(i for i in pool if i not in self._noise))
+
+    def standardized_bias_draws(self, vehicle_id: str) -> np.ndarray:
+        """u_t = b_t / sigma_b of every measurement of this object so far, [n]."""
+        stream = self._noise.get(vehicle_id)
+        return np.array([] if stream is None else stream.standardized_bias)
+
+    def visible(self, vehicle: VehicleTruth) -> bool:
+        return vehicle.position_m >= self.params.visible_from_m
+
+    def measure(self, world: WorldSnapshot) -> tuple[Detection, ...]:
+        """Detections of this frame, sorted by id: objects of interest that are detected
+        and visible (noisy), and every other vehicle (exact)."""
+        self._last_ids = tuple(v.id for v in world.others)
+        out = []
+        for vehicle in sorted(world.others, key=lambda v: v.id):
+            if not self.is_of_interest(vehicle.id):
+                out.append(Detection(vehicle.id, world.time_s, vehicle.position_m,
+                                     vehicle.speed_mps, vehicle.length_m,
+                                     vehicle.lane_from_m, exact=True))
+                continue
+            if not self.visible(vehicle):
+                continue
+            if not self.detected(vehicle.id) and not self._detect(world.ego, vehicle):
+                continue
+            out.append(self._noisy(world.time_s, vehicle))
+        return tuple(out)
+
+    def _detect(self, ego: VehicleTruth, vehicle: VehicleTruth) -> bool:
+        gap_m = vehicle.position_m - vehicle.length_m - ego.position_m
+        if gap_m < 0 or math.isinf(self.params.range_m):
+            hit = True  # overlapping or behind the EV, or unlimited range: no draw
+        else:
+            hit = self._detection_rng.random() < detection_probability(gap_m, self.params)
+        if hit:
+            self._noise[vehicle.id] = SpeedNoise(_child_generator(self._noise_rng),
+                                                 self.params.speed_bias_corr_s)
+        return hit
+
+    def _noisy(self, time_s: float, vehicle: VehicleTruth) -> Detection:
+        p = self.params
+        last_s = self._last_measured_s.get(vehicle.id)
+        dt_s = p.frame_s if last_s is None else max(time_s - last_s, 0.0)
+        self._last_measured_s[vehicle.id] = time_s
+        u, white, position = self._noise[vehicle.id].draw(dt_s)
+        speed = vehicle.speed_mps + p.speed_bias_std_mps * u + p.speed_white_std_mps * white
+        return Detection(vehicle.id, time_s, vehicle.position_m + p.position_noise_m * position,
+                         speed, vehicle.length_m, vehicle.lane_from_m)

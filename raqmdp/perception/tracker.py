@@ -1,0 +1,190 @@
+"""Tracker: detections -> tracks, with a Kalman filter over each object's speed.
+
+Association is by the object's id (SUMO vehicle ids): there is no data-association
+problem in this testbed. A track exists from an object's first detection on; while the
+object is hidden (field of view) its track coasts on the filter's prediction; it is dropped
+when the vehicle leaves the simulation.
+
+Speed filter (one per object of interest), state x = [v, a, b]: speed, acceleration and
+the sensor's speed bias, the bias modelled as the sensor's own first-order Gauss-Markov
+process (colored-noise state augmentation). Only speed measurements feed it (the paper's
+experiment 2 has noise on the MV's velocity only; positions are not differentiated):
+
+    x_k = F x_{k-1} + w_k,  F = [[1, dt, 0], [0, 1, 0], [0, 0, phi]],  phi = exp(-dt / tau)
+    Q = q [[dt^3/3, dt^2/2, 0], [dt^2/2, dt, 0], [0, 0, 0]] + sigma_b^2 (1 - phi^2) e_b e_b^T
+    z_k = H x_k + w,  H = [1, 0, 1],  R = max(sigma_w^2, r_min)
+
+q is the spectral density of a white jerk (`TrackerParams.jerk_psd_m2ps5`). The filter
+starts at the first measurement z_0 with a diffuse prior on v, b ~ N(0, sigma_b^2) and
+a ~ N(0, sigma_a0^2): mean [z_0, 0, 0], Var v = sigma_b^2 + R, Cov(v, b) = -sigma_b^2
+(since v - z_0 = -b - w), Var b = sigma_b^2, Var a = sigma_a0^2. The reported
+sigma_N^2(t) = P_vv starts at sigma_b^2 + sigma_w^2 and falls as the object is tracked.
+Positions are the latest measurement (extrapolated with the filter while coasting).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .sensor import Detection, SensorParams
+
+H = np.array([1.0, 0.0, 1.0])  # z = v + b + w
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """Speed-filter tuning (SI units); see docs/sensor_model.md for the choice.
+
+    jerk_psd_m2ps5: q, spectral density of the white jerk driving the acceleration state.
+    initial_accel_std_mps2: sigma_a0, prior std of an object's acceleration at first sight.
+    min_measurement_var_mps2: r_min, floor on R so a noise-free sensor stays well-posed.
+    """
+
+    jerk_psd_m2ps5: float = 0.2  # q [m^2/s^5]
+    initial_accel_std_mps2: float = 2.0  # sigma_a0 (= a_max of Table 1) [m/s^2]
+    min_measurement_var_mps2: float = 1e-6  # r_min [(m/s)^2]
+
+    def __post_init__(self) -> None:
+        for name in ("jerk_psd_m2ps5", "initial_accel_std_mps2", "min_measurement_var_mps2"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"TrackerParams.{name} = {value!r}: must be a finite "
+                                 f"number > 0")
+
+
+@dataclass(frozen=True)
+class Track:
+    """What the planner knows of one object (road frame, SI units).
+
+    speed_var_mps2 is sigma_N^2(t) of the paper (0 for exactly measured vehicles).
+    """
+
+    id: str
+    position_m: float  # front bumper road coordinate [m]
+    speed_mps: float  # estimated longitudinal speed [m/s]
+    speed_var_mps2: float  # sigma_N^2, variance of the speed estimate [(m/s)^2]
+    length_m: float  # [m]
+    lane_from_m: float  # see raqmdp.world [m]
+    first_seen_s: float  # time of first detection [s]
+    age_s: float  # time since first detection [s]
+    last_seen_s: float  # time of the latest measurement [s]
+    measured_speed_mps: float = math.nan  # latest raw speed measurement, for traces [m/s]
+
+
+class SpeedFilter:
+    """Kalman filter over [v, a, b] (see module docstring). mean: [3], cov: [3, 3]."""
+
+    def __init__(self, z0_mps: float, sensor: SensorParams, params: TrackerParams):
+        self._tau = sensor.speed_bias_corr_s
+        self._bias_var = sensor.speed_bias_std_mps ** 2
+        self._q = params.jerk_psd_m2ps5
+        self.r = max(sensor.speed_white_std_mps ** 2, params.min_measurement_var_mps2)
+        self.mean = np.array([z0_mps, 0.0, 0.0])
+        self.cov = np.array([[self._bias_var + self.r, 0.0, -self._bias_var],
+                             [0.0, params.initial_accel_std_mps2 ** 2, 0.0],
+                             [-self._bias_var, 0.0, self._bias_var]])
+
+    def transition(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """F and Q over dt_s."""
+        phi = math.exp(-dt_s / self._tau)
+        f = np.array([[1.0, dt_s, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, phi]])
+        q = np.zeros((3, 3))
+        q[0, 0] = self._q * dt_s ** 3 / 3.0
+        q[0, 1] = q[1, 0] = self._q * dt_s ** 2 / 2.0
+        q[1, 1] = self._q * dt_s
+        q[2, 2] = self._bias_var * (1.0 - phi * phi)
+        return f, q
+
+    def predict(self, dt_s: float) -> None:
+        if dt_s <= 0:
+            return
+        f, q = self.transition(dt_s)
+        self.mean = f @ self.mean
+        self.cov = f @ self.cov @ f.T + q
+
+    def update(self, z_mps: float) -> None:
+        s = H @ self.cov @ H + self.r
+        gain = self.cov @ H / s
+        self.mean = self.mean + gain * (z_mps - H @ self.mean)
+        i_kh = np.eye(3) - np.outer(gain, H)
+        self.cov = i_kh @ self.cov @ i_kh.T + self.r * np.outer(gain, gain)  # Joseph form
+
+
+@dataclass
+class _TrackState:
+    first_seen_s: float
+    last_seen_s: float
+    time_s: float  # time the state refers to
+    position_m: float
+    length_m: float
+    lane_from_m: float
+    measured_speed_mps: float
+    speed_filter: SpeedFilter | None  # None: exactly measured vehicle
+
+
+class Tracker:
+    """Tracks keyed by object id; `update` once per frame with that frame's detections."""
+
+    def __init__(self, sensor: SensorParams, params: TrackerParams = TrackerParams()):
+        self.sensor = sensor
+        self.params = params
+        self._tracks: dict[str, _TrackState] = {}
+
+    def update(self, time_s: float, detections: tuple[Detection, ...],
+               present_ids: set[str] | frozenset[str] | None = None) -> tuple[Track, ...]:
+        """Advance every track to time_s, fuse the detections and return the tracks sorted
+        by id. present_ids: vehicles still in the simulation (others' tracks are dropped);
+        None keeps all. Exactly measured vehicles not detected this frame are dropped."""
+        measured = {d.id: d for d in detections}
+        for vehicle_id in list(self._tracks):
+            state = self._tracks[vehicle_id]
+            gone = present_ids is not None and vehicle_id not in present_ids
+            if gone or (state.speed_filter is None and vehicle_id not in measured):
+                del self._tracks[vehicle_id]
+        for vehicle_id, state in self._tracks.items():
+            if vehicle_id not in measured:
+                self._coast(state, time_s)
+        for detection in detections:
+            self._fuse(detection)
+        return self.tracks(time_s)
+
+    def tracks(self, time_s: float) -> tuple[Track, ...]:
+        out = []
+        for vehicle_id in sorted(self._tracks):
+            state = self._tracks[vehicle_id]
+            if state.speed_filter is None:
+                speed, var = state.measured_speed_mps, 0.0
+            else:
+                speed = float(state.speed_filter.mean[0])
+                var = float(state.speed_filter.cov[0, 0])
+            out.append(Track(vehicle_id, state.position_m, speed, var, state.length_m,
+                             state.lane_from_m, state.first_seen_s, time_s - state.first_seen_s,
+                             state.last_seen_s, state.measured_speed_mps))
+        return tuple(out)
+
+    def _coast(self, state: _TrackState, time_s: float) -> None:
+        dt_s = time_s - state.time_s
+        if state.speed_filter is not None and dt_s > 0:
+            v, a = state.speed_filter.mean[0], state.speed_filter.mean[1]
+            state.position_m += v * dt_s + 0.5 * a * dt_s * dt_s
+            state.speed_filter.predict(dt_s)
+        state.time_s = time_s
+
+    def _fuse(self, d: Detection) -> None:
+        state = self._tracks.get(d.id)
+        if state is None:
+            flt = None if d.exact else SpeedFilter(d.speed_mps, self.sensor, self.params)
+            self._tracks[d.id] = _TrackState(d.time_s, d.time_s, d.time_s, d.position_m,
+                                             d.length_m, d.lane_from_m, d.speed_mps, flt)
+            return
+        if state.speed_filter is not None:
+            state.speed_filter.predict(d.time_s - state.time_s)
+            state.speed_filter.update(d.speed_mps)
+        state.time_s = state.last_seen_s = d.time_s
+        state.position_m = d.position_m
+        state.length_m = d.length_m
+        state.lane_from_m = d.lane_from_m
+        state.measured_speed_mps = d.speed_mps

@@ -1,0 +1,120 @@
+"""RA-QMDP: belief -> samples -> one MCTS per sample -> risk-averse choice (paper sec. 3).
+
+Q_hat(b, a)   = sum_i W_i Q_MDP(x_i, a)                      (eq. 3)
+var_hat(b, a) = sum_i W_i (Q_MDP(x_i, a) - Q_hat(b, a))^2    (eq. 4)
+a*            = argmax_a Q_hat(b, a) - alpha var_hat(b, a)   (eq. 1)
+
+Q_MDP(x_i, a) is the root Q of the tree searched from sample x_i; the query budget is split
+evenly over the samples. The baselines of the paper are this planner given other beliefs
+(`raqmdp.baselines`), never other code.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .actions import LANE_KEEP_FIVE, Action, ActionSpace
+from .belief import Belief, Sample
+from .mcts import TreeBuffers, search_k
+from .params import CostWeights, IDMParams, PlannerConfig, kernel_params
+from .unscented import SamplingConfig, belief_samples
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Everything a decision was made from (arrays are [A] per action, [S, A] per sample)."""
+
+    action_index: int
+    action: Action
+    score: np.ndarray  # Q_hat - alpha var_hat
+    q_mean: np.ndarray  # Q_hat, eq. 3 (reward = negative cost)
+    q_var: np.ndarray  # var_hat, eq. 4
+    q_samples: np.ndarray  # Q_MDP(x_i, a)
+    visits: np.ndarray  # root visits N(x_i, a)
+    weights: np.ndarray  # W_i of each sample [S]
+    samples: tuple[Sample, ...]
+    n_used: int  # n_s of eq. 2 after pruning
+    queries_per_sample: tuple[int, ...]
+    planning_ms: float
+
+
+def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float):
+    """Eq. 3, 4 and 1: (q_mean, q_var, score, best index) from per-sample Q values."""
+    q_samples = np.asarray(q_samples, dtype=np.float64)
+    weights = np.asarray(weights, dtype=np.float64)
+    q_mean = weights @ q_samples
+    q_var = weights @ (q_samples - q_mean) ** 2
+    score = q_mean - alpha * q_var
+    valid = np.isfinite(score)
+    if not valid.any():
+        raise ValueError("no action has a finite score (every action unvisited)")
+    best = int(np.argmax(np.where(valid, score, -np.inf)))
+    return q_mean, q_var, score, best
+
+
+def split_queries(total: int, n_samples: int) -> list[int]:
+    base, extra = divmod(total, n_samples)
+    return [base + (1 if i < extra else 0) for i in range(n_samples)]
+
+
+class RAQMDPPlanner:
+    """The behavior planner: `decide(belief) -> Decision`.
+
+    config: tree-search and risk settings (defaults: the paper's section 4).
+    actions: the action space (default: the five LaneKeep intervals).
+    idm, cost: model and cost parameters (Table 1; the project's cost weights).
+    sampling: how the belief is sampled (W0, pruning).
+    The planner owns its random stream, seeded by `config.seed`: the same belief sequence
+    gives the same decisions.
+    """
+
+    def __init__(self, config: PlannerConfig = PlannerConfig(),
+                 actions: ActionSpace = LANE_KEEP_FIVE, idm: IDMParams = IDMParams(),
+                 cost: CostWeights = CostWeights(),
+                 sampling: SamplingConfig = SamplingConfig()):
+        self.config = config
+        self.actions = actions
+        self.idm = idm
+        self.cost = cost
+        self.sampling = sampling
+        self._params = kernel_params(idm, cost, config)
+        self._bounds = actions.bounds()
+        self._rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(config.seed)))
+        self._buffers = TreeBuffers(config.queries, len(actions), config.depth)
+        self._out_q = np.empty(len(actions))
+        self._out_n = np.empty(len(actions), dtype=np.int64)
+
+    def _search(self, sample: Sample, n_queries: int):
+        b = self._buffers
+        uniforms = self._rng.random(n_queries)
+        ego = sample.ego
+        search_k(float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
+                 sample.objects, float(self.sampling.ego_length_m), self._bounds,
+                 self.config.depth, n_queries, uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n,
+                 self._params, b.child, b.edge_n, b.edge_q, b.node_x, b.node_v, b.node_a,
+                 b.node_r, b.node_term, b.node_n, b.path_node, b.path_act, b.path_rew,
+                 self._out_q, self._out_n)
+        return self._out_q.copy(), self._out_n.copy()
+
+    def decide(self, belief: Belief) -> Decision:
+        start = time.perf_counter()
+        sample_set = belief_samples(belief, self.sampling)
+        samples = sample_set.samples
+        budgets = split_queries(self.config.queries, len(samples))
+        if min(budgets) < 1:
+            raise ValueError(f"queries = {self.config.queries} is fewer than the "
+                             f"{len(samples)} belief samples")
+        n_act = len(self.actions)
+        q_samples = np.empty((len(samples), n_act))
+        visits = np.empty((len(samples), n_act), dtype=np.int64)
+        for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
+            q_samples[i], visits[i] = self._search(sample, n_queries)
+        weights = np.array([s.weight for s in samples])
+        # An action a tree never tried (fewer queries than actions) has no Q: unusable.
+        q_mean, q_var, score, best = combine(q_samples, weights, self.config.alpha)
+        elapsed_ms = (time.perf_counter() - start) * 1e3
+        return Decision(best, self.actions[best], score, q_mean, q_var, q_samples, visits,
+                        weights, samples, sample_set.n_used, tuple(budgets), elapsed_ms)

@@ -1,0 +1,176 @@
+"""Sampling the belief: unscented transform (paper eq. 2), pruning, discrete realizations.
+
+`sigma_points` is eq. 2 exactly. `belief_samples` is what the planner uses: the sigma
+points of the continuous variables, with the points too close to x0 or physically
+infeasible removed (paper section 3: the final n_s can be smaller than the dimension),
+crossed with every non-zero-probability realization of the discrete variables (object
+present or absent), weights multiplied.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .belief import Belief, Sample
+from .jit import BIG
+
+
+def matrix_sqrt(cov: np.ndarray) -> np.ndarray:
+    """Symmetric square root S of a positive semi-definite matrix (S @ S = cov).
+
+    Columns of S are the sigma-point directions; a zero-variance variable gives a zero
+    column, which pruning then removes.
+    """
+    cov = np.asarray(cov, dtype=np.float64)
+    vals, vecs = np.linalg.eigh((cov + cov.T) / 2.0)
+    scale = max(1.0, float(np.max(np.abs(vals)))) if vals.size else 1.0
+    if vals.size and vals.min() < -1e-9 * scale:
+        raise ValueError(f"covariance is not positive semi-definite (eigenvalue {vals.min():.3g})")
+    return (vecs * np.sqrt(np.clip(vals, 0.0, None))) @ vecs.T
+
+
+def sigma_points(mean, cov, w0: float):
+    """Sigma points and weights of eq. 2: 2n+1 points for an n-dimensional belief.
+
+    x_0 = mu, x_i = mu + (sqrt(n / (1 - W0) Sigma))_i, x_{i+n} = mu - (...)_i, with
+    W_i = (1 - W0) / (2n) for i >= 1 and W_0 given (it may be negative; W0 < 1).
+    Returns (points [2n+1, n], weights [2n+1]).
+    """
+    mean = np.atleast_1d(np.asarray(mean, dtype=np.float64))
+    n = mean.shape[0]
+    cov = np.asarray(cov, dtype=np.float64).reshape(n, n)
+    if not w0 < 1.0:
+        raise ValueError(f"W0 = {w0!r} must be < 1")
+    if n == 0:
+        return mean.reshape(1, 0), np.ones(1)
+    root = matrix_sqrt(n / (1.0 - w0) * cov)
+    points = np.empty((2 * n + 1, n))
+    points[0] = mean
+    points[1:n + 1] = mean + root.T
+    points[n + 1:] = mean - root.T
+    weights = np.full(2 * n + 1, (1.0 - w0) / (2 * n))
+    weights[0] = w0
+    return points, weights
+
+
+@dataclass(frozen=True)
+class SamplingConfig:
+    """How the belief is sampled.
+
+    w0: W_0, weight of the mean sigma point (the paper's experiment 2 uses 0.5).
+    min_offset: a sigma direction whose point lies closer than this to x_0 (Euclidean,
+        in the belief's units: m and m/s) is dropped and n shrinks by one.
+    max_speed_mps: speeds above this, or below 0, are physically infeasible.
+    ego_length_m: the EV's length, to reject points where an object overlaps the EV.
+    """
+
+    w0: float = 0.5
+    min_offset: float = 0.1
+    max_speed_mps: float = 70.0
+    ego_length_m: float = 5.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.w0) and self.w0 < 1.0):
+            raise ValueError(f"SamplingConfig.w0 = {self.w0!r}: must be a finite number < 1")
+        if not (math.isfinite(self.min_offset) and self.min_offset >= 0):
+            raise ValueError("SamplingConfig.min_offset must be a finite number >= 0")
+
+
+def reduced_sigma_points(mean: np.ndarray, cov: np.ndarray, w0: float, min_offset: float):
+    """Sigma points after dropping directions too close to x_0, with n recomputed.
+
+    Returns (points, weights, n_used, n_dropped).
+    """
+    n = mean.shape[0]
+    if n == 0:
+        return mean.reshape(1, 0), np.ones(1), 0, 0
+    root = matrix_sqrt(n / (1.0 - w0) * cov)
+    keep = [i for i in range(n) if np.linalg.norm(root[:, i]) >= max(min_offset, 1e-12)]
+    if not keep:
+        return mean.reshape(1, n), np.ones(1), 0, n
+    n_used = len(keep)
+    # Directions are columns of sqrt(n/(1-W0) Sigma); rescale them to the reduced n.
+    directions = root[:, keep] * math.sqrt(n_used / n)
+    points = np.vstack([mean, mean + directions.T, mean - directions.T])
+    weights = np.full(2 * n_used + 1, (1.0 - w0) / (2 * n_used))
+    weights[0] = w0
+    return points, weights, n_used, n - n_used
+
+
+def _feasible(point: np.ndarray, belief: Belief, present: tuple[bool, ...],
+              config: SamplingConfig) -> bool:
+    ego_x = belief.ego.position_m
+    in_lane = []
+    for j, obj in enumerate(belief.objects):
+        if not present[j]:
+            continue
+        x, v = point[2 * j], point[2 * j + 1]
+        if not (0.0 <= v <= config.max_speed_mps):
+            return False
+        if x >= obj.lane_from_m:  # shares the EV's lane now
+            if -config.ego_length_m < x - ego_x < obj.length_m:
+                return False
+            in_lane.append((x - obj.length_m, x))
+    in_lane.sort()
+    for (rear_a, front_a), (rear_b, _) in zip(in_lane, in_lane[1:]):
+        if rear_b < front_a:
+            return False
+    return True
+
+
+@dataclass(frozen=True)
+class SampleSet:
+    samples: tuple[Sample, ...]
+    n_dimensions: int  # dimension of the continuous belief
+    n_used: int  # n_s after dropping close directions (eq. 2's n)
+    n_infeasible: int  # sigma points removed as physically infeasible
+
+
+def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) -> SampleSet:
+    """Samples of the belief: pruned sigma points x discrete realizations.
+
+    Weights are renormalised to sum to 1 after infeasible points are removed; each
+    discrete realization's probability multiplies the continuous weights.
+    """
+    mean = belief.mean_vector()
+    cov = belief.covariance_matrix()
+    for j, obj in enumerate(belief.objects):
+        if obj.existence_prob < 1.0 and np.any(cov[2 * j:2 * j + 2] != 0.0):
+            raise ValueError(f"object {obj.id!r} has existence_prob < 1 and a non-zero "
+                             "variance: uncertain objects are modelled as exactly placed")
+    points, weights, n_used, _ = reduced_sigma_points(mean, cov, config.w0, config.min_offset)
+
+    uncertain = [j for j, o in enumerate(belief.objects) if o.existence_prob < 1.0]
+    realizations = []
+    for choice in itertools.product((True, False), repeat=len(uncertain)):
+        present = [True] * len(belief.objects)
+        prob = 1.0
+        for j, here in zip(uncertain, choice):
+            p_j = belief.objects[j].existence_prob
+            present[j] = here
+            prob *= p_j if here else 1.0 - p_j
+        if prob > 0.0:
+            realizations.append((tuple(present), prob))
+
+    samples = []
+    n_infeasible = 0
+    for present, prob in realizations:
+        kept = [(i, pt, w) for i, (pt, w) in enumerate(zip(points, weights))
+                if _feasible(pt, belief, present, config)]
+        n_infeasible += len(points) - len(kept)
+        total = sum(w for _, _, w in kept)
+        if not kept or total <= 0.0:
+            kept, total = [(0, points[0], 1.0)], 1.0  # fall back to the mean point
+        for i, pt, w in kept:
+            rows = [[pt[2 * j], pt[2 * j + 1], obj.length_m, obj.lane_from_m]
+                    for j, obj in enumerate(belief.objects) if present[j]]
+            objects = np.array(rows, dtype=np.float64).reshape(-1, 4)
+            objects[:, 3] = np.clip(objects[:, 3], -BIG, BIG)
+            absent = [o.id for o, here in zip(belief.objects, present) if not here]
+            label = f"sigma{i}" + (f" without {','.join(absent)}" if absent else "")
+            samples.append(Sample(belief.ego, objects, prob * w / total, label))
+    return SampleSet(tuple(samples), int(mean.shape[0]), n_used, n_infeasible)

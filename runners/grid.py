@@ -1,0 +1,202 @@
+"""Sweep grids: a TOML file whose cross product is a list of episode configs.
+
+A grid file names a value or a list of values for each episode field, and the seeds:
+
+    scenario = "stationary-object"
+    planner = ["ra-qmdp", "mcts-p1"]
+    sensor_range_m = [55, 75]
+    alpha = 0.01              # a scalar is a fixed value
+    seeds = 3                 # a count N means seeds 0..N-1; or an explicit list [0, 4, 9]
+    timeout_s = 600           # optional per-episode timeout
+
+A field left out of the grid is left out of the config: the episode applies the
+planner's or scenario's default and reports the value it used. The expansion order is
+fixed (fields in `FIELDS` order, the seed innermost), so the same grid always gives the
+same list. The same seed across planners is deliberate: rows are seed-matched for
+paired comparisons (each episode derives its randomness from SeedSequence(seed)).
+
+Every value is checked before anything runs; a bad grid raises `GridError` naming the
+file, the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+PLANNERS = ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm")
+
+# Episode config fields, in expansion (and table column) order: name -> (kind, allowed).
+FIELDS: dict[str, tuple[str, str]] = {
+    "scenario": ("str", "a non-empty scenario name or folder path"),
+    "planner": ("planner", "one of " + ", ".join(PLANNERS)),
+    "alpha": ("float>=0", "a number >= 0"),
+    "epsilon": ("float01", "a number in [0, 1]"),
+    "sensor_range_m": ("float>0", "a number > 0"),
+    "queries": ("int>=1", "an integer >= 1"),
+    "depth": ("int>=1", "an integer >= 1"),
+    "seed": ("int>=0", "an integer >= 0"),
+    "detection_width_m": ("float>0", "a number > 0"),
+    "speed_noise_mps": ("float>=0", "a number >= 0"),
+}
+CONFIG_COLUMNS = tuple(FIELDS)
+REQUIRED = ("scenario", "planner", "seed")
+GRID_KEYS = tuple(k for k in FIELDS if k != "seed") + ("seeds", "timeout_s")
+DEFAULT_TIMEOUT_S = 600.0
+
+
+class GridError(ValueError):
+    """A grid file or episode config that cannot be run; the message says where and why."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A parsed grid: `axes` are (field, values) in expansion order, seed last.
+
+    `configs()` is the cross product, one dict per episode, in a deterministic order.
+    """
+
+    path: str
+    axes: tuple[tuple[str, tuple[Any, ...]], ...]
+    timeout_s: float = DEFAULT_TIMEOUT_S
+
+    def configs(self) -> list[dict[str, Any]]:
+        names = [name for name, _ in self.axes]
+        return [dict(zip(names, values))
+                for values in itertools.product(*(vals for _, vals in self.axes))]
+
+    def __len__(self) -> int:
+        return math.prod(len(vals) for _, vals in self.axes)
+
+
+def normalize_value(key: str, value: Any, source: str = "<config>",
+                    name: str | None = None) -> Any:
+    """Checked, canonical value of field `key` (called `name` in messages, default `key`):
+    floats as float, integers as int."""
+    kind, allowed = FIELDS[key]
+
+    def bad(why: str) -> GridError:
+        return GridError(f"{source}: key '{name or key}': {why} {value!r}; "
+                         f"allowed: {allowed}")
+
+    if isinstance(value, bool):
+        raise bad("wrong type")
+    if kind == "str":
+        if not isinstance(value, str) or not value.strip():
+            raise bad("wrong type" if not isinstance(value, str) else "empty value")
+        return value
+    if kind == "planner":
+        if value not in PLANNERS:
+            raise bad("unknown planner")
+        return value
+    if kind.startswith("int"):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if not isinstance(value, int):
+            raise bad("wrong type")
+        lowest = 1 if kind == "int>=1" else 0
+        if value < lowest:
+            raise bad("out-of-range value")
+        return value
+    if not isinstance(value, (int, float)):
+        raise bad("wrong type")
+    number = float(value) + 0.0  # + 0.0 turns -0.0 into 0.0, so both hash alike
+    if not math.isfinite(number):
+        raise bad("non-finite value")
+    in_range = {"float>=0": number >= 0.0, "float>0": number > 0.0,
+                "float01": 0.0 <= number <= 1.0}[kind]
+    if not in_range:
+        raise bad("out-of-range value")
+    return number
+
+
+def validate_config(config: dict[str, Any], source: str = "<config>") -> dict[str, Any]:
+    """A copy of `config` with checked, canonical values; `GridError` if it cannot run."""
+    if not isinstance(config, dict):
+        raise GridError(f"{source}: an episode config must be a dict, got {config!r}")
+    unknown = sorted(set(config) - set(FIELDS))
+    if unknown:
+        raise GridError(f"{source}: unknown key '{unknown[0]}'; allowed keys: "
+                        + ", ".join(FIELDS))
+    missing = [k for k in REQUIRED if k not in config]
+    if missing:
+        raise GridError(f"{source}: key '{missing[0]}' is required; allowed: "
+                        + FIELDS[missing[0]][1])
+    return {k: normalize_value(k, config[k], source) for k in FIELDS if k in config}
+
+
+def episode_key(config: dict[str, Any]) -> str:
+    """Short identity of an episode: sha256 of its canonical config (16 hex digits).
+
+    Canonical means checked values (60 and 60.0 are the same), sorted keys, compact JSON.
+    """
+    canonical = validate_config(config)
+    text = json.dumps(canonical, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _values(key: str, raw: Any, source: str, name: str | None = None) -> tuple[Any, ...]:
+    """The checked, duplicate-free values of one grid key (a scalar is a one-value list)."""
+    name = name or key
+    items = raw if isinstance(raw, list) else [raw]
+    if not items:
+        raise GridError(f"{source}: key '{name}': empty list; allowed: a non-empty list, "
+                        f"each value {FIELDS[key][1]}")
+    values = tuple(normalize_value(key, item, source, name) for item in items)
+    if len(set(values)) != len(values):
+        dup = next(v for v in values if values.count(v) > 1)
+        raise GridError(f"{source}: key '{name}': value {dup!r} appears twice; "
+                        "each grid point must be distinct")
+    return values
+
+
+def _seeds(raw: Any, source: str) -> tuple[int, ...]:
+    if isinstance(raw, int) and not isinstance(raw, bool):
+        if raw < 1:
+            raise GridError(f"{source}: key 'seeds': out-of-range value {raw!r}; allowed: "
+                            "a count N >= 1 (seeds 0..N-1) or a list of integers >= 0")
+        return tuple(range(raw))
+    if not isinstance(raw, list):
+        raise GridError(f"{source}: key 'seeds': wrong type {raw!r}; allowed: a count "
+                        "N >= 1 (seeds 0..N-1) or a list of integers >= 0")
+    return _values("seed", raw, source, name="seeds")
+
+
+def parse_grid(data: dict[str, Any], source: str = "<grid>") -> Grid:
+    """A `Grid` from the parsed TOML table `data`; `source` names it in messages."""
+    unknown = [k for k in data if k not in GRID_KEYS]
+    if unknown:
+        raise GridError(f"{source}: unknown key '{unknown[0]}'; allowed keys: "
+                        + ", ".join(GRID_KEYS))
+    for key in ("scenario", "planner", "seeds"):
+        if key not in data:
+            allowed = FIELDS[key][1] if key in FIELDS else "a count N or a list of seeds"
+            raise GridError(f"{source}: key '{key}' is required; allowed: {allowed}")
+    axes = [(key, _values(key, data[key], source))
+            for key in FIELDS if key in data and key != "seed"]
+    axes.append(("seed", _seeds(data["seeds"], source)))
+    timeout = data.get("timeout_s", DEFAULT_TIMEOUT_S)
+    if (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
+            or not math.isfinite(timeout) or timeout <= 0):
+        raise GridError(f"{source}: key 'timeout_s': bad value {timeout!r}; allowed: "
+                        "a number of seconds > 0")
+    return Grid(path=source, axes=tuple(axes), timeout_s=float(timeout))
+
+
+def load_grid(path: str | Path) -> Grid:
+    """Read and check a grid file; `GridError` (naming the file and key) if it is bad."""
+    source = str(path)
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except OSError as exc:
+        raise GridError(f"{source}: cannot read grid file: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise GridError(f"{source}: not valid TOML: {exc}") from None
+    return parse_grid(data, source)

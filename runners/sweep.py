@@ -1,0 +1,258 @@
+"""Sweeps: run every episode of a grid (or a list of configs) into a resumable table.
+
+`run_sweep(grid, out)` expands the grid, skips the episodes whose key is already in the
+table, runs the others in isolated processes (locally or on a Dask cluster) and appends
+each finished row at once. Killed at any point and started again with the same output,
+it runs exactly the missing episodes. `main_sweep(args)` is the `raqmdp sweep` command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import logging
+import os
+import signal
+import sys
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+from runners.executors import DaskExecutor, ExecutorError, LocalExecutor
+from runners.grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, Grid, GridError, episode_key,
+                          load_grid, validate_config)
+from runners.progress import Progress
+from runners.table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance
+
+log = logging.getLogger(__name__)
+
+DEFAULT_EPISODE_FN = "runners.episodes:run_episode"
+POLL_S = 0.2  # how long the driver waits for results before checking for a stop [s]
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """total: episodes asked for; skipped: already in the table; ran: rows written by this
+    run; failed: of those, rows whose status is not "ok"."""
+
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+
+
+class SweepInterrupted(Exception):
+    """Ctrl-C or SIGTERM stopped the sweep; every finished row is in the table."""
+
+    def __init__(self, summary: SweepSummary, signum: int, out_path: str):
+        self.summary = summary
+        self.signum = signum
+        missing = summary.total - summary.skipped - summary.ran
+        super().__init__(
+            f"interrupted by {signal.Signals(signum).name}: {summary.ran} rows written to "
+            f"{out_path}; the table is resumable: run the same command again to run the "
+            f"{missing} missing episodes")
+
+
+def build_row(config: dict, key: str, record: dict, driver: dict[str, str]) -> dict:
+    """The table row of one finished episode: config columns, key, status, error, the
+    episode's own columns, then provenance (the row's own values win, else the driver's).
+
+    A config field that was not given and not reported stays empty.
+    """
+    row: dict[str, Any] = {c: config.get(c) for c in CONFIG_COLUMNS}
+    row["episode_key"] = key
+    row["status"] = record["status"]
+    row["error"] = record.get("error", "")
+    episode = record.get("row") or {}
+    for name, value in episode.items():
+        if name in config and value != config[name]:
+            log.warning("episode %s reports %s=%r but was asked for %r", key, name, value,
+                        config[name])
+        if name in ("episode_key",):
+            continue
+        row[name] = value
+    if record["status"] == "ok":
+        row["status"] = episode.get("status") or "ok"
+    for name in PROVENANCE_COLUMNS:
+        if name in ("host", "started_at", "wall_s"):
+            row[name] = record.get(name, "")
+        elif row.get(name) in (None, ""):
+            row[name] = driver.get(name, "")
+    return row
+
+
+def _check_episode_fn(episode_fn: str) -> None:
+    module = episode_fn.partition(":")[0]
+    if ":" not in episode_fn or not module:
+        raise ValueError(f"episode function {episode_fn!r}: expected 'package.module:function'")
+    try:
+        found = importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        raise ValueError(f"episode function {episode_fn!r}: module {module!r} not found")
+
+
+class _StopRequest:
+    """Turns SIGINT/SIGTERM into a flag the driver loop checks (main thread only)."""
+
+    def __init__(self) -> None:
+        self.signum = 0
+        self._previous: dict[int, Any] = {}
+
+    def __enter__(self) -> "_StopRequest":
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.signum = signum
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+
+def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int | None = None,
+                scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
+                progress: bool = True, timeout_s: float = DEFAULT_TIMEOUT_S,
+                source: str = "<configs>") -> SweepSummary:
+    """Run each config not yet in the table at `out_path`, one row each.
+
+    configs: episode config dicts (keys of `runners.grid.FIELDS`); checked before anything
+        runs (`GridError`, naming `source`). Duplicates (same key) run once.
+    workers: concurrent episode processes on this machine (default os.cpu_count()).
+    scheduler: address of a Dask scheduler; if given, episodes run on that cluster.
+    episode_fn: "module:function" taking a config dict and returning a row dict.
+    timeout_s: per-episode wall-clock limit; past it the episode's row says "timeout".
+    Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
+    """
+    checked = [validate_config(c, f"{source}[{i}]") for i, c in enumerate(configs)]
+    unique: dict[str, dict] = {}
+    for config in checked:
+        unique.setdefault(episode_key(config), config)
+    if len(unique) < len(checked):
+        log.warning("%s: %d duplicate configs run once", source, len(checked) - len(unique))
+    if not timeout_s > 0:
+        raise GridError(f"{source}: timeout_s must be > 0, got {timeout_s!r}")
+    _check_episode_fn(episode_fn)
+    total = len(unique)
+    ran = failed = 0
+    with EpisodeTable.open(out_path) as table:
+        todo = [(k, c) for k, c in unique.items() if k not in table.keys]
+        skipped = total - len(todo)
+        if not todo:
+            return SweepSummary(total, skipped, 0, 0)
+        if scheduler:
+            executor = DaskExecutor(scheduler)
+        else:
+            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1, len(todo))))
+        driver = provenance()
+        bar = Progress(len(todo), skipped, enabled=progress)
+        held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
+
+        def write(row: dict) -> None:
+            if table.columns is None and row["status"] != "ok":
+                held.append(row)
+                return
+            table.append(row)
+            while held:
+                table.append(held.pop(0))
+
+        with _StopRequest() as stop:
+            try:
+                for key, config in todo:
+                    executor.submit(key, config, episode_fn, timeout_s)
+                while len(executor) and not stop.signum:
+                    for key, record in executor.poll(POLL_S):
+                        if record["status"] == "stopped":
+                            continue
+                        row = build_row(unique[key], key, record, driver)
+                        write(row)
+                        ran += 1
+                        if row["status"] != "ok":
+                            failed += 1
+                            log.warning("episode %s %s: %s", key, row["status"], row["error"])
+                            if record.get("stderr_tail"):
+                                log.debug("episode %s stderr:\n%s", key, record["stderr_tail"])
+                        bar.update(row["status"])
+                    bar.tick()
+            except KeyboardInterrupt:
+                stop.signum = signal.SIGINT
+            finally:
+                if stop.signum:
+                    executor.stop()
+                else:
+                    executor.close()
+                for row in held:
+                    table.append(row)
+                bar.close()
+    summary = SweepSummary(total, skipped, ran, failed)
+    if stop.signum:
+        raise SweepInterrupted(summary, stop.signum, str(out_path))
+    return summary
+
+
+def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None = None,
+              scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
+              progress: bool = True, timeout_s: float | None = None) -> SweepSummary:
+    """Run every episode of `grid` (a `Grid` or a grid file) not yet in `out_path`.
+
+    timeout_s overrides the grid's `timeout_s`. See `run_configs` for the rest.
+    """
+    if not isinstance(grid, Grid):
+        grid = load_grid(grid)
+    return run_configs(grid.configs(), out_path, workers=workers, scheduler=scheduler,
+                       episode_fn=episode_fn, progress=progress,
+                       timeout_s=grid.timeout_s if timeout_s is None else timeout_s,
+                       source=grid.path)
+
+
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The `raqmdp sweep` options, for the CLI's subparser."""
+    parser.add_argument("grid", help="grid file (TOML), e.g. runners/grids/example.toml")
+    parser.add_argument("--out", required=True, help="episode table (CSV); resumed if it exists")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="concurrent episode processes (default: number of CPUs)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="Dask scheduler address, e.g. tcp://10.0.0.1:8786")
+    parser.add_argument("--timeout", type=float, default=None, metavar="S",
+                        help="per-episode timeout in seconds (default: the grid's timeout_s, "
+                             "else 600)")
+    parser.add_argument("--episode-fn", default=DEFAULT_EPISODE_FN, metavar="MODULE:FUNC",
+                        help=f"episode function (default {DEFAULT_EPISODE_FN})")
+    parser.add_argument("--no-progress", action="store_true", help="no progress display")
+    return parser
+
+
+def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
+    """`raqmdp sweep`: returns the exit status (0 done, 2 bad input, 128+signal if stopped).
+
+    `args` is the parsed namespace of `add_sweep_arguments`, or the argument strings.
+    """
+    if not isinstance(args, argparse.Namespace):
+        parser = add_sweep_arguments(argparse.ArgumentParser(prog="raqmdp sweep"))
+        args = parser.parse_args(list(args))
+    if args.workers is not None and args.workers < 1:
+        print(f"raqmdp sweep: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
+    try:
+        summary = run_sweep(args.grid, args.out, workers=args.workers,
+                            scheduler=args.scheduler, episode_fn=args.episode_fn,
+                            progress=not getattr(args, "no_progress", False),
+                            timeout_s=args.timeout)
+    except (GridError, TableError, ExecutorError, ValueError) as exc:
+        print(f"raqmdp sweep: {exc}", file=sys.stderr)
+        return 2
+    except SweepInterrupted as exc:
+        print(f"raqmdp sweep: {exc}", file=sys.stderr)
+        return 128 + exc.signum
+    except KeyboardInterrupt:  # before the episodes started: nothing was written
+        print("raqmdp sweep: interrupted; the table is resumable", file=sys.stderr)
+        return 128 + signal.SIGINT
+    print(f"raqmdp sweep: {summary.total} episodes, {summary.skipped} already in "
+          f"{args.out}, {summary.ran} ran, {summary.failed} failed", file=sys.stderr)
+    return 0

@@ -1,0 +1,162 @@
+"""The tree search against exhaustive search and an independent cost reference."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from raqmdp import LANE_KEEP_FIVE, IDMParams, CostWeights, PlannerConfig
+from raqmdp.jit import BIG
+from raqmdp.mcts import TreeBuffers, rollout_k, search, step_k
+from raqmdp.params import kernel_params
+
+BOUNDS = LANE_KEEP_FIVE.bounds()
+
+
+def reference_step(x, v, a_prev, t0, lo, hi, objs, ego_len, idm=IDMParams(), w=CostWeights(),
+                   dt=0.5):
+    """Plain-Python statement of the model and the cost of CostWeights' docstring."""
+    def s_star(v, vl):
+        return max(idm.s0_m, v * idm.rho_s + idm.a_max_mps2 * idm.rho_s ** 2 / 2
+                   + (v + idm.rho_s * idm.a_max_mps2) ** 2 / (2 * idm.b_safe_mps2)
+                   - vl ** 2 / (2 * idm.b_max_mps2))
+    ahead = [(o[0] + o[1] * t0 - o[2] - x, o[1]) for o in objs
+             if o[3] < BIG and o[0] + o[1] * t0 > x]
+    a = idm.a_max_mps2 * (1 - (v / idm.v_desired_mps) ** 4)
+    if ahead:
+        gap, vl = min(ahead)
+        a -= idm.a_max_mps2 * (s_star(v, vl) / max(gap, 1e-3)) ** 2
+    a = min(hi, max(lo, max(a, -idm.b_max_mps2)))
+    if v + a * dt >= 0:
+        x1, v1, ae = x + v * dt + a * dt * dt / 2, v + a * dt, a
+    else:
+        x1, v1, ae = x + v * v / (-2 * a), 0.0, -v / dt
+    cost = w.speed * ((idm.v_desired_mps - v1) / idm.v_desired_mps) ** 2
+    cost += w.hard_brake * max(0.0, -ae - w.hard_brake_threshold_mps2) ** 2
+    cost += w.jerk * ((ae - a_prev) / dt) ** 2
+    crashed = False
+    for pos, vj, lj, lane_from in objs:
+        if lane_from >= BIG or pos + vj * (t0 + dt) < lane_from:
+            continue
+        d1 = pos + vj * (t0 + dt) - x1
+        d0 = pos + vj * t0 - x
+        hit = -ego_len < d1 < lj or (pos + vj * t0 >= lane_from and (
+            (d0 >= lj and d1 <= -ego_len) or (d0 <= -ego_len and d1 >= lj)))
+        if hit:
+            crashed = True
+            cost += w.crash + w.crash_per_mps * abs(v1 - vj)
+        elif d1 > 0:
+            cost += w.closeness * max(0.0, 1 - (d1 - lj) / s_star(v1, vj)) ** 2
+        else:
+            cost += w.closeness * max(0.0, 1 - (-d1 - ego_len) / s_star(vj, v1)) ** 2
+    return x1, v1, ae, cost, crashed
+
+
+CASES = [
+    (0.0, 29.17, 0.0, 0.0, np.zeros((0, 4))),
+    (0.0, 25.0, 1.0, 1.0, np.array([[70.0, 0.0, 5.0, -BIG]])),
+    (10.0, 20.0, -1.0, 0.5, np.array([[14.0, 22.0, 5.0, 60.0], [300.0, 10.0, 5.0, -BIG]])),
+    (0.0, 3.0, -2.0, 0.0, np.array([[8.0, 0.0, 5.0, -BIG]])),  # stops within the step
+    (0.0, 29.0, 0.0, 0.0, np.array([[20.0, 0.0, 5.0, -BIG]])),  # crash / jump-over
+    (0.0, 20.0, 0.0, 0.0, np.array([[-4.0, 30.0, 5.0, -BIG]])),  # hit from behind
+]
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+@pytest.mark.parametrize("interval", range(len(BOUNDS)))
+def test_step_kernel_matches_reference(case, interval):
+    x, v, a_prev, t0, objs = CASES[case]
+    lo, hi = BOUNDS[interval]
+    got = step_k(x, v, a_prev, t0, lo, hi, objs, 5.0, kernel_params())
+    want = reference_step(x, v, a_prev, t0, lo, hi, objs, 5.0)
+    np.testing.assert_allclose(got[:4], want[:4], rtol=1e-9, atol=1e-9)
+    assert got[4] == want[4]
+
+
+def test_rollout_matches_repeated_reference_steps():
+    objs = np.array([[90.0, 5.0, 5.0, -BIG]])
+    p = kernel_params()
+    x, v, a, total = 0.0, 25.0, 0.5, 0.0
+    for d in range(3, 15):
+        x, v, a, cost, crashed = reference_step(x, v, a, d * 0.5, -8.0, 0.0, objs, 5.0)
+        total -= cost
+        if crashed:
+            break
+    assert rollout_k(0.0, 25.0, 0.5, 3, 15, objs, 5.0, p) == pytest.approx(total, rel=1e-9)
+    # Free road: the steady-state shortcut gives the same sum as stepping.
+    free = np.zeros((0, 4))
+    x, v, a, total = 0.0, 20.0, 0.0, 0.0
+    for d in range(0, 15):
+        x, v, a, cost, _ = reference_step(x, v, a, d * 0.5, -8.0, 0.0, free, 5.0)
+        total -= cost
+    assert rollout_k(0.0, 20.0, 0.0, 0, 15, free, 5.0, p) == pytest.approx(total, rel=1e-9)
+
+
+def exhaustive_first_action_values(x, v, a, objs, depth):
+    """max over all 5^depth sequences of the summed reward, per first action."""
+    best = np.full(len(BOUNDS), -np.inf)
+    p = kernel_params()
+    for seq in itertools.product(range(len(BOUNDS)), repeat=depth):
+        xs, vs, as_, total = x, v, a, 0.0
+        for d, i in enumerate(seq):
+            xs, vs, as_, cost, crashed = step_k(xs, vs, as_, d * 0.5, BOUNDS[i, 0],
+                                                BOUNDS[i, 1], objs, 5.0, p)
+            total -= cost
+            if crashed:
+                break
+        best[seq[0]] = max(best[seq[0]], total)
+    return best
+
+
+@pytest.mark.parametrize("x, v, objs, depth", [
+    (0.0, 25.0, np.array([[40.0, 0.0, 5.0, -BIG]]), 4),  # stopped car close: brake hard
+    (0.0, 20.0, np.array([[60.0, 10.0, 5.0, -BIG]]), 4),  # slower lead: brake gently
+    (0.0, 20.0, np.array([[4.0, 22.0, 5.0, 20.0]]), 4),  # merging car just ahead: yield
+    (0.0, 10.0, np.array([[50.0, 10.0, 5.0, -BIG]]), 4),  # lead at the same speed
+])
+def test_search_finds_exhaustive_best_first_action(x, v, objs, depth):
+    values = exhaustive_first_action_values(x, v, 0.0, objs, depth)
+    order = np.sort(values)
+    assert order[-1] - order[-2] > 0.02, "the test case must have a unique best action"
+    params = kernel_params(planner=PlannerConfig(epsilon=0.0))  # plain UCT, default C
+    n = 20_000
+    q, visits, _ = search(x, v, 0.0, objs, 5.0, BOUNDS, depth, n, np.ones(n), params)
+    best = int(np.argmax(values))
+    assert int(np.argmax(visits)) == best
+    assert int(np.argmax(q)) == best
+    # A mean of returns can never beat the best sequence.
+    assert np.all(q <= values + 1e-9)
+
+
+def test_epsilon_one_spreads_root_visits_epsilon_zero_concentrates():
+    objs = np.array([[70.0, 0.0, 5.0, -BIG]])
+    n = 10_000
+    u = np.random.default_rng(3).random(n)
+    _, even, _ = search(0.0, 25.0, 0.0, objs, 5.0, BOUNDS, 15, n,
+                        u, kernel_params(planner=PlannerConfig(epsilon=1.0)))
+    assert even.max() - even.min() <= 1 and even.sum() == n
+    _, greedy, _ = search(0.0, 25.0, 0.0, objs, 5.0, BOUNDS, 15, n,
+                          u, kernel_params(planner=PlannerConfig(epsilon=0.0)))
+    assert greedy.max() > 0.5 * n and greedy.min() < 0.05 * n
+
+
+def test_same_draws_same_tree():
+    objs = np.array([[3.0, 21.0, 5.0, 100.0]])
+    u = np.random.default_rng(7).random(5000)
+    p = kernel_params(planner=PlannerConfig(epsilon=0.3))
+    a = search(0.0, 20.0, 0.0, objs, 5.0, BOUNDS, 15, 5000, u, p)
+    buffers = TreeBuffers(5000, 5, 15)
+    search(0.0, 29.0, 0.0, np.zeros((0, 4)), 5.0, BOUNDS, 15, 5000, u, p, buffers)  # reuse
+    b = search(0.0, 20.0, 0.0, objs, 5.0, BOUNDS, 15, 5000, u, p, buffers)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    assert a[2] == b[2]
+
+
+def test_search_rejects_bad_input():
+    with pytest.raises(ValueError, match="n_queries"):
+        search(0.0, 20.0, 0.0, np.zeros((0, 4)), 5.0, BOUNDS, 15, 0, np.ones(1), kernel_params())
+    with pytest.raises(ValueError, match="ego_v"):
+        search(0.0, math.nan, 0.0, np.zeros((0, 4)), 5.0, BOUNDS, 15, 10, np.ones(10),
+               kernel_params())

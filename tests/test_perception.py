@@ -1,0 +1,335 @@
+"""Perception: detection curve, sensor noise, seeding, speed tracker, Perception facade."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from raqmdp.perception import (Perception, SensorParams, SpeedFilter, SpeedNoise,
+                               TrackerParams, detection_probability, paper_realization_seed,
+                               perception_rng)
+from raqmdp.perception.sensor import Sensor
+from raqmdp.world import VehicleTruth, WorldSnapshot
+
+DT = 0.05
+NOISY = SensorParams(range_m=math.inf, speed_bias_std_mps=1.0, speed_bias_corr_s=2.0,
+                     speed_white_std_mps=1.0)
+
+
+def vehicle(vehicle_id: str, position_m: float, speed_mps: float = 0.0,
+            lane_from_m: float = -math.inf) -> VehicleTruth:
+    return VehicleTruth(vehicle_id, position_m, speed_mps, 0.0, 5.0, 0, "e", lane_from_m)
+
+
+def snapshot(time_s: float, *others: VehicleTruth, ego_m: float = 0.0) -> WorldSnapshot:
+    return WorldSnapshot(time_s, vehicle("ego", ego_m, 20.0), tuple(others))
+
+
+def idm_free_speeds(v0_mps: float = 20.0, duration_s: float = 10.0) -> np.ndarray:
+    """Free-road IDM (Table 1) speeds every frame: 20 -> 25.44 m/s in 4.5 s."""
+    speeds = [v0_mps]
+    for _ in range(int(round(duration_s / DT))):
+        v = speeds[-1]
+        speeds.append(v + DT * 2.0 * (1.0 - (v / 29.17) ** 4))
+    return np.array(speeds)
+
+
+def track_speeds(params: SensorParams, speeds: np.ndarray, seed: int,
+                 tracker: TrackerParams | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Feed an always-visible MV with these speeds; estimate and variance every frame."""
+    perception = Perception(params, perception_rng(seed), {"mv"}, tracker)
+    est, var = np.empty(len(speeds)), np.empty(len(speeds))
+    x = 100.0
+    for k, v in enumerate(speeds):
+        (track,) = perception.observe(snapshot(k * DT, vehicle("mv", x, v, 300.0)))
+        est[k], var[k] = track.speed_mps, track.speed_var_mps2
+        x += v * DT
+    return est, var
+
+
+# --- detection curve -------------------------------------------------------------------
+
+@pytest.mark.parametrize("range_m", [20.0, 60.0, 150.0])
+@pytest.mark.parametrize("width_m", [0.5, 3.0, 10.0])
+def test_detection_probability_is_one_tenth_at_range(range_m, width_m):
+    params = SensorParams(range_m=range_m, detection_width_m=width_m)
+    assert detection_probability(range_m, params) == pytest.approx(0.1, abs=1e-12)
+    assert detection_probability(params.d50_m, params) == pytest.approx(0.5, abs=1e-12)
+
+
+def test_detection_probability_limits_and_shape():
+    params = SensorParams(range_m=60.0)
+    p = detection_probability(np.array([[-1e3, 0.0], [60.0, 1e4]]), params)
+    assert p.shape == (2, 2)
+    assert p[0, 0] == pytest.approx(1.0) and p[1, 1] == pytest.approx(0.0, abs=1e-300)
+    assert p[0, 1] > 0.999
+    always = SensorParams(range_m=math.inf)
+    assert np.all(detection_probability(np.array([0.0, 1e6]), always) == 1.0)
+    assert isinstance(detection_probability(10.0, params), float)
+
+
+@settings(max_examples=200, deadline=None)
+@given(range_m=st.floats(1.0, 500.0), width_m=st.floats(0.1, 30.0),
+       d1=st.floats(-100.0, 1000.0), delta=st.floats(1e-3, 100.0))
+def test_detection_probability_is_monotone_decreasing(range_m, width_m, d1, delta):
+    params = SensorParams(range_m=range_m, detection_width_m=width_m)
+    p1, p2 = detection_probability([d1, d1 + delta], params)
+    assert 0.0 <= p2 <= p1 <= 1.0
+    if 1e-12 < p1 < 1.0 - 1e-12:  # strictly, where not saturated in float64
+        assert p2 < p1
+
+
+@pytest.mark.parametrize("field, value", [
+    ("range_m", 0.0), ("range_m", -5.0), ("range_m", math.nan), ("detection_width_m", 0.0),
+    ("position_noise_m", -1.0), ("visible_from_m", math.inf), ("speed_bias_std_mps", -0.1),
+    ("speed_bias_corr_s", 0.0), ("speed_white_std_mps", math.inf), ("frame_s", 0.0),
+])
+def test_sensor_params_reject_bad_values_naming_the_field(field, value):
+    kwargs = {"range_m": 60.0, field: value}
+    with pytest.raises(ValueError, match=field):
+        SensorParams(**kwargs)
+
+
+def test_sensor_params_accept_infinite_range_and_open_field_of_view():
+    params = SensorParams(range_m=math.inf, visible_from_m=-math.inf)
+    assert params.range_m == math.inf
+
+
+def test_empirical_detection_frequency_at_range_is_one_tenth():
+    params = SensorParams(range_m=60.0, detection_width_m=3.0)
+    n = 20_000
+    # rear bumper exactly R ahead of the EV's front bumper: position = R + length
+    others = tuple(vehicle(f"o{i}", 60.0 + 5.0) for i in range(n))
+    sensor = Sensor(params, perception_rng(1))
+    detections = sensor.measure(snapshot(0.0, *others))
+    frequency = len(detections) / n
+    assert frequency == pytest.approx(0.1, abs=4.5 * math.sqrt(0.09 / n))
+    # the next frame draws again for the undetected ones only
+    assert len(sensor.undetected_objects_of_interest()) == n - len(detections)
+
+
+# --- noise and seeding -----------------------------------------------------------------
+
+def test_bias_is_a_stationary_ar1_with_the_stated_correlation():
+    stream = SpeedNoise(perception_rng(3), corr_s=2.0)
+    for _ in range(40_000):
+        stream.draw(DT)
+    u = np.array(stream.standardized_bias)
+    phi = math.exp(-DT / 2.0)
+    assert np.std(u) == pytest.approx(1.0, abs=0.1)
+    assert np.corrcoef(u[:-1], u[1:])[0, 1] == pytest.approx(phi, abs=0.01)
+
+
+def test_speed_measurement_is_truth_plus_scaled_bias_draws():
+    params = SensorParams(range_m=math.inf, speed_bias_std_mps=1.5)
+    sensor = Sensor(params, perception_rng(5), {"mv"})
+    errors = [sensor.measure(snapshot(k * DT, vehicle("mv", 50.0, 20.0)))[0].speed_mps - 20.0
+              for k in range(30)]
+    np.testing.assert_allclose(errors, 1.5 * sensor.standardized_bias_draws("mv"), atol=1e-12)
+
+
+def test_same_seed_same_episode_different_seed_different_noise():
+    params = SensorParams(range_m=60.0, position_noise_m=0.3, speed_bias_std_mps=1.0,
+                          speed_white_std_mps=0.5)
+
+    def run(seed):
+        perception = Perception(params, perception_rng(seed), {"obj", "mv"})
+        out = []
+        for k in range(200):
+            world = snapshot(k * DT, vehicle("obj", 120.0), vehicle("mv", 40.0, 20.0),
+                             vehicle("car", 30.0, 21.0), ego_m=k * DT * 20.0)
+            out.append(perception.observe(world))
+        return out
+
+    assert run(11) == run(11)
+    assert run(11) != run(12)
+
+
+def test_paper_realization_seed_is_the_first_qualifying_seed_of_the_sensor_stream():
+    params = NOISY
+    seed = paper_realization_seed(params, n_draws=20, threshold=-0.4)
+
+    def first_draws_mean(s):  # through the public Perception, not the helper's code path
+        perception = Perception(params, perception_rng(s), {"mv"})
+        for k in range(20):
+            perception.observe(snapshot(k * DT, vehicle("mv", 50.0, 20.0)))
+        return float(np.mean(perception.standardized_bias_draws("mv")[:20]))
+
+    assert first_draws_mean(seed) <= -0.4
+    assert all(first_draws_mean(s) > -0.4 for s in range(seed))
+    assert paper_realization_seed(params, start_seed=seed + 1) > seed
+    with pytest.raises(ValueError, match="no seed"):
+        paper_realization_seed(params, threshold=-50.0, max_seed=5)
+
+
+# --- speed tracker ---------------------------------------------------------------------
+
+def test_tracker_variance_starts_at_measurement_variance_and_falls():
+    est, var = track_speeds(NOISY, np.full(101, 20.0), seed=0)
+    assert var[0] == pytest.approx(1.0 ** 2 + 1.0 ** 2)
+    assert np.all(np.diff(var[:11]) < 0)  # falls over the first half second
+    assert np.all(np.diff(var) < 1e-3 * var[0])  # and never rises noticeably
+    assert var[20] < 0.6 * var[0] and var[80] < var[20]
+
+
+def test_tracker_converges_to_a_constant_speed():
+    low_noise = SensorParams(range_m=math.inf, speed_bias_std_mps=0.2,
+                             speed_white_std_mps=0.5)
+    for seed in range(10):
+        est, var = track_speeds(low_noise, np.full(101, 22.0), seed)
+        assert abs(est[-1] - 22.0) < 0.5  # after 5 s
+    # with the experiment-like noise: unbiased, and the reported variance is honest
+    errors, sds = [], []
+    for seed in range(40):
+        est, var = track_speeds(NOISY, np.full(101, 22.0), seed)
+        errors.append(est[-1] - 22.0)
+        sds.append(math.sqrt(var[-1]))
+    errors = np.array(errors)
+    assert abs(errors.mean()) < 3 * sds[0] / math.sqrt(len(errors))
+    assert 0.6 < math.sqrt(np.mean(errors ** 2)) / sds[0] < 1.4
+
+
+def test_tracker_follows_an_accelerating_idm_vehicle():
+    speeds = idm_free_speeds()
+    # the filter is linear: its mean error (lag) is its error on noise-free measurements
+    sensor = NOISY
+    flt = SpeedFilter(speeds[0], sensor, TrackerParams())
+    lag = [0.0]
+    for v in speeds[1:]:
+        flt.predict(DT)
+        flt.update(v)
+        lag.append(flt.mean[0] - v)
+    lag = np.array(lag)
+    assert np.all(np.abs(lag[40:]) < 0.3)  # within 0.3 m/s from 2 s on
+    assert lag[20] < 0  # lags behind while it learns the acceleration
+    for seed in range(10):
+        est, var = track_speeds(sensor, speeds[:101], seed)
+        assert abs(est[-1] - speeds[100]) < 4 * math.sqrt(var[-1])  # after 5 s
+    exact = SensorParams(range_m=math.inf)
+    est, _ = track_speeds(exact, speeds[:101], seed=0)
+    np.testing.assert_allclose(est, speeds[:101], atol=1e-3)
+
+
+def test_filter_initialisation_is_the_diffuse_prior_posterior():
+    sensor = SensorParams(range_m=math.inf, speed_bias_std_mps=1.3, speed_white_std_mps=0.7)
+    tp = TrackerParams(initial_accel_std_mps2=1.5)
+    z0 = 21.0
+    prior_cov = np.diag([1e10, 1.5 ** 2, 1.3 ** 2])
+    h = np.array([1.0, 0.0, 1.0])
+    s = h @ prior_cov @ h + 0.7 ** 2
+    gain = prior_cov @ h / s
+    mean = gain * z0
+    cov = prior_cov - np.outer(gain, h @ prior_cov)
+    flt = SpeedFilter(z0, sensor, tp)
+    np.testing.assert_allclose(flt.mean, mean, atol=1e-6)
+    np.testing.assert_allclose(flt.cov, cov, atol=1e-5)
+
+
+def test_filter_matches_the_batch_gaussian_conditioning():
+    """Kalman recursion == conditioning the joint Gaussian of the whole trajectory."""
+    sensor = SensorParams(range_m=math.inf, speed_bias_std_mps=1.0, speed_white_std_mps=0.8)
+    tp = TrackerParams(jerk_psd_m2ps5=0.3)
+    rng = np.random.default_rng(0)
+    n = 12
+    dts = rng.uniform(0.03, 0.2, n)
+    z = 20.0 + rng.normal(0.0, 1.0, n + 1)
+    flt = SpeedFilter(z[0], sensor, tp)
+    m0, p0 = flt.mean.copy(), flt.cov.copy()
+    # x_k = F_k x_{k-1} + w_k: x_k = F_k..F_1 x_0 + sum_j F_k..F_{j+1} w_j, k, j = 1..n
+    blocks_f, blocks_q = [], []
+    for dt in dts:
+        f, q = flt.transition(dt)
+        blocks_f.append(f)  # blocks_f[i] = F_{i+1}
+        blocks_q.append(q)
+
+    def product(first: int, last: int) -> np.ndarray:  # F_last .. F_first (I if empty)
+        m = np.eye(3)
+        for i in range(first, last + 1):
+            m = blocks_f[i - 1] @ m
+        return m
+
+    dim = 3 * (n + 1)
+    a = np.zeros((3 * n, dim))  # rows: x_1..x_n; columns: x_0, w_1..w_n
+    for k in range(1, n + 1):
+        a[3 * (k - 1):3 * k, 0:3] = product(1, k)
+        for j in range(1, k + 1):
+            a[3 * (k - 1):3 * k, 3 * j:3 * j + 3] = product(j + 1, k)
+    cov_in = np.zeros((dim, dim))
+    cov_in[:3, :3] = p0
+    for j, q in enumerate(blocks_q):
+        cov_in[3 * (j + 1):3 * (j + 2), 3 * (j + 1):3 * (j + 2)] = q
+    mean_in = np.concatenate([m0, np.zeros(3 * n)])
+    x_mean, x_cov = a @ mean_in, a @ cov_in @ a.T
+    h = np.zeros((n, 3 * n))
+    for k in range(n):
+        h[k, 3 * k] = h[k, 3 * k + 2] = 1.0
+    r = sensor.speed_white_std_mps ** 2
+    s = h @ x_cov @ h.T + r * np.eye(n)
+    gain = x_cov @ h.T @ np.linalg.inv(s)
+    post_mean = x_mean + gain @ (z[1:] - h @ x_mean)
+    post_cov = x_cov - gain @ h @ x_cov
+    for dt, zk in zip(dts, z[1:]):
+        flt.predict(dt)
+        flt.update(zk)
+    np.testing.assert_allclose(flt.mean, post_mean[-3:], atol=1e-9)
+    np.testing.assert_allclose(flt.cov, post_cov[-3:, -3:], atol=1e-9)
+
+
+# --- Perception facade -----------------------------------------------------------------
+
+def test_field_of_view_hides_an_object_until_visible_from():
+    params = SensorParams(range_m=math.inf, visible_from_m=0.0)
+    perception = Perception(params, perception_rng(0), {"mv"})
+    first_seen = None
+    for k in range(60):
+        x = -50.0 + 20.0 * k * DT
+        tracks = perception.observe(snapshot(k * DT, vehicle("mv", x, 20.0, 200.0)))
+        if x < 0.0:
+            assert tracks == () and not perception.detected("mv")
+            assert perception.undetected_objects_of_interest() == ("mv",)
+        elif first_seen is None:
+            first_seen = k * DT
+            assert tracks[0].first_seen_s == pytest.approx(first_seen)
+            assert tracks[0].lane_from_m == 200.0
+    assert first_seen == pytest.approx(2.5)
+    assert perception.undetected_objects_of_interest() == ()
+
+
+def test_detected_object_stays_tracked_and_coasts_when_hidden():
+    params = SensorParams(range_m=math.inf, visible_from_m=10.0, speed_bias_std_mps=1.0)
+    perception = Perception(params, perception_rng(0), {"mv"})
+    (track,) = perception.observe(snapshot(0.0, vehicle("mv", 20.0, 0.0)))
+    var_seen = track.speed_var_mps2
+    (track,) = perception.observe(snapshot(1.0, vehicle("mv", 5.0, 0.0)))  # now hidden
+    assert track.last_seen_s == 0.0 and track.age_s == 1.0
+    assert track.speed_var_mps2 > var_seen
+    assert perception.observe(snapshot(1.05)) == ()  # left the simulation: dropped
+
+
+def test_other_vehicles_pass_through_exactly():
+    params = SensorParams(range_m=10.0, speed_bias_std_mps=2.0, position_noise_m=1.0)
+    perception = Perception(params, perception_rng(0), {"obj"})
+    world = snapshot(0.0, vehicle("car", 300.0, 23.0), vehicle("obj", 400.0))
+    (car,) = perception.observe(world)
+    assert (car.id, car.position_m, car.speed_mps, car.speed_var_mps2) == ("car", 300.0,
+                                                                           23.0, 0.0)
+    assert perception.detected("car") and not perception.detected("obj")
+    assert perception.undetected_objects_of_interest() == ("obj",)
+
+
+def test_object_behind_the_ev_is_detected_when_visible():
+    perception = Perception(SensorParams(range_m=1.0), perception_rng(0), {"mv"})
+    (track,) = perception.observe(snapshot(0.0, vehicle("mv", -3.0, 20.0), ego_m=0.0))
+    assert track.id == "mv"
+
+
+def test_perception_imports_without_libsumo_or_pandas():
+    code = ("import sys; sys.modules['libsumo'] = None; sys.modules['pandas'] = None; "
+            "import raqmdp.perception")
+    subprocess.run([sys.executable, "-c", code], check=True)
