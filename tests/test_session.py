@@ -133,9 +133,7 @@ def _bad_start_worker(folder):
         with SumoSession(scenario, seed=1):
             return None
     except ScenarioError as exc:
-        from raqmdp.cosim.session import SumoSession as Again
-
-        return str(exc), Again._active is None
+        return str(exc), SumoSession._active is None
 
 
 # ------------------------------------------------------------------ tests

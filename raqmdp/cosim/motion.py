@@ -6,7 +6,9 @@ Rules (paper section 4, DESIGN section 2), in order:
 2. Comfortable stop behind a (nearly) stationary lead: the paper's IDM ends every stop at
    -8 m/s^2 with about 0.5 m left, so when the constant deceleration that stops the EV
    `stop_gap_m` behind the lead is gentler than a_idm and at most b_safe, it is used
-   instead; the stop then ends smoothly, at least s0 from the lead.
+   instead (tapered to speed / stop_taper_s near standstill); the stop then ends
+   smoothly, at least s0 from the lead. When stopping there needs more than b_safe, the EV
+   brakes at least that hard.
 3. The upper bound of the interval is never exceeded. The lower bound is respected unless
    safety needs more braking (a lead is reported and the rule above asks for less than
    the bound): then the safety acceleration is applied.
@@ -33,9 +35,11 @@ class MotionConfig:
     emergency_jerk_mps3: float = 40.0  # jerk limit while safety overrides the BP [m/s^3]
     stop_gap_m: float = 3.0  # target gap of a comfortable stop (>= s0) [m]
     stationary_lead_mps: float = 1.0  # leads slower than this get the comfortable stop [m/s]
+    stop_taper_s: float = 0.5  # near standstill, deceleration <= speed / this [s]
 
     def __post_init__(self) -> None:
-        for name in ("step_s", "comfort_jerk_mps3", "emergency_jerk_mps3", "stop_gap_m"):
+        for name in ("step_s", "comfort_jerk_mps3", "emergency_jerk_mps3", "stop_gap_m",
+                     "stop_taper_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"MotionConfig.{name} = {value!r}: must be a finite number > 0")
@@ -54,11 +58,13 @@ class MotionPlanner:
         if math.isfinite(gap_m) and lead_speed_mps < self.config.stationary_lead_mps \
                 and speed_mps > 0.0:
             room = gap_m - self.config.stop_gap_m
-            if room <= 0.0:
-                return -self.idm.b_max_mps2
-            a_stop = -speed_mps ** 2 / (2.0 * room)
-            if a_stop >= -self.idm.b_safe_mps2 and a_stop > a:
-                return a_stop
+            a_stop = -speed_mps ** 2 / (2.0 * room) if room > 0.0 else -self.idm.b_max_mps2
+            if a_stop >= -self.idm.b_safe_mps2:
+                # Comfortable stop: the constant deceleration that ends stop_gap_m behind,
+                # tapered near standstill so the stop itself has no jerk spike.
+                a = max(a, a_stop, -speed_mps / self.config.stop_taper_s)
+            else:
+                a = min(a, a_stop)  # at least what stopping in the room needs
         return a
 
     def command(self, action: Action, speed_mps: float, prev_accel_mps2: float,

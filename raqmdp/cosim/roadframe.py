@@ -131,9 +131,6 @@ class RoadFrame:
         """Main-road lane index of the lane (None on the ramp before the target lane)."""
         return self._lanes[lane_id].road_lane
 
-    def knows(self, lane_id: str) -> bool:
-        return lane_id in self._lanes
-
 
 def _leads_into(lane_id: str, lanes: dict[str, _Lane],
                 successors: dict[str, list[str]]) -> int:

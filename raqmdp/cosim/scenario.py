@@ -444,7 +444,7 @@ def _read_merge(path: Path, config: Mapping, kind: str, net: Path) -> MergeSpec 
     table = config.get("merge")
     if kind != "highway-ramp":
         if table is not None:
-            raise ScenarioError(path, "merge", f"only a highway-ramp scenario has [merge]")
+            raise ScenarioError(path, "merge", "only a highway-ramp scenario has [merge]")
         return None
     if not isinstance(table, dict):
         raise ScenarioError(path, "merge", "a highway-ramp scenario needs a [merge] table")

@@ -1,0 +1,214 @@
+"""One episode: SUMO truth -> perception -> behavior planner (2 Hz) -> motion planner
+(20 Hz) -> libsumo, with the per-step trace and the episode's metrics.
+
+Randomness: `SeedSequence(seed)` spawns the episode's streams (raqmdp.perception:
+perception, planner, SUMO), so the same scenario, configuration and seed give the same
+episode whoever runs it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..actions import LANE_KEEP_FIVE, Action, HighLevel
+from ..baselines import PLANNERS, BeliefContext, build_belief
+from ..belief import EgoState
+from ..params import CostWeights, IDMParams, PlannerConfig
+from ..perception import Perception, SensorParams, episode_seed_sequences, perception_rng
+from ..perception.sensor import PLANNER_STREAM
+from ..planner import RAQMDPPlanner
+from ..unscented import SamplingConfig
+from .metrics import EpisodeMetrics
+from .motion import MotionConfig, MotionPlanner
+from .scenario import Scenario
+from .session import SumoSession
+
+logger = logging.getLogger(__name__)
+
+SUMO_STREAM = 2
+DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
+STOPPED_MPS = 0.05
+STOPPED_HOLD_S = 1.0
+IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    scenario: Scenario
+    planner: str = "ra-qmdp"
+    planner_config: PlannerConfig = PlannerConfig()
+    seed: int = 0
+    detection_at_range: float = 0.1  # p(R): the definition of the sensor range R
+    keep_trace: bool = False
+    idm: IDMParams = IDMParams()
+    cost: CostWeights = CostWeights()
+    sampling: SamplingConfig = SamplingConfig()
+    motion: MotionConfig = MotionConfig()
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            raise ValueError(f"planner = {self.planner!r}: must be one of {', '.join(PLANNERS)}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed = {self.seed!r}: must be an integer >= 0")
+
+
+@dataclass
+class EpisodeResult:
+    status: str  # ok | crashed
+    metrics: dict
+    decisions_ms: list = field(default_factory=list)
+    trace: list = field(default_factory=list)
+    sumo_version: str = ""
+    end_reason: str = ""
+    planner_seed: int = 0
+    sumo_seed: int = 0
+
+
+def stream_seeds(seed: int) -> tuple[int, int]:
+    """(planner seed, SUMO seed) of an episode."""
+    seqs = episode_seed_sequences(seed)
+    planner_seed = int(seqs[PLANNER_STREAM].generate_state(1)[0])
+    sumo_seed = int(seqs[SUMO_STREAM].generate_state(1)[0] % (2 ** 31 - 1))
+    return planner_seed, sumo_seed
+
+
+def _lead_from_tracks(ego_x: float, tracks) -> tuple[float, float]:
+    """Gap and speed of the nearest tracked vehicle ahead in the EV's lane now."""
+    gap, speed = math.inf, 0.0
+    for t in tracks:
+        if t.position_m <= ego_x or t.position_m < t.lane_from_m:
+            continue
+        g = t.position_m - t.length_m - ego_x
+        if g < gap:
+            gap, speed = g, t.speed_mps
+    return gap, speed
+
+
+def run_episode(config: EpisodeConfig) -> EpisodeResult:
+    scenario = config.scenario
+    sensor = SensorParams(**scenario.sensor)
+    planner_seed, sumo_seed = stream_seeds(config.seed)
+    interest = {o.id for o in scenario.objects}
+    stationary = {o.id for o in scenario.objects if o.role == "stationary-object"}
+    merging = scenario.object_with_role("merging-vehicle")
+    motion = MotionPlanner(config.idm, config.motion)
+    planner = None
+    if config.planner != "idm":
+        planner = RAQMDPPlanner(replace(config.planner_config, seed=planner_seed % (2 ** 63)),
+                                LANE_KEEP_FIVE, config.idm, config.cost, config.sampling)
+    metrics = EpisodeMetrics(step_s=0.05,
+                             merge_x_m=scenario.merge.x_m if scenario.merge else None,
+                             merging_id=merging.id if merging else None)
+    result = EpisodeResult("ok", {}, planner_seed=planner_seed, sumo_seed=sumo_seed)
+
+    with SumoSession(scenario, seed=sumo_seed) as sim:
+        result.sumo_version = sim.sumo_version()
+        for _ in range(400):
+            if sim.ego_present():
+                break
+            sim.step()
+        sim.take_control_of_ego()
+        metrics.step_s = sim.step_s
+        perception = Perception(sensor, perception_rng(config.seed), interest)
+        start_s = sim.time_s
+        accel = 0.0  # effective EV acceleration of the last step
+        action = IDM_ACTION
+        decision = None
+        stopped_since = None
+        step = 0
+        while True:
+            world = sim.snapshot()
+            ego = world.ego
+            tracks = perception.observe(world)
+            for obj_id in stationary:
+                if perception.detected(obj_id):
+                    obj = world.other(obj_id)
+                    gap = obj.position_m - obj.length_m - ego.position_m if obj else math.nan
+                    metrics.on_detection(world.time_s, gap)
+            if step % DECISION_EVERY == 0:
+                if planner is not None:
+                    context = BeliefContext(
+                        sensor_range_m=sensor.range_m,
+                        detection_at_range=config.detection_at_range,
+                        undetected_stationary=tuple(
+                            i for i in perception.undetected_objects_of_interest()
+                            if i in stationary))
+                    belief = build_belief(config.planner,
+                                          EgoState(ego.position_m, ego.speed_mps, accel),
+                                          tracks, context, truth=world,
+                                          objects_of_interest=interest)
+                    decision = planner.decide(belief)
+                    action = decision.action
+                    result.decisions_ms.append(decision.planning_ms)
+                metrics.on_decision(accel)
+            gap, lead_speed = _lead_from_tracks(ego.position_m, tracks)
+            command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)
+            v_next = sim.apply_ego_acceleration(command)
+            accel = (v_next - ego.speed_mps) / sim.step_s
+            sim.step()
+            step += 1
+            if not sim.ego_present():
+                result.end_reason = "ego left the network"
+                break
+            after = sim.snapshot()
+            true_gap = metrics.on_step(after, accel)
+            if config.keep_trace:
+                result.trace.append(_trace_row(after, accel, action, gap, lead_speed,
+                                               true_gap, decision if step % DECISION_EVERY == 1
+                                               else None))
+            if sim.colliding_with_ego():
+                metrics.crashed = True
+            if metrics.crashed:
+                result.status = "crashed"
+                result.end_reason = "collision"
+                break
+            elapsed = after.time_s - start_s
+            if elapsed >= scenario.episode.max_time_s:
+                result.end_reason = "time limit"
+                break
+            if stationary and all(perception.detected(i) for i in stationary):
+                if after.ego.speed_mps < STOPPED_MPS:
+                    stopped_since = stopped_since if stopped_since is not None else after.time_s
+                    if after.time_s - stopped_since >= STOPPED_HOLD_S:
+                        result.end_reason = "stopped behind the object"
+                        break
+                else:
+                    stopped_since = None
+            if metrics.merged and scenario.episode.end_after_merge_s is not None:
+                last = max(metrics.ev_merge_s, metrics.mv_merge_s)
+                if after.time_s - last >= scenario.episode.end_after_merge_s:
+                    result.end_reason = "after the merge"
+                    break
+    result.metrics = metrics.summary()
+    result.metrics["end_reason"] = result.end_reason
+    return result
+
+
+def _trace_row(world, accel, action, gap, lead_speed, true_gap, decision) -> dict:
+    ego = world.ego
+    row = {
+        "time_s": round(world.time_s, 3),
+        "ev_position_m": ego.position_m,
+        "ev_speed_mps": ego.speed_mps,
+        "ev_accel_mps2": accel,
+        "action": action.label,
+        "known_gap_m": gap if math.isfinite(gap) else None,
+        "known_lead_speed_mps": lead_speed if math.isfinite(gap) else None,
+        "known_headway_s": gap / ego.speed_mps if math.isfinite(gap) and ego.speed_mps > 0.1
+        else None,
+        "true_gap_m": true_gap if math.isfinite(true_gap) else None,
+    }
+    if decision is not None:
+        row["decision_ms"] = round(decision.planning_ms, 3)
+        row["samples"] = len(decision.samples)
+        row["weights"] = ";".join(f"{w:.4g}" for w in decision.weights)
+        for i in range(len(decision.q_mean)):
+            row[f"q_mean_{i}"] = round(float(decision.q_mean[i]), 4)
+            row[f"q_var_{i}"] = round(float(decision.q_var[i]), 4)
+        row["visits"] = ";".join(",".join(str(int(n)) for n in v) for v in decision.visits)
+    return row
