@@ -33,7 +33,7 @@ class MotionConfig:
     step_s: float = 0.05  # motion planner period (20 Hz) [s]
     comfort_jerk_mps3: float = 10.0  # jerk limit in normal driving [m/s^3]
     emergency_jerk_mps3: float = 40.0  # jerk limit while safety overrides the BP [m/s^3]
-    stop_gap_m: float = 3.0  # target gap of a comfortable stop (>= s0) [m]
+    stop_gap_m: float = 4.0  # target gap of a comfortable stop (>= s0) [m]
     stationary_lead_mps: float = 1.0  # leads slower than this get the comfortable stop [m/s]
     stop_taper_s: float = 0.5  # near standstill, deceleration <= speed / this [s]
 

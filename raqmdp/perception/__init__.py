@@ -54,5 +54,5 @@ class Perception:
         return self.sensor.undetected_objects_of_interest()
 
     def standardized_bias_draws(self, vehicle_id: str) -> np.ndarray:
-        """u_t = b_t / sigma_b of every speed measurement of this object so far, [n]."""
+        """u_t = b_t / sigma_b(age_t) of every speed measurement of this object so far, [n]."""
         return self.sensor.standardized_bias_draws(vehicle_id)

@@ -10,11 +10,18 @@ which it is in the field of view.
 Field of view (paper section 4.2): an object whose road coordinate (front bumper) is below
 `visible_from_m` is hidden (trees or elevation along a ramp): neither detected nor measured.
 
-Measurement: position z_x = x + N(0, position_noise_m^2); speed z_v = v + b + w with b a
-first-order Gauss-Markov bias, b_t = phi b_{t-1} + sqrt(1 - phi^2) sigma_b e_t,
-phi = exp(-dt / tau), b_0 ~ N(0, sigma_b^2) (its stationary law) at first detection, and
-w ~ N(0, sigma_w^2) white. The standardized bias u_t = b_t / sigma_b is drawn whatever
-sigma_b is (b = sigma_b u), so a noise realization is a property of the seed alone.
+Measurement: position z_x = x + N(0, position_noise_m^2); speed z_v = v + b + w with
+w ~ N(0, sigma_w^2) white and b_t = sigma_b(age_t) u_t a bias whose std depends on the
+track age (time since the object's first measurement; paper section 4.2: the noise "is
+high initially and decreases gradually as MV is tracked for a longer time"):
+
+    sigma_b(age) = sigma_inf + (sigma_0 - sigma_inf) exp(-age / T),
+
+and u the standardized bias, a stationary first-order Gauss-Markov (AR(1)) process,
+u_0 ~ N(0, 1) at first detection, u_t = phi u_{t-1} + sqrt(1 - phi^2) e_t,
+phi = exp(-dt / tau). T = inf (the default) is a constant sigma_b = sigma_0. The
+standardized u is drawn whatever the stds are (b = sigma_b(age) u), so a noise
+realization is a property of the seed alone.
 
 Randomness: `perception_rng(seed)` is the perception stream of an episode. `Sensor` spawns
 two children from it: [detection, noise]; the n-th object of interest to be detected (in
@@ -54,15 +61,21 @@ class SensorParams:
 
     range_m: R, sensor range, the gap at which the per-frame detection probability is 0.1.
     detection_width_m: k, width of the logistic detection curve (docs/sensor_model.md).
-    speed_bias_std_mps / speed_bias_corr_s: sigma_b and tau of the Gauss-Markov speed bias.
-    speed_white_std_mps: sigma_w of the white speed noise.
+    speed_bias_std_mps: sigma_0, std of the speed bias at the first measurement.
+    speed_bias_final_std_mps / speed_noise_decay_s: sigma_inf and T, the bias std tends to
+    sigma_inf with time constant T as the object is tracked (`speed_bias_std_at`);
+    T = inf (default) keeps it at sigma_0 (sigma_inf then plays no role).
+    speed_bias_corr_s: tau, correlation time of the standardized bias.
+    speed_white_std_mps: sigma_w of the white speed noise (does not decay).
     """
 
     range_m: float  # R, > 0, may be inf (always detected) [m]
     detection_width_m: float = 3.0  # k, logistic width [m]
     position_noise_m: float = 0.0  # std of the per-frame position noise [m]
     visible_from_m: float = -math.inf  # objects with road coordinate below it are hidden [m]
-    speed_bias_std_mps: float = 0.0  # sigma_b, stationary std of the speed bias [m/s]
+    speed_bias_std_mps: float = 0.0  # sigma_0, std of the speed bias at first sight [m/s]
+    speed_bias_final_std_mps: float = 0.0  # sigma_inf, its limit as the track ages [m/s]
+    speed_noise_decay_s: float = math.inf  # T, time constant of that decay, inf: none [s]
     speed_bias_corr_s: float = 2.0  # tau, correlation time of the speed bias [s]
     speed_white_std_mps: float = 0.0  # sigma_w, std of the white speed noise [m/s]
     frame_s: float = 0.05  # sensor frame (the 20 Hz simulation step) [s]
@@ -74,12 +87,30 @@ class SensorParams:
             value = getattr(self, name)
             if not (_is_number(value) and math.isfinite(value) and value > 0):
                 _fail(name, value, "a finite number > 0")
-        for name in ("position_noise_m", "speed_bias_std_mps", "speed_white_std_mps"):
+        for name in ("position_noise_m", "speed_bias_std_mps", "speed_bias_final_std_mps",
+                     "speed_white_std_mps"):
             value = getattr(self, name)
             if not (_is_number(value) and math.isfinite(value) and value >= 0):
                 _fail(name, value, "a finite number >= 0")
+        if not (_is_number(self.speed_noise_decay_s) and self.speed_noise_decay_s > 0):
+            _fail("speed_noise_decay_s", self.speed_noise_decay_s, "a number > 0 (inf allowed)")
         if not (_is_number(self.visible_from_m) and self.visible_from_m < math.inf):
             _fail("visible_from_m", self.visible_from_m, "a number < inf (-inf allowed)")
+
+    @property
+    def speed_noise_decays(self) -> bool:
+        """True if the bias std changes with the track age (T finite, sigma_inf != sigma_0)."""
+        return (math.isfinite(self.speed_noise_decay_s)
+                and self.speed_bias_final_std_mps != self.speed_bias_std_mps)
+
+    def speed_bias_std_at(self, age_s: float) -> float:
+        """sigma_b(age) = sigma_inf + (sigma_0 - sigma_inf) exp(-age / T) [m/s]; exactly
+        sigma_0 when the noise does not decay. age_s: time since the first measurement."""
+        if not self.speed_noise_decays:
+            return self.speed_bias_std_mps
+        final = self.speed_bias_final_std_mps
+        return final + (self.speed_bias_std_mps - final) * math.exp(
+            -max(age_s, 0.0) / self.speed_noise_decay_s)
 
     @property
     def d50_m(self) -> float:
@@ -144,11 +175,12 @@ def _child_generator(rng: np.random.Generator) -> np.random.Generator:
 def paper_realization_seed(params: SensorParams, n_draws: int = 20, threshold: float = -0.4,
                            start_seed: int = 0, max_seed: int = 10_000) -> int:
     """First seed in [start_seed, max_seed) whose first object of interest's first `n_draws`
-    standardized speed-bias draws u_t = b_t / sigma_b average `threshold` or less.
+    standardized speed-bias draws u_t = b_t / sigma_b(age_t) average `threshold` or less.
 
     The paper's experiment 2 shows "a realization of the noise under which initial
     measurements of MV velocity are lower than its actual value": with the defaults, the
-    first second (20 frames) of bias is on average 0.4 sigma_b or more below zero. Uses the
+    first second (20 frames) of bias is on average 0.4 sigma_b or more below zero (the
+    decay of sigma_b with the track age does not enter: u is standardized). Uses the
     sensor's stream derivation (perception_rng -> noise child -> first object's child) with
     the frame spacing of `params`, so it holds for an MV measured every frame from its
     first detection on. Raises ValueError if no seed in the range qualifies.
@@ -194,6 +226,7 @@ class Sensor:
         self._detection_rng, self._noise_rng = rng.spawn(2)
         self._interest = None if objects_of_interest is None else frozenset(objects_of_interest)
         self._noise: dict[str, SpeedNoise] = {}  # id -> stream, insertion = detection order
+        self._first_measured_s: dict[str, float] = {}  # age 0 of the bias std decay
         self._last_measured_s: dict[str, float] = {}
         self._last_ids: tuple[str, ...] = ()
 
@@ -214,7 +247,7 @@ class Sensor:
         return tuple(sorted(i for i in pool if i not in self._noise))
 
     def standardized_bias_draws(self, vehicle_id: str) -> np.ndarray:
-        """u_t = b_t / sigma_b of every measurement of this object so far, [n]."""
+        """u_t = b_t / sigma_b(age_t) of every measurement of this object so far, [n]."""
         stream = self._noise.get(vehicle_id)
         return np.array([] if stream is None else stream.standardized_bias)
 
@@ -255,7 +288,9 @@ class Sensor:
         last_s = self._last_measured_s.get(vehicle.id)
         dt_s = p.frame_s if last_s is None else max(time_s - last_s, 0.0)
         self._last_measured_s[vehicle.id] = time_s
+        age_s = time_s - self._first_measured_s.setdefault(vehicle.id, time_s)
         u, white, position = self._noise[vehicle.id].draw(dt_s)
-        speed = vehicle.speed_mps + p.speed_bias_std_mps * u + p.speed_white_std_mps * white
+        speed = (vehicle.speed_mps + p.speed_bias_std_at(age_s) * u
+                 + p.speed_white_std_mps * white)
         return Detection(vehicle.id, time_s, vehicle.position_m + p.position_noise_m * position,
                          speed, vehicle.length_m, vehicle.lane_from_m)

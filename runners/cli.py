@@ -1,0 +1,232 @@
+"""The `raqmdp` command: run, sweep, reproduce, bench.
+
+Bad input gets one line naming the file or flag and what is allowed, exit status 2, no
+traceback; nothing already written is touched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import logging
+import math
+import os
+import sys
+from pathlib import Path
+
+from raqmdp.baselines import PLANNERS
+
+EXIT_BAD_INPUT = 2
+
+
+class UsageError(Exception):
+    """Bad input the user can fix: printed as one line, exit status 2."""
+
+
+def _fail(message: str) -> int:
+    print(f"raqmdp: {message}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _check_output(path: str | None, flag: str) -> None:
+    """Refuse an output path that cannot be appended to, before anything runs."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.exists() and p.is_dir():
+        raise UsageError(f"{flag} {path}: is a directory; expected a CSV file path")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.exists():
+        raise UsageError(f"{flag} {path}: folder {parent} does not exist")
+    if p.exists() and not os.access(p, os.W_OK) or not os.access(parent, os.W_OK):
+        raise UsageError(f"{flag} {path}: not writable")
+
+
+def _float_arg(name: str, value: float | None, *, low: float | None = None,
+               high: float | None = None, strict_low: bool = False, allowed: str = "") -> None:
+    if value is None:
+        return
+    bad = math.isnan(value) or math.isinf(value)
+    if low is not None and (value <= low if strict_low else value < low):
+        bad = True
+    if high is not None and value > high:
+        bad = True
+    if bad:
+        raise UsageError(f"{name} {value!r}: must be {allowed}")
+
+
+def _append_row(path: str, row: dict) -> None:
+    from .table import EpisodeTable
+
+    with EpisodeTable.open(path) as table:
+        table.append(row)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from raqmdp.cosim.scenario import ScenarioError
+
+    from .episodes import build_config, run_episode
+    from .grid import episode_key
+    from .table import provenance
+
+    _float_arg("--sensor-range", args.sensor_range, low=0.0, strict_low=True,
+               allowed="a finite number > 0 [m]")
+    _float_arg("--alpha", args.alpha, low=0.0, allowed="a finite number >= 0")
+    _float_arg("--epsilon", args.epsilon, low=0.0, high=1.0, allowed="a number in [0, 1]")
+    _float_arg("--detection-width", args.detection_width, low=0.0, strict_low=True,
+               allowed="a finite number > 0 [m]")
+    _float_arg("--speed-noise", args.speed_noise, low=0.0, allowed="a finite number >= 0 [m/s]")
+    if args.queries is not None and args.queries < 1:
+        raise UsageError(f"--queries {args.queries}: must be an integer >= 1")
+    if args.depth is not None and not 1 <= args.depth <= 64:
+        raise UsageError(f"--depth {args.depth}: must be an integer in [1, 64]")
+    if args.seed < 0:
+        raise UsageError(f"--seed {args.seed}: must be an integer >= 0")
+    _check_output(args.out, "--out")
+    _check_output(args.trace, "--trace")
+    config = {"scenario": args.scenario, "planner": args.planner, "seed": args.seed}
+    for key, value in (("alpha", args.alpha), ("epsilon", args.epsilon),
+                       ("sensor_range_m", args.sensor_range), ("queries", args.queries),
+                       ("depth", args.depth), ("detection_width_m", args.detection_width),
+                       ("speed_noise_mps", args.speed_noise)):
+        if value is not None:
+            config[key] = value
+    try:
+        build_config(config)  # refuse bad input before SUMO starts
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    prov = provenance()
+    try:
+        row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"])
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
+    row["episode_key"] = episode_key(config)
+    for key, value in prov.items():
+        if row.get(key) in (None, ""):
+            row[key] = value
+    if args.out:
+        _append_row(args.out, row)
+    if args.trace:
+        _write_trace(args.trace, trace)
+    print(_summary_line(row))
+    return 0
+
+
+def _write_trace(path: str, trace: list[dict]) -> None:
+    columns: list[str] = []
+    for row in trace:
+        for key in row:
+            if key not in columns:
+                columns.append(key)
+    tmp = Path(str(path) + ".tmp")
+    with open(tmp, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns)
+        writer.writeheader()
+        for row in trace:
+            writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+    os.replace(tmp, path)
+
+
+def _fmt(value, unit="", digits=2) -> str:
+    if value is None or value == "":
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}{unit}"
+    return f"{value}{unit}"
+
+
+def _summary_line(row: dict) -> str:
+    parts = [f"{row['scenario']} {row['planner']} seed={row['seed']}", f"status={row['status']}",
+             f"v_mean={_fmt(row['v_mean_mps'], ' m/s')}",
+             f"max|jerk|={_fmt(row['max_abs_jerk_mps3'], ' m/s^3')}",
+             f"min_gap={_fmt(row['min_gap_m'], ' m')}"]
+    if row.get("gap_at_merge_m") is not None:
+        parts += [f"gap@merge={_fmt(row['gap_at_merge_m'], ' m')}",
+                  f"headway@merge={_fmt(row['headway_at_merge_s'], ' s')}"]
+    parts.append(f"decision={_fmt(row['decision_ms_median'], ' ms')} median")
+    return "  ".join(parts)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import main_sweep
+    return main_sweep(args)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
+    return reproduce(Path(args.out_dir), quick=args.quick, workers=args.workers,
+                     only=args.only)
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import main_bench
+    if args.decisions < 1:
+        raise UsageError(f"--decisions {args.decisions}: must be an integer >= 1")
+    return main_bench(json_output=args.json, decisions=args.decisions, quick=args.quick)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="raqmdp", description="RA-QMDP behavior planning in a SUMO co-simulation testbed")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run one episode and append its row")
+    run.add_argument("scenario", help="a folder under sumo_scenarios/ or a path to one")
+    run.add_argument("--planner", choices=PLANNERS, default="ra-qmdp")
+    run.add_argument("--alpha", type=float, help="risk aversion alpha of eq. 1 (default 0.01)")
+    run.add_argument("--epsilon", type=float, help="root epsilon-greedy (default 1.0)")
+    run.add_argument("--sensor-range", type=float, metavar="M",
+                     help="sensor range R: 10%% detection probability [m]")
+    run.add_argument("--detection-width", type=float, metavar="M",
+                     help="width k of the logistic detection curve [m]")
+    run.add_argument("--speed-noise", type=float, metavar="MPS",
+                     help="initial std of the merging vehicle's speed noise [m/s]")
+    run.add_argument("--queries", type=int, help="tree queries per decision (default 20000)")
+    run.add_argument("--depth", type=int, help="tree depth in 0.5 s steps (default 15)")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--out", help="episode table (CSV) to append the row to")
+    run.add_argument("--trace", help="per-step trace (CSV) to write")
+    run.set_defaults(func=cmd_run)
+
+    sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)")
+    from .sweep import add_sweep_arguments
+    add_sweep_arguments(sweep)
+    sweep.set_defaults(func=cmd_sweep)
+
+    rep = sub.add_parser("reproduce", help="the paper's two experiments into results/")
+    rep.add_argument("--quick", action="store_true", help="fewer seeds and values (minutes)")
+    rep.add_argument("--out-dir", default="results", help="output folder (default results/)")
+    rep.add_argument("--workers", type=int, default=None, help="episode processes")
+    rep.add_argument("--only", choices=("exp1", "exp2"), default=None,
+                     help="one experiment only")
+    rep.set_defaults(func=cmd_reproduce)
+
+    bench = sub.add_parser("bench", help="planner decision timing")
+    bench.add_argument("--json", action="store_true", help="one JSON object")
+    bench.add_argument("--decisions", type=int, default=30, help="timed decisions per belief")
+    bench.add_argument("--quick", action="store_true", help="skip the scaling rows")
+    bench.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args) or 0)
+    except UsageError as exc:
+        return _fail(str(exc))
+    except KeyboardInterrupt:
+        print("raqmdp: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
