@@ -27,6 +27,7 @@ from .params import KernelParams
 
 ROOT = 0
 UNVISITED = -1
+UNTRIED = 1.0e300  # edge_q of an untried edge: above every UCT score (finite: fastmath)
 POS, SPEED, LENGTH, LANE_FROM = 0, 1, 2, 3
 
 
@@ -138,20 +139,32 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
 
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
-             sqrt_log, inv_sqrt, inv_n, p, child, edge_n, edge_q, node_x, node_v, node_a,
-             node_r, node_term, node_n, path_node, path_act, path_rew, out_q, out_n):
+             sqrt_log, inv_sqrt, inv_n, p, child, edge_n, edge_q, edge_w, node_bonus, node_x,
+             node_v, node_a, node_r, node_term, node_n, path_node, path_act, path_rew, out_q,
+             out_n):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
 
     bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
-    (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n), inv_n[n] = 1 / n.
-    Tree arrays have at least n_queries + 1 rows. Returns the number of nodes used.
+    (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n),
+    inv_n[n] = 1 / n. Tree arrays have at least n_queries + 1 rows. Returns the number of
+    nodes used.
+
+    The UCT score of edge (s, a) is edge_q + node_bonus * edge_w with
+    node_bonus[s] = C sqrt(log N(s)) and edge_w[s, a] = 1 / sqrt(N(s, a)), both kept up to
+    date by the backpropagation so that selection reads one row and gathers nothing. An
+    untried edge holds edge_q = UNTRIED and edge_w = 0: its score beats every tried edge,
+    and the strict > keeps the lowest index first, as "untried first, in index order".
+    Selection is written as selects (no data-dependent branches): the argmax outcome is
+    unpredictable, and a mispredicted branch per tree level was the cost of the descent.
     """
     n_act = bounds.shape[0]
     c = p.uct_c
     for a in range(n_act):
         child[ROOT, a] = UNVISITED
         edge_n[ROOT, a] = 0
-        edge_q[ROOT, a] = 0.0
+        edge_q[ROOT, a] = UNTRIED
+        edge_w[ROOT, a] = 0.0
+    node_bonus[ROOT] = 0.0
     node_x[ROOT] = ego_x
     node_v[ROOT] = ego_v
     node_a[ROOT] = ego_a
@@ -167,26 +180,22 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
         leaf = 0.0
         while d < depth and not node_term[node]:
             # ---- selection
-            a_sel = -1
+            a_sel = 0
             if d == 0 and uniforms[q] < p.epsilon:
                 best_n = edge_n[node, 0]
-                a_sel = 0
                 for a in range(1, n_act):
-                    if edge_n[node, a] < best_n:
-                        best_n = edge_n[node, a]
-                        a_sel = a
-            else:
-                bonus = c * sqrt_log[node_n[node]]
-                best = -1.0e300
-                for a in range(n_act):
                     n_a = edge_n[node, a]
-                    if n_a == 0:
-                        a_sel = a
-                        break
-                    score = edge_q[node, a] + bonus * inv_sqrt[n_a]
-                    if score > best:
-                        best = score
-                        a_sel = a
+                    fewer = n_a < best_n
+                    best_n = n_a if fewer else best_n
+                    a_sel = a if fewer else a_sel
+            else:
+                bonus = node_bonus[node]
+                best = edge_q[node, 0] + bonus * edge_w[node, 0]
+                for a in range(1, n_act):
+                    score = edge_q[node, a] + bonus * edge_w[node, a]
+                    better = score > best
+                    best = score if better else best
+                    a_sel = a if better else a_sel
             path_node[plen] = node
             path_act[plen] = a_sel
             nxt = child[node, a_sel]
@@ -203,10 +212,12 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
                 node_r[nxt] = -cost
                 node_term[nxt] = crashed
                 node_n[nxt] = 0
+                node_bonus[nxt] = 0.0
                 for a in range(n_act):
                     child[nxt, a] = UNVISITED
                     edge_n[nxt, a] = 0
-                    edge_q[nxt, a] = 0.0
+                    edge_q[nxt, a] = UNTRIED
+                    edge_w[nxt, a] = 0.0
                 child[node, a_sel] = nxt
                 path_rew[plen] = -cost
                 plen += 1
@@ -225,8 +236,12 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
             a = path_act[i]
             n_a = edge_n[nd, a] + 1
             edge_n[nd, a] = n_a
-            edge_q[nd, a] += (g - edge_q[nd, a]) * inv_n[n_a]
-            node_n[nd] += 1
+            q_old = edge_q[nd, a] if n_a > 1 else 0.0  # UNTRIED is no mean
+            edge_q[nd, a] = q_old + (g - q_old) * inv_n[n_a]
+            edge_w[nd, a] = inv_sqrt[n_a]
+            n_s = node_n[nd] + 1
+            node_n[nd] = n_s
+            node_bonus[nd] = c * sqrt_log[n_s]
 
     for a in range(n_act):
         out_n[a] = edge_n[ROOT, a]
@@ -243,6 +258,8 @@ class TreeBuffers:
         self.child = np.full((m, n_actions), UNVISITED, dtype=np.int32)
         self.edge_n = np.zeros((m, n_actions), dtype=np.int64)
         self.edge_q = np.zeros((m, n_actions), dtype=np.float64)
+        self.edge_w = np.zeros((m, n_actions), dtype=np.float64)
+        self.node_bonus = np.zeros(m)
         self.node_x = np.zeros(m)
         self.node_v = np.zeros(m)
         self.node_a = np.zeros(m)
@@ -285,9 +302,19 @@ def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_le
             raise ValueError(f"{name} must be finite, got {value!r}")
     out_q = np.empty(len(bounds))
     out_n = np.empty(len(bounds), dtype=np.int64)
+    used = run_search(float(ego_x), float(ego_v), float(ego_a), objs, float(ego_length), bounds,
+                      int(depth), int(n_queries), uniforms, params, buffers, out_q, out_n)
+    return out_q, out_n, used
+
+
+def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_length: float,
+               bounds: np.ndarray, depth: int, n_queries: int, uniforms: np.ndarray,
+               params: KernelParams, buffers: TreeBuffers, out_q: np.ndarray,
+               out_n: np.ndarray) -> int:
+    """`search_k` on the arrays of `buffers`, without checks (the planner's hot path)."""
     b = buffers
-    used = search_k(float(ego_x), float(ego_v), float(ego_a), objs, float(ego_length), bounds,
-                    int(depth), int(n_queries), uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params,
-                    b.child, b.edge_n, b.edge_q, b.node_x, b.node_v, b.node_a, b.node_r,
-                    b.node_term, b.node_n, b.path_node, b.path_act, b.path_rew, out_q, out_n)
-    return out_q, out_n, int(used)
+    return int(search_k(ego_x, ego_v, ego_a, objs, ego_length, bounds, depth, n_queries,
+                        uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.child, b.edge_n,
+                        b.edge_q, b.edge_w, b.node_bonus, b.node_x, b.node_v, b.node_a,
+                        b.node_r, b.node_term, b.node_n, b.path_node, b.path_act,
+                        b.path_rew, out_q, out_n))

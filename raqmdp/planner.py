@@ -18,7 +18,7 @@ import numpy as np
 
 from .actions import LANE_KEEP_FIVE, Action, ActionSpace
 from .belief import Belief, Sample
-from .mcts import TreeBuffers, search_k
+from .mcts import TreeBuffers, run_search
 from .params import CostWeights, IDMParams, PlannerConfig, kernel_params
 from .unscented import SamplingConfig, belief_samples
 
@@ -88,15 +88,12 @@ class RAQMDPPlanner:
         self._out_n = np.empty(len(actions), dtype=np.int64)
 
     def _search(self, sample: Sample, n_queries: int):
-        b = self._buffers
         uniforms = self._rng.random(n_queries)
         ego = sample.ego
-        search_k(float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
-                 sample.objects, float(self.sampling.ego_length_m), self._bounds,
-                 self.config.depth, n_queries, uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n,
-                 self._params, b.child, b.edge_n, b.edge_q, b.node_x, b.node_v, b.node_a,
-                 b.node_r, b.node_term, b.node_n, b.path_node, b.path_act, b.path_rew,
-                 self._out_q, self._out_n)
+        run_search(float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
+                   sample.objects, float(self.sampling.ego_length_m), self._bounds,
+                   self.config.depth, n_queries, uniforms, self._params, self._buffers,
+                   self._out_q, self._out_n)
         return self._out_q.copy(), self._out_n.copy()
 
     def decide(self, belief: Belief) -> Decision:

@@ -25,13 +25,13 @@ COLUMNS = (
     "mv_speed_at_merge_mps", "decisions", "decision_ms_median", "decision_ms_max",
     "raqmdp_version", "git_sha", "sumo_version",
     # beyond DESIGN 6
-    "max_abs_jerk_20hz_mps3", "first_detection_gap_m", "speed_at_detection_mps",
+    "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
-    "error",
+    "ego_start_offset_m", "error",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = ("scenario", "planner", "alpha", "epsilon", "sensor_range_m", "queries", "depth",
-               "seed", "detection_width_m", "speed_noise_mps")
+               "seed", "detection_width_m", "speed_noise_mps", "ego_start_offset_m")
 
 
 def _number(config: dict, key: str, *, integer: bool = False) -> Any:
@@ -75,6 +75,10 @@ def build_config(config: dict):
         sensor["speed_bias_std_mps"] = noise
     if sensor:
         scenario = with_overrides(scenario, sensor=sensor)
+    offset = _number(config, "ego_start_offset_m")
+    if offset:
+        from raqmdp.cosim.variants import with_ego_start_offset
+        scenario = with_ego_start_offset(scenario, offset)
     fields = {}
     for key, integer in (("alpha", False), ("epsilon", False), ("queries", True),
                          ("depth", True)):
@@ -144,4 +148,5 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = ""):
         episode = replace(episode, keep_trace=True)
     result = run(episode)
     row = row_from_result(episode, result, git_sha)
+    row["ego_start_offset_m"] = _number(config, "ego_start_offset_m")
     return (row, result.trace) if keep_trace else row

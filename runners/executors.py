@@ -164,7 +164,8 @@ def run_isolated(config: dict, episode_fn: str, timeout_s: float,
         env.setdefault(var, "1")  # N episode processes share N cores
     proc = subprocess.Popen([sys.executable, "-c", _BOOTSTRAP], stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True, env=env, text=True)
+                            start_new_session=True, env=env, encoding="utf-8",
+                            errors="replace")
     deadline = t0 + timeout_s
     payload: str | None = json.dumps(job)
     outcome = None

@@ -44,6 +44,7 @@ FIELDS: dict[str, tuple[str, str]] = {
     "seed": ("int>=0", "an integer >= 0"),
     "detection_width_m": ("float>0", "a number > 0"),
     "speed_noise_mps": ("float>=0", "a number >= 0"),
+    "ego_start_offset_m": ("float", "a number (shift of the EV's start along its lane)"),
 }
 CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")
@@ -109,7 +110,7 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
     number = float(value) + 0.0  # + 0.0 turns -0.0 into 0.0, so both hash alike
     if not math.isfinite(number):
         raise bad("non-finite value")
-    in_range = {"float>=0": number >= 0.0, "float>0": number > 0.0,
+    in_range = {"float": True, "float>=0": number >= 0.0, "float>0": number > 0.0,
                 "float01": 0.0 <= number <= 1.0}[kind]
     if not in_range:
         raise bad("out-of-range value")

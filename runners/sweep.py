@@ -17,7 +17,7 @@ import sys
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from runners.executors import DaskExecutor, ExecutorError, LocalExecutor
 from runners.grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, Grid, GridError, episode_key,
@@ -119,7 +119,8 @@ class _StopRequest:
 def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int | None = None,
                 scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
                 progress: bool = True, timeout_s: float = DEFAULT_TIMEOUT_S,
-                source: str = "<configs>") -> SweepSummary:
+                source: str = "<configs>",
+                check_scenario: Callable[[str], Any] | None = None) -> SweepSummary:
     """Run each config not yet in the table at `out_path`, one row each.
 
     configs: episode config dicts (keys of `runners.grid.FIELDS`); checked before anything
@@ -128,6 +129,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     scheduler: address of a Dask scheduler; if given, episodes run on that cluster.
     episode_fn: "module:function" taking a config dict and returning a row dict.
     timeout_s: per-episode wall-clock limit; past it the episode's row says "timeout".
+    check_scenario: called once per distinct scenario before anything runs; a ValueError
+        from it becomes a `GridError` (e.g. `raqmdp.cosim.scenario.load_scenario`).
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
     checked = [validate_config(c, f"{source}[{i}]") for i, c in enumerate(configs)]
@@ -139,6 +142,12 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     if not timeout_s > 0:
         raise GridError(f"{source}: timeout_s must be > 0, got {timeout_s!r}")
     _check_episode_fn(episode_fn)
+    if check_scenario is not None:
+        for scenario in dict.fromkeys(c["scenario"] for c in unique.values()):
+            try:
+                check_scenario(scenario)
+            except ValueError as exc:
+                raise GridError(f"{source}: key 'scenario': {exc}") from None
     total = len(unique)
     ran = failed = 0
     with EpisodeTable.open(out_path) as table:
@@ -162,6 +171,7 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
             while held:
                 table.append(held.pop(0))
 
+        finished = False
         with _StopRequest() as stop:
             try:
                 for key, config in todo:
@@ -173,20 +183,23 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                         row = build_row(unique[key], key, record, driver)
                         write(row)
                         ran += 1
-                        if row["status"] != "ok":
+                        # A vehicle collision is a finished episode (status "crashed",
+                        # crashed=True); a failure is an episode that did not return.
+                        if record["status"] != "ok":
                             failed += 1
                             log.warning("episode %s %s: %s", key, row["status"], row["error"])
                             if record.get("stderr_tail"):
                                 log.debug("episode %s stderr:\n%s", key, record["stderr_tail"])
-                        bar.update(row["status"])
+                        bar.update("ok" if record["status"] == "ok" else row["status"])
                     bar.tick()
+                finished = not stop.signum
             except KeyboardInterrupt:
                 stop.signum = signal.SIGINT
             finally:
-                if stop.signum:
-                    executor.stop()
-                else:
+                if finished:
                     executor.close()
+                else:  # interrupted, or the driver failed: kill what still runs
+                    executor.stop()
                 for row in held:
                     table.append(row)
                 bar.close()
@@ -198,7 +211,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
 
 def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None = None,
               scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
-              progress: bool = True, timeout_s: float | None = None) -> SweepSummary:
+              progress: bool = True, timeout_s: float | None = None,
+              check_scenario: Callable[[str], Any] | None = None) -> SweepSummary:
     """Run every episode of `grid` (a `Grid` or a grid file) not yet in `out_path`.
 
     timeout_s overrides the grid's `timeout_s`. See `run_configs` for the rest.
@@ -208,7 +222,7 @@ def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None
     return run_configs(grid.configs(), out_path, workers=workers, scheduler=scheduler,
                        episode_fn=episode_fn, progress=progress,
                        timeout_s=grid.timeout_s if timeout_s is None else timeout_s,
-                       source=grid.path)
+                       source=grid.path, check_scenario=check_scenario)
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -228,22 +242,36 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     return parser
 
 
+def scenario_checker() -> Callable[[str], Any] | None:
+    """The scenario loader used to refuse unknown scenarios up front, if it imports."""
+    try:
+        from raqmdp.cosim.scenario import load_scenario
+    except ImportError:
+        log.debug("raqmdp.cosim.scenario not importable: scenarios are not checked up front")
+        return None
+    return load_scenario
+
+
 def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
     """`raqmdp sweep`: returns the exit status (0 done, 2 bad input, 128+signal if stopped).
 
     `args` is the parsed namespace of `add_sweep_arguments`, or the argument strings.
+    Scenarios are checked with `scenario_checker()` before any episode runs.
     """
     if not isinstance(args, argparse.Namespace):
         parser = add_sweep_arguments(argparse.ArgumentParser(prog="raqmdp sweep"))
         args = parser.parse_args(list(args))
-    if args.workers is not None and args.workers < 1:
-        print(f"raqmdp sweep: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        print(f"raqmdp sweep: --workers must be >= 1, got {workers}", file=sys.stderr)
         return 2
     try:
-        summary = run_sweep(args.grid, args.out, workers=args.workers,
-                            scheduler=args.scheduler, episode_fn=args.episode_fn,
+        summary = run_sweep(args.grid, args.out, workers=workers,
+                            scheduler=getattr(args, "scheduler", None),
+                            episode_fn=getattr(args, "episode_fn", DEFAULT_EPISODE_FN),
                             progress=not getattr(args, "no_progress", False),
-                            timeout_s=args.timeout)
+                            timeout_s=getattr(args, "timeout", None),
+                            check_scenario=scenario_checker())
     except (GridError, TableError, ExecutorError, ValueError) as exc:
         print(f"raqmdp sweep: {exc}", file=sys.stderr)
         return 2

@@ -175,7 +175,8 @@ def _repair_and_read(handle: io.BufferedRandom,
     handle.seek(0)
     data = handle.read()
     keep = data if data.endswith(b"\n") else data[: data.rfind(b"\n") + 1]
-    lines = keep.decode("utf-8", errors="replace").splitlines()
+    # Split on "\n" only: str.splitlines() would also split on \x1e, \x85, \u2028, ...
+    lines = keep.decode("utf-8", errors="replace").split("\n")[:-1]
     records = list(csv.reader(lines))
     columns = tuple(records[0]) if records else None
     if records and len(records) > 1 and len(records[-1]) != len(columns):

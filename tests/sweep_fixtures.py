@@ -70,3 +70,9 @@ def noisy_ok_episode(config: dict) -> dict:
 
 def not_a_dict(config: dict):
     return [1, 2, 3]
+
+
+def bad_bytes_then_segfault(config: dict) -> dict:
+    """Writes bytes that are not UTF-8 to stderr, then crashes."""
+    os.write(2, b"\xff\xfe simulator says bye\n")
+    os.kill(os.getpid(), signal.SIGSEGV)

@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # episode processes import runners and tests from here
@@ -23,11 +25,11 @@ if str(REPO) not in sys.path:  # episode processes import runners and tests from
 from runners.grid import GridError, episode_key, load_grid, parse_grid  # noqa: E402
 from runners.progress import Progress  # noqa: E402
 from runners.sweep import main_sweep, run_configs, run_sweep  # noqa: E402
-from runners.table import EpisodeTable, provenance  # noqa: E402
+from runners.table import PROVENANCE_COLUMNS, EpisodeTable, provenance  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 GRIDS = REPO / "runners" / "grids"
-VOLATILE = {"host", "started_at", "wall_s"}
+VOLATILE = set(PROVENANCE_COLUMNS)  # git_dirty may change while the suite runs
 
 
 def read_rows(path):
@@ -134,6 +136,17 @@ def test_bad_grid_file_exits_2_without_traceback(tmp_path, capsys):
     assert "cannot read grid file" in capsys.readouterr().err
 
 
+def test_unknown_scenario_is_refused_before_running(tmp_path, capsys):
+    pytest.importorskip("raqmdp.cosim.scenario")
+    path = write_grid(tmp_path, 'scenario = ["stationary-object", "no-such-road"]\n'
+                                'planner = "idm"\nseeds = 1\n')
+    code = main_sweep([str(path), "--out", str(tmp_path / "t.csv"), "--episode-fn",
+                       FIX + "ok_episode"])
+    err = capsys.readouterr().err
+    assert code == 2 and "'scenario'" in err and "no-such-road" in err
+    assert not (tmp_path / "t.csv").exists()
+
+
 def test_unknown_episode_module_is_refused_before_running(tmp_path):
     with pytest.raises(ValueError, match="not found"):
         run_sweep(write_grid(tmp_path, SMALL), tmp_path / "t.csv", episode_fn="nope.mod:run")
@@ -158,6 +171,24 @@ def test_torn_last_line_is_repaired_on_resume(tmp_path):
     with EpisodeTable.open(out) as table:
         assert len(table.keys) == 11
     assert len(out.read_bytes().splitlines()) == 12
+
+
+@settings(max_examples=60, deadline=None)
+@given(texts=st.lists(st.text(max_size=12), min_size=1, max_size=6), cut=st.floats(0, 1))
+def test_any_cut_of_the_table_keeps_exactly_the_complete_rows(tmp_path_factory, texts, cut):
+    out = tmp_path_factory.mktemp("cut") / "t.csv"
+    with EpisodeTable.open(out) as table:
+        for i, text in enumerate(texts):
+            table.append({"episode_key": f"k{i}", "status": "ok", "error": text})
+    data = out.read_bytes()
+    ends = [i + 1 for i, byte in enumerate(data) if byte == ord("\n")]
+    assert len(ends) == len(texts) + 1  # one physical line per row, whatever the text
+    size = int(cut * len(data))
+    out.write_bytes(data[:size])
+    with EpisodeTable.open(out) as table:
+        complete = sum(1 for end in ends[1:] if end <= size)
+        assert table.keys == {f"k{i}" for i in range(complete)}
+    assert out.read_bytes() == data[:max([0] + [e for e in ends if e <= size])]
 
 
 def test_table_header_is_fixed_by_the_first_row(tmp_path, caplog):
@@ -223,6 +254,13 @@ def test_segfault_yields_a_crashed_row_and_the_others_complete(tmp_path):
     assert rows[1]["queries"] == ""  # not given and not reported
     assert rows[0]["status"] == rows[2]["status"] == "ok"
     assert rows[0]["queries"] == "20000"  # reported by the episode
+
+
+def test_crash_after_non_utf8_output_is_still_a_crashed_row(tmp_path):
+    out = tmp_path / "t.csv"
+    run_configs([{"scenario": "s", "planner": "idm", "seed": 0}], out, workers=1,
+                episode_fn=FIX + "bad_bytes_then_segfault", progress=False)
+    assert read_rows(out)[0]["status"] == "crashed"
 
 
 def test_hung_episode_yields_a_timeout_row(tmp_path):

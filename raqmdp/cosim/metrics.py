@@ -3,7 +3,8 @@
 - v_mean_mps: time-mean EV speed over the approach: stationary-object, over the last
   APPROACH_WINDOW_S = 10 s before the object is first detected (the speed the planner holds
   while it cannot see the object; from the start if it is seen earlier, the whole episode
-  if never); highway-ramp, from the start until the merge instant.
+  if never); highway-ramp, from the start until the merge instant. speed_std_mps is the
+  standard deviation of the speed over the same window (oscillation).
 - max_abs_jerk_mps3: max |a_k - a_{k-1}| / 0.5 s over the EV acceleration sampled at the
   2 Hz decision instants (the paper's magnitudes); max_abs_jerk_20hz_mps3 the same on
   every 0.05 s step.
@@ -125,6 +126,7 @@ class EpisodeMetrics:
             end = self.merge_instant_s
             mask = t <= end if end is not None else np.ones_like(t, dtype=bool)
         v_mean = float(v[mask].mean()) if mask.any() else float("nan")
+        v_std = float(v[mask].std()) if mask.any() else float("nan")
         a = np.asarray(self.accels)
         jerk20 = float(np.max(np.abs(np.diff(a))) / self.step_s) if a.size > 1 else 0.0
         ad = np.asarray(self.decision_accels)
@@ -136,6 +138,7 @@ class EpisodeMetrics:
         out = {
             "crashed": bool(self.crashed),
             "v_mean_mps": v_mean,
+            "speed_std_mps": v_std,
             "s_star_v_mean_m": float(safe_distance(v_mean, 0.0)) if math.isfinite(v_mean) else None,
             "max_abs_jerk_mps3": jerk2,
             "max_abs_jerk_20hz_mps3": jerk20,

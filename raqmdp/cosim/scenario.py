@@ -73,6 +73,8 @@ SENSOR_DEFAULTS: dict[str, float] = {  # as raqmdp.perception (docs/sensor_model
     "position_noise_m": 0.0,
     "visible_from_m": -math.inf,
     "speed_bias_std_mps": 0.0,
+    "speed_bias_final_std_mps": 0.0,
+    "speed_noise_decay_s": math.inf,
     "speed_bias_corr_s": 2.0,
     "speed_white_std_mps": 0.0,
 }
@@ -82,6 +84,9 @@ _SENSOR_RULES = {  # field -> (check, what is allowed)
     "position_noise_m": (lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0"),
     "visible_from_m": (lambda v: v < math.inf, 'a number or "-inf"'),
     "speed_bias_std_mps": (lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0"),
+    "speed_bias_final_std_mps": (lambda v: math.isfinite(v) and v >= 0,
+                                 "a finite number >= 0"),
+    "speed_noise_decay_s": (lambda v: v > 0, 'a number > 0 or "inf"'),
     "speed_bias_corr_s": (lambda v: math.isfinite(v) and v > 0, "a finite number > 0"),
     "speed_white_std_mps": (lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0"),
 }

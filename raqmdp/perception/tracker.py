@@ -6,19 +6,24 @@ object is hidden (field of view) its track coasts on the filter's prediction; it
 when the vehicle leaves the simulation.
 
 Speed filter (one per object of interest), state x = [v, a, b]: speed, acceleration and
-the sensor's speed bias, the bias modelled as the sensor's own first-order Gauss-Markov
-process (colored-noise state augmentation). Only speed measurements feed it (the paper's
-experiment 2 has noise on the MV's velocity only; positions are not differentiated):
+the sensor's speed bias, the bias modelled exactly as the sensor makes it (colored-noise
+state augmentation): b_k = sigma_b(age_k) u_k with u the standardized AR(1), so over a
+step from age_{k-1} to age_k = age_{k-1} + dt, with s_k = sigma_b(age_k)
+(`SensorParams.speed_bias_std_at`), b_k = phi (s_k / s_{k-1}) b_{k-1} + s_k sqrt(1 - phi^2) e_k.
+Only speed measurements feed it (the paper's experiment 2 has noise on the MV's velocity
+only; positions are not differentiated):
 
-    x_k = F x_{k-1} + w_k,  F = [[1, dt, 0], [0, 1, 0], [0, 0, phi]],  phi = exp(-dt / tau)
-    Q = q [[dt^3/3, dt^2/2, 0], [dt^2/2, dt, 0], [0, 0, 0]] + sigma_b^2 (1 - phi^2) e_b e_b^T
-    z_k = H x_k + w,  H = [1, 0, 1],  R = max(sigma_w^2, r_min)
+    x_k = F x_{k-1} + w_k,  F = [[1, dt, 0], [0, 1, 0], [0, 0, phi s_k / s_{k-1}]]
+    Q = q [[dt^3/3, dt^2/2, 0], [dt^2/2, dt, 0], [0, 0, 0]] + s_k^2 (1 - phi^2) e_b e_b^T
+    z_k = H x_k + w,  H = [1, 0, 1],  R = max(sigma_w^2, r_min),  phi = exp(-dt / tau)
 
-q is the spectral density of a white jerk (`TrackerParams.jerk_psd_m2ps5`). The filter
-starts at the first measurement z_0 with a diffuse prior on v, b ~ N(0, sigma_b^2) and
-a ~ N(0, sigma_a0^2): mean [z_0, 0, 0], Var v = sigma_b^2 + R, Cov(v, b) = -sigma_b^2
-(since v - z_0 = -b - w), Var b = sigma_b^2, Var a = sigma_a0^2. The reported
-sigma_N^2(t) = P_vv starts at sigma_b^2 + sigma_w^2 and falls as the object is tracked.
+(s_{k-1} = 0, possible only at age 0 with sigma_0 = 0: b_{k-1} = 0 carries no information
+on u, so F_bb = 0 and Q_bb = s_k^2.) q is the spectral density of a white jerk
+(`TrackerParams.jerk_psd_m2ps5`). The filter starts at the first measurement z_0 (age 0,
+s_0 = sigma_0) with a diffuse prior on v, b ~ N(0, s_0^2) and a ~ N(0, sigma_a0^2): mean
+[z_0, 0, 0], Var v = s_0^2 + R, Cov(v, b) = -s_0^2 (since v - z_0 = -b - w), Var b = s_0^2,
+Var a = sigma_a0^2. The reported sigma_N^2(t) = P_vv starts at sigma_0^2 + sigma_w^2 and
+falls as the object is tracked (and with the bias std when that decays).
 Positions are the latest measurement (extrapolated with the filter while coasting).
 """
 
@@ -75,27 +80,41 @@ class Track:
 
 
 class SpeedFilter:
-    """Kalman filter over [v, a, b] (see module docstring). mean: [3], cov: [3, 3]."""
+    """Kalman filter over [v, a, b] (see module docstring). mean: [3], cov: [3, 3].
+
+    age_s: time since the first measurement z0 (the track age the sensor's bias std
+    depends on); `predict(dt_s)` advances it.
+    """
 
     def __init__(self, z0_mps: float, sensor: SensorParams, params: TrackerParams):
+        self._sensor = sensor
         self._tau = sensor.speed_bias_corr_s
-        self._bias_var = sensor.speed_bias_std_mps ** 2
         self._q = params.jerk_psd_m2ps5
         self.r = max(sensor.speed_white_std_mps ** 2, params.min_measurement_var_mps2)
+        self.age_s = 0.0
+        bias_var = sensor.speed_bias_std_at(0.0) ** 2
         self.mean = np.array([z0_mps, 0.0, 0.0])
-        self.cov = np.array([[self._bias_var + self.r, 0.0, -self._bias_var],
+        self.cov = np.array([[bias_var + self.r, 0.0, -bias_var],
                              [0.0, params.initial_accel_std_mps2 ** 2, 0.0],
-                             [-self._bias_var, 0.0, self._bias_var]])
+                             [-bias_var, 0.0, bias_var]])
 
-    def transition(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """F and Q over dt_s."""
+    def transition(self, dt_s: float, age_s: float | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """F and Q over dt_s from track age age_s (default: the filter's current age)."""
+        age_s = self.age_s if age_s is None else age_s
         phi = math.exp(-dt_s / self._tau)
-        f = np.array([[1.0, dt_s, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, phi]])
+        s_prev = self._sensor.speed_bias_std_at(age_s)
+        s_next = self._sensor.speed_bias_std_at(age_s + dt_s)
+        if s_prev > 0:
+            f_bb, q_bb = phi * (s_next / s_prev), s_next * s_next * (1.0 - phi * phi)
+        else:  # b_prev = 0 says nothing about u_prev ~ N(0, 1): b_next ~ N(0, s_next^2)
+            f_bb, q_bb = 0.0, s_next * s_next
+        f = np.array([[1.0, dt_s, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, f_bb]])
         q = np.zeros((3, 3))
         q[0, 0] = self._q * dt_s ** 3 / 3.0
         q[0, 1] = q[1, 0] = self._q * dt_s ** 2 / 2.0
         q[1, 1] = self._q * dt_s
-        q[2, 2] = self._bias_var * (1.0 - phi * phi)
+        q[2, 2] = q_bb
         return f, q
 
     def predict(self, dt_s: float) -> None:
@@ -104,6 +123,7 @@ class SpeedFilter:
         f, q = self.transition(dt_s)
         self.mean = f @ self.mean
         self.cov = f @ self.cov @ f.T + q
+        self.age_s += dt_s
 
     def update(self, z_mps: float) -> None:
         s = H @ self.cov @ H + self.r

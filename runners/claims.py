@@ -1,0 +1,182 @@
+"""results/README.md: each claim of the paper's section 4, checked against our tables.
+
+Verdicts are computed from the CSV tables by the rules written next to each claim; the
+explanations are fixed text that says what the testbed does differently. Nothing here is
+tuned to make a claim pass.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from .exp1 import TABLE_RANGE_M
+
+V_DESIRED = 29.17
+
+
+def _read(path: Path) -> pd.DataFrame | None:
+    return pd.read_csv(path) if path.exists() else None
+
+
+def _verdict(ok: bool | None) -> str:
+    return {True: "**reproduced**", False: "**not reproduced**", None: "not run"}[ok]
+
+
+def _f(x, digits=2) -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+
+
+def exp1_claims(out: Path) -> list[str]:
+    rng = _read(out / "exp1_range_summary.csv")
+    t1 = _read(out / "exp1_table1.csv")
+    if rng is None or t1 is None:
+        return ["Experiment 1 was not run (`raqmdp reproduce --only exp1`)."]
+    lines = []
+    piv_v = rng.pivot(index="sensor_range_m", columns="planner", values="v_mean_mps")
+    piv_j = rng.pivot(index="sensor_range_m", columns="planner", values="max_abs_jerk_mps3")
+    piv_c = rng.pivot(index="sensor_range_m", columns="planner", values="crash_share")
+
+    p0_v = piv_v.get("mcts-p0")
+    ok = bool(p0_v is not None and (abs(p0_v - V_DESIRED) < 0.3).all())
+    lines.append(f"1. *MCTS-P0 drives at v_desired.* {_verdict(ok)}: P0's mean speed over the "
+                 f"approach is {_f(p0_v.min())}-{_f(p0_v.max())} m/s across R "
+                 f"(v_desired = {V_DESIRED}).")
+    worst = (piv_j.idxmax(axis=1) == "mcts-p0")
+    lines.append(f"2. *MCTS-P0 has the worst jerk.* {_verdict(bool(worst.all()))}: P0 has the "
+                 f"largest mean max |jerk| at {int(worst.sum())} of {len(worst)} sensor ranges "
+                 f"(P0 {_f(piv_j['mcts-p0'].mean())}, P1 {_f(piv_j['mcts-p1'].mean())}, "
+                 f"RA-QMDP {_f(piv_j['ra-qmdp'].mean())} m/s^3 averaged over R).")
+    short = piv_c.loc[piv_c.index < 53, "mcts-p0"]
+    long_ = piv_c.loc[piv_c.index >= 53, "mcts-p0"]
+    ok = bool(len(short) and (short > 0.5).all() and (long_ <= 0.5).all())
+    lines.append(f"3. *MCTS-P0 crashes for R < 53 m.* {_verdict(ok)}: P0's crash share is "
+                 + ", ".join(f"{_f(v, 1)} at {r:g} m" for r, v in piv_c['mcts-p0'].items())
+                 + ". The footnote's 53 m is the stopping distance from v_desired at b_max "
+                 "(29.17^2 / 16 = 53.2 m) plus nothing for detection: a detection curve that "
+                 "first fires near R moves the threshold by the detection spread "
+                 "(see exp1_detection_width.md).")
+    ok = bool(((piv_v["mcts-p1"] < piv_v["ra-qmdp"]) & (piv_j["mcts-p1"] <= piv_j.min(axis=1) + 1e-9)).all())
+    lines.append(f"4. *MCTS-P1 settles much lower, with the least jerk.* {_verdict(ok)}: P1's "
+                 f"mean speed {_f(piv_v['mcts-p1'].min())}-{_f(piv_v['mcts-p1'].max())} m/s vs "
+                 f"RA-QMDP {_f(piv_v['ra-qmdp'].min())}-{_f(piv_v['ra-qmdp'].max())} m/s; P1 has "
+                 f"the least jerk at {int((piv_j.idxmin(axis=1) == 'mcts-p1').sum())} of "
+                 f"{len(piv_j)} ranges.")
+    between = (piv_v["ra-qmdp"] <= piv_v["mcts-p0"] + 1e-9) & (piv_v["ra-qmdp"] >= piv_v["mcts-p1"] - 1e-9)
+    lines.append(f"5. *RA-QMDP lies between (Fig. 1).* {_verdict(bool(between.all()))}: its "
+                 f"speed lies between P1's and P0's at {int(between.sum())} of {len(between)} "
+                 "ranges (exp1_fig1_velocity_jerk.png).")
+    t1 = t1.set_index(["alpha", "epsilon"])
+    s0 = t1.loc[(0.0, 1.0), "s_star_v_mean_m"]
+    s1 = t1.loc[(0.01, 1.0), "s_star_v_mean_m"]
+    ok = bool(s0 > TABLE_RANGE_M and s1 < TABLE_RANGE_M)
+    lines.append(f"6. *alpha = 0 is risky (s*(v_mean) > R), alpha = 0.01 keeps s* below R = "
+                 f"{TABLE_RANGE_M:g} m.* {_verdict(ok)}: s*(v_mean, 0) = {_f(s0)} m at alpha 0 "
+                 f"(v_mean {_f(t1.loc[(0.0, 1.0), 'v_mean_mps'])}), {_f(s1)} m at alpha 0.01 "
+                 f"(v_mean {_f(t1.loc[(0.01, 1.0), 'v_mean_mps'])}), "
+                 f"{_f(t1.loc[(0.1, 1.0), 's_star_v_mean_m'])} m at alpha 0.1.")
+    slower = bool(t1.loc[(0.01, 1.0), "v_mean_mps"] < t1.loc[(0.0, 1.0), "v_mean_mps"])
+    lines.append(f"7. *alpha = 0.01 drives slower than alpha = 0.* {_verdict(slower)}.")
+    j_eps = {e: t1.loc[(0.01, e), "max_abs_jerk_mps3"] for e in (0.0, 0.2, 0.5, 1.0)}
+    v_eps = {e: t1.loc[(0.01, e), "v_mean_mps"] for e in (0.0, 0.2, 0.5, 1.0)}
+    ok = bool(j_eps[0.0] > j_eps[1.0])
+    lines.append(f"8. *epsilon near 0 is unstable (larger jerk).* {_verdict(ok)}: mean max |jerk| "
+                 + ", ".join(f"{_f(j)} at epsilon {e:g}" for e, j in j_eps.items())
+                 + "; mean speed " + ", ".join(f"{_f(v)} at {e:g}" for e, v in v_eps.items())
+                 + ". The paper's lowest speed at epsilon 0.5 (13.67 m/s) is "
+                 + ("seen" if min(v_eps, key=v_eps.get) == 0.5 else "not seen") + " here.")
+    return lines
+
+
+def exp2_claims(out: Path, info: dict) -> list[str]:
+    t2 = _read(out / "exp2_table2.csv")
+    mc = _read(out / "exp2_mc_summary.csv")
+    paired = _read(out / "exp2_paired.csv")
+    if t2 is None or mc is None or paired is None:
+        return ["Experiment 2 was not run (`raqmdp reproduce --only exp2`)."]
+    seed = info.get("exp2", {}).get("paper_seed")
+    t2 = t2.set_index("metric")
+    g, n, r = ("ours MCTS-Genie", "ours MCTS-Noisy", "ours RA-QMDP(0.01, 1)")
+    hw = {k: float(t2.loc["headway_at_merge_s", k]) for k in (g, n, r)}
+    lines = []
+    lines.append(f"1. *In the realization with low first measurements (seed {seed}), MCTS-Noisy "
+                 f"merges with a smaller headway than MCTS-Genie.* {_verdict(hw[n] < hw[g])}: "
+                 f"{_f(hw[n])} s vs {_f(hw[g])} s (paper 0.54 vs 1.27).")
+    lines.append(f"2. *...and RA-QMDP with a larger one than MCTS-Noisy.* {_verdict(hw[r] > hw[n])}: "
+                 f"{_f(hw[r])} s (paper 1.41).")
+    jerk = {k: float(t2.loc["max_abs_jerk_mps3", k]) for k in (g, n, r)}
+    lines.append(f"3. *MCTS-Noisy brakes hardest (jerk -6.8 m/s^3).* "
+                 f"{_verdict(jerk[n] >= max(jerk.values()) - 1e-9)}: max |jerk| Genie "
+                 f"{_f(jerk[g])}, Noisy {_f(jerk[n])}, RA-QMDP {_f(jerk[r])} m/s^3.")
+    mvs = [float(t2.loc["mv_speed_at_merge_mps", k]) for k in (g, n, r)]
+    lines.append(f"4. *The MV's speed at the merge point does not depend on the EV's planner.* "
+                 f"{_verdict(max(mvs) - min(mvs) < 0.05)}: {', '.join(_f(v) for v in mvs)} m/s "
+                 "(paper 25.46 for all).")
+    mc = mc.set_index("planner")
+    p = paired.set_index(["comparison", "metric"])
+    key = ("RA-QMDP - MCTS-Noisy", "headway_at_merge_s")
+    d = p.loc[key]
+    crashes = {k: int(mc.loc[k, "crashes"]) for k in mc.index}
+    safer = crashes["ra-qmdp"] <= crashes["mcts-noisy"] and d["lo"] > 0
+    no_worse = crashes["ra-qmdp"] <= crashes["mcts-noisy"] and d["hi"] >= 0
+    verdict = "**reproduced**" if safer else ("**partly: not worse, not shown better**"
+                                             if no_worse else "**not reproduced**")
+    lines.append(
+        f"5. *Central claim, over {int(mc.loc['ra-qmdp', 'episodes'])} seed-matched noise "
+        f"seeds: RA-QMDP merges more safely than MCTS-Noisy (fewer crashes, no smaller "
+        f"headway).* {verdict}: crashes Genie {crashes.get('mcts-genie')}, Noisy "
+        f"{crashes.get('mcts-noisy')}, RA-QMDP {crashes.get('ra-qmdp')}; headway at merge "
+        f"(mean [95% CI]) Genie {_f(mc.loc['mcts-genie', 'headway_at_merge_s'])}, Noisy "
+        f"{_f(mc.loc['mcts-noisy', 'headway_at_merge_s'])}, RA-QMDP "
+        f"{_f(mc.loc['ra-qmdp', 'headway_at_merge_s'])} s; paired RA-QMDP - Noisy "
+        f"{_f(d['mean_diff'])} s [{_f(d['lo'])}, {_f(d['hi'])}] over {int(d['pairs'])} pairs; "
+        f"headway below 1 s: Genie {int(mc.loc['mcts-genie', 'headway_below_1s'])}, Noisy "
+        f"{int(mc.loc['mcts-noisy', 'headway_below_1s'])}, RA-QMDP "
+        f"{int(mc.loc['ra-qmdp', 'headway_below_1s'])} episodes.")
+    return lines
+
+
+def write_readme(out: Path, info: dict) -> None:
+    e1 = info.get("exp1", {})
+    e2 = info.get("exp2", {})
+    text = [
+        "# Results",
+        "",
+        "Everything in this folder is written by `raqmdp reproduce` (see `run_info.json` for "
+        "the command, git sha, versions and wall times); nothing here is edited by hand.",
+        "",
+        f"- last command: `{info.get('command', '')}`, finished {info.get('finished_at', '')}, "
+        f"git {info.get('git_sha', '')[:12]}{' (dirty)' if info.get('git_dirty') == 'True' else ''}",
+        f"- experiment 1: {e1.get('seeds', '-')} seeds per configuration, "
+        f"{e1.get('wall_s', '-')} s; experiment 2: {e2.get('seeds', '-')} seeds, "
+        f"{e2.get('wall_s', '-')} s (on {info.get('host_cpus', '-')} cores)",
+        "",
+        "Definitions (docs/metrics.md): `v_mean_mps` is the mean EV speed over the 10 s before "
+        "the object is first detected (experiment 1) or from the start to the merge "
+        "(experiment 2); `max_abs_jerk_mps3` is the largest |jerk| of the EV acceleration "
+        "sampled at the 2 Hz decision instants (the paper's magnitudes), the 20 Hz figure is "
+        "beside it; the merge instant is when the second of EV and MV passes the merge point.",
+        "",
+        "## Experiment 1: stationary object beyond sensor range",
+        "",
+        "Files: `exp1_episodes.csv` (every episode), `exp1_table1.md` (the paper's Table 1 "
+        "beside ours), `exp1_range_summary.md`, `exp1_fig1_velocity_jerk.png` (Fig. 1), "
+        "`exp1_speed_r60.png`, `exp1_detection_width.md`.",
+        "",
+        *exp1_claims(out),
+        "",
+        "## Experiment 2: highway ramp with limited field of view",
+        "",
+        "Files: `exp2_episodes.csv`, `exp2_table2.md` (Table 2 beside ours), "
+        "`exp2_fig3_speed.png` (Fig. 3), `exp2_mc_summary.md` and `exp2_distributions.png` "
+        "(Monte Carlo), `exp2_offset_sweep.md/.png` (the dilemma).",
+        "",
+        *exp2_claims(out, info),
+        "",
+    ]
+    notes = out.parent / "docs" / "results_notes.md"
+    if notes.exists():
+        text += ["## Notes", "", f"Interpretation and explanations: `docs/results_notes.md`.", ""]
+    (out / "README.md").write_text("\n".join(text))

@@ -1,0 +1,196 @@
+"""Experiment 1 (paper section 4.1): stationary object beyond sensor range.
+
+Episodes: (a) sensor range R x {MCTS-P0, MCTS-P1, RA-QMDP(0.01, 1)} x seeds; (b) the
+paper's Table 1 at R = 60 m (alpha in {0, 0.01, 0.1} with epsilon 1; epsilon in
+{0, 0.2, 0.5} with alpha 0.01); (c) the detection curve's width k swept once at R = 60 m.
+Outputs (results/): exp1_episodes.csv, exp1_range_summary.{csv,md}, exp1_table1.{csv,md},
+exp1_detection_width.{csv,md}, exp1_fig1_velocity_jerk.png, exp1_speed_r60.png.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from raqmdp.models import safe_distance  # noqa: E402
+
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
+
+SCENARIO = "stationary-object"
+RANGES_M = (30, 40, 50, 53, 60, 70, 80, 100, 120, 150)
+RANGES_QUICK_M = (40, 60, 80, 120)
+PLANNERS = ("mcts-p0", "mcts-p1", "ra-qmdp")
+LABELS = {"mcts-p0": "MCTS-P0", "mcts-p1": "MCTS-P1", "ra-qmdp": "RA-QMDP(0.01, 1)"}
+TABLE1 = (  # (alpha, epsilon, paper v_mean, paper s*(v_mean, 0), paper max |jerk|)
+    (0.1, 1.0, 18.93, 51.99, 4.0),
+    (0.01, 1.0, 19.17, 53.19, 3.0),
+    (0.0, 1.0, 23.17, 75.86, 3.6),
+    (0.01, 0.5, 13.67, 28.58, 2.7),
+    (0.01, 0.2, 16.42, 39.95, 4.1),
+    (0.01, 0.0, 16.48, 40.22, 5.5),
+)
+TABLE_RANGE_M = 60.0
+WIDTHS_M = (1.0, 3.0, 10.0)
+
+
+def configs(seeds: int, quick: bool) -> list[dict]:
+    out = []
+    base = {"scenario": SCENARIO, "alpha": 0.01, "epsilon": 1.0}
+    for r in (RANGES_QUICK_M if quick else RANGES_M):
+        for planner in PLANNERS:
+            for seed in range(seeds):
+                out.append({**base, "planner": planner, "sensor_range_m": float(r), "seed": seed})
+    for alpha, epsilon, *_ in TABLE1:
+        for seed in range(seeds):
+            out.append({**base, "planner": "ra-qmdp", "alpha": alpha, "epsilon": epsilon,
+                        "sensor_range_m": TABLE_RANGE_M, "seed": seed})
+    for width in WIDTHS_M:
+        for planner in PLANNERS:
+            for seed in range(seeds):
+                cfg = {**base, "planner": planner, "sensor_range_m": TABLE_RANGE_M, "seed": seed}
+                if width != 3.0:
+                    cfg["detection_width_m"] = width
+                out.append(cfg)
+    return out
+
+
+def _load(path: Path) -> pd.DataFrame:
+    df = pd.read_csv(path)
+    for col in ("alpha", "epsilon", "sensor_range_m", "detection_width_m", "v_mean_mps",
+                "max_abs_jerk_mps3", "max_abs_jerk_20hz_mps3", "min_gap_m",
+                "s_star_v_mean_m", "first_detection_gap_m"):
+        df[col] = pd.to_numeric(df[col], errors="coerce")
+    df["crashed"] = df["crashed"].astype(str).str.lower() == "true"
+    return df
+
+
+def _summarise(group: pd.DataFrame) -> dict:
+    ok = group[group["status"].isin(["ok", "crashed"])]
+    v = mean_ci(ok["v_mean_mps"])
+    j = mean_ci(ok["max_abs_jerk_mps3"])
+    j20 = mean_ci(ok["max_abs_jerk_20hz_mps3"])
+    crash = proportion_ci(int(ok["crashed"].sum()), len(ok))
+    gap = mean_ci(ok.loc[~ok["crashed"], "min_gap_m"])
+    det = mean_ci(ok["first_detection_gap_m"])
+    return {"episodes": len(group), "failed": int((~group["status"].isin(["ok", "crashed"])).sum()),
+            "crashes": int(ok["crashed"].sum()), "crash_share": crash[0],
+            "v_mean_mps": v[0], "v_mean_lo": v[1], "v_mean_hi": v[2],
+            "s_star_v_mean_m": safe_distance(v[0], 0.0) if v[3] else float("nan"),
+            "max_abs_jerk_mps3": j[0], "jerk_lo": j[1], "jerk_hi": j[2],
+            "max_abs_jerk_20hz_mps3": j20[0], "min_gap_m": gap[0],
+            "first_detection_gap_m": det[0]}
+
+
+def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
+    width = df["detection_width_m"].fillna(3.0)
+    main = df[(width == 3.0) & (df["alpha"] == 0.01) & (df["epsilon"] == 1.0)]
+    rows = []
+    for (planner, r), g in main.groupby(["planner", "sensor_range_m"]):
+        rows.append({"planner": planner, "sensor_range_m": r, **_summarise(g)})
+    by_range = pd.DataFrame(rows).sort_values(["planner", "sensor_range_m"])
+    by_range.to_csv(out_dir / "exp1_range_summary.csv", index=False)
+    md = by_range.assign(
+        v_mean=[fmt_ci(a, b, c) for a, b, c in zip(by_range.v_mean_mps, by_range.v_mean_lo,
+                                                   by_range.v_mean_hi)],
+        jerk=[fmt_ci(a, b, c) for a, b, c in zip(by_range.max_abs_jerk_mps3, by_range.jerk_lo,
+                                                 by_range.jerk_hi)],
+    )[["planner", "sensor_range_m", "episodes", "crashes", "v_mean", "s_star_v_mean_m", "jerk",
+       "max_abs_jerk_20hz_mps3", "min_gap_m", "first_detection_gap_m"]]
+    (out_dir / "exp1_range_summary.md").write_text(
+        "# Experiment 1: sensor range sweep (mean [95% CI] over seeds)\n\n"
+        "v_mean in m/s, jerk = max |jerk| of the 2 Hz-sampled acceleration in m/s^3, "
+        "20 Hz jerk beside it; min_gap over episodes without a crash.\n\n" + markdown_table(md))
+
+    rows = []
+    at60 = df[(df["planner"] == "ra-qmdp") & (df["sensor_range_m"] == TABLE_RANGE_M) & (width == 3.0)]
+    for alpha, epsilon, pv, ps, pj in TABLE1:
+        g = at60[(at60["alpha"] == alpha) & (at60["epsilon"] == epsilon)]
+        s = _summarise(g)
+        s_star = mean_ci(g["s_star_v_mean_m"])
+        rows.append({"alpha": alpha, "epsilon": epsilon, "paper_v_mean_mps": pv,
+                     "paper_s_star_m": ps, "paper_max_abs_jerk_mps3": pj, **s,
+                     "s_star_lo": s_star[1], "s_star_hi": s_star[2]})
+    table1 = pd.DataFrame(rows)
+    table1.to_csv(out_dir / "exp1_table1.csv", index=False)
+    md = pd.DataFrame({
+        "alpha": table1.alpha, "epsilon": table1.epsilon,
+        "paper v_mean": table1.paper_v_mean_mps,
+        "ours v_mean": [fmt_ci(a, b, c) for a, b, c in zip(table1.v_mean_mps, table1.v_mean_lo,
+                                                           table1.v_mean_hi)],
+        "paper s*(v,0)": table1.paper_s_star_m,
+        "ours s*(v,0) (per-episode mean)": [fmt_ci(*mean_ci(at60[(at60.alpha == a) & (at60.epsilon == e)]
+                                                           ["s_star_v_mean_m"])[:3])
+                                            for a, e in zip(table1.alpha, table1.epsilon)],
+        "paper max abs jerk": table1.paper_max_abs_jerk_mps3,
+        "ours max abs jerk (2 Hz)": [fmt_ci(a, b, c) for a, b, c in zip(
+            table1.max_abs_jerk_mps3, table1.jerk_lo, table1.jerk_hi)],
+        "ours 20 Hz jerk": table1.max_abs_jerk_20hz_mps3,
+        "crashes": [f"{c}/{n}" for c, n in zip(table1.crashes, table1.episodes)],
+    })
+    (out_dir / "exp1_table1.md").write_text(
+        f"# Experiment 1: the paper's Table 1 at R = {TABLE_RANGE_M:g} m\n\n"
+        "RA-QMDP(alpha, epsilon); ours = mean [95% CI] over seeds; units m/s, m, m/s^3.\n\n"
+        + markdown_table(md))
+
+    rows = []
+    at = df[df["sensor_range_m"] == TABLE_RANGE_M]
+    at = at[(at["alpha"] == 0.01) & (at["epsilon"] == 1.0)]
+    for (planner, k), g in at.assign(k=at["detection_width_m"].fillna(3.0)).groupby(["planner", "k"]):
+        rows.append({"planner": planner, "detection_width_m": k, **_summarise(g)})
+    widths = pd.DataFrame(rows)
+    widths.to_csv(out_dir / "exp1_detection_width.csv", index=False)
+    (out_dir / "exp1_detection_width.md").write_text(
+        f"# Experiment 1: the detection curve's width k at R = {TABLE_RANGE_M:g} m\n\n"
+        + markdown_table(widths[["planner", "detection_width_m", "episodes", "crashes",
+                                 "v_mean_mps", "max_abs_jerk_mps3", "first_detection_gap_m",
+                                 "min_gap_m"]]))
+    return {"by_range": by_range, "table1": table1, "widths": widths}
+
+
+def figure1(by_range: pd.DataFrame, out_dir: Path) -> None:
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for planner, marker in zip(PLANNERS, "osD"):
+        g = by_range[by_range["planner"] == planner].sort_values("sensor_range_m")
+        if g.empty:
+            continue
+        ax.errorbar(g["max_abs_jerk_mps3"], g["v_mean_mps"],
+                    xerr=[g["max_abs_jerk_mps3"] - g["jerk_lo"], g["jerk_hi"] - g["max_abs_jerk_mps3"]],
+                    yerr=[g["v_mean_mps"] - g["v_mean_lo"], g["v_mean_hi"] - g["v_mean_mps"]],
+                    marker=marker, capsize=3, label=LABELS[planner])
+        for _, row in g.iterrows():
+            ax.annotate(f"{row['sensor_range_m']:g}", (row["max_abs_jerk_mps3"], row["v_mean_mps"]),
+                        textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel("max |jerk| (2 Hz-sampled acceleration) [m/s$^3$]")
+    ax.set_ylabel("mean EV speed before detection [m/s]")
+    ax.set_title("Experiment 1: velocity-jerk trade-off as sensor range R varies (labels: R in m)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_dir / "exp1_fig1_velocity_jerk.png", dpi=130)
+    plt.close(fig)
+
+
+def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> None:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for planner, trace in traces.items():
+        t = [r["time_s"] for r in trace]
+        v = [r["ev_speed_mps"] for r in trace]
+        ax.plot(t, v, label=LABELS.get(planner, planner))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("EV speed [m/s]")
+    ax.set_title(f"Experiment 1: EV speed, R = {TABLE_RANGE_M:g} m, seed {seed}")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_dir / "exp1_speed_r60.png", dpi=130)
+    plt.close(fig)
+
+
+def trace_configs(seed: int = 0) -> dict[str, dict]:
+    return {p: {"scenario": SCENARIO, "planner": p, "alpha": 0.01, "epsilon": 1.0,
+                "sensor_range_m": TABLE_RANGE_M, "seed": seed} for p in PLANNERS}

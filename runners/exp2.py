@@ -1,0 +1,221 @@
+"""Experiment 2 (paper section 4.2): highway ramp with limited field of view.
+
+Episodes: a Monte Carlo study, seed-matched, of MCTS-Genie, MCTS-Noisy and
+RA-QMDP(0.01, 1) (all epsilon 1, so they differ only in belief); the paper's realization
+(the first seed whose first 20 standardized speed-noise draws average -0.4 or less, chosen
+on the draws, never on the outcome); a sweep of the EV's start offset (the dilemma).
+Outputs (results/): exp2_episodes.csv, exp2_table2.{csv,md}, exp2_mc_summary.{csv,md},
+exp2_paired.{csv,md}, exp2_offset_sweep.{csv,md,png}, exp2_fig3_speed.png,
+exp2_distributions.png.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
+
+SCENARIO = "highway-ramp"
+PLANNERS = ("mcts-genie", "mcts-noisy", "ra-qmdp")
+LABELS = {"mcts-genie": "MCTS-Genie", "mcts-noisy": "MCTS-Noisy", "ra-qmdp": "RA-QMDP(0.01, 1)"}
+PAPER_TABLE2 = {  # metric -> (Genie, Noisy, RA-QMDP)
+    "gap_at_merge_m": (28.57, 15.8, 30.67),
+    "headway_at_merge_s": (1.27, 0.54, 1.41),
+    "max_abs_jerk_mps3": (2.0, 6.8, 4.0),
+    "ev_speed_at_merge_mps": (19.64, 20.38, 18.32),
+    "mv_speed_at_merge_mps": (25.46, 25.46, 25.46),
+}
+METRICS = ("gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
+           "mv_speed_at_merge_mps", "max_abs_jerk_mps3", "max_abs_jerk_20hz_mps3",
+           "min_time_headway_s", "min_gap_m")
+OFFSETS_M = (-10.0, -5.0, -3.0, 0.0, 1.5, 3.0, 5.0)  # ego start shift; 0 = MV 3 m ahead
+OFFSETS_QUICK_M = (-5.0, 0.0, 3.0)
+
+
+def base(planner: str, seed: int) -> dict:
+    return {"scenario": SCENARIO, "planner": planner, "alpha": 0.01, "epsilon": 1.0,
+            "seed": seed}
+
+
+def mc_seeds(n: int, paper_seed: int) -> list[int]:
+    seeds = list(range(n))
+    if paper_seed not in seeds:
+        seeds.append(paper_seed)
+    return seeds
+
+
+def configs(seeds: list[int], offset_seeds: int, quick: bool) -> list[dict]:
+    out = [base(p, s) for s in seeds for p in PLANNERS]
+    for offset in (OFFSETS_QUICK_M if quick else OFFSETS_M):
+        if offset == 0.0:
+            continue  # the Monte Carlo rows are the offset-0 rows
+        out += [{**base(p, s), "ego_start_offset_m": offset}
+                for s in range(offset_seeds) for p in PLANNERS]
+    return out
+
+
+def _load(path: Path) -> pd.DataFrame:
+    df = pd.read_csv(path)
+    for col in METRICS + ("seed", "ego_start_offset_m"):
+        df[col] = pd.to_numeric(df[col], errors="coerce")
+    df["ego_start_offset_m"] = df["ego_start_offset_m"].fillna(0.0)
+    df["crashed"] = df["crashed"].astype(str).str.lower() == "true"
+    return df
+
+
+def table2(df: pd.DataFrame, paper_seed: int, out_dir: Path) -> pd.DataFrame:
+    rows = df[(df["seed"] == paper_seed) & (df["ego_start_offset_m"] == 0.0)]
+    out = []
+    for metric, paper in PAPER_TABLE2.items():
+        entry = {"metric": metric}
+        for planner, value in zip(PLANNERS, paper):
+            r = rows[rows["planner"] == planner]
+            entry[f"paper {LABELS[planner]}"] = value
+            entry[f"ours {LABELS[planner]}"] = float(r[metric].iloc[0]) if len(r) else np.nan
+        out.append(entry)
+    crashed = {"metric": "crashed"}
+    for planner in PLANNERS:
+        r = rows[rows["planner"] == planner]
+        crashed[f"paper {LABELS[planner]}"] = "no"
+        crashed[f"ours {LABELS[planner]}"] = ("yes" if bool(r["crashed"].iloc[0]) else "no") \
+            if len(r) else "-"
+    out.append(crashed)
+    frame = pd.DataFrame(out)
+    frame.to_csv(out_dir / "exp2_table2.csv", index=False)
+    (out_dir / "exp2_table2.md").write_text(
+        f"# Experiment 2: the paper's Table 2 (at the merge point), realization seed {paper_seed}\n\n"
+        "Seed chosen by the rule: the first seed whose first 20 standardized speed-noise "
+        "draws average -0.4 or less (initial MV speed measurements too low).\n\n"
+        + markdown_table(frame))
+    return frame
+
+
+def mc_summary(df: pd.DataFrame, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    mc = df[df["ego_start_offset_m"] == 0.0]
+    rows = []
+    for planner in PLANNERS:
+        g = mc[mc["planner"] == planner]
+        done = g[g["status"].isin(["ok", "crashed"])]
+        entry = {"planner": planner, "episodes": len(g), "crashes": int(done["crashed"].sum()),
+                 "failed": int(len(g) - len(done))}
+        for metric in METRICS:
+            m, lo, hi, _ = mean_ci(done[metric])
+            entry[metric] = m
+            entry[metric + "_lo"] = lo
+            entry[metric + "_hi"] = hi
+        below = int((done["headway_at_merge_s"] < 1.0).sum())
+        share, lo, hi = proportion_ci(below, int(done["headway_at_merge_s"].notna().sum()))
+        entry.update({"headway_below_1s": below, "headway_below_1s_share": share,
+                      "headway_below_1s_lo": lo, "headway_below_1s_hi": hi})
+        rows.append(entry)
+    summary = pd.DataFrame(rows)
+    summary.to_csv(out_dir / "exp2_mc_summary.csv", index=False)
+    md = pd.DataFrame({
+        "planner": [LABELS[p] for p in summary.planner],
+        "episodes": summary.episodes, "crashes": summary.crashes,
+        **{m: [fmt_ci(r[m], r[m + "_lo"], r[m + "_hi"]) for _, r in summary.iterrows()]
+           for m in METRICS},
+        "headway < 1 s": [f"{r.headway_below_1s} ({fmt_ci(r.headway_below_1s_share, r.headway_below_1s_lo, r.headway_below_1s_hi)})"
+                          for r in summary.itertuples()],
+    })
+    paired_rows = []
+    for other in ("mcts-noisy", "mcts-genie"):
+        a = mc[mc["planner"] == "ra-qmdp"].set_index("seed")
+        b = mc[mc["planner"] == other].set_index("seed")
+        common = a.index.intersection(b.index)
+        for metric in ("headway_at_merge_s", "gap_at_merge_m", "min_time_headway_s",
+                       "max_abs_jerk_mps3"):
+            diff = a.loc[common, metric] - b.loc[common, metric]
+            m, lo, hi, n = mean_ci(diff)
+            paired_rows.append({"comparison": f"RA-QMDP - {LABELS[other]}", "metric": metric,
+                                "mean_diff": m, "lo": lo, "hi": hi, "pairs": n,
+                                "ra_better_share": float((diff > 0).mean()) if n else np.nan})
+    paired = pd.DataFrame(paired_rows)
+    paired.to_csv(out_dir / "exp2_paired.csv", index=False)
+    (out_dir / "exp2_mc_summary.md").write_text(
+        "# Experiment 2: Monte Carlo over noise seeds (mean [95% CI])\n\n"
+        "Seed-matched: the same seed gives every planner the same noise draws. Units m, s, "
+        "m/s, m/s^3.\n\n" + markdown_table(md)
+        + "\n## Paired differences (same seed)\n\n"
+        + markdown_table(paired.assign(diff=[fmt_ci(r.mean_diff, r.lo, r.hi)
+                                             for r in paired.itertuples()])
+                         [["comparison", "metric", "diff", "pairs", "ra_better_share"]]))
+    return summary, paired
+
+
+def offset_sweep(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
+    rows = []
+    seeds_in_sweep = set(df.loc[df["ego_start_offset_m"] != 0.0, "seed"])
+    for (planner, offset), g in df.groupby(["planner", "ego_start_offset_m"]):
+        if offset == 0.0:
+            g = g[g["seed"].isin(seeds_in_sweep)] if seeds_in_sweep else g
+        m, lo, hi, n = mean_ci(g["headway_at_merge_s"])
+        gm = mean_ci(g["gap_at_merge_m"])
+        rows.append({"planner": planner, "ego_start_offset_m": offset,
+                     "mv_lead_at_start_m": 3.0 - offset, "episodes": len(g),
+                     "crashes": int(g["crashed"].sum()), "headway_at_merge_s": m,
+                     "headway_lo": lo, "headway_hi": hi, "gap_at_merge_m": gm[0]})
+    sweep = pd.DataFrame(rows).sort_values(["planner", "ego_start_offset_m"])
+    sweep.to_csv(out_dir / "exp2_offset_sweep.csv", index=False)
+    (out_dir / "exp2_offset_sweep.md").write_text(
+        "# Experiment 2: start-offset sweep (the merge dilemma)\n\n"
+        "ego_start_offset_m shifts the EV's departPos in the scenario XML; "
+        "mv_lead_at_start_m is how far the MV starts ahead of the EV, projected to the merge "
+        "point (3 m in the scenario as shipped).\n\n" + markdown_table(sweep))
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for planner in PLANNERS:
+        g = sweep[sweep["planner"] == planner]
+        ax.errorbar(g["mv_lead_at_start_m"], g["headway_at_merge_s"],
+                    yerr=[g["headway_at_merge_s"] - g["headway_lo"], g["headway_hi"] - g["headway_at_merge_s"]],
+                    marker="o", capsize=3, label=LABELS[planner])
+    ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+    ax.set_xlabel("MV start lead over the EV, projected to the merge point [m]")
+    ax.set_ylabel("time headway at the merge [s]")
+    ax.set_title("Experiment 2: headway at the merge vs start geometry")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_dir / "exp2_offset_sweep.png", dpi=130)
+    plt.close(fig)
+    return sweep
+
+
+def distributions(df: pd.DataFrame, out_dir: Path) -> None:
+    mc = df[(df["ego_start_offset_m"] == 0.0) & df["status"].isin(["ok", "crashed"])]
+    fig, axes = plt.subplots(1, 3, figsize=(11, 4))
+    for ax, metric, label in zip(axes, ("headway_at_merge_s", "gap_at_merge_m", "max_abs_jerk_mps3"),
+                                 ("time headway at merge [s]", "gap at merge [m]",
+                                  "max |jerk| (2 Hz) [m/s$^3$]")):
+        data = [mc.loc[mc["planner"] == p, metric].dropna().to_numpy() for p in PLANNERS]
+        ax.boxplot(data, showmeans=True)
+        ax.set_xticks(range(1, len(PLANNERS) + 1), [LABELS[p].split("(")[0] for p in PLANNERS])
+        for i, d in enumerate(data, start=1):
+            ax.scatter(np.full(d.size, i) + np.linspace(-0.15, 0.15, d.size), d, s=6, alpha=0.4)
+        ax.set_title(label, fontsize=9)
+        ax.grid(alpha=0.3)
+    fig.suptitle("Experiment 2: distributions over noise seeds")
+    fig.tight_layout()
+    fig.savefig(out_dir / "exp2_distributions.png", dpi=130)
+    plt.close(fig)
+
+
+def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> None:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for planner, trace in traces.items():
+        ax.plot([r["time_s"] for r in trace], [r["ev_speed_mps"] for r in trace],
+                label=LABELS[planner])
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("EV speed [m/s]")
+    ax.set_title(f"Experiment 2: EV speed for the paper's noise realization (seed {seed})")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_dir / "exp2_fig3_speed.png", dpi=130)
+    plt.close(fig)

@@ -1,0 +1,101 @@
+"""`raqmdp reproduce`: both experiments of the paper into results/.
+
+Episodes run through the sweep machinery (one process per episode, resumable tables), the
+per-step traces of the figures in this process, then tables, figures and
+results/README.md (every claim of the paper with our numbers and a verdict) are written.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import platform
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from . import exp1, exp2
+from .claims import write_readme
+from .episodes import run_episode
+from .sweep import SweepInterrupted, run_configs
+from .table import provenance
+
+log = logging.getLogger(__name__)
+
+SEEDS_E1, SEEDS_E1_QUICK = 10, 3
+SEEDS_E2, SEEDS_E2_QUICK = 50, 10
+OFFSET_SEEDS, OFFSET_SEEDS_QUICK = 10, 3
+
+
+def _say(message: str) -> None:
+    print(f"raqmdp reproduce: {message}", file=sys.stderr, flush=True)
+
+
+def _run(configs: list[dict], path: Path, workers: int | None, label: str) -> None:
+    start = time.time()
+    summary = run_configs(configs, path, workers=workers, progress=sys.stderr.isatty(),
+                          source=label, timeout_s=900.0)
+    _say(f"{label}: {summary.total} episodes ({summary.skipped} already done, "
+         f"{summary.ran} ran, {summary.failed} failed) in {time.time() - start:.0f} s -> {path}")
+
+
+def _traces(configs: dict[str, dict]) -> dict[str, list[dict]]:
+    return {planner: run_episode(cfg, keep_trace=True)[1] for planner, cfg in configs.items()}
+
+
+def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
+              only: str | None = None) -> int:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    start = time.time()
+    info_path = out_dir / "run_info.json"
+    info = json.loads(info_path.read_text()) if info_path.exists() else {}
+    try:
+        if only in (None, "exp1"):
+            t = time.time()
+            path = out_dir / "exp1_episodes.csv"
+            _run(exp1.configs(SEEDS_E1_QUICK if quick else SEEDS_E1, quick), path, workers, "exp1")
+            df = exp1._load(path)
+            tables = exp1.summaries(df, out_dir)
+            exp1.figure1(tables["by_range"], out_dir)
+            exp1.speed_figure(_traces(exp1.trace_configs(0)), out_dir, 0)
+            info["exp1"] = {"wall_s": round(time.time() - t, 1), "quick": quick,
+                            "seeds": SEEDS_E1_QUICK if quick else SEEDS_E1}
+        if only in (None, "exp2"):
+            t = time.time()
+            from raqmdp.cosim.scenario import load_scenario
+            from raqmdp.perception import SensorParams, paper_realization_seed
+
+            scenario = load_scenario(exp2.SCENARIO)
+            paper_seed = paper_realization_seed(SensorParams(**scenario.sensor))
+            seeds = exp2.mc_seeds(SEEDS_E2_QUICK if quick else SEEDS_E2, paper_seed)
+            path = out_dir / "exp2_episodes.csv"
+            _run(exp2.configs(seeds, OFFSET_SEEDS_QUICK if quick else OFFSET_SEEDS, quick),
+                 path, workers, "exp2")
+            df = exp2._load(path)
+            exp2.table2(df, paper_seed, out_dir)
+            exp2.mc_summary(df, out_dir)
+            exp2.offset_sweep(df, out_dir)
+            exp2.distributions(df, out_dir)
+            exp2.speed_figure(_traces({p: exp2.base(p, paper_seed) for p in exp2.PLANNERS}),
+                              out_dir, paper_seed)
+            info["exp2"] = {"wall_s": round(time.time() - t, 1), "quick": quick,
+                            "seeds": len(seeds), "paper_seed": paper_seed}
+    except SweepInterrupted as exc:
+        _say(f"{exc}")
+        return 128 + exc.signum
+    prov = provenance()
+    info.update({"finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                 "command": "raqmdp reproduce" + (" --quick" if quick else "")
+                 + (f" --only {only}" if only else ""),
+                 "last_wall_s": round(time.time() - start, 1), "host_cpus": _cpus(),
+                 "python": platform.python_version(), **prov})
+    info_path.write_text(json.dumps(info, indent=2) + "\n")
+    write_readme(out_dir, info)
+    _say(f"done in {time.time() - start:.0f} s; see {out_dir / 'README.md'}")
+    return 0
+
+
+def _cpus() -> int:
+    import os
+    return os.cpu_count() or 1
