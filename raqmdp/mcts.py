@@ -111,13 +111,61 @@ def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
     return x1, v1, ae, cost, crashed
 
 
+@kernel(inline="always")
+def steady_k(x, v, t, objs, ego_len, p):
+    """Whether every later rollout step repeats the cost of the last one.
+
+    Call at the end of a rollout step after which the EV held a = 0 for two steps (so the
+    speed, brake and jerk costs repeat) and did not crash. Then every later step costs the
+    same if the EV keeps a = 0 and each object's cost cannot change:
+
+    - stopped (v = 0) with rollout_hi <= 0: the clipped command keeps the EV where it is;
+    - moving: the command stays 0 if no object is ahead (the free-road IDM is constant),
+      or rollout_hi = 0 and the IDM toward every object ahead is >= 0, each of them at
+      least as fast as the EV (its gap never shrinks, so its IDM term never grows);
+    - objects behind are not faster than the EV, so they never come ahead;
+    - an object costs nothing now and later if it never enters the lane (out of it and not
+      moving) or keeps a gap >= s* (its distance cannot shrink); otherwise it must stay in
+      the lane at a constant distance (same speed as the EV).
+    These are sufficient conditions: whenever they hold, stepping on gives the same sum
+    up to floating-point rounding.
+    """
+    lead = False
+    for j in range(objs.shape[0]):
+        lane_from = objs[j, LANE_FROM]
+        if lane_from >= BIG:
+            continue
+        vj = objs[j, SPEED]
+        xj = objs[j, POS] + vj * t
+        d = xj - x
+        if d > 0.0:  # ahead, as in lead_k
+            if vj < v:
+                return False
+            gap = d - objs[j, LENGTH]
+            lead = True
+            if v > 0.0 and idm_k(v, gap, vj, p) < 0.0:
+                return False
+            s_star = safe_distance_k(v, vj, p)
+        else:
+            if vj > v:
+                return False
+            gap = -d - ego_len
+            s_star = safe_distance_k(vj, v, p)
+        in_lane = xj >= lane_from
+        if not in_lane and vj <= 0.0:
+            continue
+        if gap >= s_star:
+            continue
+        if not (in_lane and vj == v):
+            return False
+    if v > 0.0:
+        return not lead or p.rollout_hi == 0.0
+    return p.rollout_hi <= 0.0
+
+
 @kernel
 def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
     """Discounted reward of the rollout policy from depth d0 to the horizon."""
-    free_road = True
-    for j in range(objs.shape[0]):
-        if objs[j, LANE_FROM] < BIG:
-            free_road = False
     total = 0.0
     scale = 1.0
     for d in range(d0, depth):
@@ -128,8 +176,9 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
         if crashed:
             break
         scale *= p.discount
-        if free_road and a_prev == 0.0 and a_before == 0.0:
-            # Steady state on a free road: every remaining step costs the same.
+        if a_prev == 0.0 and a_before == 0.0 and d + 1 < depth \
+                and steady_k(x, v, (d + 1) * p.dt, objs, ego_len, p):
+            # Steady state (see steady_k): every remaining step costs the same.
             for _ in range(d + 1, depth):
                 total -= scale * cost
                 scale *= p.discount
@@ -140,8 +189,8 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
              sqrt_log, inv_sqrt, inv_n, p, child, edge_n, edge_q, edge_w, node_bonus, node_x,
-             node_v, node_a, node_r, node_term, node_n, path_node, path_act, path_rew, out_q,
-             out_n):
+             node_v, node_a, node_r, node_term, node_n, node_val, path_node, path_act,
+             path_rew, out_q, out_n):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
 
     bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
@@ -171,6 +220,8 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
     node_r[ROOT] = 0.0
     node_term[ROOT] = False
     node_n[ROOT] = 0
+    node_val[ROOT] = -UNTRIED
+    max_backup = p.max_backup > 0.5
     n_nodes = 1
 
     for q in range(n_queries):
@@ -223,21 +274,30 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
                 plen += 1
                 if not crashed and d + 1 < depth:
                     leaf = rollout_k(x1, v1, a1, d + 1, depth, objs, ego_len, p)
+                node_val[nxt] = leaf
                 break
             path_rew[plen] = node_r[nxt]
             plen += 1
             node = nxt
             d += 1
         # ---- backpropagation
-        g = leaf
+        g = leaf  # the value of the path's last node (new leaf: its rollout; else 0)
         for i in range(plen - 1, -1, -1):
-            g = path_rew[i] + p.discount * g
             nd = path_node[i]
             a = path_act[i]
             n_a = edge_n[nd, a] + 1
             edge_n[nd, a] = n_a
-            q_old = edge_q[nd, a] if n_a > 1 else 0.0  # UNTRIED is no mean
-            edge_q[nd, a] = q_old + (g - q_old) * inv_n[n_a]
+            if max_backup:
+                # Bellman backup: Q(s, a) = r + gamma V(s'), V(s) = max(rollout, max Q).
+                g = path_rew[i] + p.discount * g
+                edge_q[nd, a] = g
+                if g > node_val[nd]:
+                    node_val[nd] = g
+                g = node_val[nd]
+            else:
+                g = path_rew[i] + p.discount * g
+                q_old = edge_q[nd, a] if n_a > 1 else 0.0  # UNTRIED is no mean
+                edge_q[nd, a] = q_old + (g - q_old) * inv_n[n_a]
             edge_w[nd, a] = inv_sqrt[n_a]
             n_s = node_n[nd] + 1
             node_n[nd] = n_s
@@ -266,6 +326,7 @@ class TreeBuffers:
         self.node_r = np.zeros(m)
         self.node_term = np.zeros(m, dtype=np.bool_)
         self.node_n = np.zeros(m, dtype=np.int64)
+        self.node_val = np.zeros(m)
         self.path_node = np.zeros(depth + 1, dtype=np.int64)
         self.path_act = np.zeros(depth + 1, dtype=np.int64)
         self.path_rew = np.zeros(depth + 1)
@@ -281,8 +342,9 @@ def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_le
            params: KernelParams, buffers: TreeBuffers | None = None):
     """One MCTS from a sample; returns (q [A], visits [A], nodes used).
 
-    q[a] is the mean discounted reward (negative cost) of the root edge a, NaN if a was
-    never tried. Validates and converts the inputs; the kernel does the work.
+    q[a] is the root edge a's value (negative cost): the best discounted reward found
+    through it (max backup, the default) or the mean over its queries (mean backup); NaN
+    if a was never tried. Validates and converts the inputs; the kernel does the work.
     """
     objs = np.ascontiguousarray(objects, dtype=np.float64).reshape(-1, 4).copy()
     objs[:, LANE_FROM] = np.clip(objs[:, LANE_FROM], -BIG, BIG)
@@ -316,5 +378,5 @@ def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_l
     return int(search_k(ego_x, ego_v, ego_a, objs, ego_length, bounds, depth, n_queries,
                         uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.child, b.edge_n,
                         b.edge_q, b.edge_w, b.node_bonus, b.node_x, b.node_v, b.node_a,
-                        b.node_r, b.node_term, b.node_n, b.path_node, b.path_act,
+                        b.node_r, b.node_term, b.node_n, b.node_val, b.path_node, b.path_act,
                         b.path_rew, out_q, out_n))

@@ -69,15 +69,17 @@ class CostWeights:
     brake     = hard_brake * max(0, -a - hard_brake_threshold)^2  (comfort)
     jerk      = jerk * j^2                                        (comfort)
 
-    Only alpha times the cost scale matters; these values put a crash and a full brake at
-    order 100 against a speed cost of order 1 per step (docs/cost.md).
+    Only alpha times the cost scale matters. A step costs at most about 47 without a crash
+    (speed 1, full brake 18, jerk 8, closeness 20), so 15 steps cost less than any crash:
+    crashing is never a way out of a costly stop. A full stop at -8 m/s^2 costs of order
+    100, against a speed cost of order 1 per step (docs/cost.md).
     """
 
-    speed: float = 1.0
-    closeness: float = 5.0
-    crash: float = 200.0
-    crash_per_mps: float = 20.0
-    hard_brake: float = 2.0
+    speed: float = 10.0
+    closeness: float = 20.0
+    crash: float = 1000.0
+    crash_per_mps: float = 50.0
+    hard_brake: float = 0.5
     hard_brake_threshold_mps2: float = 2.0
     jerk: float = 0.02
 
@@ -97,6 +99,9 @@ class PlannerConfig:
     alpha: risk-aversion coefficient of eq. 1 (Q mean - alpha * Q variance).
     discount: per-step discount of the cost (1 = plain sum over the horizon).
     rollout_a_min_mps2 / rollout_a_max_mps2: the rollout policy's IDM clip, [-8, 0].
+    backup: "max" (Bellman backup: Q(s, a) = r + gamma max(rollout(s'), max_a' Q(s', a')),
+        exact for this deterministic model) or "mean" (average return of the queries
+        through the edge, the textbook MCTS). See docs/planner.md for why max is default.
     seed: seed of the planner's random stream (epsilon-greedy draws).
     """
 
@@ -109,6 +114,7 @@ class PlannerConfig:
     discount: float = 1.0
     rollout_a_min_mps2: float = -8.0
     rollout_a_max_mps2: float = 0.0
+    backup: str = "max"
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -126,6 +132,7 @@ class PlannerConfig:
                name, "epsilon", self.epsilon, "a number in [0, 1]")
         _check(isinstance(self.discount, (int, float)) and 0.0 < self.discount <= 1.0,
                name, "discount", self.discount, "a number in (0, 1]")
+        _check(self.backup in ("max", "mean"), name, "backup", self.backup, '"max" or "mean"')
         _check(self.rollout_a_min_mps2 <= self.rollout_a_max_mps2, name,
                "rollout_a_min_mps2", self.rollout_a_min_mps2, "<= rollout_a_max_mps2")
 
@@ -152,6 +159,7 @@ class KernelParams(NamedTuple):
     epsilon: float
     rollout_lo: float
     rollout_hi: float
+    max_backup: float  # 1.0: Bellman (max) backup, 0.0: mean backup
 
 
 def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(),
@@ -166,4 +174,5 @@ def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(
         discount=float(planner.discount), uct_c=float(planner.uct_c),
         epsilon=float(planner.epsilon), rollout_lo=float(planner.rollout_a_min_mps2),
         rollout_hi=float(planner.rollout_a_max_mps2),
+        max_backup=1.0 if planner.backup == "max" else 0.0,
     )

@@ -77,11 +77,19 @@ def stream_seeds(seed: int) -> tuple[int, int]:
     return planner_seed, sumo_seed
 
 
-def _lead_from_tracks(ego_x: float, tracks) -> tuple[float, float]:
-    """Gap and speed of the nearest tracked vehicle ahead in the EV's lane now."""
+def _lead_from_tracks(ego_x: float, tracks, include_merging: bool = False) -> tuple[float, float]:
+    """Gap and speed of the nearest tracked vehicle ahead in the EV's lane now.
+
+    include_merging: also a vehicle that will merge into the lane and is ahead of the EV
+    (projected to the merge point), the usual virtual lead of a merge. The `idm` policy
+    uses it; with a tree planner the behavior planner owns the merge decision, and the
+    motion planner guards only the lane as it is.
+    """
     gap, speed = math.inf, 0.0
     for t in tracks:
-        if t.position_m <= ego_x or t.position_m < t.lane_from_m:
+        if t.position_m <= ego_x or t.lane_from_m >= math.inf:
+            continue
+        if t.position_m < t.lane_from_m and not include_merging:
             continue
         g = t.position_m - t.length_m - ego_x
         if g < gap:
@@ -146,7 +154,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                     action = decision.action
                     result.decisions_ms.append(decision.planning_ms)
                 metrics.on_decision(accel)
-            gap, lead_speed = _lead_from_tracks(ego.position_m, tracks)
+            gap, lead_speed = _lead_from_tracks(ego.position_m, tracks,
+                                                include_merging=planner is None)
             command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)
             v_next = sim.apply_ego_acceleration(command)
             accel = (v_next - ego.speed_mps) / sim.step_s
