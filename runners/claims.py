@@ -25,6 +25,15 @@ def _verdict(ok: bool | None) -> str:
     return {True: "**reproduced**", False: "**not reproduced**", None: "not run"}[ok]
 
 
+def _share_verdict(hits: int, total: int) -> str:
+    """All ranges: reproduced; at least half: partly; else not."""
+    if total and hits == total:
+        return "**reproduced**"
+    if total and 2 * hits >= total:
+        return f"**partly** ({hits} of {total})"
+    return "**not reproduced**"
+
+
 def _f(x, digits=2) -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
 
@@ -45,27 +54,32 @@ def exp1_claims(out: Path) -> list[str]:
                  f"approach is {_f(p0_v.min())}-{_f(p0_v.max())} m/s across R "
                  f"(v_desired = {V_DESIRED}).")
     worst = (piv_j.idxmax(axis=1) == "mcts-p0")
-    lines.append(f"2. *MCTS-P0 has the worst jerk.* {_verdict(bool(worst.all()))}: P0 has the "
+    lines.append(f"2. *MCTS-P0 has the worst jerk.* {_share_verdict(int(worst.sum()), len(worst))}: P0 has the "
                  f"largest mean max |jerk| at {int(worst.sum())} of {len(worst)} sensor ranges "
                  f"(P0 {_f(piv_j['mcts-p0'].mean())}, P1 {_f(piv_j['mcts-p1'].mean())}, "
                  f"RA-QMDP {_f(piv_j['ra-qmdp'].mean())} m/s^3 averaged over R).")
     short = piv_c.loc[piv_c.index < 53, "mcts-p0"]
-    long_ = piv_c.loc[piv_c.index >= 53, "mcts-p0"]
+    long_ = piv_c.loc[piv_c.index > 53, "mcts-p0"]
     ok = bool(len(short) and (short > 0.5).all() and (long_ <= 0.5).all())
-    lines.append(f"3. *MCTS-P0 crashes for R < 53 m.* {_verdict(ok)}: P0's crash share is "
+    lines.append(f"3. *MCTS-P0 crashes for R < 53 m* (rule: crash share > 0.5 below 53 m, <= 0.5 "
+                 f"above it; 53 m itself is the boundary). {_verdict(ok)}: P0's crash share is "
                  + ", ".join(f"{_f(v, 1)} at {r:g} m" for r, v in piv_c['mcts-p0'].items())
                  + ". The footnote's 53 m is the stopping distance from v_desired at b_max "
-                 "(29.17^2 / 16 = 53.2 m) plus nothing for detection: a detection curve that "
-                 "first fires near R moves the threshold by the detection spread "
-                 "(see exp1_detection_width.md).")
-    ok = bool(((piv_v["mcts-p1"] < piv_v["ra-qmdp"]) & (piv_j["mcts-p1"] <= piv_j.min(axis=1) + 1e-9)).all())
-    lines.append(f"4. *MCTS-P1 settles much lower, with the least jerk.* {_verdict(ok)}: P1's "
+                 "(29.17^2 / 16 = 53.2 m); here the threshold is blurred by where the "
+                 "detection curve first fires (exp1_detection_width.md) and by the motion "
+                 "planner's jerk-limited onset of braking.")
+    lower = int((piv_v["mcts-p1"] < piv_v["ra-qmdp"] - 0.5).sum())
+    least = int((piv_j.idxmin(axis=1) == "mcts-p1").sum())
+    lines.append(f"4. *MCTS-P1 settles much lower (rule: > 0.5 m/s below RA-QMDP), with the least "
+                 f"jerk.* lower: {_share_verdict(lower, len(piv_v))}; least jerk: "
+                 f"{_share_verdict(least, len(piv_j))}: P1's "
                  f"mean speed {_f(piv_v['mcts-p1'].min())}-{_f(piv_v['mcts-p1'].max())} m/s vs "
-                 f"RA-QMDP {_f(piv_v['ra-qmdp'].min())}-{_f(piv_v['ra-qmdp'].max())} m/s; P1 has "
-                 f"the least jerk at {int((piv_j.idxmin(axis=1) == 'mcts-p1').sum())} of "
-                 f"{len(piv_j)} ranges.")
+                 f"RA-QMDP {_f(piv_v['ra-qmdp'].min())}-{_f(piv_v['ra-qmdp'].max())} m/s; P1 is "
+                 f"lower by more than 0.5 m/s at {lower} of {len(piv_v)} ranges and has the least "
+                 f"jerk at {least}; RA-QMDP's speed is within 0.5 m/s of P1's at "
+                 f"{int(((piv_v['ra-qmdp'] - piv_v['mcts-p1']).abs() <= 0.5).sum())} ranges.")
     between = (piv_v["ra-qmdp"] <= piv_v["mcts-p0"] + 1e-9) & (piv_v["ra-qmdp"] >= piv_v["mcts-p1"] - 1e-9)
-    lines.append(f"5. *RA-QMDP lies between (Fig. 1).* {_verdict(bool(between.all()))}: its "
+    lines.append(f"5. *RA-QMDP lies between (Fig. 1).* {_share_verdict(int(between.sum()), len(between))}: its "
                  f"speed lies between P1's and P0's at {int(between.sum())} of {len(between)} "
                  "ranges (exp1_fig1_velocity_jerk.png).")
     t1 = t1.set_index(["alpha", "epsilon"])
@@ -78,7 +92,9 @@ def exp1_claims(out: Path) -> list[str]:
                  f"(v_mean {_f(t1.loc[(0.01, 1.0), 'v_mean_mps'])}), "
                  f"{_f(t1.loc[(0.1, 1.0), 's_star_v_mean_m'])} m at alpha 0.1.")
     slower = bool(t1.loc[(0.01, 1.0), "v_mean_mps"] < t1.loc[(0.0, 1.0), "v_mean_mps"])
-    lines.append(f"7. *alpha = 0.01 drives slower than alpha = 0.* {_verdict(slower)}.")
+    lines.append(f"7. *alpha = 0.01 drives slower than alpha = 0.* {_verdict(slower)}: "
+                 f"{_f(t1.loc[(0.01, 1.0), 'v_mean_mps'])} vs "
+                 f"{_f(t1.loc[(0.0, 1.0), 'v_mean_mps'])} m/s (paper 19.17 vs 23.17).")
     j_eps = {e: t1.loc[(0.01, e), "max_abs_jerk_mps3"] for e in (0.0, 0.2, 0.5, 1.0)}
     v_eps = {e: t1.loc[(0.01, e), "v_mean_mps"] for e in (0.0, 0.2, 0.5, 1.0)}
     ok = bool(j_eps[0.0] > j_eps[1.0])

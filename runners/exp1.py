@@ -167,7 +167,7 @@ def figure1(by_range: pd.DataFrame, out_dir: Path) -> None:
                         textcoords="offset points", xytext=(4, 4), fontsize=7)
     ax.set_xlabel("max |jerk| (2 Hz-sampled acceleration) [m/s$^3$]")
     ax.set_ylabel("mean EV speed before detection [m/s]")
-    ax.set_title("Experiment 1: velocity-jerk trade-off as sensor range R varies (labels: R in m)")
+    ax.set_title("Experiment 1: velocity vs jerk as the sensor range R varies\n(labels: R in m; mean and 95% CI over seeds)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()

@@ -160,3 +160,34 @@ def test_search_rejects_bad_input():
     with pytest.raises(ValueError, match="ego_v"):
         search(0.0, math.nan, 0.0, np.zeros((0, 4)), 5.0, BOUNDS, 15, 10, np.ones(10),
                kernel_params())
+
+
+def test_max_backup_is_stable_in_the_budget_mean_backup_is_not():
+    # EV at 30.5 m/s, stationary object 120 m ahead (docs/planner.md): the max backup's Q
+    # of braking stays put as the budget grows; the mean backup's sinks with the number
+    # of frontier crashes its subtree has seen.
+    objs = np.array([[125.0, 0.0, 5.0, -BIG]])
+    q_max, q_mean = [], []
+    for n in (500, 20_000):
+        u = np.zeros(n)
+        q_max.append(search(0.0, 30.5, 0.0, objs, 5.0, BOUNDS, 15, n, u,
+                            kernel_params(planner=PlannerConfig(epsilon=1.0)))[0][0])
+        q_mean.append(search(0.0, 30.5, 0.0, objs, 5.0, BOUNDS, 15, n, u, kernel_params(
+            planner=PlannerConfig(epsilon=1.0, backup="mean")))[0][0])
+    assert abs(q_max[1] - q_max[0]) <= 0.05 * abs(q_max[0])
+    assert q_mean[1] < q_mean[0] - 100.0
+
+
+def test_max_backup_q_is_a_feasible_sequence_value():
+    # With the max backup the root Q of each action is the value of a real action
+    # sequence: never above the exhaustive best, and equal to it once the tree is full.
+    objs = np.array([[60.0, 10.0, 5.0, -BIG]])
+    values = exhaustive_first_action_values(0.0, 20.0, 0.0, objs, 3)
+    q, _, _ = search(0.0, 20.0, 0.0, objs, 5.0, BOUNDS, 3, 5000, np.zeros(5000),
+                     kernel_params(planner=PlannerConfig(epsilon=1.0)))
+    np.testing.assert_allclose(q, values, rtol=1e-9, atol=1e-9)
+
+
+def test_backup_option_validated():
+    with pytest.raises(ValueError, match="backup"):
+        PlannerConfig(backup="median")
