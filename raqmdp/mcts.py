@@ -62,19 +62,15 @@ def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
     on the swept interval (a vehicle jumped over within one step is a crash too).
     """
     gap, v_lead = lead_k(x, t0, objs)
-    a = idm_k(v, gap, v_lead, p)
-    if a < lo:
-        a = lo
-    elif a > hi:
-        a = hi
+    # min/max, not branches: the clip's outcome is hard to predict (measured).
+    a = min(max(idm_k(v, gap, v_lead, p), lo), hi)
     x1, v1, ae = advance_k(x, v, a, p.dt)
     t1 = t0 + p.dt
 
     dv = (p.v_des - v1) / p.v_des
     cost = p.w_speed * dv * dv
-    brake = -ae - p.brake_thr
-    if brake > 0.0:
-        cost += p.w_brake * brake * brake
+    brake = max(-ae - p.brake_thr, 0.0)
+    cost += p.w_brake * brake * brake
     jerk = (ae - a_prev) / p.dt
     cost += p.w_jerk * jerk * jerk
 
@@ -105,9 +101,8 @@ def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
         else:
             g = -d1 - ego_len
             s_star = safe_distance_k(vj, v1, p)
-        close = 1.0 - g / s_star
-        if close > 0.0:
-            cost += p.w_close * close * close
+        close = max(1.0 - g / s_star, 0.0)
+        cost += p.w_close * close * close
     return x1, v1, ae, cost, crashed
 
 
@@ -165,24 +160,31 @@ def steady_k(x, v, t, objs, ego_len, p):
 
 @kernel
 def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
-    """Discounted reward of the rollout policy from depth d0 to the horizon."""
+    """Discounted reward of the rollout policy from depth d0 to the horizon.
+
+    The loop ends by lowering its bound, not by `break`: numba/LLVM compile a `break` out
+    of this loop into code that ran 2-4 times slower (measured), for the same arithmetic.
+    """
     total = 0.0
     scale = 1.0
-    for d in range(d0, depth):
+    d = d0
+    end = depth
+    while d < end:
         a_before = a_prev
         x, v, a_prev, cost, crashed = step_k(x, v, a_prev, d * p.dt, p.rollout_lo,
                                              p.rollout_hi, objs, ego_len, p)
         total -= scale * cost
-        if crashed:
-            break
         scale *= p.discount
-        if a_prev == 0.0 and a_before == 0.0 and d + 1 < depth \
-                and steady_k(x, v, (d + 1) * p.dt, objs, ego_len, p):
+        d += 1
+        if crashed:
+            end = d
+        elif a_prev == 0.0 and a_before == 0.0 and d < end \
+                and steady_k(x, v, d * p.dt, objs, ego_len, p):
             # Steady state (see steady_k): every remaining step costs the same.
-            for _ in range(d + 1, depth):
+            for _ in range(d, end):
                 total -= scale * cost
                 scale *= p.discount
-            break
+            end = d
     return total
 
 

@@ -22,7 +22,7 @@ def safe_distance_k(v, v_lead, p):
     reach = v + p.rho * p.a_max
     d = (v * p.rho + 0.5 * p.a_max * p.rho * p.rho + reach * reach / (2.0 * p.b_safe)
          - v_lead * v_lead / (2.0 * p.b_max))
-    return d if d > p.s0 else p.s0
+    return max(d, p.s0)
 
 
 @kernel(inline="always")
@@ -35,11 +35,9 @@ def idm_k(v, gap, v_lead, p):
     r2 = r * r
     a = 1.0 - r2 * r2
     if gap < BIG:
-        s = gap if gap > 1e-3 else 1e-3
-        q = safe_distance_k(v, v_lead, p) / s
+        q = safe_distance_k(v, v_lead, p) / max(gap, 1e-3)
         a -= q * q
-    a *= p.a_max
-    return a if a > -p.b_max else -p.b_max
+    return max(a * p.a_max, -p.b_max)
 
 
 @kernel(inline="always")
