@@ -165,9 +165,11 @@ def write_readme(out: Path, info: dict) -> None:
         "",
         f"- last command: `{info.get('command', '')}`, finished {info.get('finished_at', '')}, "
         f"git {info.get('git_sha', '')[:12]}{' (dirty)' if info.get('git_dirty') == 'True' else ''}",
-        f"- experiment 1: {e1.get('seeds', '-')} seeds per configuration, "
-        f"{e1.get('wall_s', '-')} s; experiment 2: {e2.get('seeds', '-')} seeds, "
-        f"{e2.get('wall_s', '-')} s (on {info.get('host_cpus', '-')} cores)",
+        f"- experiment 1: {e1.get('episodes', '-')} episodes, {e1.get('seeds', '-')} seeds "
+        f"per configuration; experiment 2: {e2.get('episodes', '-')} episodes, "
+        f"{e2.get('seeds', '-')} noise seeds; the last run that simulated episodes took "
+        f"{e1.get('episodes_wall_s_last', '-')} s and {e2.get('episodes_wall_s_last', '-')} s "
+        f"with {e1.get('workers', '-')} worker processes on {info.get('host_cpus', '-')} cores",
         "",
         "Definitions (docs/metrics.md): `v_mean_mps` is the mean EV speed over the 10 s before "
         "the object is first detected (experiment 1) or from the start to the merge "
@@ -194,5 +196,5 @@ def write_readme(out: Path, info: dict) -> None:
     ]
     notes = out.parent / "docs" / "results_notes.md"
     if notes.exists():
-        text += ["## Notes", "", f"Interpretation and explanations: `docs/results_notes.md`.", ""]
+        text += ["## Notes", "", "Interpretation and explanations: `docs/results_notes.md`.", ""]
     (out / "README.md").write_text("\n".join(text))

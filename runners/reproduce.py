@@ -32,12 +32,20 @@ def _say(message: str) -> None:
     print(f"raqmdp reproduce: {message}", file=sys.stderr, flush=True)
 
 
-def _run(configs: list[dict], path: Path, workers: int | None, label: str) -> None:
+def _run(configs: list[dict], path: Path, workers: int | None, label: str, info: dict) -> None:
+    """Run the missing episodes; record their wall time only when some ran."""
     start = time.time()
     summary = run_configs(configs, path, workers=workers, progress=sys.stderr.isatty(),
                           source=label, timeout_s=900.0)
+    wall = time.time() - start
     _say(f"{label}: {summary.total} episodes ({summary.skipped} already done, "
-         f"{summary.ran} ran, {summary.failed} failed) in {time.time() - start:.0f} s -> {path}")
+         f"{summary.ran} ran, {summary.failed} failed) in {wall:.0f} s -> {path}")
+    entry = info.setdefault(label, {})
+    entry["episodes"] = summary.total
+    if summary.ran:
+        entry["episodes_ran_last"] = summary.ran
+        entry["episodes_wall_s_last"] = round(wall, 1)
+        entry["workers"] = workers or _cpus()
 
 
 def _traces(configs: dict[str, dict]) -> dict[str, list[dict]]:
@@ -52,17 +60,15 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
     info = json.loads(info_path.read_text()) if info_path.exists() else {}
     try:
         if only in (None, "exp1"):
-            t = time.time()
             path = out_dir / "exp1_episodes.csv"
-            _run(exp1.configs(SEEDS_E1_QUICK if quick else SEEDS_E1, quick), path, workers, "exp1")
+            _run(exp1.configs(SEEDS_E1_QUICK if quick else SEEDS_E1, quick), path, workers,
+                 "exp1", info)
             df = exp1._load(path)
             tables = exp1.summaries(df, out_dir)
             exp1.figure1(tables["by_range"], out_dir)
             exp1.speed_figure(_traces(exp1.trace_configs(0)), out_dir, 0)
-            info["exp1"] = {"wall_s": round(time.time() - t, 1), "quick": quick,
-                            "seeds": SEEDS_E1_QUICK if quick else SEEDS_E1}
+            info["exp1"].update({"quick": quick, "seeds": SEEDS_E1_QUICK if quick else SEEDS_E1})
         if only in (None, "exp2"):
-            t = time.time()
             from raqmdp.cosim.scenario import load_scenario
             from raqmdp.perception import SensorParams, paper_realization_seed
 
@@ -71,7 +77,7 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             seeds = exp2.mc_seeds(SEEDS_E2_QUICK if quick else SEEDS_E2, paper_seed)
             path = out_dir / "exp2_episodes.csv"
             _run(exp2.configs(seeds, OFFSET_SEEDS_QUICK if quick else OFFSET_SEEDS, quick),
-                 path, workers, "exp2")
+                 path, workers, "exp2", info)
             df = exp2._load(path)
             exp2.table2(df, paper_seed, out_dir)
             exp2.mc_summary(df, out_dir)
@@ -79,8 +85,7 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             exp2.distributions(df, out_dir)
             exp2.speed_figure(_traces({p: exp2.base(p, paper_seed) for p in exp2.PLANNERS}),
                               out_dir, paper_seed)
-            info["exp2"] = {"wall_s": round(time.time() - t, 1), "quick": quick,
-                            "seeds": len(seeds), "paper_seed": paper_seed}
+            info["exp2"].update({"quick": quick, "seeds": len(seeds), "paper_seed": paper_seed})
     except SweepInterrupted as exc:
         _say(f"{exc}")
         return 128 + exc.signum

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 
 from raqmdp import Belief, EgoState, ObjectEstimate, SamplingConfig, belief_samples, sigma_points
 from raqmdp.unscented import matrix_sqrt

@@ -10,10 +10,8 @@ from __future__ import annotations
 
 import logging
 import math
-import time
 from dataclasses import dataclass, field, replace
 
-import numpy as np
 
 from ..actions import LANE_KEEP_FIVE, Action, HighLevel
 from ..baselines import PLANNERS, BeliefContext, build_belief
