@@ -19,6 +19,7 @@ import pandas as pd  # noqa: E402
 
 from raqmdp.models import safe_distance  # noqa: E402
 
+from .plots import speed_over_time  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 
 SCENARIO = "stationary-object"
@@ -176,19 +177,8 @@ def figure1(by_range: pd.DataFrame, out_dir: Path) -> None:
 
 
 def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> None:
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for planner, trace in traces.items():
-        t = [r["time_s"] for r in trace]
-        v = [r["ev_speed_mps"] for r in trace]
-        ax.plot(t, v, label=LABELS.get(planner, planner))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("EV speed [m/s]")
-    ax.set_title(f"Experiment 1: EV speed, R = {TABLE_RANGE_M:g} m, seed {seed}")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out_dir / "exp1_speed_r60.png", dpi=130)
-    plt.close(fig)
+    speed_over_time(traces, LABELS, f"Experiment 1: EV speed, R = {TABLE_RANGE_M:g} m, seed {seed}",
+                    out_dir / "exp1_speed_r60.png")
 
 
 def trace_configs(seed: int = 0) -> dict[str, dict]:

@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from .plots import speed_over_time  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 
 SCENARIO = "highway-ramp"
@@ -207,15 +208,6 @@ def distributions(df: pd.DataFrame, out_dir: Path) -> None:
 
 
 def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> None:
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for planner, trace in traces.items():
-        ax.plot([r["time_s"] for r in trace], [r["ev_speed_mps"] for r in trace],
-                label=LABELS[planner])
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("EV speed [m/s]")
-    ax.set_title(f"Experiment 2: EV speed for the paper's noise realization (seed {seed})")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out_dir / "exp2_fig3_speed.png", dpi=130)
-    plt.close(fig)
+    speed_over_time(traces, LABELS,
+                    f"Experiment 2: EV speed for the paper's noise realization (seed {seed})",
+                    out_dir / "exp2_fig3_speed.png")

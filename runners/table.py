@@ -78,7 +78,9 @@ def provenance() -> dict[str, str]:
         version = _version("raqmdp")
     repo = Path(__file__).resolve().parent.parent
     sha = _git(repo, "rev-parse", "HEAD")
-    dirty = _git(repo, "status", "--porcelain", "--untracked-files=no") if sha else None
+    # results/ is written by the runs themselves: only code and data changes count.
+    dirty = _git(repo, "status", "--porcelain", "--untracked-files=no", "--", ".",
+                 ":(exclude)results") if sha else None
     return {
         "raqmdp_version": version,
         "git_sha": sha or "",
