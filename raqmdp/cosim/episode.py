@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 
 from ..actions import LANE_KEEP_FIVE, Action, HighLevel
 from ..baselines import PLANNERS, BeliefContext, build_belief
-from ..belief import EgoState
+from ..belief import Belief, EgoState, ObjectEstimate
 from ..params import CostWeights, IDMParams, PlannerConfig
 from ..perception import Perception, SensorParams, episode_seed_sequences, perception_rng
 from ..perception.sensor import PLANNER_STREAM
@@ -95,6 +95,14 @@ def _lead_from_tracks(ego_x: float, tracks, include_merging: bool = False) -> tu
     return gap, speed
 
 
+def _warm_up(config: EpisodeConfig) -> None:
+    """Load the compiled kernels before the clock starts (own planner: the episode's
+    random stream is untouched), so decision times measure planning, not the cache."""
+    planner = RAQMDPPlanner(replace(config.planner_config, queries=50), LANE_KEEP_FIVE,
+                            config.idm, config.cost, config.sampling)
+    planner.decide(Belief(EgoState(0.0, 20.0), (ObjectEstimate("warm-up", 60.0, 0.0),)))
+
+
 def run_episode(config: EpisodeConfig) -> EpisodeResult:
     scenario = config.scenario
     sensor = SensorParams(**scenario.sensor)
@@ -107,6 +115,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     if config.planner != "idm":
         planner = RAQMDPPlanner(replace(config.planner_config, seed=planner_seed % (2 ** 63)),
                                 LANE_KEEP_FIVE, config.idm, config.cost, config.sampling)
+        _warm_up(config)
     metrics = EpisodeMetrics(step_s=0.05,
                              merge_x_m=scenario.merge.x_m if scenario.merge else None,
                              merging_id=merging.id if merging else None)
