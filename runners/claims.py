@@ -135,10 +135,16 @@ def exp2_claims(out: Path, info: dict) -> list[str]:
     key = ("RA-QMDP - MCTS-Noisy", "headway_at_merge_s")
     d = p.loc[key]
     crashes = {k: int(mc.loc[k, "crashes"]) for k in mc.index}
-    safer = crashes["ra-qmdp"] <= crashes["mcts-noisy"] and d["lo"] > 0
-    no_worse = crashes["ra-qmdp"] <= crashes["mcts-noisy"] and d["hi"] >= 0
-    verdict = "**reproduced**" if safer else ("**partly: not worse, not shown better**"
-                                             if no_worse else "**not reproduced**")
+    fewer = crashes["ra-qmdp"] < crashes["mcts-noisy"]
+    no_more = crashes["ra-qmdp"] <= crashes["mcts-noisy"]
+    if no_more and d["lo"] > 0:
+        verdict = ("**reproduced**" if fewer else
+                   "**reproduced for the headway** (no more crashes, but equal crash counts "
+                   "cannot show fewer)")
+    elif no_more and d["hi"] >= 0:
+        verdict = "**partly: not worse, not shown better**"
+    else:
+        verdict = "**not reproduced**"
     lines.append(
         f"5. *Central claim, over {int(mc.loc['ra-qmdp', 'episodes'])} seed-matched noise "
         f"seeds: RA-QMDP merges more safely than MCTS-Noisy (fewer crashes, no smaller "
