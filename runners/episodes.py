@@ -18,6 +18,8 @@ from raqmdp import __version__
 from raqmdp.baselines import PLANNERS
 from raqmdp.params import PlannerConfig
 
+from .grid import CONFIG_COLUMNS
+
 COLUMNS = (
     "scenario", "planner", "alpha", "epsilon", "sensor_range_m", "queries", "depth", "seed",
     "status", "crashed", "v_mean_mps", "s_star_v_mean_m", "max_abs_jerk_mps3", "min_gap_m",
@@ -30,8 +32,7 @@ COLUMNS = (
     "ego_start_offset_m", "error",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
-CONFIG_KEYS = ("scenario", "planner", "alpha", "epsilon", "sensor_range_m", "queries", "depth",
-               "seed", "detection_width_m", "speed_noise_mps", "ego_start_offset_m")
+CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
 
 
 def _number(config: dict, key: str, *, integer: bool = False) -> Any:

@@ -115,7 +115,8 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
         s_star = mean_ci(g["s_star_v_mean_m"])
         rows.append({"alpha": alpha, "epsilon": epsilon, "paper_v_mean_mps": pv,
                      "paper_s_star_m": ps, "paper_max_abs_jerk_mps3": pj, **s,
-                     "s_star_lo": s_star[1], "s_star_hi": s_star[2]})
+                     "s_star_episode_mean_m": s_star[0], "s_star_lo": s_star[1],
+                     "s_star_hi": s_star[2]})
     table1 = pd.DataFrame(rows)
     table1.to_csv(out_dir / "exp1_table1.csv", index=False)
     md = pd.DataFrame({
@@ -124,9 +125,8 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
         "ours v_mean": [fmt_ci(a, b, c) for a, b, c in zip(table1.v_mean_mps, table1.v_mean_lo,
                                                            table1.v_mean_hi)],
         "paper s*(v,0)": table1.paper_s_star_m,
-        "ours s*(v,0) (per-episode mean)": [fmt_ci(*mean_ci(at60[(at60.alpha == a) & (at60.epsilon == e)]
-                                                           ["s_star_v_mean_m"])[:3])
-                                            for a, e in zip(table1.alpha, table1.epsilon)],
+        "ours s*(v,0) (per-episode mean)": [fmt_ci(a, b, c) for a, b, c in zip(
+            table1.s_star_episode_mean_m, table1.s_star_lo, table1.s_star_hi)],
         "paper max abs jerk": table1.paper_max_abs_jerk_mps3,
         "ours max abs jerk (2 Hz)": [fmt_ci(a, b, c) for a, b, c in zip(
             table1.max_abs_jerk_mps3, table1.jerk_lo, table1.jerk_hi)],

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-PLANNERS = ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm")
+from raqmdp.baselines import PLANNERS  # one list of planner names
 
 # Episode config fields, in expansion (and table column) order: name -> (kind, allowed).
 FIELDS: dict[str, tuple[str, str]] = {
