@@ -190,148 +190,178 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
 
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
-             sqrt_log, inv_sqrt, inv_n, p, child, edge_n, edge_q, edge_w, node_bonus, node_x,
-             node_v, node_a, node_r, node_term, node_n, node_val, path_node, path_act,
-             path_rew, out_q, out_n):
+             sqrt_log, inv_sqrt, inv_n, p, irec, frec, path_node, path_act, out_q, out_n):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
 
     bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
     (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n),
-    inv_n[n] = 1 / n. Tree arrays have at least n_queries + 1 rows. Returns the number of
-    nodes used.
+    inv_n[n] = 1 / n. irec, frec: the node records of `TreeBuffers` (layout there), at
+    least n_queries + 1 rows. Returns the number of nodes used.
 
-    The UCT score of edge (s, a) is edge_q + node_bonus * edge_w with
-    node_bonus[s] = C sqrt(log N(s)) and edge_w[s, a] = 1 / sqrt(N(s, a)), both kept up to
-    date by the backpropagation so that selection reads one row and gathers nothing. An
-    untried edge holds edge_q = UNTRIED and edge_w = 0: its score beats every tried edge,
-    and the strict > keeps the lowest index first, as "untried first, in index order".
-    Selection is written as selects (no data-dependent branches): the argmax outcome is
-    unpredictable, and a mispredicted branch per tree level was the cost of the descent.
+    The UCT score of edge (s, a) is Q(s, a) + C sqrt(log N(s)) / sqrt(N(s, a)). A node's
+    choice changes only when a query's backpropagation passes through it, so the
+    backpropagation computes it there and stores it in the node's BEST field: the descent
+    is then a chain of one-line reads (choice, child) instead of a score computation per
+    level, and the scores are computed where the out-of-order core overlaps them. An
+    untried edge holds Q = UNTRIED and weight 0: its score beats every tried edge, and the
+    strict > keeps the lowest index first, as "untried first, in index order". At the
+    root, with probability epsilon, the least-visited action is taken instead (live).
     """
     n_act = bounds.shape[0]
+    col_n = n_act  # irec: child [0, A), edge visits [A, 2A), then BEST, TERM, NODE_N
+    col_best = 2 * n_act
+    col_term = col_best + 1
+    col_node_n = col_best + 2
+    col_w = n_act  # frec: Q [0, A), 1/sqrt(N(s, a)) [A, 2A), then VAL, R, X, V, ACC
+    col_val = 2 * n_act
+    col_r = col_val + 1
+    col_x = col_val + 2
+    col_v = col_val + 3
+    col_acc = col_val + 4
     c = p.uct_c
-    for a in range(n_act):
-        child[ROOT, a] = UNVISITED
-        edge_n[ROOT, a] = 0
-        edge_q[ROOT, a] = UNTRIED
-        edge_w[ROOT, a] = 0.0
-    node_bonus[ROOT] = 0.0
-    node_x[ROOT] = ego_x
-    node_v[ROOT] = ego_v
-    node_a[ROOT] = ego_a
-    node_r[ROOT] = 0.0
-    node_term[ROOT] = False
-    node_n[ROOT] = 0
-    node_val[ROOT] = -UNTRIED
     max_backup = p.max_backup > 0.5
+
+    for a in range(n_act):
+        irec[ROOT, a] = UNVISITED
+        irec[ROOT, col_n + a] = 0
+        frec[ROOT, a] = UNTRIED
+        frec[ROOT, col_w + a] = 0.0
+    irec[ROOT, col_best] = 0
+    irec[ROOT, col_term] = 0
+    irec[ROOT, col_node_n] = 0
+    frec[ROOT, col_val] = -UNTRIED
+    frec[ROOT, col_r] = 0.0
+    frec[ROOT, col_x] = ego_x
+    frec[ROOT, col_v] = ego_v
+    frec[ROOT, col_acc] = ego_a
     n_nodes = 1
+    if depth < 1:
+        n_queries = 0
 
     for q in range(n_queries):
+        # ---- selection: epsilon-greedy at the root, the stored UCT choice below
+        a_sel = irec[ROOT, col_best]
+        if uniforms[q] < p.epsilon:
+            a_sel = 0
+            best_n = irec[ROOT, col_n]
+            for a in range(1, n_act):
+                n_a = irec[ROOT, col_n + a]
+                fewer = n_a < best_n
+                best_n = n_a if fewer else best_n
+                a_sel = a if fewer else a_sel
         node = ROOT
         d = 0
         plen = 0
         leaf = 0.0
-        while d < depth and not node_term[node]:
-            # ---- selection
-            a_sel = 0
-            if d == 0 and uniforms[q] < p.epsilon:
-                best_n = edge_n[node, 0]
-                for a in range(1, n_act):
-                    n_a = edge_n[node, a]
-                    fewer = n_a < best_n
-                    best_n = n_a if fewer else best_n
-                    a_sel = a if fewer else a_sel
-            else:
-                bonus = node_bonus[node]
-                best = edge_q[node, 0] + bonus * edge_w[node, 0]
-                for a in range(1, n_act):
-                    score = edge_q[node, a] + bonus * edge_w[node, a]
-                    better = score > best
-                    best = score if better else best
-                    a_sel = a if better else a_sel
+        while True:
             path_node[plen] = node
             path_act[plen] = a_sel
-            nxt = child[node, a_sel]
+            plen += 1
+            nxt = irec[node, a_sel]
             if nxt == UNVISITED:
                 # ---- expansion
                 nxt = n_nodes
                 n_nodes += 1
                 x1, v1, a1, cost, crashed = step_k(
-                    node_x[node], node_v[node], node_a[node], d * p.dt,
+                    frec[node, col_x], frec[node, col_v], frec[node, col_acc], d * p.dt,
                     bounds[a_sel, 0], bounds[a_sel, 1], objs, ego_len, p)
-                node_x[nxt] = x1
-                node_v[nxt] = v1
-                node_a[nxt] = a1
-                node_r[nxt] = -cost
-                node_term[nxt] = crashed
-                node_n[nxt] = 0
-                node_bonus[nxt] = 0.0
                 for a in range(n_act):
-                    child[nxt, a] = UNVISITED
-                    edge_n[nxt, a] = 0
-                    edge_q[nxt, a] = UNTRIED
-                    edge_w[nxt, a] = 0.0
-                child[node, a_sel] = nxt
-                path_rew[plen] = -cost
-                plen += 1
+                    irec[nxt, a] = UNVISITED
+                    irec[nxt, col_n + a] = 0
+                    frec[nxt, a] = UNTRIED
+                    frec[nxt, col_w + a] = 0.0
+                irec[nxt, col_best] = 0
+                irec[nxt, col_term] = 1 if crashed else 0
+                irec[nxt, col_node_n] = 0
+                frec[nxt, col_r] = -cost
+                frec[nxt, col_x] = x1
+                frec[nxt, col_v] = v1
+                frec[nxt, col_acc] = a1
+                irec[node, a_sel] = nxt
                 if not crashed and d + 1 < depth:
                     leaf = rollout_k(x1, v1, a1, d + 1, depth, objs, ego_len, p)
-                node_val[nxt] = leaf
+                frec[nxt, col_val] = leaf
                 break
-            path_rew[plen] = node_r[nxt]
-            plen += 1
-            node = nxt
             d += 1
-        # ---- backpropagation
+            if d >= depth or irec[nxt, col_term] != 0:
+                break
+            node = nxt
+            a_sel = irec[node, col_best]
+        path_node[plen] = nxt
+        # ---- backpropagation, and each node's next UCT choice
         g = leaf  # the value of the path's last node (new leaf: its rollout; else 0)
         for i in range(plen - 1, -1, -1):
             nd = path_node[i]
             a = path_act[i]
-            n_a = edge_n[nd, a] + 1
-            edge_n[nd, a] = n_a
+            r = frec[path_node[i + 1], col_r]
+            n_a = irec[nd, col_n + a] + 1
+            irec[nd, col_n + a] = n_a
             if max_backup:
                 # Bellman backup: Q(s, a) = r + gamma V(s'), V(s) = max(rollout, max Q).
-                g = path_rew[i] + p.discount * g
-                edge_q[nd, a] = g
-                if g > node_val[nd]:
-                    node_val[nd] = g
-                g = node_val[nd]
+                g = r + p.discount * g
+                frec[nd, a] = g
+                if g > frec[nd, col_val]:
+                    frec[nd, col_val] = g
+                g = frec[nd, col_val]
             else:
-                g = path_rew[i] + p.discount * g
-                q_old = edge_q[nd, a] if n_a > 1 else 0.0  # UNTRIED is no mean
-                edge_q[nd, a] = q_old + (g - q_old) * inv_n[n_a]
-            edge_w[nd, a] = inv_sqrt[n_a]
-            n_s = node_n[nd] + 1
-            node_n[nd] = n_s
-            node_bonus[nd] = c * sqrt_log[n_s]
+                g = r + p.discount * g
+                q_old = frec[nd, a] if n_a > 1 else 0.0  # UNTRIED is no mean
+                frec[nd, a] = q_old + (g - q_old) * inv_n[n_a]
+            frec[nd, col_w + a] = inv_sqrt[n_a]
+            n_s = irec[nd, col_node_n] + 1
+            irec[nd, col_node_n] = n_s
+            bonus = c * sqrt_log[n_s]
+            choice = 0
+            best = frec[nd, 0] + bonus * frec[nd, col_w]
+            for b in range(1, n_act):
+                score = frec[nd, b] + bonus * frec[nd, col_w + b]
+                better = score > best
+                best = score if better else best
+                choice = b if better else choice
+            irec[nd, col_best] = choice
 
     for a in range(n_act):
-        out_n[a] = edge_n[ROOT, a]
-        out_q[a] = edge_q[ROOT, a] if edge_n[ROOT, a] > 0 else np.nan
+        out_n[a] = irec[ROOT, col_n + a]
+        out_q[a] = frec[ROOT, a] if out_n[a] > 0 else np.nan
     return n_nodes
 
 
+def _aligned(shape, dtype, fill, align: int = 64) -> np.ndarray:
+    """A C-contiguous array filled with `fill` whose data starts on an `align`-byte line."""
+    dtype = np.dtype(dtype)
+    n = int(np.prod(shape))
+    raw = np.empty(n * dtype.itemsize + align, dtype=np.uint8)
+    offset = -raw.ctypes.data % align
+    out = raw[offset:offset + n * dtype.itemsize].view(dtype).reshape(shape)
+    out[...] = fill
+    return out
+
+
+def _padded(width: int, itemsize: int, line: int = 64) -> int:
+    per_line = line // itemsize
+    return -(-width // per_line) * per_line
+
+
 class TreeBuffers:
-    """Preallocated arrays of one tree (reused across decisions)."""
+    """Preallocated node records of one tree (reused across decisions).
+
+    One row per node, padded to whole 64-byte cache lines, so that a level of the descent
+    reads one line and the backpropagation touches the few lines of its nodes:
+
+    - irec int32 [nodes, >= 2A + 3]: child per action (-1 unvisited), visits per action,
+      then the stored UCT choice, the terminal (crash) flag and the node's visits;
+    - frec float64 [nodes, >= 2A + 5]: Q per action, 1/sqrt(visits) per action, then the
+      node's value (max backup), the reward of the edge into it, and the EV's x, v, a.
+    """
 
     def __init__(self, max_queries: int, n_actions: int, depth: int):
         m = max_queries + 2
         self.capacity = max_queries
-        self.child = np.full((m, n_actions), UNVISITED, dtype=np.int32)
-        self.edge_n = np.zeros((m, n_actions), dtype=np.int64)
-        self.edge_q = np.zeros((m, n_actions), dtype=np.float64)
-        self.edge_w = np.zeros((m, n_actions), dtype=np.float64)
-        self.node_bonus = np.zeros(m)
-        self.node_x = np.zeros(m)
-        self.node_v = np.zeros(m)
-        self.node_a = np.zeros(m)
-        self.node_r = np.zeros(m)
-        self.node_term = np.zeros(m, dtype=np.bool_)
-        self.node_n = np.zeros(m, dtype=np.int64)
-        self.node_val = np.zeros(m)
-        self.path_node = np.zeros(depth + 1, dtype=np.int64)
+        self.n_actions = n_actions
+        self.irec = _aligned((m, _padded(2 * n_actions + 3, 4)), np.int32, 0)
+        self.frec = _aligned((m, _padded(2 * n_actions + 5, 8)), np.float64, 0.0)
+        self.path_node = np.zeros(depth + 2, dtype=np.int64)
         self.path_act = np.zeros(depth + 1, dtype=np.int64)
-        self.path_rew = np.zeros(depth + 1)
         n = np.arange(max_queries + 2, dtype=np.float64)
         with np.errstate(divide="ignore", invalid="ignore"):
             self.sqrt_log = np.sqrt(np.log(np.maximum(n, 1.0)))
@@ -358,8 +388,8 @@ def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_le
     uniforms = np.ascontiguousarray(uniforms, dtype=np.float64)
     if uniforms.shape[0] < n_queries:
         raise ValueError("need one uniform draw per query")
-    if buffers is None or buffers.capacity < n_queries or buffers.child.shape[1] != len(bounds) \
-            or buffers.path_node.shape[0] < depth + 1:
+    if buffers is None or buffers.capacity < n_queries or buffers.n_actions != len(bounds) \
+            or buffers.path_act.shape[0] < depth + 1:
         buffers = TreeBuffers(n_queries, len(bounds), depth)
     for value, name in ((ego_x, "ego_x"), (ego_v, "ego_v"), (ego_a, "ego_a")):
         if not math.isfinite(value):
@@ -378,7 +408,5 @@ def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_l
     """`search_k` on the arrays of `buffers`, without checks (the planner's hot path)."""
     b = buffers
     return int(search_k(ego_x, ego_v, ego_a, objs, ego_length, bounds, depth, n_queries,
-                        uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.child, b.edge_n,
-                        b.edge_q, b.edge_w, b.node_bonus, b.node_x, b.node_v, b.node_a,
-                        b.node_r, b.node_term, b.node_n, b.node_val, b.path_node, b.path_act,
-                        b.path_rew, out_q, out_n))
+                        uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.irec, b.frec,
+                        b.path_node, b.path_act, out_q, out_n))
