@@ -190,66 +190,84 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
 
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
-             sqrt_log, inv_sqrt, inv_n, p, irec, frec, path_node, path_act, out_q, out_n):
+             sqrt_log, inv_sqrt, inv_n, p, irec, frec, stride, path_node, path_act, out_q,
+             out_n):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
 
     bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
     (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n),
-    inv_n[n] = 1 / n. irec, frec: the node records of `TreeBuffers` (layout there), at
-    least n_queries + 1 rows. Returns the number of nodes used.
+    inv_n[n] = 1 / n. irec, frec: the flat node records of `TreeBuffers` (layout there),
+    rows of `stride` items, at least n_queries + 1 rows. Returns the number of nodes used.
 
     The UCT score of edge (s, a) is Q(s, a) + C sqrt(log N(s)) / sqrt(N(s, a)). A node's
     choice changes only when a query's backpropagation passes through it, so the
-    backpropagation computes it there and stores it in the node's BEST field: the descent
-    is then a chain of one-line reads (choice, child) instead of a score computation per
-    level, and the scores are computed where the out-of-order core overlaps them. An
-    untried edge holds Q = UNTRIED and weight 0: its score beats every tried edge, and the
-    strict > keeps the lowest index first, as "untried first, in index order". At the
-    root, with probability epsilon, the least-visited action is taken instead (live).
+    backpropagation computes it there and stores it with the chosen child: a level of the
+    descent is then one read (the chosen child) whose address is the previous read,
+    instead of a score computation and two reads. An untried edge holds Q = UNTRIED and
+    weight 0: its score beats every tried edge, and the strict > keeps the lowest index
+    first, as "untried first, in index order". At the root, with probability epsilon, the
+    least-visited action is taken instead (decided live, per query).
+
+    Nodes are named by their record offset (row * stride), and offsets are unsigned
+    (uint64): numba then emits no negative-index wraparound and no multiply on them.
     """
     n_act = bounds.shape[0]
-    col_n = n_act  # irec: child [0, A), edge visits [A, 2A), then BEST, TERM, NODE_N
-    col_best = 2 * n_act
-    col_term = col_best + 1
-    col_node_n = col_best + 2
-    col_w = n_act  # frec: Q [0, A), 1/sqrt(N(s, a)) [A, 2A), then VAL, R, X, V, ACC
-    col_val = 2 * n_act
-    col_r = col_val + 1
-    col_x = col_val + 2
-    col_v = col_val + 3
-    col_acc = col_val + 4
+    zero = np.uint64(0)
+    one = np.uint64(1)
+    na = np.uint64(n_act)
+    stride = np.uint64(stride)
+    # irec: child offset per action [0, A) (0 = unvisited: the root is nobody's child),
+    # visits per action [A, 2A), then BEST (action), BEST_CHILD (its child), TERM, NODE_N.
+    c_n = na
+    c_best = na + na
+    c_best_child = c_best + one
+    c_term = c_best_child + one
+    c_nn = c_term + one
+    # frec: Q per action [0, A), 1/sqrt(visits) per action [A, 2A), then VAL, R, X, V, ACC.
+    c_w = na
+    c_val = na + na
+    c_r = c_val + one
+    c_x = c_r + one
+    c_v = c_x + one
+    c_acc = c_v + one
     c = p.uct_c
     max_backup = p.max_backup > 0.5
+    u32_one = np.uint32(1)
 
     for a in range(n_act):
-        irec[ROOT, a] = UNVISITED
-        irec[ROOT, col_n + a] = 0
-        frec[ROOT, a] = UNTRIED
-        frec[ROOT, col_w + a] = 0.0
-    irec[ROOT, col_best] = 0
-    irec[ROOT, col_term] = 0
-    irec[ROOT, col_node_n] = 0
-    frec[ROOT, col_val] = -UNTRIED
-    frec[ROOT, col_r] = 0.0
-    frec[ROOT, col_x] = ego_x
-    frec[ROOT, col_v] = ego_v
-    frec[ROOT, col_acc] = ego_a
-    n_nodes = 1
+        ua = np.uint64(a)
+        irec[ua] = 0
+        irec[c_n + ua] = 0
+        frec[ua] = UNTRIED
+        frec[c_w + ua] = 0.0
+    irec[c_best] = 0
+    irec[c_best_child] = 0
+    irec[c_term] = 0
+    irec[c_nn] = 0
+    frec[c_val] = -UNTRIED
+    frec[c_r] = 0.0
+    frec[c_x] = ego_x
+    frec[c_v] = ego_v
+    frec[c_acc] = ego_a
+    next_free = stride
     if depth < 1:
         n_queries = 0
 
     for q in range(n_queries):
         # ---- selection: epsilon-greedy at the root, the stored UCT choice below
-        a_sel = irec[ROOT, col_best]
+        a_sel = np.uint64(irec[c_best])
+        nxt = np.uint64(irec[c_best_child])
         if uniforms[q] < p.epsilon:
-            a_sel = 0
-            best_n = irec[ROOT, col_n]
+            a_sel = zero
+            best_n = irec[c_n]
             for a in range(1, n_act):
-                n_a = irec[ROOT, col_n + a]
+                ua = np.uint64(a)
+                n_a = irec[c_n + ua]
                 fewer = n_a < best_n
                 best_n = n_a if fewer else best_n
-                a_sel = a if fewer else a_sel
-        node = ROOT
+                a_sel = ua if fewer else a_sel
+            nxt = np.uint64(irec[a_sel])
+        node = zero
         d = 0
         plen = 0
         leaf = 0.0
@@ -257,84 +275,85 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
             path_node[plen] = node
             path_act[plen] = a_sel
             plen += 1
-            nxt = irec[node, a_sel]
-            if nxt == UNVISITED:
+            if nxt == zero:
                 # ---- expansion
-                nxt = n_nodes
-                n_nodes += 1
+                nxt = next_free
+                next_free += stride
                 x1, v1, a1, cost, crashed = step_k(
-                    frec[node, col_x], frec[node, col_v], frec[node, col_acc], d * p.dt,
+                    frec[node + c_x], frec[node + c_v], frec[node + c_acc], d * p.dt,
                     bounds[a_sel, 0], bounds[a_sel, 1], objs, ego_len, p)
                 for a in range(n_act):
-                    irec[nxt, a] = UNVISITED
-                    irec[nxt, col_n + a] = 0
-                    frec[nxt, a] = UNTRIED
-                    frec[nxt, col_w + a] = 0.0
-                irec[nxt, col_best] = 0
-                irec[nxt, col_term] = 1 if crashed else 0
-                irec[nxt, col_node_n] = 0
-                frec[nxt, col_r] = -cost
-                frec[nxt, col_x] = x1
-                frec[nxt, col_v] = v1
-                frec[nxt, col_acc] = a1
-                irec[node, a_sel] = nxt
+                    ua = np.uint64(a)
+                    irec[nxt + ua] = 0
+                    irec[nxt + c_n + ua] = 0
+                    frec[nxt + ua] = UNTRIED
+                    frec[nxt + c_w + ua] = 0.0
+                irec[nxt + c_best] = 0
+                irec[nxt + c_best_child] = 0
+                irec[nxt + c_term] = 1 if crashed else 0
+                irec[nxt + c_nn] = 0
+                frec[nxt + c_r] = -cost
+                frec[nxt + c_x] = x1
+                frec[nxt + c_v] = v1
+                frec[nxt + c_acc] = a1
+                irec[node + a_sel] = nxt
                 if not crashed and d + 1 < depth:
                     leaf = rollout_k(x1, v1, a1, d + 1, depth, objs, ego_len, p)
-                frec[nxt, col_val] = leaf
+                frec[nxt + c_val] = leaf
                 break
             d += 1
-            if d >= depth or irec[nxt, col_term] != 0:
+            if d >= depth or irec[nxt + c_term] != 0:
                 break
             node = nxt
-            a_sel = irec[node, col_best]
+            a_sel = np.uint64(irec[node + c_best])
+            nxt = np.uint64(irec[node + c_best_child])
         path_node[plen] = nxt
         # ---- backpropagation, and each node's next UCT choice
         g = leaf  # the value of the path's last node (new leaf: its rollout; else 0)
         for i in range(plen - 1, -1, -1):
             nd = path_node[i]
             a = path_act[i]
-            r = frec[path_node[i + 1], col_r]
-            n_a = irec[nd, col_n + a] + 1
-            irec[nd, col_n + a] = n_a
+            r = frec[path_node[i + 1] + c_r]
+            n_a = irec[nd + c_n + a] + u32_one
+            irec[nd + c_n + a] = n_a
             if max_backup:
                 # Bellman backup: Q(s, a) = r + gamma V(s'), V(s) = max(rollout, max Q).
-                g = r + p.discount * g
-                frec[nd, a] = g
-                if g > frec[nd, col_val]:
-                    frec[nd, col_val] = g
-                g = frec[nd, col_val]
+                q_new = r + p.discount * g
+                frec[nd + a] = q_new
+                g = max(frec[nd + c_val], q_new)  # a select: the test is unpredictable
+                frec[nd + c_val] = g
             else:
                 g = r + p.discount * g
-                q_old = frec[nd, a] if n_a > 1 else 0.0  # UNTRIED is no mean
-                frec[nd, a] = q_old + (g - q_old) * inv_n[n_a]
-            frec[nd, col_w + a] = inv_sqrt[n_a]
-            n_s = irec[nd, col_node_n] + 1
-            irec[nd, col_node_n] = n_s
+                q_old = frec[nd + a] if n_a > u32_one else 0.0  # UNTRIED is no mean
+                frec[nd + a] = q_old + (g - q_old) * inv_n[n_a]
+            frec[nd + c_w + a] = inv_sqrt[n_a]
+            n_s = irec[nd + c_nn] + u32_one
+            irec[nd + c_nn] = n_s
             bonus = c * sqrt_log[n_s]
-            choice = 0
-            best = frec[nd, 0] + bonus * frec[nd, col_w]
+            choice = zero
+            best = frec[nd] + bonus * frec[nd + c_w]
             for b in range(1, n_act):
-                score = frec[nd, b] + bonus * frec[nd, col_w + b]
+                ub = np.uint64(b)
+                score = frec[nd + ub] + bonus * frec[nd + c_w + ub]
                 better = score > best
                 best = score if better else best
-                choice = b if better else choice
-            irec[nd, col_best] = choice
+                choice = ub if better else choice
+            irec[nd + c_best] = choice
+            irec[nd + c_best_child] = irec[nd + choice]
 
     for a in range(n_act):
-        out_n[a] = irec[ROOT, col_n + a]
-        out_q[a] = frec[ROOT, a] if out_n[a] > 0 else np.nan
-    return n_nodes
+        ua = np.uint64(a)
+        out_n[a] = irec[c_n + ua]
+        out_q[a] = frec[ua] if out_n[a] > 0 else np.nan
+    return next_free // stride
 
 
-def _aligned(shape, dtype, fill, align: int = 64) -> np.ndarray:
-    """A C-contiguous array filled with `fill` whose data starts on an `align`-byte line."""
+def _aligned(n: int, dtype, align: int = 64) -> np.ndarray:
+    """A zeroed 1-D array of n items whose data starts on an `align`-byte line."""
     dtype = np.dtype(dtype)
-    n = int(np.prod(shape))
-    raw = np.empty(n * dtype.itemsize + align, dtype=np.uint8)
+    raw = np.zeros(n * dtype.itemsize + align, dtype=np.uint8)
     offset = -raw.ctypes.data % align
-    out = raw[offset:offset + n * dtype.itemsize].view(dtype).reshape(shape)
-    out[...] = fill
-    return out
+    return raw[offset:offset + n * dtype.itemsize].view(dtype)
 
 
 def _padded(width: int, itemsize: int, line: int = 64) -> int:
@@ -345,23 +364,30 @@ def _padded(width: int, itemsize: int, line: int = 64) -> int:
 class TreeBuffers:
     """Preallocated node records of one tree (reused across decisions).
 
-    One row per node, padded to whole 64-byte cache lines, so that a level of the descent
-    reads one line and the backpropagation touches the few lines of its nodes:
+    Two flat arrays with one row of `stride` items per node, each row on whole 64-byte
+    cache lines, so that a level of the descent reads one line and the backpropagation
+    touches the few lines of its nodes; a node is named by its row offset, the same in
+    both arrays:
 
-    - irec int32 [nodes, >= 2A + 3]: child per action (-1 unvisited), visits per action,
-      then the stored UCT choice, the terminal (crash) flag and the node's visits;
-    - frec float64 [nodes, >= 2A + 5]: Q per action, 1/sqrt(visits) per action, then the
+    - irec uint32, >= 2A + 4 used: child offset per action (0 = unvisited), visits per
+      action, then the stored UCT choice and its child, the terminal (crash) flag and the
+      node's visits;
+    - frec float64, >= 2A + 5 used: Q per action, 1/sqrt(visits) per action, then the
       node's value (max backup), the reward of the edge into it, and the EV's x, v, a.
     """
 
     def __init__(self, max_queries: int, n_actions: int, depth: int):
         m = max_queries + 2
+        stride = max(_padded(2 * n_actions + 4, 4), _padded(2 * n_actions + 5, 8))
+        if m * stride >= 2 ** 32:
+            raise ValueError(f"a tree of {max_queries} queries does not fit 32-bit offsets")
         self.capacity = max_queries
         self.n_actions = n_actions
-        self.irec = _aligned((m, _padded(2 * n_actions + 3, 4)), np.int32, 0)
-        self.frec = _aligned((m, _padded(2 * n_actions + 5, 8)), np.float64, 0.0)
-        self.path_node = np.zeros(depth + 2, dtype=np.int64)
-        self.path_act = np.zeros(depth + 1, dtype=np.int64)
+        self.stride = np.uint64(stride)
+        self.irec = _aligned(m * stride, np.uint32)
+        self.frec = _aligned(m * stride, np.float64)
+        self.path_node = np.zeros(depth + 2, dtype=np.uint64)
+        self.path_act = np.zeros(depth + 1, dtype=np.uint64)
         n = np.arange(max_queries + 2, dtype=np.float64)
         with np.errstate(divide="ignore", invalid="ignore"):
             self.sqrt_log = np.sqrt(np.log(np.maximum(n, 1.0)))
@@ -409,4 +435,4 @@ def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_l
     b = buffers
     return int(search_k(ego_x, ego_v, ego_a, objs, ego_length, bounds, depth, n_queries,
                         uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.irec, b.frec,
-                        b.path_node, b.path_act, out_q, out_n))
+                        b.stride, b.path_node, b.path_act, out_q, out_n))
