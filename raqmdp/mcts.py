@@ -190,32 +190,36 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
 
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
-             sqrt_log, inv_sqrt, inv_n, p, irec, frec, stride, path_node, path_act, out_q,
-             out_n):
+             sqrt_log, inv_sqrt, inv_n, p, irec, frec, xrec, stride, x_shift, path_node,
+             path_act, out_q, out_n):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
 
     bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
     (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n),
-    inv_n[n] = 1 / n. irec, frec: the flat node records of `TreeBuffers` (layout there),
-    rows of `stride` items, at least n_queries + 1 rows. Returns the number of nodes used.
+    inv_n[n] = 1 / n. irec, frec, xrec: the flat node records of `TreeBuffers` (layout
+    there); a node is named by its offset o in irec (row * stride), its frec row starts at
+    o >> 1 and its xrec row at o >> x_shift. Returns the number of nodes used.
 
     The UCT score of edge (s, a) is Q(s, a) + C sqrt(log N(s)) / sqrt(N(s, a)). A node's
     choice changes only when a query's backpropagation passes through it, so the
     backpropagation computes it there and stores it with the chosen child: a level of the
     descent is then one read (the chosen child) whose address is the previous read,
     instead of a score computation and two reads. An untried edge holds Q = UNTRIED and
-    weight 0: its score beats every tried edge, and the strict > keeps the lowest index
-    first, as "untried first, in index order". At the root, with probability epsilon, the
-    least-visited action is taken instead (decided live, per query).
+    no visits (1/sqrt(0) is tabled as 0): its score beats every tried edge, and the
+    strict > keeps the lowest index first, as "untried first, in index order". At the
+    root, with probability epsilon, the least-visited action is taken instead (decided
+    live, per query).
 
-    Nodes are named by their record offset (row * stride), and offsets are unsigned
-    (uint64): numba then emits no negative-index wraparound and no multiply on them.
+    Offsets are unsigned (uint64): numba then emits no negative-index wraparound and no
+    multiply on them. The records are one cache line per node in irec and in frec (for up
+    to 6 actions), so that the tree stays in the core's L2 cache.
     """
     n_act = bounds.shape[0]
     zero = np.uint64(0)
     one = np.uint64(1)
     na = np.uint64(n_act)
     stride = np.uint64(stride)
+    x_shift = np.uint64(x_shift)
     # irec: child offset per action [0, A) (0 = unvisited: the root is nobody's child),
     # visits per action [A, 2A), then BEST (action), BEST_CHILD (its child), TERM, NODE_N.
     c_n = na
@@ -223,13 +227,9 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
     c_best_child = c_best + one
     c_term = c_best_child + one
     c_nn = c_term + one
-    # frec: Q per action [0, A), 1/sqrt(visits) per action [A, 2A), then VAL, R, X, V, ACC.
-    c_w = na
-    c_val = na + na
-    c_r = c_val + one
-    c_x = c_r + one
-    c_v = c_x + one
-    c_acc = c_v + one
+    # frec: Q per action [0, A), then VAL, R. xrec: the EV's x, v, a.
+    c_val = na
+    c_r = na + one
     c = p.uct_c
     max_backup = p.max_backup > 0.5
     u32_one = np.uint32(1)
@@ -239,16 +239,15 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
         irec[ua] = 0
         irec[c_n + ua] = 0
         frec[ua] = UNTRIED
-        frec[c_w + ua] = 0.0
     irec[c_best] = 0
     irec[c_best_child] = 0
     irec[c_term] = 0
     irec[c_nn] = 0
     frec[c_val] = -UNTRIED
     frec[c_r] = 0.0
-    frec[c_x] = ego_x
-    frec[c_v] = ego_v
-    frec[c_acc] = ego_a
+    xrec[0] = ego_x
+    xrec[1] = ego_v
+    xrec[2] = ego_a
     next_free = stride
     if depth < 1:
         n_queries = 0
@@ -279,27 +278,29 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
                 # ---- expansion
                 nxt = next_free
                 next_free += stride
+                px = node >> x_shift
                 x1, v1, a1, cost, crashed = step_k(
-                    frec[node + c_x], frec[node + c_v], frec[node + c_acc], d * p.dt,
+                    xrec[px], xrec[px + one], xrec[px + one + one], d * p.dt,
                     bounds[a_sel, 0], bounds[a_sel, 1], objs, ego_len, p)
+                nf = nxt >> one
                 for a in range(n_act):
                     ua = np.uint64(a)
                     irec[nxt + ua] = 0
                     irec[nxt + c_n + ua] = 0
-                    frec[nxt + ua] = UNTRIED
-                    frec[nxt + c_w + ua] = 0.0
+                    frec[nf + ua] = UNTRIED
                 irec[nxt + c_best] = 0
                 irec[nxt + c_best_child] = 0
                 irec[nxt + c_term] = 1 if crashed else 0
                 irec[nxt + c_nn] = 0
-                frec[nxt + c_r] = -cost
-                frec[nxt + c_x] = x1
-                frec[nxt + c_v] = v1
-                frec[nxt + c_acc] = a1
+                frec[nf + c_r] = -cost
+                nx = nxt >> x_shift
+                xrec[nx] = x1
+                xrec[nx + one] = v1
+                xrec[nx + one + one] = a1
                 irec[node + a_sel] = nxt
                 if not crashed and d + 1 < depth:
                     leaf = rollout_k(x1, v1, a1, d + 1, depth, objs, ego_len, p)
-                frec[nxt + c_val] = leaf
+                frec[nf + c_val] = leaf
                 break
             d += 1
             if d >= depth or irec[nxt + c_term] != 0:
@@ -312,29 +313,29 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
         g = leaf  # the value of the path's last node (new leaf: its rollout; else 0)
         for i in range(plen - 1, -1, -1):
             nd = path_node[i]
+            nf = nd >> one
             a = path_act[i]
-            r = frec[path_node[i + 1] + c_r]
+            r = frec[(path_node[i + 1] >> one) + c_r]
             n_a = irec[nd + c_n + a] + u32_one
             irec[nd + c_n + a] = n_a
             if max_backup:
                 # Bellman backup: Q(s, a) = r + gamma V(s'), V(s) = max(rollout, max Q).
                 q_new = r + p.discount * g
-                frec[nd + a] = q_new
-                g = max(frec[nd + c_val], q_new)  # a select: the test is unpredictable
-                frec[nd + c_val] = g
+                frec[nf + a] = q_new
+                g = max(frec[nf + c_val], q_new)  # a select: the test is unpredictable
+                frec[nf + c_val] = g
             else:
                 g = r + p.discount * g
-                q_old = frec[nd + a] if n_a > u32_one else 0.0  # UNTRIED is no mean
-                frec[nd + a] = q_old + (g - q_old) * inv_n[n_a]
-            frec[nd + c_w + a] = inv_sqrt[n_a]
+                q_old = frec[nf + a] if n_a > u32_one else 0.0  # UNTRIED is no mean
+                frec[nf + a] = q_old + (g - q_old) * inv_n[n_a]
             n_s = irec[nd + c_nn] + u32_one
             irec[nd + c_nn] = n_s
             bonus = c * sqrt_log[n_s]
             choice = zero
-            best = frec[nd] + bonus * frec[nd + c_w]
+            best = frec[nf] + bonus * inv_sqrt[irec[nd + c_n]]
             for b in range(1, n_act):
                 ub = np.uint64(b)
-                score = frec[nd + ub] + bonus * frec[nd + c_w + ub]
+                score = frec[nf + ub] + bonus * inv_sqrt[irec[nd + c_n + ub]]
                 better = score > best
                 best = score if better else best
                 choice = ub if better else choice
@@ -356,36 +357,36 @@ def _aligned(n: int, dtype, align: int = 64) -> np.ndarray:
     return raw[offset:offset + n * dtype.itemsize].view(dtype)
 
 
-def _padded(width: int, itemsize: int, line: int = 64) -> int:
-    per_line = line // itemsize
-    return -(-width // per_line) * per_line
-
-
 class TreeBuffers:
     """Preallocated node records of one tree (reused across decisions).
 
-    Two flat arrays with one row of `stride` items per node, each row on whole 64-byte
-    cache lines, so that a level of the descent reads one line and the backpropagation
-    touches the few lines of its nodes; a node is named by its row offset, the same in
-    both arrays:
+    Three flat arrays, one row per node; a row of irec and of frec has the same size in
+    bytes, a whole number of 64-byte cache lines (one line for up to 6 actions), so a
+    level of the descent reads one line and the backpropagation two per node:
 
-    - irec uint32, >= 2A + 4 used: child offset per action (0 = unvisited), visits per
-      action, then the stored UCT choice and its child, the terminal (crash) flag and the
-      node's visits;
-    - frec float64, >= 2A + 5 used: Q per action, 1/sqrt(visits) per action, then the
-      node's value (max backup), the reward of the edge into it, and the EV's x, v, a.
+    - irec uint32 (row of `stride` items, 2A + 4 used): child offset per action
+      (0 = unvisited), visits per action, then the stored UCT choice and its child, the
+      terminal (crash) flag and the node's visits;
+    - frec float64 (row of stride / 2 items, A + 2 used): Q per action, then the node's
+      value (max backup) and the reward of the edge into it;
+    - xrec float64 (row of 4 items): the EV's x, v, a at the node (read at expansion only).
     """
 
     def __init__(self, max_queries: int, n_actions: int, depth: int):
         m = max_queries + 2
-        stride = max(_padded(2 * n_actions + 4, 4), _padded(2 * n_actions + 5, 8))
+        row_bytes = 64
+        while row_bytes < max(4 * (2 * n_actions + 4), 8 * (n_actions + 2)):
+            row_bytes *= 2
+        stride = row_bytes // 4
         if m * stride >= 2 ** 32:
             raise ValueError(f"a tree of {max_queries} queries does not fit 32-bit offsets")
         self.capacity = max_queries
         self.n_actions = n_actions
         self.stride = np.uint64(stride)
+        self.x_shift = np.uint64(stride.bit_length() - 1 - 2)  # offset -> row * 4
         self.irec = _aligned(m * stride, np.uint32)
-        self.frec = _aligned(m * stride, np.float64)
+        self.frec = _aligned(m * stride // 2, np.float64)
+        self.xrec = _aligned(m * 4, np.float64)
         self.path_node = np.zeros(depth + 2, dtype=np.uint64)
         self.path_act = np.zeros(depth + 1, dtype=np.uint64)
         n = np.arange(max_queries + 2, dtype=np.float64)
@@ -435,4 +436,4 @@ def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_l
     b = buffers
     return int(search_k(ego_x, ego_v, ego_a, objs, ego_length, bounds, depth, n_queries,
                         uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.irec, b.frec,
-                        b.stride, b.path_node, b.path_act, out_q, out_n))
+                        b.xrec, b.stride, b.x_shift, b.path_node, b.path_act, out_q, out_n))
