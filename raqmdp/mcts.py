@@ -12,7 +12,7 @@ tried first, in index order; ties go to the lowest index.
 
 Objects: float64 [K, 4], columns position_m (front bumper at the root time), speed_mps,
 length_m, lane_from_m (road coordinate from which the object is in the EV's lane;
--BIG in it now, +BIG never). The tree is a struct of preallocated arrays, `TreeBuffers`.
+-BIG in it now, +BIG never). The tree is preallocated node records, `TreeBuffers`.
 """
 
 from __future__ import annotations
@@ -95,12 +95,9 @@ def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
             crashed = True
             cost += p.w_crash + p.w_crash_dv * abs(v1 - vj)
             continue
-        if d1 > 0.0:
-            g = d1 - lj
-            s_star = safe_distance_k(v1, vj, p)
-        else:
-            g = -d1 - ego_len
-            s_star = safe_distance_k(vj, v1, p)
+        ahead = d1 > 0.0  # the follower's s* toward the leader; selects, not branches
+        g = (d1 - lj) if ahead else (-d1 - ego_len)
+        s_star = safe_distance_k(v1 if ahead else vj, vj if ahead else v1, p)
         close = max(1.0 - g / s_star, 0.0)
         cost += p.w_close * close * close
     return x1, v1, ae, cost, crashed
@@ -308,14 +305,15 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
             node = nxt
             a_sel = np.uint64(irec[node + c_best])
             nxt = np.uint64(irec[node + c_best_child])
-        path_node[plen] = nxt
         # ---- backpropagation, and each node's next UCT choice
         g = leaf  # the value of the path's last node (new leaf: its rollout; else 0)
+        below = nxt
         for i in range(plen - 1, -1, -1):
             nd = path_node[i]
             nf = nd >> one
             a = path_act[i]
-            r = frec[(path_node[i + 1] >> one) + c_r]
+            r = frec[(below >> one) + c_r]
+            below = nd
             n_a = irec[nd + c_n + a] + u32_one
             irec[nd + c_n + a] = n_a
             if max_backup:
@@ -387,7 +385,7 @@ class TreeBuffers:
         self.irec = _aligned(m * stride, np.uint32)
         self.frec = _aligned(m * stride // 2, np.float64)
         self.xrec = _aligned(m * 4, np.float64)
-        self.path_node = np.zeros(depth + 2, dtype=np.uint64)
+        self.path_node = np.zeros(depth + 1, dtype=np.uint64)
         self.path_act = np.zeros(depth + 1, dtype=np.uint64)
         n = np.arange(max_queries + 2, dtype=np.float64)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -87,6 +87,10 @@ class CostWeights:
         _check_finite_nonnegative(self, *(f.name for f in fields(self)))
 
 
+MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.mcts.TreeBuffers)
+MAX_DEPTH = 64
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """Tree-search and risk settings (paper sections 3-4).
@@ -123,8 +127,10 @@ class PlannerConfig:
             value = getattr(self, key)
             _check(isinstance(value, int) and not isinstance(value, bool), name, key, value,
                    "an integer")
-        _check(1 <= self.depth <= 64, name, "depth", self.depth, "an integer in [1, 64]")
-        _check(self.queries >= 1, name, "queries", self.queries, "an integer >= 1")
+        _check(1 <= self.depth <= MAX_DEPTH, name, "depth", self.depth,
+               f"an integer in [1, {MAX_DEPTH}]")
+        _check(1 <= self.queries <= MAX_QUERIES, name, "queries", self.queries,
+               f"an integer in [1, {MAX_QUERIES}]")
         _check(self.seed >= 0, name, "seed", self.seed, "an integer >= 0")
         _check_finite_positive(self, "step_s")
         _check_finite_nonnegative(self, "uct_c", "alpha")

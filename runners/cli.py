@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from raqmdp.baselines import PLANNERS
+from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 
 EXIT_BAD_INPUT = 2
 
@@ -76,10 +77,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     _float_arg("--detection-width", args.detection_width, low=0.0, strict_low=True,
                allowed="a finite number > 0 [m]")
     _float_arg("--speed-noise", args.speed_noise, low=0.0, allowed="a finite number >= 0 [m/s]")
-    if args.queries is not None and args.queries < 1:
-        raise UsageError(f"--queries {args.queries}: must be an integer >= 1")
-    if args.depth is not None and not 1 <= args.depth <= 64:
-        raise UsageError(f"--depth {args.depth}: must be an integer in [1, 64]")
+    if args.queries is not None and not 1 <= args.queries <= MAX_QUERIES:
+        raise UsageError(f"--queries {args.queries}: must be an integer in [1, {MAX_QUERIES}]")
+    if args.depth is not None and not 1 <= args.depth <= MAX_DEPTH:
+        raise UsageError(f"--depth {args.depth}: must be an integer in [1, {MAX_DEPTH}]")
     if args.seed < 0:
         raise UsageError(f"--seed {args.seed}: must be an integer >= 0")
     _check_output(args.out, "--out")

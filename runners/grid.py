@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from raqmdp.baselines import PLANNERS  # one list of planner names
+from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 
 # Episode config fields, in expansion (and table column) order: name -> (kind, allowed).
 FIELDS: dict[str, tuple[str, str]] = {
@@ -39,13 +40,14 @@ FIELDS: dict[str, tuple[str, str]] = {
     "alpha": ("float>=0", "a number >= 0"),
     "epsilon": ("float01", "a number in [0, 1]"),
     "sensor_range_m": ("float>0", "a number > 0"),
-    "queries": ("int>=1", "an integer >= 1"),
-    "depth": ("int>=1", "an integer >= 1"),
+    "queries": ("int>=1", f"an integer in [1, {MAX_QUERIES}]"),
+    "depth": ("int>=1", f"an integer in [1, {MAX_DEPTH}]"),
     "seed": ("int>=0", "an integer >= 0"),
     "detection_width_m": ("float>0", "a number > 0"),
     "speed_noise_mps": ("float>=0", "a number >= 0"),
     "ego_start_offset_m": ("float", "a number (shift of the EV's start along its lane)"),
 }
+UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH}  # inclusive upper bounds of int fields
 CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")
 GRID_KEYS = tuple(k for k in FIELDS if k != "seed") + ("seeds", "timeout_s")
@@ -102,7 +104,7 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
         if not isinstance(value, int):
             raise bad("wrong type")
         lowest = 1 if kind == "int>=1" else 0
-        if value < lowest:
+        if not lowest <= value <= UPPER.get(key, value):
             raise bad("out-of-range value")
         return value
     if not isinstance(value, (int, float)):

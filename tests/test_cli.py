@@ -87,6 +87,7 @@ def test_trace_has_decisions(tmp_path):
     (("stationary-object", "--epsilon", "1.5"), "--epsilon"),
     (("stationary-object", "--alpha", "-0.1"), "--alpha"),
     (("stationary-object", "--queries", "0"), "--queries"),
+    (("stationary-object", "--queries", "20000000"), "--queries"),
     (("stationary-object", "--planner", "nope"), "--planner"),
     (("stationary-object", "--out", "/no/such/dir/x.csv"), "--out"),
 ])

@@ -93,15 +93,15 @@ def test_rollout_matches_repeated_reference_steps():
     assert rollout_k(0.0, 20.0, 0.0, 0, 15, free, 5.0, p) == pytest.approx(total, rel=1e-9)
 
 
-def exhaustive_first_action_values(x, v, a, objs, depth):
-    """max over all 5^depth sequences of the summed reward, per first action."""
-    best = np.full(len(BOUNDS), -np.inf)
+def exhaustive_first_action_values(x, v, a, objs, depth, bounds=BOUNDS):
+    """max over all A^depth sequences of the summed reward, per first action."""
+    best = np.full(len(bounds), -np.inf)
     p = kernel_params()
-    for seq in itertools.product(range(len(BOUNDS)), repeat=depth):
+    for seq in itertools.product(range(len(bounds)), repeat=depth):
         xs, vs, as_, total = x, v, a, 0.0
         for d, i in enumerate(seq):
-            xs, vs, as_, cost, crashed = step_k(xs, vs, as_, d * 0.5, BOUNDS[i, 0],
-                                                BOUNDS[i, 1], objs, 5.0, p)
+            xs, vs, as_, cost, crashed = step_k(xs, vs, as_, d * 0.5, bounds[i, 0],
+                                                bounds[i, 1], objs, 5.0, p)
             total -= cost
             if crashed:
                 break
@@ -127,6 +127,33 @@ def test_search_finds_exhaustive_best_first_action(x, v, objs, depth):
     assert int(np.argmax(q)) == best
     # A mean of returns can never beat the best sequence.
     assert np.all(q <= values + 1e-9)
+
+
+@pytest.mark.parametrize("bounds", [
+    np.array([[-8.0, -2.0], [-2.0, 0.0], [0.0, 2.0]]),  # 3 actions
+    np.array([[-8.0, -4.0], [-4.0, -2.0], [-2.0, -1.0], [-1.0, 0.0], [0.0, 1.0],
+              [1.0, 2.0], [2.0, 3.0]]),  # 7 actions: node records span two cache lines
+])
+def test_search_with_other_action_counts_matches_exhaustive(bounds):
+    # The node-record layout depends on the number of actions; the search must not.
+    x, v, objs, depth = 0.0, 20.0, np.array([[60.0, 10.0, 5.0, -BIG]]), 4
+    values = exhaustive_first_action_values(x, v, 0.0, objs, depth, bounds)
+    n = 20_000
+    q, visits, used = search(x, v, 0.0, objs, 5.0, bounds, depth, n, np.ones(n),
+                             kernel_params(planner=PlannerConfig(epsilon=0.0)))
+    assert visits.sum() == n and used <= n + 1
+    assert int(np.argmax(q)) == int(np.argmax(values))
+    assert np.all(q <= values + 1e-9)
+    # With every root action refined (epsilon = 1), the max backup on a tree this small
+    # finds each first action's best sequence.
+    q_all, _, _ = search(x, v, 0.0, objs, 5.0, bounds, depth, n, np.zeros(n),
+                         kernel_params(planner=PlannerConfig(epsilon=1.0)))
+    np.testing.assert_allclose(q_all, values, rtol=1e-12)
+
+
+def test_tree_buffers_refuse_trees_beyond_32_bit_offsets():
+    with pytest.raises(ValueError, match="32-bit"):
+        TreeBuffers(2 ** 28, 5, 15)
 
 
 def test_epsilon_one_spreads_root_visits_epsilon_zero_concentrates():
