@@ -155,9 +155,12 @@ def steady_k(x, v, t, objs, ego_len, p):
     return p.rollout_hi <= 0.0
 
 
-@kernel
+@kernel(inline="always")
 def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
     """Discounted reward of the rollout policy from depth d0 to the horizon.
+
+    Inlined into the search (5-10% faster there); with fastmath, the sum inlined can
+    differ from the stand-alone call in the last bit.
 
     The loop ends by lowering its bound, not by `break`: numba/LLVM compile a `break` out
     of this loop into code that ran 2-4 times slower (measured), for the same arithmetic.
