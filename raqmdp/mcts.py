@@ -190,14 +190,16 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
 
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
-             sqrt_log, inv_sqrt, inv_n, p, irec, frec, xrec, stride, x_shift, path_node,
-             path_act, out_q, out_n):
+             sqrt_log, inv_sqrt, inv_n, p, irec, frec, xrec, layout, path_node, path_act,
+             out_q, out_n):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
 
     bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
     (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n),
     inv_n[n] = 1 / n. irec, frec, xrec: the flat node records of `TreeBuffers` (layout
-    there); a node is named by its offset o in irec (row * stride), its frec row starts at
+    there); `layout` is a tuple of S zeros, S the action slots of a record: its length is
+    part of the argument's type, so numba compiles the record offsets as constants (one
+    specialisation per S). A node is named by its offset o in irec, its frec row starts at
     o >> 1 and its xrec row at o >> x_shift. Returns the number of nodes used.
 
     The UCT score of edge (s, a) is Q(s, a) + C sqrt(log N(s)) / sqrt(N(s, a)). A node's
@@ -212,33 +214,35 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
 
     Offsets are unsigned (uint64): numba then emits no negative-index wraparound and no
     multiply on them. The records are one cache line per node in irec and in frec (for up
-    to 6 actions), so that the tree stays in the core's L2 cache.
+    to 6 actions), so that the tree stays in the core's L2 cache; the argmax runs over all
+    S slots, a fixed count that the compiler unrolls.
     """
     n_act = bounds.shape[0]
+    slots = len(layout)  # a compile-time constant (see above); n_act <= slots
     zero = np.uint64(0)
     one = np.uint64(1)
-    na = np.uint64(n_act)
-    stride = np.uint64(stride)
-    x_shift = np.uint64(x_shift)
-    # irec: child offset per action [0, A) (0 = unvisited: the root is nobody's child),
-    # visits per action [A, 2A), then BEST (action), BEST_CHILD (its child), TERM, NODE_N.
-    c_n = na
-    c_best = na + na
+    ns = np.uint64(slots)
+    stride = np.uint64(2 * slots + 4)  # 16, 32, 64 or 128 uint32 (see TreeBuffers)
+    x_shift = np.uint64(2 if slots == 6 else (3 if slots == 14 else (4 if slots == 30 else 5)))
+    # irec: child offset per slot [0, S) (0 = unvisited: the root is nobody's child),
+    # visits per slot [S, 2S), then BEST (action), BEST_CHILD (its child), TERM, NODE_N.
+    c_n = ns
+    c_best = ns + ns
     c_best_child = c_best + one
     c_term = c_best_child + one
     c_nn = c_term + one
-    # frec: Q per action [0, A), then VAL, R. xrec: the EV's x, v, a.
-    c_val = na
-    c_r = na + one
+    # frec: Q per slot [0, S), then VAL, R. xrec: the EV's x, v, a.
+    c_val = ns
+    c_r = ns + one
     c = p.uct_c
     max_backup = p.max_backup > 0.5
     u32_one = np.uint32(1)
 
-    for a in range(n_act):
+    for a in range(slots):  # a slot beyond the actions scores -UNTRIED: never chosen
         ua = np.uint64(a)
         irec[ua] = 0
         irec[c_n + ua] = 0
-        frec[ua] = UNTRIED
+        frec[ua] = UNTRIED if a < n_act else -UNTRIED
     irec[c_best] = 0
     irec[c_best_child] = 0
     irec[c_term] = 0
@@ -283,11 +287,11 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
                     xrec[px], xrec[px + one], xrec[px + one + one], d * p.dt,
                     bounds[a_sel, 0], bounds[a_sel, 1], objs, ego_len, p)
                 nf = nxt >> one
-                for a in range(n_act):
+                for a in range(slots):
                     ua = np.uint64(a)
                     irec[nxt + ua] = 0
                     irec[nxt + c_n + ua] = 0
-                    frec[nf + ua] = UNTRIED
+                    frec[nf + ua] = UNTRIED if a < n_act else -UNTRIED
                 irec[nxt + c_best] = 0
                 irec[nxt + c_best_child] = 0
                 irec[nxt + c_term] = 1 if crashed else 0
@@ -334,7 +338,7 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
             bonus = c * sqrt_log[n_s]
             choice = zero
             best = frec[nf] + bonus * inv_sqrt[irec[nd + c_n]]
-            for b in range(1, n_act):
+            for b in range(1, slots):
                 ub = np.uint64(b)
                 score = frec[nf + ub] + bonus * inv_sqrt[irec[nd + c_n + ub]]
                 better = score > best
@@ -347,7 +351,7 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
         ua = np.uint64(a)
         out_n[a] = irec[c_n + ua]
         out_q[a] = frec[ua] if out_n[a] > 0 else np.nan
-    return next_free // stride
+    return int(next_free // stride)
 
 
 def _aligned(n: int, dtype, align: int = 64) -> np.ndarray:
@@ -361,30 +365,32 @@ def _aligned(n: int, dtype, align: int = 64) -> np.ndarray:
 class TreeBuffers:
     """Preallocated node records of one tree (reused across decisions).
 
-    Three flat arrays, one row per node; a row of irec and of frec has the same size in
-    bytes, a whole number of 64-byte cache lines (one line for up to 6 actions), so a
-    level of the descent reads one line and the backpropagation two per node:
+    Three flat arrays, one row per node. A record has S >= A action slots, S = 6, 14, 30
+    or 62, so that a row of irec and a row of frec have the same size, 64, 128, 256 or
+    512 bytes (one cache line for up to 6 actions); a level of the descent reads one line
+    and the backpropagation two per node:
 
-    - irec uint32 (row of `stride` items, 2A + 4 used): child offset per action
-      (0 = unvisited), visits per action, then the stored UCT choice and its child, the
-      terminal (crash) flag and the node's visits;
-    - frec float64 (row of stride / 2 items, A + 2 used): Q per action, then the node's
-      value (max backup) and the reward of the edge into it;
-    - xrec float64 (row of 4 items): the EV's x, v, a at the node (read at expansion only).
+    - irec uint32 (row of 2S + 4): child offset per slot (0 = unvisited), visits per slot,
+      then the stored UCT choice and its child, the terminal (crash) flag and the node's
+      visits;
+    - frec float64 (row of S + 2): Q per slot, then the node's value (max backup) and the
+      reward of the edge into it;
+    - xrec float64 (row of 4): the EV's x, v, a at the node (read at expansion only).
     """
 
     def __init__(self, max_queries: int, n_actions: int, depth: int):
+        slots = 6
+        while slots < n_actions:
+            slots = 2 * slots + 2
+        if slots > 62:
+            raise ValueError(f"{n_actions} actions: the tree records hold at most 62")
         m = max_queries + 2
-        row_bytes = 64
-        while row_bytes < max(4 * (2 * n_actions + 4), 8 * (n_actions + 2)):
-            row_bytes *= 2
-        stride = row_bytes // 4
+        stride = 2 * slots + 4
         if m * stride >= 2 ** 32:
             raise ValueError(f"a tree of {max_queries} queries does not fit 32-bit offsets")
         self.capacity = max_queries
         self.n_actions = n_actions
-        self.stride = np.uint64(stride)
-        self.x_shift = np.uint64(stride.bit_length() - 1 - 2)  # offset -> row * 4
+        self.layout = (0,) * slots
         self.irec = _aligned(m * stride, np.uint32)
         self.frec = _aligned(m * stride // 2, np.float64)
         self.xrec = _aligned(m * 4, np.float64)
@@ -437,4 +443,4 @@ def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_l
     b = buffers
     return int(search_k(ego_x, ego_v, ego_a, objs, ego_length, bounds, depth, n_queries,
                         uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.irec, b.frec,
-                        b.xrec, b.stride, b.x_shift, b.path_node, b.path_act, out_q, out_n))
+                        b.xrec, b.layout, b.path_node, b.path_act, out_q, out_n))
