@@ -1,0 +1,85 @@
+"""RA-QMDP's combination of the sample trees (paper eq. 1, 3, 4) and the Decision record."""
+
+import numpy as np
+import pytest
+
+from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
+from raqmdp.planner import combine, split_queries
+from raqmdp.world import IN_LANE
+
+
+def test_eq_3_4_1_by_hand():
+    # Two samples, W = 0.9 / 0.1. Action 0 is safe everywhere (Q = -10 in both); action 1
+    # is better on average but bad in the rare sample.
+    # Q_hat(1) = 0.9 (-5) + 0.1 (-40) = -8.5
+    # var(1) = 0.9 (3.5)^2 + 0.1 (31.5)^2 = 11.025 + 99.225 = 110.25
+    # score(1) = -8.5 - 110.25 alpha beats -10 while alpha < 1.5 / 110.25 = 0.0136.
+    q = np.array([[-10.0, -5.0], [-10.0, -40.0]])
+    w = np.array([0.9, 0.1])
+    mean, var, score, best = combine(q, w, 0.0)
+    np.testing.assert_allclose(mean, [-10.0, -8.5])
+    np.testing.assert_allclose(var, [0.0, 110.25])
+    assert best == 1
+    _, _, score, best = combine(q, w, 0.01)
+    np.testing.assert_allclose(score, [-10.0, -8.5 - 1.1025])
+    assert best == 1
+    _, _, score, best = combine(q, w, 0.1)
+    np.testing.assert_allclose(score, [-10.0, -8.5 - 11.025])
+    assert best == 0  # the mean favours action 1, the variance action 0
+
+
+def test_combine_skips_untried_actions_and_refuses_none():
+    q = np.array([[np.nan, -3.0, -1.0]])
+    assert combine(q, np.array([1.0]), 0.0)[3] == 2
+    with pytest.raises(ValueError, match="finite"):
+        combine(np.full((1, 3), np.nan), np.array([1.0]), 0.0)
+
+
+def test_ties_go_to_the_lowest_index():
+    assert combine(np.array([[-1.0, -1.0, -2.0]]), np.array([1.0]), 0.0)[3] == 0
+
+
+def test_queries_split_evenly():
+    assert split_queries(20_000, 3) == [6667, 6667, 6666]
+    assert split_queries(20_000, 2) == [10_000, 10_000]
+
+
+def phantom_belief(speed_mps=20.0, range_m=60.0):
+    """Experiment 1: an undetected stationary object at R with probability 0.1."""
+    ego = EgoState(100.0, speed_mps, 0.0)
+    return Belief(ego, (ObjectEstimate("phantom", 100.0 + range_m + 5.0, 0.0, 5.0, IN_LANE,
+                                       0.1),))
+
+
+def test_alpha_changes_the_planner_choice_as_eq_1_says():
+    # EV at 20 m/s, possible object at 60 m: the same trees (alpha is not used in the
+    # search), and eq. 1 recomputed by hand from the record picks each planner's action.
+    b = phantom_belief()
+    neutral = RAQMDPPlanner(PlannerConfig(alpha=0.0, queries=4000)).decide(b)
+    averse = RAQMDPPlanner(PlannerConfig(alpha=0.01, queries=4000)).decide(b)
+    np.testing.assert_array_equal(neutral.q_samples, averse.q_samples)
+    for d, alpha in ((neutral, 0.0), (averse, 0.01)):
+        w = d.weights
+        mean = w @ d.q_samples
+        var = w @ (d.q_samples - mean) ** 2
+        np.testing.assert_allclose(d.q_mean, mean)
+        np.testing.assert_allclose(d.q_var, var)
+        assert d.action_index == int(np.argmax(mean - alpha * var))
+    assert neutral.action_index != averse.action_index
+    # The risk-averse choice brakes harder than the risk-neutral one.
+    assert averse.action.accel_max_mps2 < neutral.action.accel_max_mps2
+
+
+def test_decision_record_is_complete_and_reproducible():
+    b = phantom_belief()
+    config = PlannerConfig(queries=3001, seed=4)
+    d = RAQMDPPlanner(config).decide(b)
+    np.testing.assert_allclose(d.weights, [0.1, 0.9])
+    assert sum(d.queries_per_sample) == 3001
+    np.testing.assert_array_equal(d.visits.sum(axis=1), d.queries_per_sample)
+    assert d.q_samples.shape == d.visits.shape == (2, 5)
+    assert d.planning_ms > 0
+    again = RAQMDPPlanner(config).decide(b)
+    np.testing.assert_array_equal(d.q_samples, again.q_samples)
+    np.testing.assert_array_equal(d.visits, again.visits)
+    assert d.action_index == again.action_index
