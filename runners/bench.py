@@ -4,7 +4,9 @@ Times `decisions` decisions (after warm-up) of 20K queries at depth 15 for the E
 belief (2 samples: object at R with weight 0.1, road clear) and the Experiment 2 belief
 (3 sigma points of the merging vehicle's speed), on one thread; the JIT compile time in a
 cold process (empty numba cache) and the load time with a warm cache (both in fresh
-subprocesses); and how the time grows with queries and with the number of vehicles.
+subprocesses); and how the time grows with queries and with the number of vehicles. A
+fixed reference loop, timed before and after the decisions, shows how fast the shared
+machine was meanwhile.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import sys
 import tempfile
 import time
 
+import numba
 import numpy as np
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
@@ -80,15 +83,40 @@ def compile_and_load_s() -> tuple[float, float]:
     return cold, warm
 
 
+@numba.njit(cache=True)
+def _dependent_chain(n, a, b):
+    x = 1.0
+    for _ in range(n):
+        x = x * a + b  # each step waits for the last: a measure of the core's clock
+    return x
+
+
+def reference_ms(steps: int = 10_000_000, repeats: int = 5) -> float:
+    """Median time of a fixed chain of dependent multiply-adds [ms].
+
+    The machine is shared: its speed changes over minutes (by 2x here). Decision times
+    divided by this figure compare across runs better than the times themselves.
+    """
+    _dependent_chain(10, 0.999, 1e-3)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        _dependent_chain(steps, 0.999, 1e-3)
+        times.append((time.perf_counter() - start) * 1e3)
+    return float(np.median(times))
+
+
 def run_bench(decisions: int = 30, quick: bool = False) -> dict:
     config = PlannerConfig(queries=20_000, depth=15, alpha=0.01, epsilon=1.0)
     report: dict = {"queries": config.queries, "depth": config.depth, "decisions": decisions}
+    report["reference_ms"] = round(reference_ms(), 3)
     for name, belief in (("exp1", exp1_belief()), ("exp2", exp2_belief())):
         ms = time_decisions(belief, config, decisions)
         report[name] = {"samples": len(RAQMDPPlanner(config).decide(belief).samples),
                         "p50_ms": round(float(np.median(ms)), 3),
                         "max_ms": round(float(ms.max()), 3),
                         "mean_ms": round(float(ms.mean()), 3)}
+    report["reference_ms_after"] = round(reference_ms(), 3)
     cold, warm = compile_and_load_s()
     report["jit_compile_cold_s"] = round(cold, 3)
     report["cache_load_warm_s"] = round(warm, 3)
@@ -116,6 +144,8 @@ def main_bench(json_output: bool = False, decisions: int = 30, quick: bool = Fal
         r = report[name]
         print(f"  {name} belief ({r['samples']} samples): median {r['p50_ms']:.2f} ms, "
               f"max {r['max_ms']:.2f} ms")
+    print(f"  machine reference (10M dependent multiply-adds): {report['reference_ms']:.1f} ms "
+          f"before, {report['reference_ms_after']:.1f} ms after the timed decisions")
     print(f"  JIT compile + first decision, cold process: {report['jit_compile_cold_s']:.2f} s")
     print(f"  cache load + first decision, warm cache:    {report['cache_load_warm_s']:.2f} s")
     if "by_queries" in report:

@@ -1,0 +1,19 @@
+"""`raqmdp bench --json`: the report's shape (its figures are measurements, not tested)."""
+
+import json
+import math
+import subprocess
+import sys
+
+
+def test_bench_json_has_the_contract_keys():
+    done = subprocess.run([sys.executable, "-m", "runners.cli", "bench", "--json", "--quick",
+                           "--decisions", "2"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    assert report["queries"] == 20_000 and report["depth"] == 15
+    for name, samples in (("exp1", 2), ("exp2", 3)):
+        assert report[name]["samples"] == samples
+        assert 0 < report[name]["p50_ms"] <= report[name]["max_ms"]
+    for key in ("jit_compile_cold_s", "cache_load_warm_s", "reference_ms", "reference_ms_after"):
+        assert math.isfinite(report[key]) and report[key] > 0
