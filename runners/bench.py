@@ -4,9 +4,9 @@ Times `decisions` decisions (after warm-up) of 20K queries at depth 15 for the E
 belief (2 samples: object at R with weight 0.1, road clear) and the Experiment 2 belief
 (3 sigma points of the merging vehicle's speed), on one thread; the JIT compile time in a
 cold process (empty numba cache) and the load time with a warm cache (both in fresh
-subprocesses); and how the time grows with queries and with the number of vehicles. A
-fixed reference loop, timed before and after the decisions, shows how fast the shared
-machine was meanwhile.
+subprocesses); and how the time grows with queries, depth and the number of vehicles. Two
+fixed reference loops, timed before and after the decisions, show how fast the shared
+machine was meanwhile (`machine_reference`).
 """
 
 from __future__ import annotations
@@ -87,36 +87,60 @@ def compile_and_load_s() -> tuple[float, float]:
 def _dependent_chain(n, a, b):
     x = 1.0
     for _ in range(n):
-        x = x * a + b  # each step waits for the last: a measure of the core's clock
+        x = x * a + b  # each step waits for the last: follows the core's clock
     return x
 
 
-def reference_ms(steps: int = 10_000_000, repeats: int = 5) -> float:
-    """Median time of a fixed chain of dependent multiply-adds [ms].
+@numba.njit(cache=True)
+def _pointer_chase(nxt, steps):
+    i = 0
+    for _ in range(steps):
+        i = nxt[i]  # each load waits for the last: follows the cache's latency
+    return i
 
-    The machine is shared: its speed changes over minutes (by 2x here). Decision times
-    divided by this figure compare across runs better than the times themselves.
+
+def _chase_cycle(nbytes: int = 1_500_000) -> np.ndarray:
+    """One random cycle through an int64 array of `nbytes` (inside a 2 MB L2 cache)."""
+    order = np.random.default_rng(0).permutation(nbytes // 8)
+    nxt = np.empty_like(order)
+    nxt[order] = np.roll(order, -1)
+    return nxt
+
+
+def machine_reference(repeats: int = 5) -> dict:
+    """Median times of two fixed loops [ms]: how fast this shared machine is right now.
+
+    chain_ms: 10M dependent multiply-adds (the clock). chase_ms: 5M dependent loads over
+    a random cycle of 1.5 MB, the size of a search tree (cache latency). The machine's
+    speed changes over minutes; decision times track chase_ms most closely (measured:
+    54-79 ms went with 3.7-6.3 ms per exp2 decision).
     """
+    nxt = _chase_cycle()
     _dependent_chain(10, 0.999, 1e-3)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        _dependent_chain(steps, 0.999, 1e-3)
-        times.append((time.perf_counter() - start) * 1e3)
-    return float(np.median(times))
+    _pointer_chase(nxt, 10)
+    out = {}
+    for key, run in (("chain_ms", lambda: _dependent_chain(10_000_000, 0.999, 1e-3)),
+                     ("chase_ms", lambda: _pointer_chase(nxt, 5_000_000))):
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            run()
+            times.append((time.perf_counter() - start) * 1e3)
+        out[key] = round(float(np.median(times)), 2)
+    return out
 
 
 def run_bench(decisions: int = 30, quick: bool = False) -> dict:
     config = PlannerConfig(queries=20_000, depth=15, alpha=0.01, epsilon=1.0)
     report: dict = {"queries": config.queries, "depth": config.depth, "decisions": decisions}
-    report["reference_ms"] = round(reference_ms(), 3)
+    report["reference_before"] = machine_reference()
     for name, belief in (("exp1", exp1_belief()), ("exp2", exp2_belief())):
         ms = time_decisions(belief, config, decisions)
         report[name] = {"samples": len(RAQMDPPlanner(config).decide(belief).samples),
                         "p50_ms": round(float(np.median(ms)), 3),
                         "max_ms": round(float(ms.max()), 3),
                         "mean_ms": round(float(ms.mean()), 3)}
-    report["reference_ms_after"] = round(reference_ms(), 3)
+    report["reference_after"] = machine_reference()
     cold, warm = compile_and_load_s()
     report["jit_compile_cold_s"] = round(cold, 3)
     report["cache_load_warm_s"] = round(warm, 3)
@@ -125,6 +149,10 @@ def run_bench(decisions: int = 30, quick: bool = False) -> dict:
         for q in (5_000, 10_000, 20_000, 40_000):
             ms = time_decisions(exp2_belief(), PlannerConfig(queries=q), max(5, decisions // 3))
             report["by_queries"].append({"queries": q, "p50_ms": round(float(np.median(ms)), 3)})
+        report["by_depth"] = []
+        for depth in (5, 10, 15, 20):
+            ms = time_decisions(exp2_belief(), PlannerConfig(depth=depth), max(5, decisions // 3))
+            report["by_depth"].append({"depth": depth, "p50_ms": round(float(np.median(ms)), 3)})
         report["by_vehicles"] = []
         for n in (1, 2, 4, 8, 16):
             ms = time_decisions(traffic_belief(n), config, max(5, decisions // 3))
@@ -144,13 +172,17 @@ def main_bench(json_output: bool = False, decisions: int = 30, quick: bool = Fal
         r = report[name]
         print(f"  {name} belief ({r['samples']} samples): median {r['p50_ms']:.2f} ms, "
               f"max {r['max_ms']:.2f} ms")
-    print(f"  machine reference (10M dependent multiply-adds): {report['reference_ms']:.1f} ms "
-          f"before, {report['reference_ms_after']:.1f} ms after the timed decisions")
+    before, after = report["reference_before"], report["reference_after"]
+    print(f"  machine reference, before / after the timed decisions: 10M dependent "
+          f"multiply-adds {before['chain_ms']:.1f} / {after['chain_ms']:.1f} ms, 5M dependent "
+          f"loads in 1.5 MB {before['chase_ms']:.1f} / {after['chase_ms']:.1f} ms")
     print(f"  JIT compile + first decision, cold process: {report['jit_compile_cold_s']:.2f} s")
     print(f"  cache load + first decision, warm cache:    {report['cache_load_warm_s']:.2f} s")
     if "by_queries" in report:
         print("  queries -> median ms (exp2 belief): " + ", ".join(
             f"{r['queries']}: {r['p50_ms']:.2f}" for r in report["by_queries"]))
+        print("  depth -> median ms (exp2 belief, 20K queries): " + ", ".join(
+            f"{r['depth']}: {r['p50_ms']:.2f}" for r in report["by_depth"]))
         print("  vehicles -> median ms (20K queries): " + ", ".join(
             f"{r['vehicles']}: {r['p50_ms']:.2f}" for r in report["by_vehicles"]))
     return 0

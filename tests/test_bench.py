@@ -15,5 +15,7 @@ def test_bench_json_has_the_contract_keys():
     for name, samples in (("exp1", 2), ("exp2", 3)):
         assert report[name]["samples"] == samples
         assert 0 < report[name]["p50_ms"] <= report[name]["max_ms"]
-    for key in ("jit_compile_cold_s", "cache_load_warm_s", "reference_ms", "reference_ms_after"):
+    for key in ("jit_compile_cold_s", "cache_load_warm_s"):
         assert math.isfinite(report[key]) and report[key] > 0
+    for key in ("reference_before", "reference_after"):
+        assert report[key]["chain_ms"] > 0 and report[key]["chase_ms"] > 0
