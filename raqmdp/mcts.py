@@ -25,8 +25,6 @@ from .jit import BIG, kernel
 from .models import advance_k, idm_k, safe_distance_k
 from .params import KernelParams
 
-ROOT = 0
-UNVISITED = -1
 UNTRIED = 1.0e300  # edge_q of an untried edge: above every UCT score (finite: fastmath)
 POS, SPEED, LENGTH, LANE_FROM = 0, 1, 2, 3
 
@@ -188,6 +186,49 @@ def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
     return total
 
 
+@kernel(inline="always")
+def layout_k(slots):
+    """Row stride, xrec shift and field offsets of a node record with `slots` action slots.
+
+    irec: child offset per slot [0, S) (0 = unvisited: the root is nobody's child), visits
+    per slot [S, 2S), then BEST (action), BEST_CHILD (its child), TERM, NODE_N. frec: Q
+    per slot [0, S), then VAL, R. xrec: the EV's x, v, a. `slots` is a compile-time
+    constant in `search_k`, so all of these are too.
+    """
+    one = np.uint64(1)
+    ns = np.uint64(slots)
+    stride = np.uint64(2 * slots + 4)  # 16, 32, 64 or 128 uint32 (see TreeBuffers)
+    x_shift = np.uint64(2 if slots == 6 else (3 if slots == 14 else (4 if slots == 30 else 5)))
+    c_best = ns + ns
+    return (stride, x_shift, ns, c_best, c_best + one, c_best + one + one,
+            c_best + one + one + one, ns, ns + one)
+
+
+@kernel(inline="always")
+def init_node_k(irec, frec, xrec, o, slots, n_act, crashed, reward, x, v, a):
+    """Node o with every action untried, its crash flag, edge reward and EV state.
+
+    A slot beyond the actions scores -UNTRIED: never chosen. The value (VAL) is the
+    caller's to set.
+    """
+    _, x_shift, c_n, c_best, c_best_child, c_term, c_nn, _, c_r = layout_k(slots)
+    f = o >> np.uint64(1)
+    for b in range(slots):
+        ub = np.uint64(b)
+        irec[o + ub] = 0
+        irec[o + c_n + ub] = 0
+        frec[f + ub] = UNTRIED if b < n_act else -UNTRIED
+    irec[o + c_best] = 0
+    irec[o + c_best_child] = 0
+    irec[o + c_term] = 1 if crashed else 0
+    irec[o + c_nn] = 0
+    frec[f + c_r] = reward
+    ox = o >> x_shift
+    xrec[ox] = x
+    xrec[ox + np.uint64(1)] = v
+    xrec[ox + np.uint64(2)] = a
+
+
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
              sqrt_log, inv_sqrt, inv_n, p, irec, frec, xrec, layout, path_node, path_act,
@@ -221,37 +262,13 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
     slots = len(layout)  # a compile-time constant (see above); n_act <= slots
     zero = np.uint64(0)
     one = np.uint64(1)
-    ns = np.uint64(slots)
-    stride = np.uint64(2 * slots + 4)  # 16, 32, 64 or 128 uint32 (see TreeBuffers)
-    x_shift = np.uint64(2 if slots == 6 else (3 if slots == 14 else (4 if slots == 30 else 5)))
-    # irec: child offset per slot [0, S) (0 = unvisited: the root is nobody's child),
-    # visits per slot [S, 2S), then BEST (action), BEST_CHILD (its child), TERM, NODE_N.
-    c_n = ns
-    c_best = ns + ns
-    c_best_child = c_best + one
-    c_term = c_best_child + one
-    c_nn = c_term + one
-    # frec: Q per slot [0, S), then VAL, R. xrec: the EV's x, v, a.
-    c_val = ns
-    c_r = ns + one
+    stride, x_shift, c_n, c_best, c_best_child, c_term, c_nn, c_val, c_r = layout_k(slots)
     c = p.uct_c
     max_backup = p.max_backup > 0.5
     u32_one = np.uint32(1)
 
-    for a in range(slots):  # a slot beyond the actions scores -UNTRIED: never chosen
-        ua = np.uint64(a)
-        irec[ua] = 0
-        irec[c_n + ua] = 0
-        frec[ua] = UNTRIED if a < n_act else -UNTRIED
-    irec[c_best] = 0
-    irec[c_best_child] = 0
-    irec[c_term] = 0
-    irec[c_nn] = 0
+    init_node_k(irec, frec, xrec, zero, slots, n_act, False, 0.0, ego_x, ego_v, ego_a)
     frec[c_val] = -UNTRIED
-    frec[c_r] = 0.0
-    xrec[0] = ego_x
-    xrec[1] = ego_v
-    xrec[2] = ego_a
     next_free = stride
     if depth < 1:
         n_queries = 0
@@ -286,25 +303,11 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
                 x1, v1, a1, cost, crashed = step_k(
                     xrec[px], xrec[px + one], xrec[px + one + one], d * p.dt,
                     bounds[a_sel, 0], bounds[a_sel, 1], objs, ego_len, p)
-                nf = nxt >> one
-                for a in range(slots):
-                    ua = np.uint64(a)
-                    irec[nxt + ua] = 0
-                    irec[nxt + c_n + ua] = 0
-                    frec[nf + ua] = UNTRIED if a < n_act else -UNTRIED
-                irec[nxt + c_best] = 0
-                irec[nxt + c_best_child] = 0
-                irec[nxt + c_term] = 1 if crashed else 0
-                irec[nxt + c_nn] = 0
-                frec[nf + c_r] = -cost
-                nx = nxt >> x_shift
-                xrec[nx] = x1
-                xrec[nx + one] = v1
-                xrec[nx + one + one] = a1
+                init_node_k(irec, frec, xrec, nxt, slots, n_act, crashed, -cost, x1, v1, a1)
                 irec[node + a_sel] = nxt
                 if not crashed and d + 1 < depth:
                     leaf = rollout_k(x1, v1, a1, d + 1, depth, objs, ego_len, p)
-                frec[nf + c_val] = leaf
+                frec[(nxt >> one) + c_val] = leaf
                 break
             d += 1
             if d >= depth or irec[nxt + c_term] != 0:

@@ -286,7 +286,6 @@ class DaskExecutor:
         except ImportError:
             raise ExecutorError("a --scheduler needs Dask distributed: "
                                 "pip install raqmdp[dask]") from None
-        self._distributed = distributed
         try:
             # Connect timeout: dask config distributed.comm.timeouts.connect (30 s).
             self._client = distributed.Client(address)

@@ -43,7 +43,6 @@ PROVENANCE_COLUMNS = (
 )
 BASE_COLUMNS = (CONFIG_COLUMNS + ("episode_key", "status", "error") + METRIC_COLUMNS
                 + PROVENANCE_COLUMNS)
-STATUSES = ("ok", "crashed", "error", "timeout")
 
 
 class TableError(RuntimeError):

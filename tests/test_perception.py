@@ -261,17 +261,22 @@ def test_tracker_converges_to_a_constant_speed():
     assert 0.6 < math.sqrt(np.mean(errors ** 2)) / sds[0] < 1.4
 
 
-def test_tracker_follows_an_accelerating_idm_vehicle():
-    speeds = idm_free_speeds()
-    # the filter is linear: its mean error (lag) is its error on noise-free measurements
-    sensor = NOISY
+def noise_free_lag(speeds, sensor):
+    """The filter's error on exact measurements of `speeds`: its lag (the filter is
+    linear, so this is its mean error under noise)."""
     flt = SpeedFilter(speeds[0], sensor, TrackerParams())
     lag = [0.0]
     for v in speeds[1:]:
         flt.predict(DT)
         flt.update(v)
         lag.append(flt.mean[0] - v)
-    lag = np.array(lag)
+    return np.array(lag)
+
+
+def test_tracker_follows_an_accelerating_idm_vehicle():
+    speeds = idm_free_speeds()
+    sensor = NOISY
+    lag = noise_free_lag(speeds, sensor)
     assert np.all(np.abs(lag[40:]) < 0.3)  # within 0.3 m/s from 2 s on
     assert lag[20] < 0  # lags behind while it learns the acceleration
     for seed in range(10):
@@ -420,12 +425,7 @@ def test_decaying_tracker_reports_an_honest_variance_on_an_idm_vehicle():
     errors = np.array(errors)
     ratio = np.sqrt(np.mean(errors ** 2, axis=0) / var)
     assert np.all((0.8 < ratio) & (ratio < 1.2)), ratio
-    flt = SpeedFilter(speeds[0], DECAYING, TrackerParams())
-    lag = [0.0]
-    for v in speeds[1:]:
-        flt.predict(DT)
-        flt.update(v)
-        lag.append(flt.mean[0] - v)
+    lag = noise_free_lag(speeds, DECAYING)
     for k in (10, 20, 40, 60, 100):  # 0.5, 1, 2, 3, 5 s
         assert abs(errors[:, k].mean() - lag[k]) < 3.5 * math.sqrt(var[k] / 100)
     assert np.all(np.abs(lag) < 0.3)
