@@ -3,8 +3,9 @@
 The model is deterministic given a sample: the EV follows its own exact kinematics and the
 other vehicles drive at constant velocity (paper section 4), so a tree node is reached by
 one action sequence and stores the EV state it leads to. Inside the tree an action
-[lo, hi] acts as IDM toward the sample's own lead, clipped to the interval; the rollout
-policy is IDM clipped to [rollout_lo, rollout_hi] = [-8, 0]. Rewards are negative costs.
+[lo, hi] acts as `lane_keep_accel_k` toward the sample's own lead (IDM/RSS with the
+comfortable stop, clipped to the interval: the motion planner's model); the rollout policy
+is the same clipped to [rollout_lo, rollout_hi] = [-8, 0]. Rewards are negative costs.
 
 Selection is UCT, Q + C sqrt(log N(s) / N(s, a)), everywhere; at the root only, with
 probability epsilon the least-visited action instead (paper eq. 6). Unvisited actions are
@@ -22,7 +23,7 @@ import math
 import numpy as np
 
 from .jit import BIG, kernel
-from .models import advance_k, idm_k, safe_distance_k
+from .models import advance_k, lane_keep_accel_k, reference_accel_k, safe_distance_k
 from .params import KernelParams
 
 UNTRIED = 1.0e300  # edge_q of an untried edge: above every UCT score (finite: fastmath)
@@ -33,16 +34,16 @@ POS, SPEED, LENGTH, LANE_FROM = 0, 1, 2, 3
 def lead_k(x, t, objs):
     """(gap, lead speed) of the nearest object ahead of the EV front at time t.
 
-    Objects that are in the EV's lane, or will merge into it (lane_from finite), count;
-    gap >= BIG when there is none.
+    Only objects in the EV's lane at time t count (a merging vehicle from its merge point
+    on): the same rule as the motion planner's lead (`raqmdp.cosim.episode`), so the
+    behavior planner, not a virtual lead, decides whether to yield to a merger. gap >= BIG
+    when there is none.
     """
     best_gap = BIG
     best_v = 0.0
     for j in range(objs.shape[0]):
-        if objs[j, LANE_FROM] >= BIG:
-            continue
         xj = objs[j, POS] + objs[j, SPEED] * t
-        if xj <= x:
+        if xj <= x or xj < objs[j, LANE_FROM]:
             continue
         gap = xj - objs[j, LENGTH] - x
         if gap < best_gap:
@@ -60,8 +61,7 @@ def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
     on the swept interval (a vehicle jumped over within one step is a crash too).
     """
     gap, v_lead = lead_k(x, t0, objs)
-    # min/max, not branches: the clip's outcome is hard to predict (measured).
-    a = min(max(idm_k(v, gap, v_lead, p), lo), hi)
+    a = lane_keep_accel_k(v, gap, v_lead, lo, hi, p)
     x1, v1, ae = advance_k(x, v, a, p.dt)
     t1 = t0 + p.dt
 
@@ -133,7 +133,7 @@ def steady_k(x, v, t, objs, ego_len, p):
                 return False
             gap = d - objs[j, LENGTH]
             lead = True
-            if v > 0.0 and idm_k(v, gap, vj, p) < 0.0:
+            if v > 0.0 and reference_accel_k(v, gap, vj, p) < 0.0:
                 return False
             s_star = safe_distance_k(v, vj, p)
         else:

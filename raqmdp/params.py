@@ -87,6 +87,29 @@ class CostWeights:
         _check_finite_nonnegative(self, *(f.name for f in fields(self)))
 
 
+@dataclass(frozen=True)
+class StopParams:
+    """The comfortable stop behind a (nearly) stationary lead: part of the one lane-keeping
+    acceleration model that the tree and the motion planner share (`raqmdp.models`).
+
+    The paper's IDM/RSS alone ends every stop at -b_max with about 0.5 m left; a driver
+    (and the paper's MCTS-P1, which "has sufficient time in order to decelerate and stop
+    behind the stationary object") stops smoothly. When the constant deceleration that
+    stops the EV `gap_m` behind a lead slower than `stationary_lead_mps` is gentler than
+    IDM's and at most b_safe, it is used instead, tapered to v / `taper_s` near
+    standstill; when stopping there needs more than b_safe, the EV brakes at least that
+    hard. Not in the paper: the project's choice (docs/planner.md).
+    """
+
+    gap_m: float = 4.0  # target gap of a comfortable stop (>= s_0) [m]
+    stationary_lead_mps: float = 1.0  # leads slower than this get the comfortable stop [m/s]
+    taper_s: float = 0.5  # near standstill, deceleration <= speed / taper_s [s]
+
+    def __post_init__(self) -> None:
+        _check_finite_positive(self, "gap_m", "taper_s")
+        _check_finite_nonnegative(self, "stationary_lead_mps")
+
+
 MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.mcts.TreeBuffers)
 MAX_DEPTH = 64
 
@@ -166,10 +189,17 @@ class KernelParams(NamedTuple):
     rollout_lo: float
     rollout_hi: float
     max_backup: float  # 1.0: Bellman (max) backup, 0.0: mean backup
+    stop_gap: float
+    stop_lead_v: float
+    stop_taper: float
 
 
 def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(),
-                  planner: PlannerConfig = PlannerConfig()) -> KernelParams:
+                  planner: PlannerConfig = PlannerConfig(),
+                  stop: StopParams = StopParams()) -> KernelParams:
+    if stop.gap_m < idm.s0_m:
+        raise ValueError(f"StopParams.gap_m = {stop.gap_m!r}: must be >= IDMParams.s0_m "
+                         f"({idm.s0_m})")
     return KernelParams(
         s0=float(idm.s0_m), rho=float(idm.rho_s), v_des=float(idm.v_desired_mps),
         a_max=float(idm.a_max_mps2), b_safe=float(idm.b_safe_mps2),
@@ -181,4 +211,6 @@ def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(
         epsilon=float(planner.epsilon), rollout_lo=float(planner.rollout_a_min_mps2),
         rollout_hi=float(planner.rollout_a_max_mps2),
         max_backup=1.0 if planner.backup == "max" else 0.0,
+        stop_gap=float(stop.gap_m), stop_lead_v=float(stop.stationary_lead_mps),
+        stop_taper=float(stop.taper_s),
     )

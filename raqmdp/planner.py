@@ -19,7 +19,7 @@ import numpy as np
 from .actions import LANE_KEEP_FIVE, Action, ActionSpace
 from .belief import Belief, Sample
 from .mcts import TreeBuffers, run_search
-from .params import CostWeights, IDMParams, PlannerConfig, kernel_params
+from .params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
 from .unscented import SamplingConfig, belief_samples
 
 
@@ -67,6 +67,7 @@ class RAQMDPPlanner:
     actions: the action space (default: the five LaneKeep intervals).
     idm, cost: model and cost parameters (Table 1; the project's cost weights).
     sampling: how the belief is sampled (W0, pruning).
+    stop: the comfortable stop of the lane-keeping model (shared with the motion planner).
     The planner owns its random stream, seeded by `config.seed`: the same belief sequence
     gives the same decisions.
     """
@@ -74,13 +75,15 @@ class RAQMDPPlanner:
     def __init__(self, config: PlannerConfig = PlannerConfig(),
                  actions: ActionSpace = LANE_KEEP_FIVE, idm: IDMParams = IDMParams(),
                  cost: CostWeights = CostWeights(),
-                 sampling: SamplingConfig = SamplingConfig()):
+                 sampling: SamplingConfig = SamplingConfig(),
+                 stop: StopParams = StopParams()):
         self.config = config
         self.actions = actions
         self.idm = idm
         self.cost = cost
         self.sampling = sampling
-        self._params = kernel_params(idm, cost, config)
+        self.stop = stop
+        self._params = kernel_params(idm, cost, config, stop)
         self._bounds = actions.bounds()
         self._rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(config.seed)))
         self._buffers = TreeBuffers(config.queries, len(actions), config.depth)

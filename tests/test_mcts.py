@@ -9,24 +9,31 @@ import pytest
 from raqmdp import LANE_KEEP_FIVE, IDMParams, CostWeights, PlannerConfig
 from raqmdp.jit import BIG
 from raqmdp.mcts import TreeBuffers, rollout_k, search, step_k
-from raqmdp.params import kernel_params
+from raqmdp.params import StopParams, kernel_params
 
 BOUNDS = LANE_KEEP_FIVE.bounds()
 
 
 def reference_step(x, v, a_prev, t0, lo, hi, objs, ego_len, idm=IDMParams(), w=CostWeights(),
-                   dt=0.5):
+                   dt=0.5, stop=StopParams()):
     """Plain-Python statement of the model and the cost of CostWeights' docstring."""
     def s_star(v, vl):
         return max(idm.s0_m, v * idm.rho_s + idm.a_max_mps2 * idm.rho_s ** 2 / 2
                    + (v + idm.rho_s * idm.a_max_mps2) ** 2 / (2 * idm.b_safe_mps2)
                    - vl ** 2 / (2 * idm.b_max_mps2))
+    # The lead: the nearest object ahead that is in the EV's lane at t0.
     ahead = [(o[0] + o[1] * t0 - o[2] - x, o[1]) for o in objs
-             if o[3] < BIG and o[0] + o[1] * t0 > x]
+             if o[0] + o[1] * t0 >= o[3] and o[0] + o[1] * t0 > x]
     a = idm.a_max_mps2 * (1 - (v / idm.v_desired_mps) ** 4)
     if ahead:
         gap, vl = min(ahead)
         a -= idm.a_max_mps2 * (s_star(v, vl) / max(gap, 1e-3)) ** 2
+        a = max(a, -idm.b_max_mps2)
+        if vl < stop.stationary_lead_mps and v > 0:  # the comfortable stop
+            room = gap - stop.gap_m
+            a_stop = -v * v / (2 * room) if room > 0 else -idm.b_max_mps2
+            a = max(a, a_stop, -v / stop.taper_s) if a_stop >= -idm.b_safe_mps2 \
+                else min(a, a_stop)
     a = min(hi, max(lo, max(a, -idm.b_max_mps2)))
     if v + a * dt >= 0:
         x1, v1, ae = x + v * dt + a * dt * dt / 2, v + a * dt, a
@@ -191,18 +198,18 @@ def test_search_rejects_bad_input():
 
 def test_max_backup_is_stable_in_the_budget_mean_backup_is_not():
     # EV at 30.5 m/s, stationary object 120 m ahead (docs/planner.md): the max backup's Q
-    # of braking stays put as the budget grows; the mean backup's sinks with the number
-    # of frontier crashes its subtree has seen.
+    # of braking stays put as the budget grows (it is the value of the best sequence
+    # found); the mean backup's wanders with what the frontier of its subtree has seen.
     objs = np.array([[125.0, 0.0, 5.0, -BIG]])
     q_max, q_mean = [], []
-    for n in (500, 20_000):
+    for n in (2_000, 5_000, 20_000):
         u = np.zeros(n)
         q_max.append(search(0.0, 30.5, 0.0, objs, 5.0, BOUNDS, 15, n, u,
                             kernel_params(planner=PlannerConfig(epsilon=1.0)))[0][0])
         q_mean.append(search(0.0, 30.5, 0.0, objs, 5.0, BOUNDS, 15, n, u, kernel_params(
             planner=PlannerConfig(epsilon=1.0, backup="mean")))[0][0])
-    assert abs(q_max[1] - q_max[0]) <= 0.05 * abs(q_max[0])
-    assert q_mean[1] < q_mean[0] - 100.0
+    assert np.ptp(q_max) <= 0.01 * abs(q_max[0])
+    assert np.ptp(q_mean) > 10.0 * np.ptp(q_max) + 10.0
 
 
 def test_max_backup_q_is_a_feasible_sequence_value():

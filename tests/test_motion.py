@@ -6,7 +6,9 @@ import pytest
 
 from raqmdp import LANE_KEEP_FIVE, Action, HighLevel
 from raqmdp.cosim.motion import MotionConfig, MotionPlanner
-from raqmdp.models import advance, idm_acceleration
+from raqmdp.models import (advance, idm_acceleration, lane_keep_acceleration,
+                           reference_acceleration)
+from raqmdp.params import StopParams
 
 MP = MotionPlanner()
 BRAKE, GENTLE, COAST, MILD, ACCEL = LANE_KEEP_FIVE.actions
@@ -28,8 +30,27 @@ def test_upper_bound_never_exceeded():
 def test_lower_bound_respected_on_free_road():
     # Free road at 20 m/s: IDM would accelerate; [-8,-2] still brakes at least 2.
     assert settle(BRAKE, 20.0) == pytest.approx(-2.0)
-    assert settle(ACCEL, 10.0) == pytest.approx(idm_acceleration(10.0), abs=1e-9) or \
-        settle(ACCEL, 10.0) >= 1.0
+    # [1,2] at 10 m/s: the free-road IDM (1.97) lies inside the interval and is applied.
+    assert 1.0 < idm_acceleration(10.0) < 2.0
+    assert settle(ACCEL, 10.0) == pytest.approx(idm_acceleration(10.0), abs=1e-9)
+
+
+@pytest.mark.parametrize("v, gap, lead", [(20.0, math.inf, 0.0), (20.0, 60.0, 0.0),
+                                          (12.0, 30.0, 0.0), (25.0, 40.0, 20.0),
+                                          (3.0, 6.0, 0.0)])
+def test_without_override_the_command_is_the_trees_model(v, gap, lead):
+    # One acceleration model for plan and execution: once the jerk limit has settled, the
+    # motion planner applies what the tree's LaneKeep [lo, hi] applies, unless the safety
+    # override is active (a_ref below the lower bound with a lead reported).
+    for action in LANE_KEEP_FIVE.actions:
+        lo, hi = action.accel_min_mps2, action.accel_max_mps2
+        a_ref = reference_acceleration(v, gap, lead)
+        tree = lane_keep_acceleration(v, lo, hi, gap, lead)
+        got = settle(action, v, gap, lead)
+        if math.isfinite(gap) and a_ref < lo:
+            assert got == pytest.approx(a_ref, abs=1e-9)
+        else:
+            assert got == pytest.approx(tree, abs=1e-9)
 
 
 def test_safety_overrides_lower_bound():
@@ -65,8 +86,8 @@ def test_stopped_car_does_not_brake():
 
 
 def test_bad_config_rejected():
-    with pytest.raises(ValueError, match="stop_gap_m"):
-        MotionPlanner(config=MotionConfig(stop_gap_m=1.0))
+    with pytest.raises(ValueError, match="gap_m"):
+        MotionPlanner(stop=StopParams(gap_m=1.0))  # below s0
     with pytest.raises(ValueError, match="comfort_jerk"):
         MotionConfig(comfort_jerk_mps3=-1.0)
     with pytest.raises(ValueError):

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 from ..actions import LANE_KEEP_FIVE, Action, HighLevel
 from ..baselines import PLANNERS, BeliefContext, build_belief
 from ..belief import Belief, EgoState, ObjectEstimate
-from ..params import CostWeights, IDMParams, PlannerConfig
+from ..params import CostWeights, IDMParams, PlannerConfig, StopParams
 from ..perception import Perception, SensorParams, episode_seed_sequences, perception_rng
 from ..perception.sensor import PLANNER_STREAM
 from ..planner import RAQMDPPlanner
@@ -47,6 +47,7 @@ class EpisodeConfig:
     cost: CostWeights = CostWeights()
     sampling: SamplingConfig = SamplingConfig()
     motion: MotionConfig = MotionConfig()
+    stop: StopParams = StopParams()
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -99,7 +100,7 @@ def _warm_up(config: EpisodeConfig) -> None:
     """Load the compiled kernels before the clock starts (own planner: the episode's
     random stream is untouched), so decision times measure planning, not the cache."""
     planner = RAQMDPPlanner(replace(config.planner_config, queries=50), LANE_KEEP_FIVE,
-                            config.idm, config.cost, config.sampling)
+                            config.idm, config.cost, config.sampling, config.stop)
     planner.decide(Belief(EgoState(0.0, 20.0), (ObjectEstimate("warm-up", 60.0, 0.0),)))
 
 
@@ -110,11 +111,12 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     interest = {o.id for o in scenario.objects}
     stationary = {o.id for o in scenario.objects if o.role == "stationary-object"}
     merging = scenario.object_with_role("merging-vehicle")
-    motion = MotionPlanner(config.idm, config.motion)
+    motion = MotionPlanner(config.idm, config.motion, config.stop)
     planner = None
     if config.planner != "idm":
         planner = RAQMDPPlanner(replace(config.planner_config, seed=planner_seed % (2 ** 63)),
-                                LANE_KEEP_FIVE, config.idm, config.cost, config.sampling)
+                                LANE_KEEP_FIVE, config.idm, config.cost, config.sampling,
+                                config.stop)
         _warm_up(config)
     metrics = EpisodeMetrics(step_s=0.05,
                              merge_x_m=scenario.merge.x_m if scenario.merge else None,

@@ -2,18 +2,19 @@
 
 Rules (paper section 4, DESIGN section 2), in order:
 
-1. a_idm = IDM with the RSS s* toward the lead the perception layer reports.
-2. Comfortable stop behind a (nearly) stationary lead: the paper's IDM ends every stop at
-   -8 m/s^2 with about 0.5 m left, so when the constant deceleration that stops the EV
-   `stop_gap_m` behind the lead is gentler than a_idm and at most b_safe, it is used
-   instead (tapered to speed / stop_taper_s near standstill); the stop then ends
-   smoothly, at least s0 from the lead. When stopping there needs more than b_safe, the EV
-   brakes at least that hard.
-3. The upper bound of the interval is never exceeded. The lower bound is respected unless
-   safety needs more braking (a lead is reported and the rule above asks for less than
-   the bound): then the safety acceleration is applied.
-4. Jerk is limited: |a - a_prev| <= comfort_jerk * dt, or emergency_jerk * dt when the
-   safety override of rule 3 is active.
+1. a_ref = the lane-keeping model's reference acceleration toward the lead that the
+   perception layer reports: IDM/RSS with the comfortable stop behind a (nearly)
+   stationary lead (`raqmdp.models.reference_accel_k`, `raqmdp.params.StopParams`). The
+   behavior planner's tree calls the same kernel, so what it plans is what runs here.
+2. The upper bound of the interval is never exceeded. The lower bound is respected unless
+   safety needs more braking (a lead is reported and a_ref is below the bound): then a_ref
+   is applied. Without that override the command is the tree's: a_ref clipped to the
+   interval.
+3. Jerk is limited: |a - a_prev| <= comfort_jerk * dt, or emergency_jerk * dt when the
+   safety override of rule 2 is active.
+
+Rules 2's override and 3 are what the tree does not model; docs/planner.md measures what
+that difference does to the executed step.
 
 The motion planner only knows what perception gives it (the lead's gap and speed).
 """
@@ -24,8 +25,8 @@ import math
 from dataclasses import dataclass
 
 from ..actions import Action
-from ..models import idm_acceleration
-from ..params import IDMParams
+from ..models import reference_acceleration
+from ..params import IDMParams, StopParams, kernel_params
 
 
 @dataclass(frozen=True)
@@ -33,39 +34,26 @@ class MotionConfig:
     step_s: float = 0.05  # motion planner period (20 Hz) [s]
     comfort_jerk_mps3: float = 10.0  # jerk limit in normal driving [m/s^3]
     emergency_jerk_mps3: float = 40.0  # jerk limit while safety overrides the BP [m/s^3]
-    stop_gap_m: float = 4.0  # target gap of a comfortable stop (>= s0) [m]
-    stationary_lead_mps: float = 1.0  # leads slower than this get the comfortable stop [m/s]
-    stop_taper_s: float = 0.5  # near standstill, deceleration <= speed / this [s]
 
     def __post_init__(self) -> None:
-        for name in ("step_s", "comfort_jerk_mps3", "emergency_jerk_mps3", "stop_gap_m",
-                     "stop_taper_s"):
+        for name in ("step_s", "comfort_jerk_mps3", "emergency_jerk_mps3"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"MotionConfig.{name} = {value!r}: must be a finite number > 0")
 
 
 class MotionPlanner:
-    def __init__(self, idm: IDMParams = IDMParams(), config: MotionConfig = MotionConfig()):
-        if config.stop_gap_m < idm.s0_m:
-            raise ValueError("MotionConfig.stop_gap_m must be >= IDMParams.s0_m")
+    def __init__(self, idm: IDMParams = IDMParams(), config: MotionConfig = MotionConfig(),
+                 stop: StopParams = StopParams()):
         self.idm = idm
         self.config = config
+        self.stop = stop
+        self._kernel_params = kernel_params(idm=idm, stop=stop)  # validates stop vs idm
 
     def safety_acceleration(self, speed_mps: float, gap_m: float, lead_speed_mps: float) -> float:
-        """Rules 1-2: what the lead allows (free-road IDM when gap_m is inf)."""
-        a = idm_acceleration(speed_mps, gap_m, lead_speed_mps, self.idm)
-        if math.isfinite(gap_m) and lead_speed_mps < self.config.stationary_lead_mps \
-                and speed_mps > 0.0:
-            room = gap_m - self.config.stop_gap_m
-            a_stop = -speed_mps ** 2 / (2.0 * room) if room > 0.0 else -self.idm.b_max_mps2
-            if a_stop >= -self.idm.b_safe_mps2:
-                # Comfortable stop: the constant deceleration that ends stop_gap_m behind,
-                # tapered near standstill so the stop itself has no jerk spike.
-                a = max(a, a_stop, -speed_mps / self.config.stop_taper_s)
-            else:
-                a = min(a, a_stop)  # at least what stopping in the room needs
-        return a
+        """Rule 1: a_ref toward the lead (free-road IDM when gap_m is inf)."""
+        return reference_acceleration(speed_mps, gap_m, lead_speed_mps,
+                                      kernel_p=self._kernel_params)
 
     def command(self, action: Action, speed_mps: float, prev_accel_mps2: float,
                 gap_m: float = math.inf, lead_speed_mps: float = 0.0) -> float:
