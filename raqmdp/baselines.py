@@ -28,6 +28,15 @@ from .world import IN_LANE, WorldSnapshot
 
 PLANNERS = ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm")
 TREE_PLANNERS = PLANNERS[:-1]
+PHANTOM_MODELS = ("at-range", "spread")
+"""Where the undetected stationary object (the phantom) is placed (docs/planner.md):
+
+- at-range: the paper's, one object whose rear is exactly R ahead of the EV's front;
+- spread: the same probability split evenly over three alternatives (one categorical
+  variable) whose rears are R, R + w and R + 2w ahead, w = 2 k ln 9 the width of the
+  detection curve's 90%-to-10% band (13.2 m at k = 3 m): beyond R the per-frame detection
+  probability has fallen below 10%, so the sensor cannot tell these distances apart.
+"""
 
 
 class TrackLike(Protocol):
@@ -47,12 +56,21 @@ class BeliefContext:
     undetected_stationary: ids of stationary objects of interest not detected yet; while
         any is, a stationary object may stand just beyond R (the phantom).
     phantom_length_m: the length assumed for it.
+    phantom: where it is placed, one of PHANTOM_MODELS.
+    detection_width_m: k of the detection curve (the spread model's spacing).
     """
 
     sensor_range_m: float = math.inf
     detection_at_range: float = 0.1
     undetected_stationary: tuple[str, ...] = ()
     phantom_length_m: float = 5.0
+    phantom: str = "at-range"
+    detection_width_m: float = 3.0
+
+    def __post_init__(self) -> None:
+        if self.phantom not in PHANTOM_MODELS:
+            raise ValueError(f"phantom = {self.phantom!r}: must be one of "
+                             f"{', '.join(PHANTOM_MODELS)}")
 
 
 def phantom_probability(planner: str, context: BeliefContext) -> float:
@@ -61,6 +79,15 @@ def phantom_probability(planner: str, context: BeliefContext) -> float:
     if planner == "mcts-p1":
         return 1.0
     return 0.0
+
+
+def phantom_placements(context: BeliefContext, p: float) -> list[tuple[str, float, float]]:
+    """(name, gap from the EV front to its rear [m], probability) of each alternative."""
+    r = context.sensor_range_m
+    if context.phantom == "at-range":
+        return [("phantom", r, p)]
+    w = 2.0 * context.detection_width_m * math.log(9.0)
+    return [(f"phantom@R+{i}w", r + i * w, p / 3.0) for i in range(3)]
 
 
 def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
@@ -96,9 +123,11 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
                 variances += [0.0, 0.0]
         p = phantom_probability(planner, context)
         if context.undetected_stationary and p > 0.0 and math.isfinite(context.sensor_range_m):
-            front = ego.position_m + context.sensor_range_m + context.phantom_length_m
-            objects.append(ObjectEstimate("phantom", front, 0.0, context.phantom_length_m,
-                                          IN_LANE, existence_prob=p))
-            variances += [0.0, 0.0]
+            for name, gap, prob in phantom_placements(context, p):
+                front = ego.position_m + gap + context.phantom_length_m
+                objects.append(ObjectEstimate(name, front, 0.0, context.phantom_length_m,
+                                              IN_LANE, existence_prob=prob,
+                                              group="phantom" if prob < 1.0 else ""))
+                variances += [0.0, 0.0]
     cov = np.diag(variances) if variances else None
     return Belief(ego, tuple(objects), cov)

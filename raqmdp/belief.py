@@ -4,7 +4,10 @@ The planner's model is 1-D along the road: the EV (position, speed, acceleration
 vehicles (position, speed, length, `lane_from_m`: see `raqmdp.world`). The belief holds the
 mean of every object's state, one covariance over the stacked continuous variables
 [position_0, speed_0, position_1, speed_1, ...], and the discrete variable of each object's
-existence (`existence_prob` < 1: present with that probability, else absent).
+existence (`existence_prob` < 1: present with that probability, else absent). Objects that
+share a non-empty `group` are alternatives of one categorical variable: at most one of
+them is present (each with its existence_prob, none with the rest), e.g. one undetected
+object at one of several distances.
 Positions are front-bumper road coordinates [m]; speeds [m/s].
 """
 
@@ -35,6 +38,7 @@ class ObjectEstimate:
     length_m: float = 5.0  # [m]
     lane_from_m: float = IN_LANE  # road coordinate from which it is in the EV's lane [m]
     existence_prob: float = 1.0  # discrete variable: probability the object is there
+    group: str = ""  # objects sharing a group: at most one of them is present
 
     def __post_init__(self) -> None:
         for name in ("position_m", "speed_mps", "length_m"):
@@ -62,6 +66,17 @@ class Belief:
 
     def __post_init__(self) -> None:
         k = len(self.objects)
+        totals: dict[str, float] = {}
+        for obj in self.objects:
+            if obj.group:
+                if obj.existence_prob >= 1.0:
+                    raise ValueError(f"ObjectEstimate {obj.id!r}: an object of group "
+                                     f"{obj.group!r} must have existence_prob < 1")
+                totals[obj.group] = totals.get(obj.group, 0.0) + obj.existence_prob
+        for group, total in totals.items():
+            if total > 1.0 + 1e-12:
+                raise ValueError(f"Belief: the existence probabilities of group {group!r} "
+                                 f"sum to {total!r}; they must sum to at most 1")
         if self.covariance is not None:
             cov = np.asarray(self.covariance, dtype=np.float64)
             if cov.shape != (2 * k, 2 * k):

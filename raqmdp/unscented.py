@@ -130,6 +130,34 @@ class SampleSet:
     n_infeasible: int  # sigma points removed as physically infeasible
 
 
+def _realizations(belief: Belief) -> list[tuple[tuple[bool, ...], float]]:
+    """Every non-zero-probability realization of the discrete variables: (present, prob).
+
+    An uncertain object on its own is a binary variable (present or not); objects that
+    share a group are one categorical variable (exactly one of them, or none).
+    """
+    variables: dict[str, list[int]] = {}
+    for j, obj in enumerate(belief.objects):
+        if obj.existence_prob < 1.0:
+            variables.setdefault(obj.group or f"\0{j}", []).append(j)
+    options = []  # per variable: (index present or -1 for none, probability)
+    for members in variables.values():
+        probs = [belief.objects[j].existence_prob for j in members]
+        opts = [(j, p) for j, p in zip(members, probs)]
+        opts.append((-1, max(0.0, 1.0 - sum(probs))))
+        options.append(opts)
+    out = []
+    uncertain = {j for members in variables.values() for j in members}
+    for choice in itertools.product(*options):
+        prob = math.prod(p for _, p in choice)
+        if prob <= 0.0:
+            continue
+        here = {j for j, _ in choice if j >= 0}
+        present = tuple(j not in uncertain or j in here for j in range(len(belief.objects)))
+        out.append((present, prob))
+    return out
+
+
 def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) -> SampleSet:
     """Samples of the belief: pruned sigma points x discrete realizations.
 
@@ -144,17 +172,7 @@ def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) ->
                              "variance: uncertain objects are modelled as exactly placed")
     points, weights, n_used, _ = reduced_sigma_points(mean, cov, config.w0, config.min_offset)
 
-    uncertain = [j for j, o in enumerate(belief.objects) if o.existence_prob < 1.0]
-    realizations = []
-    for choice in itertools.product((True, False), repeat=len(uncertain)):
-        present = [True] * len(belief.objects)
-        prob = 1.0
-        for j, here in zip(uncertain, choice):
-            p_j = belief.objects[j].existence_prob
-            present[j] = here
-            prob *= p_j if here else 1.0 - p_j
-        if prob > 0.0:
-            realizations.append((tuple(present), prob))
+    realizations = _realizations(belief)
 
     samples = []
     n_infeasible = 0

@@ -14,8 +14,14 @@ import os
 import sys
 from pathlib import Path
 
-from raqmdp.baselines import PLANNERS
+from raqmdp.baselines import PHANTOM_MODELS, PLANNERS
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
+from raqmdp.profiles import DEFAULT_PROFILE, profile_names
+
+from .grid import BACKUPS, COST_KEYS
+
+CHOICE_FLAGS = ("cost_profile", "backup", "phantom")  # flags named like their columns
+NUMBER_FLAGS = COST_KEYS + ("uct_c",)
 
 EXIT_BAD_INPUT = 2
 
@@ -67,7 +73,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from raqmdp.cosim.scenario import ScenarioError
 
     from .episodes import build_config, run_episode
-    from .grid import episode_key
+    from .grid import FIELDS, GridError, episode_key, normalize_value
     from .table import provenance
 
     _float_arg("--sensor-range", args.sensor_range, low=0.0, strict_low=True,
@@ -92,6 +98,14 @@ def cmd_run(args: argparse.Namespace) -> int:
                        ("speed_noise_mps", args.speed_noise)):
         if value is not None:
             config[key] = value
+    for key in CHOICE_FLAGS + NUMBER_FLAGS:
+        value = getattr(args, key)
+        if value is not None:
+            try:
+                config[key] = normalize_value(key, value)
+            except GridError:
+                raise UsageError(f"--{key.replace('_', '-')} {value!r}: must be "
+                                 f"{FIELDS[key][1]}") from None
     try:
         build_config(config)  # refuse bad input before SUMO starts
     except ScenarioError as exc:
@@ -190,6 +204,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--queries", type=int, help="tree queries per decision (default 20000)")
     run.add_argument("--depth", type=int, help="tree depth in 0.5 s steps (default 15)")
     run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--cost-profile", dest="cost_profile", choices=profile_names(),
+                     help=f"named cost weights and UCT constant (default {DEFAULT_PROFILE}; "
+                          "raqmdp/data/cost_profiles.toml)")
+    for key in COST_KEYS:
+        run.add_argument("--" + key.replace("_", "-"), dest=key, type=float, metavar="W",
+                         help=f"override the profile's {key.removeprefix('cost_')} weight")
+    run.add_argument("--uct-c", dest="uct_c", type=float, metavar="C",
+                     help="UCT exploration constant C in cost units (default: the profile's)")
+    run.add_argument("--backup", choices=BACKUPS, help="tree backup (default max)")
+    run.add_argument("--phantom", choices=PHANTOM_MODELS,
+                     help="where an undetected stationary object is assumed (default at-range)")
     run.add_argument("--out", help="episode table (CSV) to append the row to")
     run.add_argument("--trace", help="per-step trace (CSV) to write")
     run.set_defaults(func=cmd_run)

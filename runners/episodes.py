@@ -1,8 +1,11 @@
 """One episode from a flat config dict to one episode-table row (DESIGN section 6).
 
-Config keys are the table's column names: scenario, planner, alpha, epsilon,
-sensor_range_m, queries, depth, seed, detection_width_m, speed_noise_mps. A key left out
-takes the planner's or the scenario's default, and the row says which value was used.
+Config keys are the table's column names (`runners.grid.FIELDS`): scenario, planner,
+alpha, epsilon, sensor_range_m, queries, depth, seed, detection_width_m, speed_noise_mps,
+ego_start_offset_m, and the planner's open choices: cost_profile (a named profile of
+raqmdp/data/cost_profiles.toml), cost_<weight> (one weight of it overridden), uct_c
+(default: the profile's), backup, phantom. A key left out takes the planner's, profile's
+or scenario's default, and the row says which value was used.
 A column that does not apply to the scenario or planner is empty, never made up.
 """
 
@@ -18,7 +21,9 @@ from raqmdp import __version__
 from raqmdp.baselines import PLANNERS
 from raqmdp.params import PlannerConfig
 
-from .grid import CONFIG_COLUMNS
+from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
+
+from .grid import CONFIG_COLUMNS, COST_KEYS
 
 COLUMNS = (
     "scenario", "planner", "alpha", "epsilon", "sensor_range_m", "queries", "depth", "seed",
@@ -29,7 +34,7 @@ COLUMNS = (
     # beyond DESIGN 6
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
-    "ego_start_offset_m", "error",
+    "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
@@ -86,12 +91,27 @@ def build_config(config: dict):
         value = _number(config, key, integer=integer)
         if value is not None:
             fields[key] = value
+    profile_name = config.get("cost_profile") or DEFAULT_PROFILE
+    profile = cost_profile(profile_name)  # ValueError names the allowed profiles
+    weights = {}
+    for key in COST_KEYS:
+        value = _number(config, key)
+        if value is not None:
+            weights[key.removeprefix("cost_")] = value
+    cost = replace(profile.weights, **weights)  # CostWeights validates
+    uct_c = _number(config, "uct_c")
+    fields["uct_c"] = profile.uct_c if uct_c is None else uct_c
+    for key in ("backup",):
+        if config.get(key) not in (None, ""):
+            fields[key] = config[key]
     planner_config = replace(PlannerConfig(), **fields)  # PlannerConfig validates
     seed = _number(config, "seed", integer=True)
     seed = 0 if seed is None else seed
     if seed < 0:
         raise ValueError(f"seed = {seed}: must be an integer >= 0")
-    return EpisodeConfig(scenario, planner, planner_config, seed)
+    phantom = config.get("phantom") or "at-range"
+    return EpisodeConfig(scenario, planner, planner_config, seed, cost=cost, phantom=phantom,
+                         cost_profile=profile_name)
 
 
 def config_columns(episode) -> dict:
@@ -112,6 +132,12 @@ def config_columns(episode) -> dict:
         "seed": episode.seed,
         "detection_width_m": sensor["detection_width_m"] if stationary else None,
         "speed_noise_mps": sensor["speed_bias_std_mps"] if not stationary else None,
+        "cost_profile": episode.cost_profile if tree else None,
+        **{key: (getattr(episode.cost, key.removeprefix("cost_")) if tree else None)
+           for key in COST_KEYS},
+        "uct_c": pc.uct_c if tree else None,
+        "backup": pc.backup if tree else None,
+        "phantom": episode.phantom if tree and stationary else None,
     }
 
 

@@ -30,8 +30,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from raqmdp.baselines import PLANNERS  # one list of planner names
+from raqmdp.baselines import PHANTOM_MODELS, PLANNERS  # one list of planner names
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
+from raqmdp.profiles import WEIGHT_KEYS, profile_names
+
+# Cost weights as config keys: cost_<CostWeights field>, overriding the profile's value.
+COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)
+BACKUPS = ("max", "mean")
 
 # Episode config fields, in expansion (and table column) order: name -> (kind, allowed).
 FIELDS: dict[str, tuple[str, str]] = {
@@ -46,7 +51,13 @@ FIELDS: dict[str, tuple[str, str]] = {
     "detection_width_m": ("float>0", "a number > 0"),
     "speed_noise_mps": ("float>=0", "a number >= 0"),
     "ego_start_offset_m": ("float", "a number (shift of the EV's start along its lane)"),
+    "cost_profile": ("choice", "one of " + ", ".join(profile_names())),
+    **{key: ("float>=0", "a number >= 0") for key in COST_KEYS},
+    "uct_c": ("float>=0", "a number >= 0 (UCT exploration constant, cost units)"),
+    "backup": ("choice", "one of " + ", ".join(BACKUPS)),
+    "phantom": ("choice", "one of " + ", ".join(PHANTOM_MODELS)),
 }
+CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS}
 UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH}  # inclusive upper bounds of int fields
 CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")
@@ -97,6 +108,10 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
     if kind == "planner":
         if value not in PLANNERS:
             raise bad("unknown planner")
+        return value
+    if kind == "choice":
+        if value not in CHOICES[key]:
+            raise bad("unknown value" if isinstance(value, str) else "wrong type")
         return value
     if kind.startswith("int"):
         if isinstance(value, float) and value.is_integer():

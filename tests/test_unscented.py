@@ -109,3 +109,27 @@ def test_crossed_weights_sum_to_one(p, sigma, speed):
     assert sum(s.weight for s in out.samples) == pytest.approx(1.0)
     n_real = 2 if 0.0 < p < 1.0 else 1
     assert len(out.samples) <= n_real * 3
+
+
+def test_grouped_objects_are_one_categorical_variable():
+    # Three alternatives of one phantom (1/30 each) and an independent object (0.5):
+    # realizations are (one of three or none) x (present or not), weights multiplied.
+    from raqmdp.belief import Belief, EgoState, ObjectEstimate
+    from raqmdp.unscented import belief_samples
+    alts = tuple(ObjectEstimate(f"p{i}", 60.0 + 13 * i, 0.0, existence_prob=0.1 / 3,
+                                group="phantom") for i in range(3))
+    other = ObjectEstimate("car", 30.0, 20.0, existence_prob=0.5)
+    samples = belief_samples(Belief(EgoState(0.0, 20.0), alts + (other,))).samples
+    assert len(samples) == 8
+    weights = sorted(s.weight for s in samples)
+    assert sum(weights) == pytest.approx(1.0)
+    assert weights == pytest.approx(sorted([0.5 / 30] * 6 + [0.45, 0.45]))
+    assert max(sum(1 for row in s.objects if row[1] == 0.0) for s in samples) == 1
+
+
+def test_a_group_whose_probabilities_exceed_one_is_refused():
+    from raqmdp.belief import Belief, EgoState, ObjectEstimate
+    alts = tuple(ObjectEstimate(f"p{i}", 60.0 + i, 0.0, existence_prob=0.6, group="g")
+                 for i in range(2))
+    with pytest.raises(ValueError, match="sum to"):
+        Belief(EgoState(0.0, 20.0), alts)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 
 from ..actions import LANE_KEEP_FIVE, Action, HighLevel
-from ..baselines import PLANNERS, BeliefContext, build_belief
+from ..baselines import PHANTOM_MODELS, PLANNERS, BeliefContext, build_belief
 from ..belief import Belief, EgoState, ObjectEstimate
 from ..params import CostWeights, IDMParams, PlannerConfig, StopParams
 from ..perception import Perception, SensorParams, episode_seed_sequences, perception_rng
@@ -48,12 +48,17 @@ class EpisodeConfig:
     sampling: SamplingConfig = SamplingConfig()
     motion: MotionConfig = MotionConfig()
     stop: StopParams = StopParams()
+    phantom: str = "at-range"  # where an undetected stationary object is assumed
+    cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
             raise ValueError(f"planner = {self.planner!r}: must be one of {', '.join(PLANNERS)}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r}: must be an integer >= 0")
+        if self.phantom not in PHANTOM_MODELS:
+            raise ValueError(f"phantom = {self.phantom!r}: must be one of "
+                             f"{', '.join(PHANTOM_MODELS)}")
 
 
 @dataclass
@@ -152,6 +157,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                     context = BeliefContext(
                         sensor_range_m=sensor.range_m,
                         detection_at_range=config.detection_at_range,
+                        phantom=config.phantom,
+                        detection_width_m=sensor.detection_width_m,
                         undetected_stationary=tuple(
                             i for i in perception.undetected_objects_of_interest()
                             if i in stationary))
