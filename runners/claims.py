@@ -43,67 +43,98 @@ def exp1_claims(out: Path) -> list[str]:
     t1 = _read(out / "exp1_table1.csv")
     if rng is None or t1 is None:
         return ["Experiment 1 was not run (`raqmdp reproduce --only exp1`)."]
-    lines = []
+    return [line for _, _, line in exp1_verdicts(rng, t1) if line]
+
+
+def _t1(t1: pd.DataFrame, alpha: float, epsilon: float, column: str) -> float:
+    """Table 1's value for RA-QMDP(alpha, epsilon), NaN if that row was not run."""
+    hit = t1[(t1["alpha"] == alpha) & (t1["epsilon"] == epsilon)]
+    return float(hit[column].iloc[0]) if len(hit) else math.nan
+
+
+def exp1_verdicts(rng: pd.DataFrame, t1: pd.DataFrame,
+                  range_m: float = TABLE_RANGE_M) -> list[tuple[str, str, str]]:
+    """(claim, verdict, README line) for each claim of section 4.1.
+
+    rng: one row per (planner, sensor_range_m) with v_mean_mps, max_abs_jerk_mps3 and
+    crash_share (exp1_range_summary.csv); t1: one row per RA-QMDP (alpha, epsilon) at
+    R = range_m with v_mean_mps, s_star_v_mean_m, max_abs_jerk_mps3 (exp1_table1.csv).
+    The sensitivity study calls this on every configuration: one set of rules.
+    """
+    out = []
     piv_v = rng.pivot(index="sensor_range_m", columns="planner", values="v_mean_mps")
     piv_j = rng.pivot(index="sensor_range_m", columns="planner", values="max_abs_jerk_mps3")
     piv_c = rng.pivot(index="sensor_range_m", columns="planner", values="crash_share")
 
-    p0_v = piv_v.get("mcts-p0")
-    ok = bool(p0_v is not None and (abs(p0_v - V_DESIRED) < 0.3).all())
-    lines.append(f"1. *MCTS-P0 drives at v_desired.* {_verdict(ok)}: P0's mean speed over the "
-                 f"approach is {_f(p0_v.min())}-{_f(p0_v.max())} m/s across R "
-                 f"(v_desired = {V_DESIRED}).")
+    p0_v = piv_v["mcts-p0"]
+    ok = bool((abs(p0_v - V_DESIRED) < 0.3).all())
+    out.append(("p0_v_desired", _verdict(ok),
+                f"1. *MCTS-P0 drives at v_desired.* {_verdict(ok)}: P0's mean speed over the "
+                f"approach is {_f(p0_v.min())}-{_f(p0_v.max())} m/s across R "
+                f"(v_desired = {V_DESIRED})."))
     worst = (piv_j.idxmax(axis=1) == "mcts-p0")
-    lines.append(f"2. *MCTS-P0 has the worst jerk.* {_share_verdict(int(worst.sum()), len(worst))}: P0 has the "
-                 f"largest mean max |jerk| at {int(worst.sum())} of {len(worst)} sensor ranges "
-                 f"(P0 {_f(piv_j['mcts-p0'].mean())}, P1 {_f(piv_j['mcts-p1'].mean())}, "
-                 f"RA-QMDP {_f(piv_j['ra-qmdp'].mean())} m/s^3 averaged over R).")
+    v = _share_verdict(int(worst.sum()), len(worst))
+    out.append(("p0_worst_jerk", v,
+                f"2. *MCTS-P0 has the worst jerk.* {v}: P0 has the "
+                f"largest mean max |jerk| at {int(worst.sum())} of {len(worst)} sensor ranges "
+                f"(P0 {_f(piv_j['mcts-p0'].mean())}, P1 {_f(piv_j['mcts-p1'].mean())}, "
+                f"RA-QMDP {_f(piv_j['ra-qmdp'].mean())} m/s^3 averaged over R)."))
     short = piv_c.loc[piv_c.index < 53, "mcts-p0"]
     long_ = piv_c.loc[piv_c.index > 53, "mcts-p0"]
     ok = bool(len(short) and (short > 0.5).all() and (long_ <= 0.5).all())
-    lines.append(f"3. *MCTS-P0 crashes for R < 53 m* (rule: crash share > 0.5 below 53 m, <= 0.5 "
-                 f"above it; 53 m itself is the boundary). {_verdict(ok)}: P0's crash share is "
-                 + ", ".join(f"{_f(v, 1)} at {r:g} m" for r, v in piv_c['mcts-p0'].items())
-                 + ". The footnote's 53 m is the stopping distance from v_desired at b_max "
-                 "(29.17^2 / 16 = 53.2 m); here the threshold is blurred by where the "
-                 "detection curve first fires (exp1_detection_width.md) and by the motion "
-                 "planner's jerk-limited onset of braking.")
+    out.append(("p0_crash_below_53", _verdict(ok),
+                f"3. *MCTS-P0 crashes for R < 53 m* (rule: crash share > 0.5 below 53 m, <= 0.5 "
+                f"above it; 53 m itself is the boundary). {_verdict(ok)}: P0's crash share is "
+                + ", ".join(f"{_f(v, 1)} at {r:g} m" for r, v in piv_c['mcts-p0'].items())
+                + ". The footnote's 53 m is the stopping distance from v_desired at b_max "
+                "(29.17^2 / 16 = 53.2 m); here the threshold is blurred by where the "
+                "detection curve first fires (exp1_detection_width.md) and by the motion "
+                "planner's jerk-limited onset of braking."))
     lower = int((piv_v["mcts-p1"] < piv_v["ra-qmdp"] - 0.5).sum())
     least = int((piv_j.idxmin(axis=1) == "mcts-p1").sum())
-    lines.append(f"4. *MCTS-P1 settles much lower (rule: > 0.5 m/s below RA-QMDP), with the least "
-                 f"jerk.* lower: {_share_verdict(lower, len(piv_v))}; least jerk: "
-                 f"{_share_verdict(least, len(piv_j))}: P1's "
-                 f"mean speed {_f(piv_v['mcts-p1'].min())}-{_f(piv_v['mcts-p1'].max())} m/s vs "
-                 f"RA-QMDP {_f(piv_v['ra-qmdp'].min())}-{_f(piv_v['ra-qmdp'].max())} m/s; P1 is "
-                 f"lower by more than 0.5 m/s at {lower} of {len(piv_v)} ranges and has the least "
-                 f"jerk at {least}; RA-QMDP's speed is within 0.5 m/s of P1's at "
-                 f"{int(((piv_v['ra-qmdp'] - piv_v['mcts-p1']).abs() <= 0.5).sum())} ranges.")
-    between = (piv_v["ra-qmdp"] <= piv_v["mcts-p0"] + 1e-9) & (piv_v["ra-qmdp"] >= piv_v["mcts-p1"] - 1e-9)
-    lines.append(f"5. *RA-QMDP lies between (Fig. 1).* {_share_verdict(int(between.sum()), len(between))}: its "
-                 f"speed lies between P1's and P0's at {int(between.sum())} of {len(between)} "
-                 "ranges (exp1_fig1_velocity_jerk.png).")
-    t1 = t1.set_index(["alpha", "epsilon"])
-    s0 = t1.loc[(0.0, 1.0), "s_star_v_mean_m"]
-    s1 = t1.loc[(0.01, 1.0), "s_star_v_mean_m"]
-    ok = bool(s0 > TABLE_RANGE_M and s1 < TABLE_RANGE_M)
-    lines.append(f"6. *alpha = 0 is risky (s*(v_mean) > R), alpha = 0.01 keeps s* below R = "
-                 f"{TABLE_RANGE_M:g} m.* {_verdict(ok)}: s*(v_mean, 0) = {_f(s0)} m at alpha 0 "
-                 f"(v_mean {_f(t1.loc[(0.0, 1.0), 'v_mean_mps'])}), {_f(s1)} m at alpha 0.01 "
-                 f"(v_mean {_f(t1.loc[(0.01, 1.0), 'v_mean_mps'])}), "
-                 f"{_f(t1.loc[(0.1, 1.0), 's_star_v_mean_m'])} m at alpha 0.1.")
-    slower = bool(t1.loc[(0.01, 1.0), "v_mean_mps"] < t1.loc[(0.0, 1.0), "v_mean_mps"])
-    lines.append(f"7. *alpha = 0.01 drives slower than alpha = 0.* {_verdict(slower)}: "
-                 f"{_f(t1.loc[(0.01, 1.0), 'v_mean_mps'])} vs "
-                 f"{_f(t1.loc[(0.0, 1.0), 'v_mean_mps'])} m/s (paper 19.17 vs 23.17).")
-    j_eps = {e: t1.loc[(0.01, e), "max_abs_jerk_mps3"] for e in (0.0, 0.2, 0.5, 1.0)}
-    v_eps = {e: t1.loc[(0.01, e), "v_mean_mps"] for e in (0.0, 0.2, 0.5, 1.0)}
-    ok = bool(j_eps[0.0] > j_eps[1.0])
-    lines.append(f"8. *epsilon near 0 is unstable (larger jerk).* {_verdict(ok)}: mean max |jerk| "
-                 + ", ".join(f"{_f(j)} at epsilon {e:g}" for e, j in j_eps.items())
-                 + "; mean speed " + ", ".join(f"{_f(v)} at {e:g}" for e, v in v_eps.items())
-                 + ". The paper's lowest speed at epsilon 0.5 (13.67 m/s) is "
-                 + ("seen" if min(v_eps, key=v_eps.get) == 0.5 else "not seen") + " here.")
-    return lines
+    v_lower, v_least = _share_verdict(lower, len(piv_v)), _share_verdict(least, len(piv_j))
+    out.append(("p1_lower", v_lower, ""))
+    out.append(("p1_least_jerk", v_least,
+                f"4. *MCTS-P1 settles much lower (rule: > 0.5 m/s below RA-QMDP), with the least "
+                f"jerk.* lower: {v_lower}; least jerk: {v_least}: P1's "
+                f"mean speed {_f(piv_v['mcts-p1'].min())}-{_f(piv_v['mcts-p1'].max())} m/s vs "
+                f"RA-QMDP {_f(piv_v['ra-qmdp'].min())}-{_f(piv_v['ra-qmdp'].max())} m/s; P1 is "
+                f"lower by more than 0.5 m/s at {lower} of {len(piv_v)} ranges and has the least "
+                f"jerk at {least}; RA-QMDP's speed is within 0.5 m/s of P1's at "
+                f"{int(((piv_v['ra-qmdp'] - piv_v['mcts-p1']).abs() <= 0.5).sum())} ranges."))
+    between = (piv_v["ra-qmdp"] <= piv_v["mcts-p0"] + 1e-9) \
+        & (piv_v["ra-qmdp"] >= piv_v["mcts-p1"] - 1e-9)
+    v = _share_verdict(int(between.sum()), len(between))
+    out.append(("ra_between", v,
+                f"5. *RA-QMDP lies between (Fig. 1).* {v}: its "
+                f"speed lies between P1's and P0's at {int(between.sum())} of {len(between)} "
+                "ranges (exp1_fig1_velocity_jerk.png)."))
+    s0 = _t1(t1, 0.0, 1.0, "s_star_v_mean_m")
+    s1 = _t1(t1, 0.01, 1.0, "s_star_v_mean_m")
+    ok = None if math.isnan(s0) or math.isnan(s1) else bool(s0 > range_m and s1 < range_m)
+    out.append(("alpha_crosses_r", _verdict(ok),
+                f"6. *alpha = 0 is risky (s*(v_mean) > R), alpha = 0.01 keeps s* below R = "
+                f"{range_m:g} m.* {_verdict(ok)}: s*(v_mean, 0) = {_f(s0)} m at alpha 0 "
+                f"(v_mean {_f(_t1(t1, 0.0, 1.0, 'v_mean_mps'))}), {_f(s1)} m at alpha 0.01 "
+                f"(v_mean {_f(_t1(t1, 0.01, 1.0, 'v_mean_mps'))}), "
+                f"{_f(_t1(t1, 0.1, 1.0, 's_star_v_mean_m'))} m at alpha 0.1."))
+    v0, v1 = _t1(t1, 0.0, 1.0, "v_mean_mps"), _t1(t1, 0.01, 1.0, "v_mean_mps")
+    slower = None if math.isnan(v0) or math.isnan(v1) else bool(v1 < v0)
+    out.append(("alpha_slower", _verdict(slower),
+                f"7. *alpha = 0.01 drives slower than alpha = 0.* {_verdict(slower)}: "
+                f"{_f(v1)} vs {_f(v0)} m/s (paper 19.17 vs 23.17)."))
+    eps = [e for e in (0.0, 0.2, 0.5, 1.0)
+           if not math.isnan(_t1(t1, 0.01, e, "max_abs_jerk_mps3"))]
+    j_eps = {e: _t1(t1, 0.01, e, "max_abs_jerk_mps3") for e in eps}
+    v_eps = {e: _t1(t1, 0.01, e, "v_mean_mps") for e in eps}
+    ok = bool(j_eps[0.0] > j_eps[1.0]) if 0.0 in j_eps and 1.0 in j_eps else None
+    seen = "seen" if v_eps and min(v_eps, key=v_eps.get) == 0.5 else "not seen"
+    out.append(("epsilon_unstable", _verdict(ok),
+                f"8. *epsilon near 0 is unstable (larger jerk).* {_verdict(ok)}: mean max |jerk| "
+                + ", ".join(f"{_f(j)} at epsilon {e:g}" for e, j in j_eps.items())
+                + "; mean speed " + ", ".join(f"{_f(v)} at {e:g}" for e, v in v_eps.items())
+                + f". The paper's lowest speed at epsilon 0.5 (13.67 m/s) is {seen} here."))
+    return out
 
 
 def exp2_claims(out: Path, info: dict) -> list[str]:

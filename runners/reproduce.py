@@ -1,4 +1,5 @@
-"""`raqmdp reproduce`: both experiments of the paper into results/.
+"""`raqmdp reproduce`: both experiments of the paper, and experiment 1's sensitivity study
+(runners/sensitivity.py), into results/.
 
 Episodes run through the sweep machinery (one process per episode, resumable tables), the
 per-step traces of the figures in this process, then tables, figures and
@@ -15,7 +16,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import exp1, exp2
+from . import exp1, exp2, sensitivity
 from .claims import write_readme
 from .episodes import run_episode
 from .sweep import SweepInterrupted, run_configs
@@ -86,6 +87,12 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             exp2.speed_figure(_traces({p: exp2.base(p, paper_seed) for p in exp2.PLANNERS}),
                               out_dir, paper_seed)
             info["exp2"].update({"quick": quick, "seeds": len(seeds), "paper_seed": paper_seed})
+        if only in (None, "sensitivity"):
+            seeds = sensitivity.SEEDS_QUICK if quick else sensitivity.SEEDS
+            path = out_dir / "exp1_sensitivity_episodes.csv"
+            _run(sensitivity.configs(seeds), path, workers, "sensitivity", info)
+            sensitivity.write(sensitivity.load(path), out_dir)
+            info["sensitivity"].update({"quick": quick, "seeds": seeds})
     except SweepInterrupted as exc:
         _say(f"{exc}")
         return 128 + exc.signum
