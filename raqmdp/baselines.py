@@ -10,8 +10,10 @@
 | mcts-noisy | tracks' means only (one sample), no undetected object                  |
 | idm        | no tree search: the motion planner's IDM with the widest interval      |
 
-Only `ra-qmdp` has more than one sample, so alpha matters only there; epsilon and the
-query budget are the same for all. The belief is built from what perception reports,
+The baselines are risk-neutral MCTS: they take the action of the largest Q mean (alpha = 0;
+with one sample, as in the paper, alpha could not act anyway, and with the `spread`
+phantom MCTS-P1 has three samples, whose Q variance must not steer a baseline). Epsilon
+and the query budget are the same for all. The belief is built from what perception reports,
 except for mcts-genie, which is defined by seeing the truth.
 """
 

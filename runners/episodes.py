@@ -124,7 +124,7 @@ def config_columns(episode) -> dict:
     return {
         "scenario": scenario.name,
         "planner": episode.planner,
-        "alpha": pc.alpha if tree else None,
+        "alpha": pc.alpha if episode.planner == "ra-qmdp" else None,  # baselines: risk-neutral
         "epsilon": pc.epsilon if tree else None,
         "sensor_range_m": sensor["range_m"] if math.isfinite(sensor["range_m"]) else None,
         "queries": pc.queries if tree else None,

@@ -39,13 +39,24 @@ TABLE_RANGE_M = 60.0
 WIDTHS_M = (1.0, 3.0, 10.0)
 
 
+def _alpha(planner: str) -> dict:
+    """RA-QMDP's alpha = 0.01; the MCTS baselines are risk-neutral (alpha does not apply)."""
+    return {"alpha": 0.01} if planner == "ra-qmdp" else {}
+
+
+def main_rows(df: pd.DataFrame) -> pd.Series:
+    """The rows of the paper's main comparison: baselines, and RA-QMDP(0.01, 1)."""
+    return ((df["planner"] != "ra-qmdp") | (df["alpha"] == 0.01)) & (df["epsilon"] == 1.0)
+
+
 def configs(seeds: int, quick: bool) -> list[dict]:
     out = []
-    base = {"scenario": SCENARIO, "alpha": 0.01, "epsilon": 1.0}
+    base = {"scenario": SCENARIO, "epsilon": 1.0}
     for r in (RANGES_QUICK_M if quick else RANGES_M):
         for planner in PLANNERS:
             for seed in range(seeds):
-                out.append({**base, "planner": planner, "sensor_range_m": float(r), "seed": seed})
+                out.append({**base, **_alpha(planner), "planner": planner,
+                            "sensor_range_m": float(r), "seed": seed})
     for alpha, epsilon, *_ in TABLE1:
         for seed in range(seeds):
             out.append({**base, "planner": "ra-qmdp", "alpha": alpha, "epsilon": epsilon,
@@ -53,7 +64,8 @@ def configs(seeds: int, quick: bool) -> list[dict]:
     for width in WIDTHS_M:
         for planner in PLANNERS:
             for seed in range(seeds):
-                cfg = {**base, "planner": planner, "sensor_range_m": TABLE_RANGE_M, "seed": seed}
+                cfg = {**base, **_alpha(planner), "planner": planner,
+                       "sensor_range_m": TABLE_RANGE_M, "seed": seed}
                 if width != 3.0:
                     cfg["detection_width_m"] = width
                 out.append(cfg)
@@ -89,7 +101,7 @@ def _summarise(group: pd.DataFrame) -> dict:
 
 def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
     width = df["detection_width_m"].fillna(3.0)
-    main = df[(width == 3.0) & (df["alpha"] == 0.01) & (df["epsilon"] == 1.0)]
+    main = df[(width == 3.0) & main_rows(df)]
     rows = []
     for (planner, r), g in main.groupby(["planner", "sensor_range_m"]):
         rows.append({"planner": planner, "sensor_range_m": r, **_summarise(g)})
@@ -140,7 +152,7 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
 
     rows = []
     at = df[df["sensor_range_m"] == TABLE_RANGE_M]
-    at = at[(at["alpha"] == 0.01) & (at["epsilon"] == 1.0)]
+    at = at[main_rows(at)]
     for (planner, k), g in at.assign(k=at["detection_width_m"].fillna(3.0)).groupby(["planner", "k"]):
         rows.append({"planner": planner, "detection_width_m": k, **_summarise(g)})
     widths = pd.DataFrame(rows)
@@ -182,5 +194,5 @@ def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> Non
 
 
 def trace_configs(seed: int = 0) -> dict[str, dict]:
-    return {p: {"scenario": SCENARIO, "planner": p, "alpha": 0.01, "epsilon": 1.0,
+    return {p: {"scenario": SCENARIO, "planner": p, **_alpha(p), "epsilon": 1.0,
                 "sensor_range_m": TABLE_RANGE_M, "seed": seed} for p in PLANNERS}

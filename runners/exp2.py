@@ -41,8 +41,10 @@ OFFSETS_QUICK_M = (-5.0, 0.0, 3.0)
 
 
 def base(planner: str, seed: int) -> dict:
-    return {"scenario": SCENARIO, "planner": planner, "alpha": 0.01, "epsilon": 1.0,
-            "seed": seed}
+    cfg = {"scenario": SCENARIO, "planner": planner, "epsilon": 1.0, "seed": seed}
+    if planner == "ra-qmdp":
+        cfg["alpha"] = 0.01  # the baselines are risk-neutral: alpha does not apply
+    return cfg
 
 
 def mc_seeds(n: int, paper_seed: int) -> list[int]:

@@ -34,10 +34,10 @@ BACKUPS = ("max", "mean")
 PHANTOMS = ("at-range", "spread")
 CONFIGURATIONS = tuple({"cost_profile": c, "backup": b, "phantom": p}
                        for c in PROFILES for b in BACKUPS for p in PHANTOMS)
-# (label, planner, alpha, epsilon): MCTS-P0/P1 have one sample, so alpha does not act.
+# (label, planner, alpha, epsilon): the MCTS baselines are risk-neutral (alpha None).
 VARIANTS = (
-    ("P0", "mcts-p0", 0.01, 1.0),
-    ("P1", "mcts-p1", 0.01, 1.0),
+    ("P0", "mcts-p0", None, 1.0),
+    ("P1", "mcts-p1", None, 1.0),
     ("RA(0,1)", "ra-qmdp", 0.0, 1.0),
     ("RA(0.01,1)", "ra-qmdp", 0.01, 1.0),
     ("RA(0.1,1)", "ra-qmdp", 0.1, 1.0),
@@ -64,9 +64,11 @@ def configs(seeds: int) -> list[dict]:
                 continue
             for r in RANGES_M:
                 for seed in range(seeds):
-                    cfg = {"scenario": SCENARIO, "planner": planner, "alpha": alpha,
+                    cfg = {"scenario": SCENARIO, "planner": planner,
                            "epsilon": epsilon, "sensor_range_m": r, "seed": seed,
                            "cost_profile": conf["cost_profile"], "backup": conf["backup"]}
+                    if alpha is not None:
+                        cfg["alpha"] = alpha
                     if planner != "mcts-p0":
                         cfg["phantom"] = conf["phantom"]
                     out.append(cfg)
@@ -85,7 +87,9 @@ def load(path: Path) -> pd.DataFrame:
 
 def _variant(df: pd.DataFrame, conf: dict, planner: str, alpha: float, epsilon: float):
     sel = (df["cost_profile"] == conf["cost_profile"]) & (df["backup"] == conf["backup"]) \
-        & (df["planner"] == planner) & (df["alpha"] == alpha) & (df["epsilon"] == epsilon)
+        & (df["planner"] == planner) & (df["epsilon"] == epsilon)
+    if alpha is not None:
+        sel &= df["alpha"] == alpha
     if planner != "mcts-p0":
         sel &= df["phantom"] == conf["phantom"]
     return df[sel]

@@ -119,7 +119,12 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     motion = MotionPlanner(config.idm, config.motion, config.stop)
     planner = None
     if config.planner != "idm":
-        planner = RAQMDPPlanner(replace(config.planner_config, seed=planner_seed % (2 ** 63)),
+        # The MCTS baselines are risk-neutral: argmax of the Q mean (alpha = 0). With one
+        # sample, as in the paper, alpha could not act anyway; with several (phantom
+        # "spread" for MCTS-P1) it must not.
+        alpha = config.planner_config.alpha if config.planner == "ra-qmdp" else 0.0
+        planner = RAQMDPPlanner(replace(config.planner_config, seed=planner_seed % (2 ** 63),
+                                        alpha=alpha),
                                 LANE_KEEP_FIVE, config.idm, config.cost, config.sampling,
                                 config.stop)
         _warm_up(config)
