@@ -56,23 +56,27 @@ def _float_arg(name: str, value: float | None, *, low: float | None = None,
         raise UsageError(f"{name} {value!r}: must be {allowed}")
 
 
-def _append_row(path: str, row: dict) -> None:
-    from .table import EpisodeTable
-
-    with EpisodeTable.open(path) as table:
-        table.append(row)
+def _same_file(a: str, b: str) -> bool:
+    """True if two paths name one file: equal resolved paths, or one inode (hard links)."""
+    pa, pb = Path(a).resolve(), Path(b).resolve()
+    if pa == pb:
+        return True
+    try:
+        return os.path.samefile(pa, pb)
+    except OSError:
+        return False
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from raqmdp.cosim.scenario import ScenarioError
-
     from .episodes import build_config, run_episode
-    from .grid import episode_key
-    from .table import provenance
+    from .grid import FLOAT_UPPER, episode_key
+    from .scenarios import identify
+    from .table import EpisodeTable, TableError, provenance
 
     _float_arg("--sensor-range", args.sensor_range, low=0.0, strict_low=True,
                allowed="a finite number > 0 [m]")
-    _float_arg("--alpha", args.alpha, low=0.0, allowed="a finite number >= 0")
+    _float_arg("--alpha", args.alpha, low=0.0, high=FLOAT_UPPER["alpha"],
+               allowed=f"a finite number >= 0 and <= {FLOAT_UPPER['alpha']:g}")
     _float_arg("--epsilon", args.epsilon, low=0.0, high=1.0, allowed="a number in [0, 1]")
     _float_arg("--detection-width", args.detection_width, low=0.0, strict_low=True,
                allowed="a finite number > 0 [m]")
@@ -85,6 +89,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(f"--seed {args.seed}: must be an integer >= 0")
     _check_output(args.out, "--out")
     _check_output(args.trace, "--trace")
+    if args.out and args.trace and _same_file(args.out, args.trace):
+        raise UsageError(f"--trace {args.trace} and --out {args.out} name the same file; "
+                         "the trace would overwrite the episode table: give two files")
     config = {"scenario": args.scenario, "planner": args.planner, "seed": args.seed}
     for key, value in (("alpha", args.alpha), ("epsilon", args.epsilon),
                        ("sensor_range_m", args.sensor_range), ("queries", args.queries),
@@ -92,25 +99,43 @@ def cmd_run(args: argparse.Namespace) -> int:
                        ("speed_noise_mps", args.speed_noise)):
         if value is not None:
             config[key] = value
-    try:
-        build_config(config)  # refuse bad input before SUMO starts
-    except ScenarioError as exc:
+    try:  # refuse bad input before SUMO starts
+        identity = identify(args.scenario)
+        build_config(config)
+    except ValueError as exc:  # ScenarioError is a ValueError
         raise UsageError(str(exc)) from None
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-    prov = provenance()
-    try:
-        row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"])
-    except ScenarioError as exc:
-        raise UsageError(str(exc)) from None
-    row["episode_key"] = episode_key(config)
-    for key, value in prov.items():
-        if row.get(key) in (None, ""):
-            row[key] = value
+    table = None
     if args.out:
-        _append_row(args.out, row)
+        try:  # checked and locked before the episode runs, held until its row is in
+            table = EpisodeTable.open(args.out)
+        except TableError as exc:
+            raise UsageError(str(exc)) from None
+    try:
+        prov = provenance()
+        try:
+            row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"])
+        except ValueError as exc:
+            raise UsageError(f"{args.scenario}: the episode failed: {exc}") from None
+        row["status"] = "ok"
+        row["episode_key"] = episode_key(config, identity.hash)
+        row["scenario_dir"], row["scenario_hash"] = identity.folder, identity.hash
+        for key, value in prov.items():
+            if row.get(key) in (None, ""):
+                row[key] = value
+        if table is not None:
+            try:
+                table.append(row)
+            except TableError as exc:
+                raise UsageError(str(exc)) from None
+    finally:
+        if table is not None:
+            table.close()
     if args.trace:
-        _write_trace(args.trace, trace)
+        try:
+            _write_trace(args.trace, trace)
+        except OSError as exc:
+            raise UsageError(f"--trace {args.trace}: cannot write: {exc.strerror or exc}") \
+                from None
     print(_summary_line(row))
     return 0
 
@@ -159,8 +184,16 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import reproduce
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
-    return reproduce(Path(args.out_dir), quick=args.quick, workers=args.workers,
-                     only=args.only)
+    out_dir = Path(args.out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise UsageError(f"--out-dir {args.out_dir}: is a file; expected a folder")
+    from .executors import ExecutorError
+    from .grid import GridError
+    from .table import TableError
+    try:
+        return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only)
+    except (GridError, TableError, ExecutorError) as exc:
+        raise UsageError(str(exc)) from None
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -131,9 +131,10 @@ def row_from_result(episode, result, git_sha: str = "") -> dict:
         "sumo_version": result.sumo_version,
         "end_reason": result.end_reason,
     })
-    for key, value in row.items():
+    for key, value in row.items():  # config columns exact (repr round-trips), metrics rounded
         if isinstance(value, float):
-            row[key] = round(value, 6) if math.isfinite(value) else None
+            exact = key in CONFIG_KEYS
+            row[key] = (value if exact else round(value, 6)) if math.isfinite(value) else None
     return row
 
 

@@ -2,7 +2,7 @@
 
 libsumo allows one simulation per process and a libsumo crash takes its process down,
 so every episode runs in its own child process (`run_isolated`). A segfault, a hang or
-an exception in the episode becomes a result record with status "crashed", "timeout" or
+an exception in the episode becomes a result record with status "killed", "timeout" or
 "error" instead of taking the sweep down. The same function runs locally
 (`LocalExecutor`: a thread per running episode, each waiting on its child) and on a Dask
 cluster (`DaskExecutor`: each task runs `run_isolated` inside a worker).
@@ -140,7 +140,7 @@ def run_isolated(config: dict, episode_fn: str, timeout_s: float,
                  should_stop: Callable[[], bool] | None = None) -> dict:
     """Run `episode_fn(config)` in a fresh Python process and describe what happened.
 
-    Returns a record: status ("ok", "crashed", "error", "timeout" or "stopped"), error
+    Returns a record: status ("ok", "killed", "error", "timeout" or "stopped"), error
     (message or ""), row (the episode's dict, or None), host, started_at (ISO UTC),
     wall_s and stderr_tail (for failures). "stopped" means `should_stop()` turned true and
     the process was killed; such a record must not be written.
@@ -208,7 +208,7 @@ def run_isolated(config: dict, episode_fn: str, timeout_s: float,
     last = _telling_line(err)
     why = (f"killed by {_signal_name(-code)} (return code {code})" if code < 0
            else f"exited with code {code} without a result")
-    return finish("crashed", error=why + (f"; stderr: {last[:300]}" if last else ""),
+    return finish("killed", error=why + (f"; stderr: {last[:300]}" if last else ""),
                   stderr_tail=_tail(err))
 
 
@@ -313,7 +313,7 @@ class DaskExecutor:
             try:
                 record = future.result()
             except Exception as exc:  # the task itself failed (e.g. its worker died)
-                record = {"status": "crashed", "row": None, "host": "", "started_at": "",
+                record = {"status": "killed", "row": None, "host": "", "started_at": "",
                           "wall_s": "", "stderr_tail": "",
                           "error": f"dask task failed: {type(exc).__name__}: {exc}"}
             results.append((job_id, record))

@@ -21,6 +21,7 @@ from raqmdp.models import safe_distance  # noqa: E402
 
 from .plots import speed_over_time  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
+from .statuses import OK, latest  # noqa: E402
 
 SCENARIO = "stationary-object"
 RANGES_M = (30, 40, 50, 53, 60, 70, 80, 100, 120, 150)
@@ -61,7 +62,7 @@ def configs(seeds: int, quick: bool) -> list[dict]:
 
 
 def _load(path: Path) -> pd.DataFrame:
-    df = pd.read_csv(path)
+    df = latest(pd.read_csv(path))  # last row per episode, old statuses normalized
     for col in ("alpha", "epsilon", "sensor_range_m", "detection_width_m", "v_mean_mps",
                 "max_abs_jerk_mps3", "max_abs_jerk_20hz_mps3", "min_gap_m",
                 "s_star_v_mean_m", "first_detection_gap_m"):
@@ -71,14 +72,14 @@ def _load(path: Path) -> pd.DataFrame:
 
 
 def _summarise(group: pd.DataFrame) -> dict:
-    ok = group[group["status"].isin(["ok", "crashed"])]
+    ok = group[group["status"] == OK]  # finished episodes; failures are counted apart
     v = mean_ci(ok["v_mean_mps"])
     j = mean_ci(ok["max_abs_jerk_mps3"])
     j20 = mean_ci(ok["max_abs_jerk_20hz_mps3"])
     crash = proportion_ci(int(ok["crashed"].sum()), len(ok))
     gap = mean_ci(ok.loc[~ok["crashed"], "min_gap_m"])
     det = mean_ci(ok["first_detection_gap_m"])
-    return {"episodes": len(group), "failed": int((~group["status"].isin(["ok", "crashed"])).sum()),
+    return {"episodes": len(group), "failed": int((group["status"] != OK).sum()),
             "crashes": int(ok["crashed"].sum()), "crash_share": crash[0],
             "v_mean_mps": v[0], "v_mean_lo": v[1], "v_mean_hi": v[2],
             "s_star_v_mean_m": safe_distance(v[0], 0.0) if v[3] else float("nan"),

@@ -22,6 +22,7 @@ import pandas as pd  # noqa: E402
 
 from .plots import speed_over_time  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
+from .statuses import OK, latest  # noqa: E402
 
 SCENARIO = "highway-ramp"
 PLANNERS = ("mcts-genie", "mcts-noisy", "ra-qmdp")
@@ -63,7 +64,7 @@ def configs(seeds: list[int], offset_seeds: int, quick: bool) -> list[dict]:
 
 
 def _load(path: Path) -> pd.DataFrame:
-    df = pd.read_csv(path)
+    df = latest(pd.read_csv(path))  # last row per episode, old statuses normalized
     for col in METRICS + ("seed", "ego_start_offset_m"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
     df["ego_start_offset_m"] = df["ego_start_offset_m"].fillna(0.0)
@@ -72,7 +73,8 @@ def _load(path: Path) -> pd.DataFrame:
 
 
 def table2(df: pd.DataFrame, paper_seed: int, out_dir: Path) -> pd.DataFrame:
-    rows = df[(df["seed"] == paper_seed) & (df["ego_start_offset_m"] == 0.0)]
+    rows = df[(df["seed"] == paper_seed) & (df["ego_start_offset_m"] == 0.0)
+              & (df["status"] == OK)]
     out = []
     for metric, paper in PAPER_TABLE2.items():
         entry = {"metric": metric}
@@ -103,7 +105,7 @@ def mc_summary(df: pd.DataFrame, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFr
     rows = []
     for planner in PLANNERS:
         g = mc[mc["planner"] == planner]
-        done = g[g["status"].isin(["ok", "crashed"])]
+        done = g[g["status"] == OK]  # finished episodes; failures are counted apart
         entry = {"planner": planner, "episodes": len(g), "crashes": int(done["crashed"].sum()),
                  "failed": int(len(g) - len(done))}
         for metric in METRICS:
@@ -157,11 +159,13 @@ def offset_sweep(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     for (planner, offset), g in df.groupby(["planner", "ego_start_offset_m"]):
         if offset == 0.0:
             g = g[g["seed"].isin(seeds_in_sweep)] if seeds_in_sweep else g
-        m, lo, hi, n = mean_ci(g["headway_at_merge_s"])
-        gm = mean_ci(g["gap_at_merge_m"])
+        done = g[g["status"] == OK]  # finished episodes; failures are counted apart
+        m, lo, hi, n = mean_ci(done["headway_at_merge_s"])
+        gm = mean_ci(done["gap_at_merge_m"])
         rows.append({"planner": planner, "ego_start_offset_m": offset,
                      "mv_lead_at_start_m": 3.0 - offset, "episodes": len(g),
-                     "crashes": int(g["crashed"].sum()), "headway_at_merge_s": m,
+                     "failed": len(g) - len(done),
+                     "crashes": int(done["crashed"].sum()), "headway_at_merge_s": m,
                      "headway_lo": lo, "headway_hi": hi, "gap_at_merge_m": gm[0]})
     sweep = pd.DataFrame(rows).sort_values(["planner", "ego_start_offset_m"])
     sweep.to_csv(out_dir / "exp2_offset_sweep.csv", index=False)
@@ -189,7 +193,7 @@ def offset_sweep(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
 
 
 def distributions(df: pd.DataFrame, out_dir: Path) -> None:
-    mc = df[(df["ego_start_offset_m"] == 0.0) & df["status"].isin(["ok", "crashed"])]
+    mc = df[(df["ego_start_offset_m"] == 0.0) & (df["status"] == OK)]
     fig, axes = plt.subplots(1, 3, figsize=(11, 4))
     for ax, metric, label in zip(axes, ("headway_at_merge_s", "gap_at_merge_m", "max_abs_jerk_mps3"),
                                  ("time headway at merge [s]", "gap at merge [m]",

@@ -52,6 +52,10 @@ CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")
 GRID_KEYS = tuple(k for k in FIELDS if k != "seed") + ("seeds", "timeout_s")
 DEFAULT_TIMEOUT_S = 600.0
+MAX_TIMEOUT_S = 7 * 24 * 3600.0  # a week: beyond it an alarm or deadline stops being sane [s]
+MAX_EPISODES = 1_000_000  # grid size cap, checked before the cross product is expanded
+# Upper bounds of float fields; alpha * Var(Q) must stay finite (Var(Q) ~ 1e6 at most).
+FLOAT_UPPER = {"alpha": 1e6}
 
 
 class GridError(ValueError):
@@ -116,6 +120,9 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
                 "float01": 0.0 <= number <= 1.0}[kind]
     if not in_range:
         raise bad("out-of-range value")
+    if number > FLOAT_UPPER.get(key, math.inf):
+        allowed = f"{allowed} and <= {FLOAT_UPPER[key]:g}"
+        raise bad("out-of-range value")
     return number
 
 
@@ -134,12 +141,25 @@ def validate_config(config: dict[str, Any], source: str = "<config>") -> dict[st
     return {k: normalize_value(k, config[k], source) for k in FIELDS if k in config}
 
 
-def episode_key(config: dict[str, Any]) -> str:
+def check_timeout(value: Any, name: str = "timeout_s") -> float:
+    """A per-episode timeout in seconds: a finite number in (0, MAX_TIMEOUT_S]."""
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not math.isfinite(value) or not 0 < value <= MAX_TIMEOUT_S):
+        raise GridError(f"{name}: bad value {value!r}; allowed: a number of seconds > 0 "
+                        f"and <= {MAX_TIMEOUT_S:g}")
+    return float(value)
+
+
+def episode_key(config: dict[str, Any], scenario_hash: str | None = None) -> str:
     """Short identity of an episode: sha256 of its canonical config (16 hex digits).
 
     Canonical means checked values (60 and 60.0 are the same), sorted keys, compact JSON.
+    scenario_hash (`runners.scenarios.identify`): the scenario's content stands for its
+    name, so every spelling of one folder gives one key and an edited scenario a new one.
     """
     canonical = validate_config(config)
+    if scenario_hash is not None:
+        canonical["scenario"] = "sha256:" + scenario_hash
     text = json.dumps(canonical, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -161,6 +181,9 @@ def _values(key: str, raw: Any, source: str, name: str | None = None) -> tuple[A
 
 def _seeds(raw: Any, source: str) -> tuple[int, ...]:
     if isinstance(raw, int) and not isinstance(raw, bool):
+        if raw > MAX_EPISODES:
+            raise GridError(f"{source}: key 'seeds': {raw} seeds; allowed: a grid of at most "
+                            f"{MAX_EPISODES} episodes")
         if raw < 1:
             raise GridError(f"{source}: key 'seeds': out-of-range value {raw!r}; allowed: "
                             "a count N >= 1 (seeds 0..N-1) or a list of integers >= 0")
@@ -184,12 +207,13 @@ def parse_grid(data: dict[str, Any], source: str = "<grid>") -> Grid:
     axes = [(key, _values(key, data[key], source))
             for key in FIELDS if key in data and key != "seed"]
     axes.append(("seed", _seeds(data["seeds"], source)))
-    timeout = data.get("timeout_s", DEFAULT_TIMEOUT_S)
-    if (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
-            or not math.isfinite(timeout) or timeout <= 0):
-        raise GridError(f"{source}: key 'timeout_s': bad value {timeout!r}; allowed: "
-                        "a number of seconds > 0")
-    return Grid(path=source, axes=tuple(axes), timeout_s=float(timeout))
+    size = math.prod(len(values) for _, values in axes)
+    if size > MAX_EPISODES:
+        raise GridError(f"{source}: the grid has {size} episodes; allowed: at most "
+                        f"{MAX_EPISODES} (split it into several grids)")
+    timeout = check_timeout(data.get("timeout_s", DEFAULT_TIMEOUT_S),
+                            f"{source}: key 'timeout_s'")
+    return Grid(path=source, axes=tuple(axes), timeout_s=timeout)
 
 
 def load_grid(path: str | Path) -> Grid:

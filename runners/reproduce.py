@@ -18,6 +18,7 @@ from pathlib import Path
 from . import exp1, exp2
 from .claims import write_readme
 from .episodes import run_episode
+from .scenarios import identify
 from .sweep import SweepInterrupted, run_configs
 from .table import provenance
 
@@ -36,7 +37,7 @@ def _run(configs: list[dict], path: Path, workers: int | None, label: str, info:
     """Run the missing episodes; record their wall time only when some ran."""
     start = time.time()
     summary = run_configs(configs, path, workers=workers, progress=sys.stderr.isatty(),
-                          source=label, timeout_s=900.0)
+                          source=label, timeout_s=900.0, check_scenario=identify)
     wall = time.time() - start
     _say(f"{label}: {summary.total} episodes ({summary.skipped} already done, "
          f"{summary.ran} ran, {summary.failed} failed) in {wall:.0f} s -> {path}")

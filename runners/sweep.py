@@ -20,8 +20,9 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from runners.executors import DaskExecutor, ExecutorError, LocalExecutor
-from runners.grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, Grid, GridError, episode_key,
-                          load_grid, validate_config)
+from runners.grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridError,
+                          check_timeout, episode_key, load_grid, validate_config)
+from runners.scenarios import ScenarioIdentity, identify
 from runners.progress import Progress
 from runners.table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance
 
@@ -55,26 +56,30 @@ class SweepInterrupted(Exception):
             f"{missing} missing episodes")
 
 
-def build_row(config: dict, key: str, record: dict, driver: dict[str, str]) -> dict:
-    """The table row of one finished episode: config columns, key, status, error, the
-    episode's own columns, then provenance (the row's own values win, else the driver's).
+def build_row(config: dict, key: str, record: dict, driver: dict[str, str],
+              identity: tuple[str, str] | None = None) -> dict:
+    """The table row of one episode: config columns, key, scenario folder and hash, status,
+    error, the episode's own columns, then provenance (the row's own values win, else the
+    driver's). A config field that was not given and not reported stays empty.
 
-    A config field that was not given and not reported stays empty.
+    status: "ok" for an episode that returned a row (a collision is `crashed` = true in a
+    finished episode), else the executor's failure status ("killed", "timeout", "error").
     """
     row: dict[str, Any] = {c: config.get(c) for c in CONFIG_COLUMNS}
     row["episode_key"] = key
+    row["scenario_dir"], row["scenario_hash"] = identity or ("", "")
     row["status"] = record["status"]
     row["error"] = record.get("error", "")
     episode = record.get("row") or {}
     for name, value in episode.items():
+        if name in ("episode_key", "status", "scenario_dir", "scenario_hash"):
+            continue
         if name in config and value != config[name]:
             log.warning("episode %s reports %s=%r but was asked for %r", key, name, value,
                         config[name])
-        if name in ("episode_key",):
-            continue
         row[name] = value
-    if record["status"] == "ok":
-        row["status"] = episode.get("status") or "ok"
+    if record["status"] == "ok" and episode.get("status") == "crashed":
+        row["crashed"] = True  # an episode function of the old contract
     for name in PROVENANCE_COLUMNS:
         if name in ("host", "started_at", "wall_s"):
             row[name] = record.get(name, "")
@@ -120,8 +125,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                 scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
                 progress: bool = True, timeout_s: float = DEFAULT_TIMEOUT_S,
                 source: str = "<configs>",
-                check_scenario: Callable[[str], Any] | None = None) -> SweepSummary:
-    """Run each config not yet in the table at `out_path`, one row each.
+                check_scenario: Callable[[str], Any] | None = identify) -> SweepSummary:
+    """Run each config not yet finished in the table at `out_path`, one row each.
 
     configs: episode config dicts (keys of `runners.grid.FIELDS`); checked before anything
         runs (`GridError`, naming `source`). Duplicates (same key) run once.
@@ -130,29 +135,40 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     episode_fn: "module:function" taking a config dict and returning a row dict.
     timeout_s: per-episode wall-clock limit; past it the episode's row says "timeout".
     check_scenario: called once per distinct scenario before anything runs; a ValueError
-        from it becomes a `GridError` (e.g. `raqmdp.cosim.scenario.load_scenario`).
+        from it becomes a `GridError`. The default, `runners.scenarios.identify`, also
+        returns the scenario's content identity, which then stands for the scenario in
+        the episode key; None: no check, the key uses the scenario string as given.
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
+    check_timeout(timeout_s, f"{source}: timeout_s")
+    if len(configs) > MAX_EPISODES:
+        raise GridError(f"{source}: {len(configs)} episodes; allowed: at most {MAX_EPISODES}")
     checked = [validate_config(c, f"{source}[{i}]") for i, c in enumerate(configs)]
-    unique: dict[str, dict] = {}
-    for config in checked:
-        unique.setdefault(episode_key(config), config)
-    if len(unique) < len(checked):
-        log.warning("%s: %d duplicate configs run once", source, len(checked) - len(unique))
-    if not timeout_s > 0:
-        raise GridError(f"{source}: timeout_s must be > 0, got {timeout_s!r}")
     _check_episode_fn(episode_fn)
+    identities: dict[str, tuple[str, str] | None] = {}
     if check_scenario is not None:
-        for scenario in dict.fromkeys(c["scenario"] for c in unique.values()):
+        for scenario in dict.fromkeys(c["scenario"] for c in checked):
             try:
-                check_scenario(scenario)
+                found = check_scenario(scenario)
             except ValueError as exc:
                 raise GridError(f"{source}: key 'scenario': {exc}") from None
+            identities[scenario] = (found.folder, found.hash) \
+                if isinstance(found, ScenarioIdentity) else None
+    unique: dict[str, dict] = {}
+    for config in checked:
+        identity = identities.get(config["scenario"])
+        unique.setdefault(episode_key(config, identity[1] if identity else None), config)
+    if len(unique) < len(checked):
+        log.warning("%s: %d duplicate configs run once", source, len(checked) - len(unique))
     total = len(unique)
     ran = failed = 0
     with EpisodeTable.open(out_path) as table:
         todo = [(k, c) for k, c in unique.items() if k not in table.keys]
         skipped = total - len(todo)
+        rerun = sum(1 for k, _ in todo if k in table.last)
+        if rerun:
+            log.warning("%s: %d episodes whose last row is a failure run again", out_path,
+                        rerun)
         if not todo:
             return SweepSummary(total, skipped, 0, 0)
         if scheduler:
@@ -180,10 +196,12 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                     for key, record in executor.poll(POLL_S):
                         if record["status"] == "stopped":
                             continue
-                        row = build_row(unique[key], key, record, driver)
+                        config = unique[key]
+                        row = build_row(config, key, record, driver,
+                                        identities.get(config["scenario"]))
                         write(row)
                         ran += 1
-                        # A vehicle collision is a finished episode (status "crashed",
+                        # A vehicle collision is a finished episode (status "ok",
                         # crashed=True); a failure is an episode that did not return.
                         if record["status"] != "ok":
                             failed += 1
@@ -200,9 +218,9 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                     executor.close()
                 else:  # interrupted, or the driver failed: kill what still runs
                     executor.stop()
+                bar.close()
                 for row in held:
                     table.append(row)
-                bar.close()
     summary = SweepSummary(total, skipped, ran, failed)
     if stop.signum:
         raise SweepInterrupted(summary, stop.signum, str(out_path))
@@ -212,8 +230,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
 def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None = None,
               scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
               progress: bool = True, timeout_s: float | None = None,
-              check_scenario: Callable[[str], Any] | None = None) -> SweepSummary:
-    """Run every episode of `grid` (a `Grid` or a grid file) not yet in `out_path`.
+              check_scenario: Callable[[str], Any] | None = identify) -> SweepSummary:
+    """Run every episode of `grid` (a `Grid` or a grid file) not yet finished in `out_path`.
 
     timeout_s overrides the grid's `timeout_s`. See `run_configs` for the rest.
     """
@@ -242,14 +260,10 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     return parser
 
 
-def scenario_checker() -> Callable[[str], Any] | None:
-    """The scenario loader used to refuse unknown scenarios up front, if it imports."""
-    try:
-        from raqmdp.cosim.scenario import load_scenario
-    except ImportError:
-        log.debug("raqmdp.cosim.scenario not importable: scenarios are not checked up front")
-        return None
-    return load_scenario
+def scenario_checker() -> Callable[[str], Any]:
+    """The scenario check of the command line: validation and content identity."""
+    from runners.scenarios import identify
+    return identify
 
 
 def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
@@ -266,6 +280,8 @@ def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
         print(f"raqmdp sweep: --workers must be >= 1, got {workers}", file=sys.stderr)
         return 2
     try:
+        if getattr(args, "timeout", None) is not None:
+            check_timeout(args.timeout, "--timeout")
         summary = run_sweep(args.grid, args.out, workers=workers,
                             scheduler=getattr(args, "scheduler", None),
                             episode_fn=getattr(args, "episode_fn", DEFAULT_EPISODE_FN),

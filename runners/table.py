@@ -1,28 +1,37 @@
-"""The episode table: a crash-safe, resumable CSV with one row per episode.
+"""The episode table: a strictly checked, append-only CSV with one line per episode run.
 
-Invariants:
-- Only the sweep driver writes. Each row is appended as one line and flushed and fsynced
-  at once, so a kill loses at most the line being written; `EpisodeTable.open` repairs
-  such a torn last line (no final newline, or the wrong field count) by truncating it.
-- Every row is one physical line: newlines inside values are replaced by spaces.
-- The header is written once and fixes the columns. A later row with extra keys loses
-  them (with a warning); a missing column stays empty.
-- `episode_key` (see `runners.grid.episode_key`) identifies a row; on resume the keys
-  already present are skipped, so each grid point ends with exactly one row.
+Invariants (docs/sweeps.md, "The table"):
+- Nothing is written to a file that is not already an episode table: `EpisodeTable.open`
+  reads and checks the whole file (UTF-8, a header naming the key columns, every line one
+  record with the header's field count) before any byte changes. An empty or missing
+  file is a new table. A malformed line raises `TableError` naming the file and line.
+- Rows are only appended, one line per row, flushed and fsynced; the header goes out with
+  the first row in one write. The only repair is of the bytes after the last newline (an
+  interrupted write): a complete record there gets its newline, anything else is removed.
+- History is kept: a key may have several rows; the last row of a key is its state.
+  `keys` are the keys whose last row is a finished episode (`statuses.finished`).
+- One writer: an exclusive lock on a sidecar `<resolved path>.lock` (never deleted, so
+  deleting the table or reaching it through a symlink does not bypass it) and on the
+  table itself (hard links). Before each append the path is checked to still be the open
+  file: a deleted table is recreated with this run's rows (loudly); a replaced one is
+  left alone and this run's rows go to a rescue file.
 """
 
 from __future__ import annotations
 
 import csv
+import errno
 import importlib.metadata
 import io
 import logging
 import os
 import subprocess
+import time
 from pathlib import Path
 from typing import Any, Iterable
 
 from runners.grid import CONFIG_COLUMNS
+from runners.statuses import finished
 
 try:
     import fcntl
@@ -41,12 +50,16 @@ PROVENANCE_COLUMNS = (
     "raqmdp_version", "git_sha", "git_dirty", "sumo_version", "numpy_version",
     "numba_version", "host", "started_at", "wall_s",
 )
-BASE_COLUMNS = (CONFIG_COLUMNS + ("episode_key", "status", "error") + METRIC_COLUMNS
-                + PROVENANCE_COLUMNS)
+IDENTITY_COLUMNS = ("episode_key", "scenario_dir", "scenario_hash", "status", "error")
+BASE_COLUMNS = CONFIG_COLUMNS + IDENTITY_COLUMNS + METRIC_COLUMNS + PROVENANCE_COLUMNS
+# A file is an episode table of this project only if its header has all of these.
+REQUIRED_COLUMNS = ("scenario", "planner", "seed", "episode_key", "status", "error")
+_os_write = os.write  # the one call that writes table bytes (tests simulate a full disk)
 
 
 class TableError(RuntimeError):
-    """The output file cannot be used as an episode table (wrong format, locked)."""
+    """The output file cannot be used as an episode table (not one, malformed, locked,
+    not writable); the message names the file and says why."""
 
 
 def _version(dist: str) -> str:
@@ -93,7 +106,7 @@ def provenance() -> dict[str, str]:
 def _cell(value: Any) -> str:
     if value is None:
         return ""
-    text = value if isinstance(value, str) else str(value)
+    text = value if isinstance(value, str) else str(value)  # str(float) round-trips
     return text.replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
 
 
@@ -110,58 +123,158 @@ def header_for(first_row: dict[str, Any]) -> tuple[str, ...]:
     return BASE_COLUMNS[:cut] + extra + BASE_COLUMNS[cut:]
 
 
-class EpisodeTable:
-    """An episode table opened for appending by the one driver that writes it.
+def _record(line: str) -> list[str] | None:
+    """The one CSV record of a physical line, or None if the line is not exactly one."""
+    try:
+        records = list(csv.reader([line], strict=True))
+    except csv.Error:
+        return None
+    return records[0] if len(records) == 1 else None
 
-    Use `EpisodeTable.open(path)`; `keys` holds the episode keys already present.
+
+def _lock(path: Path, flags: int) -> int:
+    """An open fd holding an exclusive lock on `path` (created if missing), or TableError."""
+    while True:
+        try:
+            fd = os.open(path, flags, 0o644)
+        except OSError as exc:
+            raise TableError(f"{path}: cannot open: {exc.strerror or exc}") from None
+        if fcntl is None:
+            return fd
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise TableError(f"{path}: another sweep or run is writing this table") from None
+        try:  # the file we locked must still be the one at `path`
+            same = os.path.samestat(os.fstat(fd), os.stat(path))
+        except FileNotFoundError:
+            same = False
+        if same:
+            return fd
+        os.close(fd)
+
+
+class EpisodeTable:
+    """An episode table opened for appending by the one process that writes it.
+
+    Use `EpisodeTable.open(path)`. `columns`: the header (None for a new table); `keys`:
+    episode keys whose last row is a finished episode; `last`: key -> its last row.
     """
 
-    def __init__(self, path: Path, columns: tuple[str, ...] | None, keys: set[str],
-                 handle: io.BufferedRandom):
+    def __init__(self, path: Path, columns: tuple[str, ...] | None,
+                 last: dict[str, dict[str, str]], fd: int, lock_fd: int):
         self.path = path
         self.columns = columns
-        self.keys = keys
-        self._handle = handle
+        self.last = last
+        self.keys = {k for k, row in last.items() if finished(row)}
+        self._fd = fd
+        self._lock_fd = lock_fd
         self._warned: set[str] = set()
+        self._written: list[bytes] = []  # this run's row lines
+        self._pending: list[bytes] = []  # lines to write again into a recreated table
+        self._recreated = False
 
     @classmethod
     def open(cls, path: str | Path) -> "EpisodeTable":
-        """Open (or create) `path`, repair a torn last line and read the keys present."""
+        """Lock and check `path` (a new, empty or existing episode table); `TableError`
+        for anything else, before any byte of it changes."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle = open(path, "a+b")
+        real = path.resolve()
+        if real.is_dir():
+            raise TableError(f"{path}: is a directory; expected a CSV file path")
+        if not real.parent.is_dir():
+            raise TableError(f"{path}: folder {real.parent} does not exist")
+        lock_fd = _lock(real.with_name(real.name + ".lock"), os.O_RDWR | os.O_CREAT)
         try:
-            if fcntl is not None:
-                try:
-                    fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-                except OSError:
-                    raise TableError(f"{path}: another sweep is writing this table") from None
-            columns, keys = _repair_and_read(handle, path)
+            fd = _lock(real, os.O_RDWR | os.O_CREAT)
+            try:
+                columns, last = _check_and_repair(fd, path)
+            except BaseException:
+                os.close(fd)
+                raise
         except BaseException:
-            handle.close()
+            os.close(lock_fd)
             raise
-        return cls(path, columns, keys, handle)
+        return cls(real, columns, last, fd, lock_fd)
 
     def append(self, row: dict[str, Any]) -> None:
         """Write one row durably (flush + fsync); the first row also fixes the header."""
-        if self.columns is None:
-            self.columns = header_for(row)
-            self._write(_line(self.columns))
-        extra = [k for k in row if k not in self.columns and k not in self._warned]
+        columns = self.columns or header_for(row)
+        extra = [k for k in row if k not in columns and k not in self._warned]
         if extra:
             self._warned.update(extra)
             log.warning("%s: columns %s are not in the table header; their values are "
                         "dropped", self.path, ", ".join(extra))
-        self._write(_line(row.get(c) for c in self.columns))
-        self.keys.add(str(row.get("episode_key", "")))
+        line = _line(row.get(c) for c in columns).encode("utf-8")
+        header = b"" if self.columns else _line(columns).encode("utf-8")
+        self._check_still_here(columns)
+        if self._recreated:
+            header, self._recreated = _line(columns).encode("utf-8"), False
+        self._write(header + b"".join(self._pending) + line)
+        self.columns = columns
+        self._written.append(line)
+        key = str(row.get("episode_key", ""))
+        self.last[key] = {c: _cell(row.get(c)) for c in columns}
+        if finished(self.last[key]):
+            self.keys.add(key)
+        else:
+            self.keys.discard(key)
 
-    def _write(self, text: str) -> None:
-        self._handle.write(text.encode("utf-8"))
-        self._handle.flush()
-        os.fsync(self._handle.fileno())
+    def _write(self, data: bytes) -> None:
+        size = os.lseek(self._fd, 0, os.SEEK_END)
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[_os_write(self._fd, view):]
+            os.fsync(self._fd)
+        except OSError as exc:
+            try:  # leave no torn line behind: the table keeps exactly its complete rows
+                os.ftruncate(self._fd, size)
+            except OSError:
+                pass
+            raise TableError(f"{self.path}: cannot write: {exc.strerror or exc}; the table "
+                             "keeps its complete rows: fix that and run again to resume"
+                             ) from None
+        self._pending = []
+
+    def _check_still_here(self, columns: tuple[str, ...]) -> None:
+        """The path must still name the open file: a deleted table is recreated with this
+        run's rows (logged as an error); a replaced one is refused, its rows rescued."""
+        try:
+            same = os.path.samestat(os.fstat(self._fd), os.stat(self.path))
+        except FileNotFoundError:
+            same = None
+        if same:
+            return
+        if same is None:
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                fd = None
+            if fd is not None:
+                os.close(self._fd)
+                self._fd = fd
+                if fcntl is not None:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                log.error("%s was deleted during the run: recreated it with this run's %d "
+                          "rows; rows from before this run are not in it", self.path,
+                          len(self._written))
+                self._pending = list(self._written)
+                self._recreated = True
+                return
+        rescue = self.path.with_name(f"{self.path.name}.rescued-{int(time.time())}.csv")
+        with open(rescue, "wb") as handle:
+            handle.write(_line(columns).encode("utf-8") + b"".join(self._written))
+        raise TableError(f"{self.path}: replaced by another file during the run; left it "
+                         f"alone and wrote this run's {len(self._written)} rows to {rescue}")
 
     def close(self) -> None:
-        self._handle.close()
+        for fd in (self._fd, self._lock_fd):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
 
     def __enter__(self) -> "EpisodeTable":
         return self
@@ -170,30 +283,67 @@ class EpisodeTable:
         self.close()
 
 
-def _repair_and_read(handle: io.BufferedRandom,
-                     path: Path) -> tuple[tuple[str, ...] | None, set[str]]:
-    """Truncate a torn last line away; return (header or None if empty, keys present)."""
-    handle.seek(0)
-    data = handle.read()
-    keep = data if data.endswith(b"\n") else data[: data.rfind(b"\n") + 1]
-    # Split on "\n" only: str.splitlines() would also split on \x1e, \x85, \u2028, ...
-    lines = keep.decode("utf-8", errors="replace").split("\n")[:-1]
-    records = list(csv.reader(lines))
-    columns = tuple(records[0]) if records else None
-    if records and len(records) > 1 and len(records[-1]) != len(columns):
-        keep = keep[: keep.rstrip(b"\n").rfind(b"\n") + 1]
-        records.pop()
-    if len(keep) != len(data):
-        log.warning("%s: removed a torn last line (%d bytes) left by an interrupted "
-                    "write", path, len(data) - len(keep))
-        handle.truncate(len(keep))
-        handle.flush()
-        os.fsync(handle.fileno())
-    handle.seek(0, os.SEEK_END)
-    if columns is None:
-        return None, set()
-    if "episode_key" not in columns:
-        raise TableError(f"{path}: not an episode table (no 'episode_key' column); "
-                         "choose another --out file")
+def _check_and_repair(fd: int, path: Path
+                      ) -> tuple[tuple[str, ...] | None, dict[str, dict[str, str]]]:
+    """Check the whole file, then complete or remove a torn last line (the only change).
+
+    Returns (header or None for an empty file, key -> last row).
+    """
+    with os.fdopen(os.dup(fd), "rb") as handle:
+        data = handle.read()
+    if not data:
+        return None, {}
+
+    def refuse(why: str) -> TableError:
+        return TableError(f"{path}: {why}; not an episode table of this project, so it "
+                          "is left untouched: choose another file")
+
+    cut = data.rfind(b"\n") + 1
+    body, tail = data[:cut], data[cut:]
+    try:
+        text = body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise refuse(f"not UTF-8 text (byte {exc.start})") from None
+    lines = text.split("\n")[:-1]  # split on "\n" only, as the writer ends lines
+    header = _record(lines[0]) if lines else None
+    if header is None or len(set(header)) != len(header) or \
+            any(c not in header for c in REQUIRED_COLUMNS):
+        raise refuse("no episode-table header (it needs the columns "
+                     + ", ".join(REQUIRED_COLUMNS) + ")")
+    columns = tuple(header)
+    last: dict[str, dict[str, str]] = {}
     index = columns.index("episode_key")
-    return columns, {r[index] for r in records[1:] if len(r) == len(columns)}
+
+    def take(record: list[str] | None, number: int) -> bool:
+        if record is None or len(record) != len(columns) or not record[index]:
+            return False
+        last[record[index]] = dict(zip(columns, record))
+        return True
+
+    for number, line in enumerate(lines[1:], start=2):
+        if not take(_record(line), number):
+            raise TableError(
+                f"{path}: line {number} is malformed (an episode-table row is one line of "
+                f"{len(columns)} CSV fields with an episode_key); the file is unchanged: "
+                "fix or delete that line, then run again")
+    if tail:
+        record = _record(tail.decode("utf-8", errors="replace"))
+        if take(record, len(lines) + 1):
+            log.warning("%s: the last row had no final newline; added it", path)
+            fixed = b"\n"
+        else:
+            log.warning("%s: removed a torn last line (%d bytes, an interrupted write): %r",
+                        path, len(tail), tail[:200])
+            fixed = b""
+        try:
+            if fixed:
+                os.lseek(fd, 0, os.SEEK_END)
+                _os_write(fd, fixed)
+            else:
+                os.ftruncate(fd, cut)
+            os.fsync(fd)
+        except OSError as exc:
+            code = errno.errorcode.get(exc.errno or 0, "")
+            raise TableError(f"{path}: cannot repair the last line: "
+                             f"{exc.strerror or code}") from None
+    return columns, last

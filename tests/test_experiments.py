@@ -39,7 +39,7 @@ def rows():
 def test_mcts_p0_cannot_stop_with_a_40m_sensor(rows):
     # Physics: braking from 29.17 m/s at 8 m/s^2 needs 53 m > 40 m.
     r = rows["p0_r40"]
-    assert r["status"] == "crashed" and r["crashed"] is True
+    assert r["status"] == "ok" and r["crashed"] is True  # a collision ends a finished episode
 
 
 @pytest.mark.parametrize("key", ["p1_r80", "ra_r80"])

@@ -24,12 +24,18 @@ if str(REPO) not in sys.path:  # episode processes import runners and tests from
 
 from runners.grid import GridError, episode_key, load_grid, parse_grid  # noqa: E402
 from runners.progress import Progress  # noqa: E402
+from runners.scenarios import identify  # noqa: E402
 from runners.sweep import main_sweep, run_configs, run_sweep  # noqa: E402
-from runners.table import PROVENANCE_COLUMNS, EpisodeTable, provenance  # noqa: E402
+from runners.table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 GRIDS = REPO / "runners" / "grids"
 VOLATILE = set(PROVENANCE_COLUMNS)  # git_dirty may change while the suite runs
+
+
+def key_of(config):
+    """The episode key a sweep gives `config`: its scenario's content stands for its name."""
+    return episode_key(config, identify(config["scenario"]).hash)
 
 
 def read_rows(path):
@@ -167,12 +173,13 @@ def test_torn_last_line_is_repaired_on_resume(tmp_path):
     summary = run_sweep(grid, out, workers=2, episode_fn=FIX + "ok_episode", progress=False)
     assert (summary.skipped, summary.ran) == (7, 5)
     assert by_key(read_rows(out)) == by_key(full)
-    # A complete line with the wrong field count is torn too.
+    # A complete line with the wrong field count is not torn: refused, nothing changes.
     lines = out.read_bytes().splitlines(keepends=True)
     out.write_bytes(b"".join(lines[:-1]) + b"a,b,c\n")
-    with EpisodeTable.open(out) as table:
-        assert len(table.keys) == 11
-    assert len(out.read_bytes().splitlines()) == 12
+    before = out.read_bytes()
+    with pytest.raises(TableError, match="line 13 is malformed"):
+        EpisodeTable.open(out)
+    assert out.read_bytes() == before
 
 
 @settings(max_examples=60, deadline=None)
@@ -185,12 +192,14 @@ def test_any_cut_of_the_table_keeps_exactly_the_complete_rows(tmp_path_factory, 
     data = out.read_bytes()
     ends = [i + 1 for i, byte in enumerate(data) if byte == ord("\n")]
     assert len(ends) == len(texts) + 1  # one physical line per row, whatever the text
-    size = int(cut * len(data))
+    size = max(int(cut * len(data)), ends[0])  # the header goes out with the first row
     out.write_bytes(data[:size])
     with EpisodeTable.open(out) as table:
-        complete = sum(1 for end in ends[1:] if end <= size)
+        # A row is complete once all its bytes are there, even without its newline.
+        complete = sum(1 for end in ends[1:] if end - 1 <= size)
         assert table.keys == {f"k{i}" for i in range(complete)}
-    assert out.read_bytes() == data[:max([0] + [e for e in ends if e <= size])]
+    kept = max(e for e in ends if e - 1 <= size)
+    assert out.read_bytes() == data[:kept]
 
 
 def test_table_header_is_fixed_by_the_first_row(tmp_path, caplog):
@@ -238,31 +247,32 @@ def test_progress_plain_lines_and_tty_redraw():
 # --- isolation -------------------------------------------------------------------------
 
 def one_planner(tmp_path, extra=""):
-    return write_grid(tmp_path, 'scenario = "s"\nplanner = "ra-qmdp"\nseeds = 3\n' + extra)
+    return write_grid(tmp_path, 'scenario = "stationary-object"\nplanner = "ra-qmdp"\n'
+                                'seeds = 3\n' + extra)
 
 
 def statuses(path):
     return {int(r["seed"]): r for r in read_rows(path)}
 
 
-def test_segfault_yields_a_crashed_row_and_the_others_complete(tmp_path):
+def test_segfault_yields_a_killed_row_and_the_others_complete(tmp_path):
     out = tmp_path / "t.csv"
     summary = run_sweep(one_planner(tmp_path), out, workers=2,
                         episode_fn=FIX + "segfault_on_seed_1", progress=False)
     rows = statuses(out)
     assert (summary.ran, summary.failed) == (3, 1)
-    assert rows[1]["status"] == "crashed" and "SIGSEGV" in rows[1]["error"]
+    assert rows[1]["status"] == "killed" and "SIGSEGV" in rows[1]["error"]
     assert rows[1]["episode_key"] and rows[1]["planner"] == "ra-qmdp"
     assert rows[1]["queries"] == ""  # not given and not reported
     assert rows[0]["status"] == rows[2]["status"] == "ok"
     assert rows[0]["queries"] == "20000"  # reported by the episode
 
 
-def test_crash_after_non_utf8_output_is_still_a_crashed_row(tmp_path):
+def test_crash_after_non_utf8_output_is_still_a_killed_row(tmp_path):
     out = tmp_path / "t.csv"
-    run_configs([{"scenario": "s", "planner": "idm", "seed": 0}], out, workers=1,
+    run_configs([{"scenario": "stationary-object", "planner": "idm", "seed": 0}], out, workers=1,
                 episode_fn=FIX + "bad_bytes_then_segfault", progress=False)
-    assert read_rows(out)[0]["status"] == "crashed"
+    assert read_rows(out)[0]["status"] == "killed"
 
 
 def test_hung_episode_yields_a_timeout_row(tmp_path):
@@ -289,7 +299,7 @@ def test_exception_yields_an_error_row_with_the_message(tmp_path):
 
 def test_failures_first_do_not_cripple_the_header(tmp_path):
     out = tmp_path / "t.csv"
-    configs = [{"scenario": "s", "planner": "idm", "seed": s} for s in range(2)]
+    configs = [{"scenario": "stationary-object", "planner": "idm", "seed": s} for s in range(2)]
     summary = run_configs(configs, out, workers=1, episode_fn=FIX + "raise_always",
                           progress=False)
     assert (summary.ran, summary.failed) == (2, 2)
@@ -301,7 +311,7 @@ def test_failures_first_do_not_cripple_the_header(tmp_path):
 
 def test_episode_stdout_chatter_does_not_spoil_the_result(tmp_path):
     out = tmp_path / "t.csv"
-    run_configs([{"scenario": "s", "planner": "idm", "seed": 0}], out, workers=1,
+    run_configs([{"scenario": "stationary-object", "planner": "idm", "seed": 0}], out, workers=1,
                 episode_fn=FIX + "noisy_ok_episode", progress=False)
     assert read_rows(out)[0]["status"] == "ok"
 
@@ -314,7 +324,7 @@ def test_one_and_two_workers_give_identical_rows(tmp_path):
               progress=False)
     one, two = read_rows(tmp_path / "one.csv"), read_rows(tmp_path / "two.csv")
     assert len(one) == 12 and by_key(one) == by_key(two)
-    assert set(by_key(one)) == {episode_key(c) for c in load_grid(grid).configs()}
+    assert set(by_key(one)) == {key_of(c) for c in load_grid(grid).configs()}
 
 
 # --- interrupts ------------------------------------------------------------------------
@@ -368,7 +378,7 @@ def test_killed_sweep_resumes_with_exactly_one_row_per_point(tmp_path, signum):
     rows = read_rows(out)
     keys = [r["episode_key"] for r in rows]
     assert len(keys) == len(set(keys)) == 12
-    assert set(keys) == {episode_key(c) for c in load_grid(grid).configs()}
+    assert set(keys) == {key_of(c) for c in load_grid(grid).configs()}
     assert summary.skipped == partial and summary.ran == 12 - partial
     assert {r["status"] for r in rows} == {"ok"}
 

@@ -180,7 +180,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             if sim.colliding_with_ego():
                 metrics.crashed = True
             if metrics.crashed:
-                result.status = "crashed"
+                result.status = "ok"  # a collision ends a finished episode: metrics.crashed
                 result.end_reason = "collision"
                 break
             elapsed = after.time_s - start_s
