@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from runners.executors import DaskExecutor, ExecutorError, LocalExecutor
+from runners.worker import DEFAULT_MAX_EPISODES
 from runners.grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridError,
                           check_timeout, episode_key, load_grid, validate_config)
 from runners.scenarios import ScenarioIdentity, identify
@@ -125,7 +126,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                 scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
                 progress: bool = True, timeout_s: float = DEFAULT_TIMEOUT_S,
                 source: str = "<configs>",
-                check_scenario: Callable[[str], Any] | None = identify) -> SweepSummary:
+                check_scenario: Callable[[str], Any] | None = identify,
+                episodes_per_process: int = DEFAULT_MAX_EPISODES) -> SweepSummary:
     """Run each config not yet finished in the table at `out_path`, one row each.
 
     configs: episode config dicts (keys of `runners.grid.FIELDS`); checked before anything
@@ -134,6 +136,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     scheduler: address of a Dask scheduler; if given, episodes run on that cluster.
     episode_fn: "module:function" taking a config dict and returning a row dict.
     timeout_s: per-episode wall-clock limit; past it the episode's row says "timeout".
+    episodes_per_process: episodes a warm worker process runs before it is replaced
+        (1: a fresh process per episode); a failed episode always replaces its worker.
     check_scenario: called once per distinct scenario before anything runs; a ValueError
         from it becomes a `GridError`. The default, `runners.scenarios.identify`, also
         returns the scenario's content identity, which then stands for the scenario in
@@ -141,6 +145,10 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
     check_timeout(timeout_s, f"{source}: timeout_s")
+    if isinstance(episodes_per_process, bool) or not isinstance(episodes_per_process, int) \
+            or episodes_per_process < 1:
+        raise GridError(f"episodes per process: bad value {episodes_per_process!r}; "
+                        "allowed: an integer >= 1")
     if len(configs) > MAX_EPISODES:
         raise GridError(f"{source}: {len(configs)} episodes; allowed: at most {MAX_EPISODES}")
     checked = [validate_config(c, f"{source}[{i}]") for i, c in enumerate(configs)]
@@ -172,9 +180,10 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         if not todo:
             return SweepSummary(total, skipped, 0, 0)
         if scheduler:
-            executor = DaskExecutor(scheduler)
+            executor = DaskExecutor(scheduler, episodes_per_process)
         else:
-            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1, len(todo))))
+            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1, len(todo))),
+                                     episodes_per_process)
         driver = provenance()
         bar = Progress(len(todo), skipped, enabled=progress)
         held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
@@ -230,7 +239,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
 def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None = None,
               scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
               progress: bool = True, timeout_s: float | None = None,
-              check_scenario: Callable[[str], Any] | None = identify) -> SweepSummary:
+              check_scenario: Callable[[str], Any] | None = identify,
+              episodes_per_process: int = DEFAULT_MAX_EPISODES) -> SweepSummary:
     """Run every episode of `grid` (a `Grid` or a grid file) not yet finished in `out_path`.
 
     timeout_s overrides the grid's `timeout_s`. See `run_configs` for the rest.
@@ -240,7 +250,8 @@ def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None
     return run_configs(grid.configs(), out_path, workers=workers, scheduler=scheduler,
                        episode_fn=episode_fn, progress=progress,
                        timeout_s=grid.timeout_s if timeout_s is None else timeout_s,
-                       source=grid.path, check_scenario=check_scenario)
+                       source=grid.path, check_scenario=check_scenario,
+                       episodes_per_process=episodes_per_process)
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -256,6 +267,9 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
                              "else 600)")
     parser.add_argument("--episode-fn", default=DEFAULT_EPISODE_FN, metavar="MODULE:FUNC",
                         help=f"episode function (default {DEFAULT_EPISODE_FN})")
+    parser.add_argument("--episodes-per-process", type=int, default=DEFAULT_MAX_EPISODES,
+                        metavar="N", help="episodes a warm worker process runs before it is "
+                        f"replaced (default {DEFAULT_MAX_EPISODES}; 1: a fresh process each)")
     parser.add_argument("--no-progress", action="store_true", help="no progress display")
     return parser
 
@@ -287,7 +301,9 @@ def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
                             episode_fn=getattr(args, "episode_fn", DEFAULT_EPISODE_FN),
                             progress=not getattr(args, "no_progress", False),
                             timeout_s=getattr(args, "timeout", None),
-                            check_scenario=scenario_checker())
+                            check_scenario=scenario_checker(),
+                            episodes_per_process=getattr(args, "episodes_per_process",
+                                                         DEFAULT_MAX_EPISODES))
     except (GridError, TableError, ExecutorError, ValueError) as exc:
         print(f"raqmdp sweep: {exc}", file=sys.stderr)
         return 2

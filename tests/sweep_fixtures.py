@@ -76,3 +76,14 @@ def bad_bytes_then_segfault(config: dict) -> dict:
     """Writes bytes that are not UTF-8 to stderr, then crashes."""
     os.write(2, b"\xff\xfe simulator says bye\n")
     os.kill(os.getpid(), signal.SIGSEGV)
+
+
+def pid_episode(config: dict) -> dict:
+    """ok_episode that also reports which process ran it."""
+    return {**ok_episode(config), "worker_pid": os.getpid()}
+
+
+def segfault_on_seed_1_with_pid(config: dict) -> dict:
+    if config["seed"] == 1:
+        os.kill(os.getpid(), signal.SIGSEGV)
+    return pid_episode(config)
