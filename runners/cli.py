@@ -117,7 +117,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         except ValueError as exc:
             raise UsageError(f"{args.scenario}: the episode failed: {exc}") from None
         row["status"] = "ok"
-        row["episode_key"] = episode_key(config, identity.hash)
+        content = table is None or table.content_keys  # an older table keeps name keys
+        row["episode_key"] = episode_key(config, identity.hash if content else None)
         row["scenario_dir"], row["scenario_hash"] = identity.folder, identity.hash
         for key, value in prov.items():
             if row.get(key) in (None, ""):

@@ -162,15 +162,21 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                 raise GridError(f"{source}: key 'scenario': {exc}") from None
             identities[scenario] = (found.folder, found.hash) \
                 if isinstance(found, ScenarioIdentity) else None
-    unique: dict[str, dict] = {}
-    for config in checked:
-        identity = identities.get(config["scenario"])
-        unique.setdefault(episode_key(config, identity[1] if identity else None), config)
-    if len(unique) < len(checked):
-        log.warning("%s: %d duplicate configs run once", source, len(checked) - len(unique))
-    total = len(unique)
     ran = failed = 0
     with EpisodeTable.open(out_path) as table:
+        if not table.content_keys:
+            log.warning("%s: written by an older version (no scenario_hash column): its "
+                        "episodes stay keyed by scenario name; start a new table to key "
+                        "them by scenario content", out_path)
+        unique: dict[str, dict] = {}
+        for config in checked:
+            identity = identities.get(config["scenario"])
+            content = identity[1] if identity and table.content_keys else None
+            unique.setdefault(episode_key(config, content), config)
+        if len(unique) < len(checked):
+            log.warning("%s: %d duplicate configs run once", source,
+                        len(checked) - len(unique))
+        total = len(unique)
         todo = [(k, c) for k, c in unique.items() if k not in table.keys]
         skipped = total - len(todo)
         rerun = sum(1 for k, _ in todo if k in table.last)

@@ -183,9 +183,16 @@ class EpisodeTable:
         real = path.resolve()
         if real.is_dir():
             raise TableError(f"{path}: is a directory; expected a CSV file path")
-        if not real.parent.is_dir():
-            raise TableError(f"{path}: folder {real.parent} does not exist")
-        lock_fd = _lock(real.with_name(real.name + ".lock"), os.O_RDWR | os.O_CREAT)
+        if real.exists() and not real.is_file():
+            raise TableError(f"{path}: not a regular file; expected a CSV file path")
+        try:
+            real.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise TableError(f"{path}: cannot create folder {real.parent}: "
+                             f"{exc.strerror or exc}") from None
+        lock_path = real.with_name(real.name + ".lock")
+        new_lock = not lock_path.exists()
+        lock_fd = _lock(lock_path, os.O_RDWR | os.O_CREAT)
         try:
             fd = _lock(real, os.O_RDWR | os.O_CREAT)
             try:
@@ -193,10 +200,25 @@ class EpisodeTable:
             except BaseException:
                 os.close(fd)
                 raise
+        except TableError:
+            if new_lock:  # refused: leave no lock file beside a file that is not ours
+                try:
+                    os.unlink(lock_path)
+                except OSError:
+                    pass
+            os.close(lock_fd)
+            raise
         except BaseException:
             os.close(lock_fd)
             raise
         return cls(real, columns, last, fd, lock_fd)
+
+    @property
+    def content_keys(self) -> bool:
+        """True if the table's episode keys stand for scenarios by content: a new table,
+        or one with a `scenario_hash` column. A table written before keys scenarios by
+        the name as given, and keeps doing so, so that resuming it stays consistent."""
+        return self.columns is None or "scenario_hash" in self.columns
 
     def append(self, row: dict[str, Any]) -> None:
         """Write one row durably (flush + fsync); the first row also fixes the header."""

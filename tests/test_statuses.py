@@ -102,3 +102,25 @@ def test_reports_count_failures_apart_and_read_history(tmp_path):
     summary = exp1._summarise(df)
     assert (summary["episodes"], summary["failed"], summary["crashes"]) == (3, 1, 1)
     assert summary["v_mean_mps"] == pytest.approx(15.0)
+
+
+def test_a_table_of_the_previous_version_resumes_without_rerunning(tmp_path):
+    """Its keys were made from the scenario name: they stay so, nothing runs twice."""
+    from runners.grid import episode_key
+    from runners.table import BASE_COLUMNS
+
+    out = tmp_path / "old.csv"
+    columns = [c for c in BASE_COLUMNS if c not in ("scenario_dir", "scenario_hash")]
+    with open(out, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        for config, status, crashed in ((configs(3)[0], "ok", "False"),
+                                        (configs(3)[1], "crashed", "True"),
+                                        (configs(3)[2], "crashed", "")):
+            writer.writerow({**config, "episode_key": episode_key(config), "status": status,
+                             "crashed": crashed})
+    summary = run_configs(configs(3), out, workers=1, episode_fn=FIX + "ok_episode",
+                          progress=False)
+    assert (summary.skipped, summary.ran) == (2, 1)  # the old dead process runs again
+    rows = read_rows(out)
+    assert len(rows) == 4 and rows[-1]["episode_key"] == rows[2]["episode_key"]

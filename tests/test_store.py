@@ -61,6 +61,7 @@ def test_a_foreign_file_is_refused_byte_identical_by_sweep(tmp_path, capsys, con
     line = one_error_line(capsys)
     assert code == 2 and str(out) in line and "episode table" in line
     assert out.read_bytes() == content
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.toml", "my.csv"]
 
 
 @pytest.mark.sumo
