@@ -13,6 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from .exp1 import TABLE_RANGE_M
+from .statuses import OK, latest
 
 V_DESIRED = 29.17
 
@@ -160,6 +161,20 @@ def exp2_claims(out: Path, info: dict) -> list[str]:
     return lines
 
 
+def _failures(out: Path) -> str:
+    """Failed episodes per table (last row per episode): never counted as safe episodes."""
+    parts = []
+    for name in ("exp1_episodes.csv", "exp2_episodes.csv"):
+        df = _read(out / name)
+        if df is not None and "status" in df.columns:
+            status = latest(df)["status"]
+            counts = status[status != OK].value_counts()
+            detail = ", ".join(f"{n} {s}" for s, n in counts.items())
+            parts.append(f"{name} {int(counts.sum())}" + (f" ({detail})" if detail else ""))
+    return ("- failed episodes (killed, timeout, error; counted apart, never as safe "
+            "episodes): " + ("; ".join(parts) or "-"))
+
+
 def write_readme(out: Path, info: dict) -> None:
     e1 = info.get("exp1", {})
     e2 = info.get("exp2", {})
@@ -176,6 +191,7 @@ def write_readme(out: Path, info: dict) -> None:
         f"{e2.get('seeds', '-')} noise seeds; the last run that simulated episodes took "
         f"{e1.get('episodes_wall_s_last', '-')} s and {e2.get('episodes_wall_s_last', '-')} s "
         f"with {e1.get('workers', '-')} worker processes on {info.get('host_cpus', '-')} cores",
+        _failures(out),
         "",
         "Definitions (docs/metrics.md): `v_mean_mps` is the mean EV speed over the 10 s before "
         "the object is first detected (experiment 1) or from the start to the merge "

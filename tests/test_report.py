@@ -66,6 +66,9 @@ def test_report_pipeline_writes_every_file(tmp_path):
                  "exp2_distributions.png", "exp2_fig3_speed.png", "README.md"):
         assert (tmp_path / name).exists(), name
     readme = (tmp_path / "README.md").read_text()
+    # The synthetic exp1 collisions use the old status "crashed" with crashed=True:
+    # finished episodes, not failures.
+    assert "exp1_episodes.csv 0; exp2_episodes.csv 0" in readme
     assert readme.count("**reproduced**") + readme.count("**not reproduced**") \
         + readme.count("**partly") >= 10
     # The synthetic numbers decide the verdicts: P0 crashes only below 53 m -> reproduced.
@@ -74,3 +77,14 @@ def test_report_pipeline_writes_every_file(tmp_path):
     row = paired[(paired.comparison == "RA-QMDP - MCTS-Noisy") & (paired.metric == "headway_at_merge_s")]
     assert abs(float(row.mean_diff.iloc[0]) - 0.8) < 1e-9
     assert float(t2.set_index("metric").loc["headway_at_merge_s", "ours MCTS-Noisy"]) == 0.51
+
+
+def test_readme_counts_failures_apart(tmp_path):
+    from runners.claims import _failures
+
+    rows = _exp2_rows()
+    rows[0] = {**rows[0], "status": "timeout", "crashed": None}
+    rows[1] = {**rows[1], "status": "crashed", "crashed": None}  # old: a dead process
+    _write(tmp_path / "exp2_episodes.csv", rows)
+    assert "exp2_episodes.csv 2 (1 timeout, 1 killed)" in _failures(tmp_path) \
+        or "exp2_episodes.csv 2 (1 killed, 1 timeout)" in _failures(tmp_path)
