@@ -9,7 +9,8 @@ Invariants (docs/sweeps.md, "The table"):
   the first row in one write. The only repair is of the bytes after the last newline (an
   interrupted write): a complete record there gets its newline, anything else is removed.
 - History is kept: a key may have several rows; the last row of a key is its state.
-  `keys` are the keys whose last row is a finished episode (`statuses.finished`).
+  `keys` are the keys whose last row is a finished episode (status "ok", or an old
+  collision row: `runners.statuses`).
 - One writer: an exclusive lock on a sidecar `<resolved path>.lock` (never deleted, so
   deleting the table or reaching it through a symlink does not bypass it) and on the
   table itself (hard links). Before each append the path is checked to still be the open
@@ -31,7 +32,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from runners.grid import CONFIG_COLUMNS
-from runners.statuses import finished
+from runners.statuses import OK, normalized
 
 try:
     import fcntl
@@ -159,15 +160,16 @@ class EpisodeTable:
     """An episode table opened for appending by the one process that writes it.
 
     Use `EpisodeTable.open(path)`. `columns`: the header (None for a new table); `keys`:
-    episode keys whose last row is a finished episode; `last`: key -> its last row.
+    episode keys whose last row is a finished episode; `last`: key -> the status of its
+    last row (normalized: `runners.statuses.normalized`).
     """
 
     def __init__(self, path: Path, columns: tuple[str, ...] | None,
-                 last: dict[str, dict[str, str]], fd: int, lock_fd: int):
+                 last: dict[str, str], fd: int, lock_fd: int):
         self.path = path
         self.columns = columns
         self.last = last
-        self.keys = {k for k, row in last.items() if finished(row)}
+        self.keys = {k for k, status in last.items() if status == OK}
         self._fd = fd
         self._lock_fd = lock_fd
         self._warned: set[str] = set()
@@ -237,8 +239,8 @@ class EpisodeTable:
         self.columns = columns
         self._written.append(line)
         key = str(row.get("episode_key", ""))
-        self.last[key] = {c: _cell(row.get(c)) for c in columns}
-        if finished(self.last[key]):
+        self.last[key] = normalized(_cell(row.get("status")), _cell(row.get("crashed")))
+        if self.last[key] == OK:
             self.keys.add(key)
         else:
             self.keys.discard(key)
@@ -306,51 +308,65 @@ class EpisodeTable:
 
 
 def _check_and_repair(fd: int, path: Path
-                      ) -> tuple[tuple[str, ...] | None, dict[str, dict[str, str]]]:
+                      ) -> tuple[tuple[str, ...] | None, dict[str, str]]:
     """Check the whole file, then complete or remove a torn last line (the only change).
 
-    Returns (header or None for an empty file, key -> last row).
+    Returns (header or None for an empty file, key -> status of its last row).
     """
-    with os.fdopen(os.dup(fd), "rb") as handle:
-        data = handle.read()
-    if not data:
-        return None, {}
-
     def refuse(why: str) -> TableError:
         return TableError(f"{path}: {why}; not an episode table of this project, so it "
                           "is left untouched: choose another file")
 
-    cut = data.rfind(b"\n") + 1
-    body, tail = data[:cut], data[cut:]
-    try:
-        text = body.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise refuse(f"not UTF-8 text (byte {exc.start})") from None
-    lines = text.split("\n")[:-1]  # split on "\n" only, as the writer ends lines
-    header = _record(lines[0]) if lines else None
-    if header is None or len(set(header)) != len(header) or \
-            any(c not in header for c in REQUIRED_COLUMNS):
-        raise refuse("no episode-table header (it needs the columns "
-                     + ", ".join(REQUIRED_COLUMNS) + ")")
-    columns = tuple(header)
-    last: dict[str, dict[str, str]] = {}
-    index = columns.index("episode_key")
+    def text(raw: bytes) -> str | None:
+        try:
+            return raw.decode("utf-8")
+        except UnicodeDecodeError:
+            return None
 
-    def take(record: list[str] | None, number: int) -> bool:
-        if record is None or len(record) != len(columns) or not record[index]:
-            return False
-        last[record[index]] = dict(zip(columns, record))
-        return True
+    # Binary lines split on b"\n" only, as the writer ends lines (str.splitlines would
+    # also split on \x1e, \x85, \u2028, ...); read as a stream: tables can be large.
+    with os.fdopen(os.dup(fd), "rb") as handle:
+        handle.seek(0)
+        first = handle.readline()
+        if not first:
+            return None, {}
+        decoded = text(first[:-1]) if first.endswith(b"\n") else None
+        header = _record(decoded) if decoded is not None else None
+        if header is None or len(set(header)) != len(header) or \
+                any(c not in header for c in REQUIRED_COLUMNS):
+            why = "not UTF-8 text" if decoded is None and first.endswith(b"\n") else \
+                "no episode-table header (it needs the columns " \
+                + ", ".join(REQUIRED_COLUMNS) + ")"
+            raise refuse(why)
+        columns = tuple(header)
+        last: dict[str, str] = {}
+        index = columns.index("episode_key")
+        status_at = columns.index("status")
+        crashed_at = columns.index("crashed") if "crashed" in columns else None
 
-    for number, line in enumerate(lines[1:], start=2):
-        if not take(_record(line), number):
-            raise TableError(
-                f"{path}: line {number} is malformed (an episode-table row is one line of "
-                f"{len(columns)} CSV fields with an episode_key); the file is unchanged: "
-                "fix or delete that line, then run again")
+        def take(record: list[str] | None) -> bool:
+            if record is None or len(record) != len(columns) or not record[index]:
+                return False
+            crashed = record[crashed_at] if crashed_at is not None else ""
+            last[record[index]] = normalized(record[status_at], crashed)
+            return True
+
+        cut, tail, number = len(first), b"", 1
+        for raw in handle:
+            number += 1
+            if not raw.endswith(b"\n"):
+                tail = raw
+                break
+            line = text(raw[:-1])
+            if line is None or not take(_record(line)):
+                raise TableError(
+                    f"{path}: line {number} is malformed (an episode-table row is one "
+                    f"UTF-8 line of {len(columns)} CSV fields with an episode_key); the "
+                    "file is unchanged: fix or delete that line, then run again")
+            cut += len(raw)
     if tail:
         record = _record(tail.decode("utf-8", errors="replace"))
-        if take(record, len(lines) + 1):
+        if take(record):
             log.warning("%s: the last row had no final newline; added it", path)
             fixed = b"\n"
         else:

@@ -1,6 +1,7 @@
 """Bad input gets one line naming the file and field, exit status 2, and no traceback;
 exact config columns; the scenario's content is its identity in the episode key."""
 
+import csv
 import shutil
 import sys
 from pathlib import Path
@@ -21,6 +22,11 @@ from runners.table import EpisodeTable  # noqa: E402
 FIX = "tests.sweep_fixtures:"
 LIBRARY = REPO / "sumo_scenarios"
 ROUTES = "stationary-object.rou.xml"
+
+
+def read_rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def one_line(capsys):
@@ -55,8 +61,7 @@ def test_full_precision_survives_the_table(tmp_path):
     run_configs([{"scenario": "stationary-object", "planner": "ra-qmdp", "alpha": 1e-7,
                   "epsilon": 0.1 + 0.2, "seed": 0}], out, workers=1,
                 episode_fn=FIX + "ok_episode", progress=False)
-    with EpisodeTable.open(out) as table:
-        (row,) = table.last.values()
+    (row,) = read_rows(out)
     assert float(row["alpha"]) == 1e-7 and float(row["epsilon"]) == 0.1 + 0.2
 
 
@@ -73,8 +78,7 @@ def test_four_spellings_of_one_folder_give_one_key(tmp_path, monkeypatch):
     summary = run_configs(configs, out, workers=1, episode_fn=FIX + "ok_episode",
                           progress=False)
     assert summary.total == 1 and summary.ran == 1
-    with EpisodeTable.open(out) as table:
-        (row,) = table.last.values()
+    (row,) = read_rows(out)
     assert row["scenario_dir"] == str(folder) and row["scenario_hash"] == ids.pop().hash
 
 

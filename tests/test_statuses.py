@@ -49,7 +49,7 @@ def test_resume_reruns_failed_rows_and_the_last_row_wins(tmp_path):
     assert len(rows) == 4  # history kept: the error row and the rerun
     assert rows[-1]["seed"] == "1" and rows[-1]["status"] == "ok"
     with EpisodeTable.open(out) as table:
-        assert len(table.keys) == 3 and {r["status"] for r in table.last.values()} == {"ok"}
+        assert len(table.keys) == 3 and set(table.last.values()) == {"ok"}
     assert run_configs(configs(3), out, workers=1, episode_fn=FIX + "ok_episode",
                        progress=False).ran == 0
 

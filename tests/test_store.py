@@ -253,3 +253,15 @@ def test_an_immutable_table_exits_2_untouched(tmp_path, monkeypatch, capsys):
                        "--episode-fn", FIX + "ok_episode"])
     assert code == 2 and "Operation not permitted" in one_error_line(capsys)
     assert out.read_bytes() == before
+
+
+def test_a_line_that_is_not_utf8_in_the_middle_is_reported(tmp_path):
+    out = tmp_path / "t.csv"
+    run_configs(configs(3), out, workers=1, episode_fn=FIX + "ok_episode", progress=False)
+    lines = out.read_bytes().splitlines(keepends=True)
+    lines[2] = lines[2].replace(b",ok,", b",\xff\xfe,", 1)
+    out.write_bytes(b"".join(lines))
+    before = out.read_bytes()
+    with pytest.raises(TableError, match="line 3 is malformed"):
+        EpisodeTable.open(out)
+    assert out.read_bytes() == before
