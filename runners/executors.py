@@ -18,7 +18,8 @@ from typing import Any, Callable
 
 from runners.worker import DEFAULT_MAX_EPISODES, WorkerProcess, resolve
 
-__all__ = ["DaskExecutor", "ExecutorError", "LocalExecutor", "resolve", "run_in_worker"]
+__all__ = ["DaskExecutor", "ExecutorError", "LocalExecutor", "release_workers", "resolve",
+           "run_in_worker"]
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +56,17 @@ class _Workers:
 # max_episodes setting, which a sweep fixes for all its tasks).
 _DASK_WORKERS: dict[int, _Workers] = {}
 _DASK_LOCK = threading.Lock()
+
+
+def release_workers() -> None:
+    """Kill this (Dask) process's warm worker processes; the next task starts fresh ones.
+    Run on every Dask worker when a sweep ends, so no worker keeps code of an older sweep
+    loaded or holds memory between sweeps."""
+    with _DASK_LOCK:
+        sets = list(_DASK_WORKERS.values())
+        _DASK_WORKERS.clear()
+    for workers in sets:
+        workers.kill_all()
 
 
 def run_in_worker(config: dict, episode_fn: str, timeout_s: float,
@@ -194,4 +206,9 @@ class DaskExecutor:
             self.close()
 
     def close(self) -> None:
-        self._client.close()
+        try:
+            self._client.run(release_workers)
+        except Exception as exc:  # a cluster going away takes its workers with it
+            log.debug("could not release the warm workers on the cluster: %s", exc)
+        finally:
+            self._client.close()

@@ -99,3 +99,18 @@ def test_real_episodes_same_rows_warm_fresh_one_two_workers_and_dask(tmp_path):
     assert any(r["crashed"] == "True" and r["status"] == "ok" for r in reference.values())
     for name, table in tables.items():
         assert table == reference, name
+
+
+@pytest.mark.slow
+def test_dask_tasks_share_warm_workers_released_at_the_end(tmp_path):
+    import os
+
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "t.csv"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        run_configs(configs(3), out, scheduler=cluster.scheduler_address,
+                    episode_fn=FIX + "pid_episode", progress=False)
+        (pid,) = set(pids(out))  # one Dask worker thread: one warm worker for all tasks
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)  # released when the sweep ended, with the cluster still up
