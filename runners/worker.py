@@ -179,13 +179,16 @@ class WorkerProcess:
         proc.stdin.flush()
 
     def _drain(self, proc: subprocess.Popen) -> None:
-        for chunk in iter(lambda: proc.stderr.read1(65536), b""):
-            text = chunk.decode("utf-8", errors="replace")
-            with self._stderr_lock:
-                if proc is self._proc:
-                    self._stderr.append(text)
-                    if sum(len(t) for t in self._stderr) > 4 * STDERR_TAIL_CHARS:
-                        self._stderr = ["".join(self._stderr)[-2 * STDERR_TAIL_CHARS:]]
+        try:
+            for chunk in iter(lambda: proc.stderr.read1(65536), b""):
+                text = chunk.decode("utf-8", errors="replace")
+                with self._stderr_lock:
+                    if proc is self._proc:
+                        self._stderr.append(text)
+                        if sum(len(t) for t in self._stderr) > 4 * STDERR_TAIL_CHARS:
+                            self._stderr = ["".join(self._stderr)[-2 * STDERR_TAIL_CHARS:]]
+        finally:
+            proc.stderr.close()
 
     def _stderr_tail(self) -> str:
         time.sleep(0.05)  # let the drain thread catch the last words of a dying worker

@@ -93,12 +93,14 @@ def test_an_edited_scenario_gets_a_new_key(tmp_path):
     assert episode_key(config, before.hash) != episode_key(config, after.hash)
 
 
-def test_a_file_outside_the_scenario_folder_is_refused(tmp_path, monkeypatch):
+@pytest.mark.parametrize("absolute", [False, True], ids=["relative", "absolute"])
+def test_a_file_outside_the_scenario_folder_is_refused(tmp_path, monkeypatch, absolute):
     folder = copy_scenario(tmp_path, "inner")
     shutil.copy(folder / ROUTES, tmp_path / "x.rou.xml")
+    outside = str(tmp_path / "x.rou.xml") if absolute else "../x.rou.xml"
     cfg = folder / "stationary-object.sumocfg"
-    cfg.write_text(cfg.read_text().replace(f'value="{ROUTES}"', 'value="../x.rou.xml"'))
-    with pytest.raises(ValueError, match=r"sumocfg: input.route-files: '../x.rou.xml' is "
+    cfg.write_text(cfg.read_text().replace(f'value="{ROUTES}"', f'value="{outside}"'))
+    with pytest.raises(ValueError, match=r"sumocfg: input.route-files: '.*x.rou.xml' is "
                                          r"outside the scenario folder"):
         identify(folder)
     monkeypatch.setenv("RAQMDP_ALLOW_OUTSIDE_FILES", "1")
@@ -171,3 +173,22 @@ def test_sweep_into_a_directory_exits_2(tmp_path, capsys):
     grid.write_text('scenario = "stationary-object"\nplanner = "idm"\nseeds = 1\n')
     assert main_sweep([str(grid), "--out", str(tmp_path), "--no-progress"]) == 2
     assert "is a directory" in one_line(capsys)
+
+
+@pytest.mark.sumo
+def test_run_on_a_full_disk_exits_2_and_keeps_the_table(tmp_path, monkeypatch, capsys):
+    import errno
+
+    out = tmp_path / "t.csv"
+    run_configs([{"scenario": "stationary-object", "planner": "idm", "seed": 0}], out,
+                workers=1, episode_fn=FIX + "ok_episode", progress=False)
+    before = out.read_bytes()
+
+    def full(fd, data):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr("runners.table._os_write", full)
+    code = main(["run", "stationary-object", "--planner", "idm", "--seed", "1",
+                 "--out", str(out)])
+    assert code == 2 and "No space left" in one_line(capsys)
+    assert out.read_bytes() == before

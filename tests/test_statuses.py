@@ -81,8 +81,9 @@ def test_a_bad_timeout_is_refused_with_one_line(tmp_path, capsys, value):
 
 def test_reports_count_failures_apart_and_read_history(tmp_path):
     path = tmp_path / "e.csv"
-    base = {**dict.fromkeys(COLUMNS, ""), "scenario": "stationary-object", "planner": "ra-qmdp", "alpha": 0.01,
-            "epsilon": 1.0, "sensor_range_m": 60.0, "min_gap_m": 5.0, "error": ""}
+    base = {**dict.fromkeys(COLUMNS, ""), "scenario": "stationary-object",
+            "planner": "ra-qmdp", "alpha": 0.01, "epsilon": 1.0, "sensor_range_m": 60.0,
+            "min_gap_m": 5.0, "error": ""}
     rows = [
         {**base, "episode_key": "a", "seed": 0, "status": "crashed", "crashed": "True",
          "v_mean_mps": 20.0},                                       # old collision
