@@ -1,6 +1,6 @@
 """`raqmdp reproduce`: both experiments of the paper into results/.
 
-Episodes run through the sweep machinery (one process per episode, resumable tables), the
+Episodes run through the sweep machinery (warm worker processes, resumable tables), the
 per-step traces of the figures in this process, then tables, figures and
 results/README.md (every claim of the paper with our numbers and a verdict) are written.
 """
