@@ -11,6 +11,8 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
@@ -265,3 +267,25 @@ def test_a_line_that_is_not_utf8_in_the_middle_is_reported(tmp_path):
     with pytest.raises(TableError, match="line 3 is malformed"):
         EpisodeTable.open(out)
     assert out.read_bytes() == before
+
+
+@settings(max_examples=60, deadline=None)
+@given(position=st.floats(0, 1), byte=st.sampled_from(b'",\n\r\x00\xff a"'))
+def test_damage_before_the_last_line_never_changes_the_file(tmp_path_factory, position,
+                                                            byte):
+    """Whatever one byte of a complete table becomes, opening it either refuses (exit 2)
+    or reads it, and never deletes or rewrites a byte of it."""
+    out = tmp_path_factory.mktemp("damage") / "t.csv"
+    with EpisodeTable.open(out) as table:
+        for i in range(5):
+            table.append({"episode_key": f"k{i}", "status": "ok", "scenario": "s",
+                          "planner": "idm", "seed": i})
+    data = bytearray(out.read_bytes())
+    at = int(position * (len(data) - 2))  # never the final newline
+    data[at] = byte
+    out.write_bytes(bytes(data))
+    try:
+        EpisodeTable.open(out).close()
+    except TableError:
+        pass
+    assert out.read_bytes() == bytes(data)
