@@ -1,7 +1,7 @@
 """`raqmdp reproduce`: both experiments of the paper, and experiment 1's sensitivity study
 (runners/sensitivity.py), into results/.
 
-Episodes run through the sweep machinery (one process per episode, resumable tables), the
+Episodes run through the sweep machinery (warm worker processes, resumable tables), the
 per-step traces of the figures in this process, then tables, figures and
 results/README.md (every claim of the paper with our numbers and a verdict) are written.
 """
@@ -19,6 +19,7 @@ from pathlib import Path
 from . import exp1, exp2, sensitivity
 from .claims import write_readme
 from .episodes import run_episode
+from .scenarios import identify
 from .sweep import SweepInterrupted, run_configs
 from .table import provenance
 
@@ -37,7 +38,7 @@ def _run(configs: list[dict], path: Path, workers: int | None, label: str, info:
     """Run the missing episodes; record their wall time only when some ran."""
     start = time.time()
     summary = run_configs(configs, path, workers=workers, progress=sys.stderr.isatty(),
-                          source=label, timeout_s=900.0)
+                          source=label, timeout_s=900.0, check_scenario=identify)
     wall = time.time() - start
     _say(f"{label}: {summary.total} episodes ({summary.skipped} already done, "
          f"{summary.ran} ran, {summary.failed} failed) in {wall:.0f} s -> {path}")

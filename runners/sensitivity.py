@@ -28,6 +28,7 @@ from raqmdp.params import IDMParams  # noqa: E402
 from .claims import exp1_verdicts  # noqa: E402
 from .exp1 import SCENARIO, TABLE_RANGE_M, _summarise  # noqa: E402
 from .stats import markdown_table  # noqa: E402
+from .statuses import latest  # noqa: E402
 
 PROFILES = ("testbed-v1", "plain")
 BACKUPS = ("max", "mean")
@@ -76,7 +77,7 @@ def configs(seeds: int) -> list[dict]:
 
 
 def load(path: Path) -> pd.DataFrame:
-    df = pd.read_csv(path)
+    df = latest(pd.read_csv(path))  # last row per episode; failures are counted apart
     for col in ("alpha", "epsilon", "sensor_range_m", "v_mean_mps", "max_abs_jerk_mps3",
                 "max_abs_jerk_20hz_mps3", "min_gap_m", "s_star_v_mean_m",
                 "first_detection_gap_m"):
