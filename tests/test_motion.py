@@ -92,3 +92,14 @@ def test_bad_config_rejected():
         MotionConfig(comfort_jerk_mps3=-1.0)
     with pytest.raises(ValueError):
         Action(HighLevel.LANE_KEEP, 1.0, -1.0)
+
+
+def test_emergency_stop_gets_the_emergency_jerk():
+    # v_desired with a stationary object 50 m ahead: stopping needs more than b_max, a_ref
+    # saturates at -b_max, and even the widest interval [-8, 2] is overridden: the first
+    # step brakes at the emergency jerk (40 m/s^3 x 0.05 s = 2 m/s^2), not the comfort one.
+    widest = Action(HighLevel.LANE_KEEP, -8.0, 2.0)
+    assert reference_acceleration(29.17, 50.0, 0.0) == pytest.approx(-8.0)
+    cfg = MotionConfig()
+    a = MP.command(widest, 29.17, 0.0, 50.0, 0.0)
+    assert a == pytest.approx(-cfg.emergency_jerk_mps3 * cfg.step_s)

@@ -7,8 +7,8 @@ Rules (paper section 4, DESIGN section 2), in order:
    stationary lead (`raqmdp.models.reference_accel_k`, `raqmdp.params.StopParams`). The
    behavior planner's tree calls the same kernel, so what it plans is what runs here.
 2. The upper bound of the interval is never exceeded. The lower bound is respected unless
-   safety needs more braking (a lead is reported and a_ref is below the bound): then a_ref
-   is applied. Without that override the command is the tree's: a_ref clipped to the
+   safety needs more braking (a lead is reported and a_ref is below the bound, or at
+   -b_max: an emergency): then a_ref is applied. Without that override the command is the tree's: a_ref clipped to the
    interval.
 3. Jerk is limited: |a - a_prev| <= comfort_jerk * dt, or emergency_jerk * dt when the
    safety override of rule 2 is active.
@@ -59,7 +59,10 @@ class MotionPlanner:
                 gap_m: float = math.inf, lead_speed_mps: float = 0.0) -> float:
         """The acceleration to apply for the next step [m/s^2]."""
         a_safe = self.safety_acceleration(speed_mps, gap_m, lead_speed_mps)
-        override = math.isfinite(gap_m) and a_safe < action.accel_min_mps2
+        # Safety overrides the interval when a_ref asks for more braking than its lower
+        # bound, or for all there is (a_ref at -b_max: the need may be larger still).
+        override = math.isfinite(gap_m) and (a_safe < action.accel_min_mps2
+                                             or a_safe <= -self.idm.b_max_mps2 + 1e-9)
         if override:
             a = a_safe
         else:
