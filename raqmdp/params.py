@@ -69,17 +69,18 @@ class CostWeights:
     brake     = hard_brake * max(0, -a - hard_brake_threshold)^2  (comfort)
     jerk      = jerk * j^2                                        (comfort)
 
-    Only alpha times the cost scale matters. A step costs at most about 47 without a crash
-    (speed 1, full brake 18, jerk 8, closeness 20), so 15 steps cost less than any crash:
-    crashing is never a way out of a costly stop. A full stop at -8 m/s^2 costs of order
-    100, against a speed cost of order 1 per step (docs/cost.md).
+    The defaults are the `calibrated` profile of raqmdp/data/cost_profiles.toml (the
+    project's default; docs/cost.md has the values' reasons and the calibration rule).
+    Only alpha times the cost scale matters: a full stop at -8 m/s^2 costs of order 100
+    (36 per 0.5 s step), against a speed cost of order 1 per step, and a crash more than
+    any avoidable trajectory over the horizon.
     """
 
-    speed: float = 10.0
+    speed: float = 5.0
     closeness: float = 20.0
     crash: float = 1000.0
     crash_per_mps: float = 50.0
-    hard_brake: float = 0.5
+    hard_brake: float = 1.0
     hard_brake_threshold_mps2: float = 2.0
     jerk: float = 0.02
 

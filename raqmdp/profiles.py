@@ -16,7 +16,7 @@ from importlib import resources
 
 from .params import CostWeights
 
-DEFAULT_PROFILE = "testbed-v1"
+DEFAULT_PROFILE = "calibrated"
 WEIGHT_KEYS = tuple(f.name for f in fields(CostWeights))
 
 

@@ -104,6 +104,11 @@ def calibrated_weights(table: pd.DataFrame):
     return replace(cost_profile(DEFAULT_PROFILE).weights, **weights)
 
 
+def best_is_default(table: pd.DataFrame) -> bool:
+    """Whether the search's best candidate is the project's default profile's weights."""
+    return calibrated_weights(table) == cost_profile(DEFAULT_PROFILE).weights
+
+
 def write(table: pd.DataFrame, out_dir: Path) -> None:
     table.to_csv(out_dir / "exp1_calibration.csv", index=False)
     head = table.head(12)
@@ -112,7 +117,10 @@ def write(table: pd.DataFrame, out_dir: Path) -> None:
             f"{len(table)} candidates, one seed, MCTS-P1 at R = "
             + ", ".join(f"{r:g}" for r in RANGES_M)
             + " m and RA-QMDP(0, 1) at 60 m. Lower score is better; the 12 best:", "",
-            markdown_table(head), ""]
+            markdown_table(head), "",
+            f"The best candidate is the default profile `{DEFAULT_PROFILE}`: "
+            f"{'yes' if best_is_default(table) else 'NO: update raqmdp/data/cost_profiles.toml'}.",
+            ""]
     (out_dir / "exp1_calibration.md").write_text("\n".join(text))
 
 

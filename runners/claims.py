@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from raqmdp.models import safe_distance
+
 from .exp1 import TABLE_RANGE_M
 from .statuses import OK, latest
 
@@ -206,6 +208,67 @@ def _failures(out: Path) -> str:
             "episodes): " + ("; ".join(parts) or "-"))
 
 
+def tradeoff_lines(out: Path) -> list[str]:
+    """The calibrated P1 behaviour and the trade-off order over the main range sweep."""
+    rng = _read(out / "exp1_range_summary.csv")
+    if rng is None:
+        return []
+    piv_v = rng.pivot(index="sensor_range_m", columns="planner", values="v_mean_mps")
+    piv_c = rng.pivot(index="sensor_range_m", columns="planner", values="crashes")
+    p1 = piv_v["mcts-p1"].sort_index()
+    drops = [(r, p1.iloc[i] - p1.iloc[i + 1]) for i, r in enumerate(p1.index[1:])
+             if p1.iloc[i] - p1.iloc[i + 1] > 0.5]
+    unsafe = [r for r, v in p1.items() if safe_distance(v, 0.0) > r]
+    crashes = int(piv_c["mcts-p1"].sum() + piv_c["ra-qmdp"].sum())
+    ok = not drops and not unsafe and int(piv_c["mcts-p1"].sum()) == 0
+    lines = [f"9. *(calibrated) MCTS-P1 is conservative and stops comfortably: no crash, "
+             f"s*(v_P1) <= R, speed non-decreasing in R within 0.5 m/s.* {_verdict(ok)}: "
+             f"P1 {', '.join(f'{v:.1f}' for v in p1)} m/s at "
+             f"{', '.join(f'{r:g}' for r in p1.index)} m; drops beyond 0.5 m/s: "
+             + (", ".join(f"{d:.1f} at {r:g} m" for r, d in drops) or "none")
+             + f"; ranges with s*(v_P1) > R: {', '.join(f'{r:g}' for r in unsafe) or 'none'}."]
+    safe = piv_c.index[piv_c["mcts-p0"] == 0]
+    v0, v_ra, v1 = piv_v["mcts-p0"], piv_v["ra-qmdp"], piv_v["mcts-p1"]
+    order = [r for r in safe if v0[r] > v_ra[r] + 0.5 and v_ra[r] > v1[r] + 0.5]
+    missed = [r for r in safe if r not in order]
+    lines.append(f"10. *(issue 10's trade-off) v(P0) > v(RA-QMDP(0.01, 1)) > v(P1), each by more "
+                 f"than 0.5 m/s, at every R where P0 does not crash; P1 and RA-QMDP never "
+                 f"crash.* {_share_verdict(len(order), len(safe))} ({crashes} crashes of P1 "
+                 f"and RA-QMDP): the order holds at {len(order)} of {len(safe)} such ranges"
+                 + (f"; not at {', '.join(f'{r:g}' for r in missed)} m" if missed else "")
+                 + ".")
+    return lines
+
+
+def calibration_lines(out: Path, info: dict) -> list[str]:
+    cal = _read(out / "exp1_calibration.csv")
+    sens = _read(out / "exp1_sensitivity.csv")
+    lines = []
+    if cal is not None and len(cal):
+        best = cal.iloc[0]
+        lines.append(
+            f"- Calibration search (`exp1_calibration.md`, rule in docs/cost.md): {len(cal)} "
+            f"candidates; the best (score {best['score']:.2f}) has speed {best['cost_speed']:g}, "
+            f"hard brake {best['cost_hard_brake']:g} above "
+            f"{best['cost_hard_brake_threshold_mps2']:g} m/s^2, jerk {best['cost_jerk']:g}; "
+            "it is the default profile: "
+            + ("yes." if info.get("calibration", {}).get("best_is_default") else "**no**."))
+    if sens is not None and len(sens):
+        for _, row in sens.iterrows():
+            shown = ("yes" if row["all_shown"] else
+                     "where s*(v_des) > R" if row["all_shown_where_needed"] else "no")
+            lines.append(
+                f"- `{row['configuration']}`: trade-off shown: {shown} (a: "
+                f"{'yes' if row['a_alpha_crosses_r'] else 'no'}, b: "
+                f"{int(row['b_order_hits'])}/{int(row['b_order_ranges'])}, c: "
+                f"{int(row['c_p1_ra_crashes'])} crashes, d: "
+                f"{'yes' if row['d_p1_monotone'] else 'no'}); at 60 m P0 / P1 / RA(0,1) / "
+                f"RA(0.01,1) / RA(0.1,1) = {row['v60 P0']:.2f} / {row['v60 P1']:.2f} / "
+                f"{row['v60 RA(0,1)']:.2f} / {row['v60 RA(0.01,1)']:.2f} / "
+                f"{row['v60 RA(0.1,1)']:.2f} m/s.")
+    return lines
+
+
 def write_readme(out: Path, info: dict) -> None:
     e1 = info.get("exp1", {})
     e2 = info.get("exp2", {})
@@ -236,7 +299,20 @@ def write_readme(out: Path, info: dict) -> None:
         "beside ours), `exp1_range_summary.md`, `exp1_fig1_velocity_jerk.png` (Fig. 1), "
         "`exp1_speed_r60.png`, `exp1_detection_width.md`.",
         "",
+        "Calibrated (docs/cost.md, `exp1_calibration.md`): MCTS-P1's behaviour (claim 9) and "
+        "the risk-neutral row's s*(v_mean) > R (claim 6, first half). Every other claim, and "
+        "all of experiment 2, is held out.",
+        "",
         *exp1_claims(out),
+        *tradeoff_lines(out),
+        "",
+        "## Experiment 1: calibration and sensitivity to the open choices",
+        "",
+        "Files: `exp1_calibration.md/.csv`, `exp1_sensitivity.md/.csv`, `exp1_sensitivity.png`"
+        " (speed vs R per planner, one panel per configuration). Criteria a-d are defined in "
+        "`exp1_sensitivity.md` (5 seeds, R in 40, 60, 80, 120 m).",
+        "",
+        *calibration_lines(out, info),
         "",
         "## Experiment 2: highway ramp with limited field of view",
         "",

@@ -1,5 +1,6 @@
-"""`raqmdp reproduce`: both experiments of the paper, and experiment 1's sensitivity study
-(runners/sensitivity.py), into results/.
+"""`raqmdp reproduce`: both experiments of the paper, the calibration search of the cost
+weights (runners/calibrate.py) and experiment 1's sensitivity study (runners/sensitivity.py),
+into results/.
 
 Episodes run through the sweep machinery (warm worker processes, resumable tables), the
 per-step traces of the figures in this process, then tables, figures and
@@ -16,7 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import exp1, exp2, sensitivity
+from . import calibrate, exp1, exp2, sensitivity
 from .claims import write_readme
 from .episodes import run_episode
 from .scenarios import identify
@@ -88,6 +89,12 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             exp2.speed_figure(_traces({p: exp2.base(p, paper_seed) for p in exp2.PLANNERS}),
                               out_dir, paper_seed)
             info["exp2"].update({"quick": quick, "seeds": len(seeds), "paper_seed": paper_seed})
+        if only in (None, "calibration"):
+            path = out_dir / "exp1_calibration_episodes.csv"
+            _run(calibrate.configs(), path, workers, "calibration", info)
+            table = calibrate.score(sensitivity.load(path))
+            calibrate.write(table, out_dir)
+            info["calibration"].update({"best_is_default": calibrate.best_is_default(table)})
         if only in (None, "sensitivity"):
             seeds = sensitivity.SEEDS_QUICK if quick else sensitivity.SEEDS
             path = out_dir / "exp1_sensitivity_episodes.csv"

@@ -30,7 +30,7 @@ from .exp1 import SCENARIO, TABLE_RANGE_M, _summarise  # noqa: E402
 from .stats import markdown_table  # noqa: E402
 from .statuses import latest  # noqa: E402
 
-PROFILES = ("testbed-v1", "plain")
+PROFILES = ("calibrated", "testbed-v1", "plain")
 BACKUPS = ("max", "mean")
 PHANTOMS = ("at-range", "spread")
 CONFIGURATIONS = tuple({"cost_profile": c, "backup": b, "phantom": p}

@@ -118,7 +118,7 @@ def exhaustive_first_action_values(x, v, a, objs, depth, bounds=BOUNDS):
 
 @pytest.mark.parametrize("x, v, objs, depth", [
     (0.0, 25.0, np.array([[40.0, 0.0, 5.0, -BIG]]), 4),  # stopped car close: brake hard
-    (0.0, 20.0, np.array([[60.0, 10.0, 5.0, -BIG]]), 4),  # slower lead: brake gently
+    (0.0, 20.0, np.array([[55.0, 10.0, 5.0, -BIG]]), 4),  # slower lead: brake gently
     (0.0, 20.0, np.array([[4.0, 22.0, 5.0, 20.0]]), 4),  # merging car just ahead: yield
     (0.0, 10.0, np.array([[50.0, 10.0, 5.0, -BIG]]), 4),  # lead at the same speed
 ])

@@ -12,11 +12,12 @@ def test_every_config_of_the_study_validates_and_has_its_own_key():
     configs = sensitivity.configs(sensitivity.SEEDS)
     keys = {episode_key(validate_config(c, "sensitivity")) for c in configs}
     assert len(keys) == len(configs)
-    # 8 configurations x (6 planners with a phantom x 4 R x 5 seeds) + P0 once per
-    # profile and backup (it has no phantom).
+    # configurations x (6 planners with a phantom x 4 R x 5 seeds) + P0 once per profile
+    # and backup (it has no phantom).
     assert len(sensitivity.CONFIGURATIONS) >= 8
     per = len(sensitivity.RANGES_M) * sensitivity.SEEDS
-    assert len(configs) == len(sensitivity.CONFIGURATIONS) * 6 * per + 4 * per
+    p0_once = len(sensitivity.PROFILES) * len(sensitivity.BACKUPS)
+    assert len(configs) == len(sensitivity.CONFIGURATIONS) * 6 * per + p0_once * per
 
 
 def _rows(conf, planner, alpha, epsilon, speeds, crashes=()):

@@ -39,7 +39,8 @@ def root_q(v: float, r_m: float, profile: str, backup: str) -> np.ndarray:
     return planner.decide(belief).q_mean
 
 
-CASES = [(60.0, "testbed-v1", "max"), (60.0, "testbed-v1", "mean"), (40.0, "testbed-v1", "max"),
+CASES = [(60.0, "calibrated", "max"), (60.0, "calibrated", "mean"), (40.0, "calibrated", "max"),
+         (60.0, "testbed-v1", "max"), (60.0, "testbed-v1", "mean"), (40.0, "testbed-v1", "max"),
          (60.0, "plain", "max")]
 
 
