@@ -12,8 +12,9 @@ at for any candidate:
   risk-neutral row of Table 1, RA-QMDP(0, 1) at R = 60 m with s*(v_mean, 0) > R.
 - score (lower is better): P1's crashes x 100 + the number of ranges with
   s*(v_P1) > R x 10 + the sum of P1's drops beyond 0.5 m/s + 100 if the risk-neutral row
-  is not risky; ties go to the candidate closest to the default weights (fewest changed).
-- search: the grid `GRID` (54 candidates) around the default profile, one seed (MCTS-P1's
+  is not risky; ties go to the candidate closest to the weights searched around,
+  `BASE_PROFILE` (fewest changed).
+- search: the grid `GRID` (54 candidates) around `BASE_PROFILE`, one seed (MCTS-P1's
   speed before detection does not depend on the seed: its belief never changes and
   epsilon = 1 makes the root split deterministic), 594 episodes.
 - everything else is held out: the alpha = 0.01 and 0.1 rows, the epsilon rows, Fig. 1's
@@ -46,6 +47,7 @@ GRID = {
     "cost_hard_brake": (0.5, 1.0),
 }
 DROP_MPS = 0.5
+BASE_PROFILE = "testbed-v1"  # the default before the calibration: the weights searched around
 
 
 def candidates() -> list[dict]:
@@ -55,7 +57,11 @@ def candidates() -> list[dict]:
 
 def configs() -> list[dict]:
     out = []
+    base = cost_profile(BASE_PROFILE)
+    fixed = {"cost_profile": BASE_PROFILE}
+    assert base.uct_c == cost_profile(DEFAULT_PROFILE).uct_c
     for cand in candidates():
+        cand = {**fixed, **cand}
         for r in RANGES_M:
             out.append({"scenario": SCENARIO, "planner": "mcts-p1", "epsilon": 1.0,
                         "sensor_range_m": float(r), "seed": 0, **cand})
@@ -65,8 +71,8 @@ def configs() -> list[dict]:
 
 
 def changed(cand: dict) -> int:
-    default = cost_profile(DEFAULT_PROFILE).weights
-    return sum(getattr(default, k.removeprefix("cost_")) != v for k, v in cand.items())
+    base = cost_profile(BASE_PROFILE).weights
+    return sum(getattr(base, k.removeprefix("cost_")) != v for k, v in cand.items())
 
 
 def score(df: pd.DataFrame) -> pd.DataFrame:
@@ -101,7 +107,7 @@ def score(df: pd.DataFrame) -> pd.DataFrame:
 def calibrated_weights(table: pd.DataFrame):
     best = table.iloc[0]
     weights = {k.removeprefix("cost_"): float(best[k]) for k in GRID}
-    return replace(cost_profile(DEFAULT_PROFILE).weights, **weights)
+    return replace(cost_profile(BASE_PROFILE).weights, **weights)
 
 
 def best_is_default(table: pd.DataFrame) -> bool:
