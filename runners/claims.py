@@ -225,7 +225,7 @@ def tradeoff_lines(out: Path) -> list[str]:
              f"s*(v_P1) <= R, speed non-decreasing in R within 0.5 m/s.* {_verdict(ok)}: "
              f"P1 {', '.join(f'{v:.1f}' for v in p1)} m/s at "
              f"{', '.join(f'{r:g}' for r in p1.index)} m; drops beyond 0.5 m/s: "
-             + (", ".join(f"{d:.1f} at {r:g} m" for r, d in drops) or "none")
+             + (", ".join(f"{d:.2f} at {r:g} m" for r, d in drops) or "none")
              + f"; ranges with s*(v_P1) > R: {', '.join(f'{r:g}' for r in unsafe) or 'none'}."]
     safe = piv_c.index[piv_c["mcts-p0"] == 0]
     v0, v_ra, v1 = piv_v["mcts-p0"], piv_v["ra-qmdp"], piv_v["mcts-p1"]
