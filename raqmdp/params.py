@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
+from .risk import RISK_MEASURES
+
 
 def _check(condition: bool, owner: str, name: str, value, allowed: str) -> None:
     if not condition:
@@ -131,6 +133,11 @@ class PlannerConfig:
         exact for this deterministic model) or "mean" (average return of the queries
         through the edge, the textbook MCTS). See docs/planner.md for why max is default.
     seed: seed of the planner's random stream (epsilon-greedy draws).
+    risk: the decision's risk measure over the weighted per-sample Q (`raqmdp.risk`):
+        "mean-variance" (eq. 1, uses alpha), "cvar" (CVaR_risk_beta), "lcb"
+        (Q mean - risk_kappa x Q standard deviation).
+    risk_beta: beta of CVaR in [0, 1] (1: the mean; 0: the worst sample).
+    risk_kappa: kappa of the lower confidence bound, >= 0.
     """
 
     depth: int = 15
@@ -144,6 +151,9 @@ class PlannerConfig:
     rollout_a_max_mps2: float = 0.0
     backup: str = "max"
     seed: int = 0
+    risk: str = "mean-variance"
+    risk_beta: float = 0.1
+    risk_kappa: float = 1.0
 
     def __post_init__(self) -> None:
         name = "PlannerConfig"
@@ -163,6 +173,11 @@ class PlannerConfig:
         _check(isinstance(self.discount, (int, float)) and 0.0 < self.discount <= 1.0,
                name, "discount", self.discount, "a number in (0, 1]")
         _check(self.backup in ("max", "mean"), name, "backup", self.backup, '"max" or "mean"')
+        _check(self.risk in RISK_MEASURES, name, "risk", self.risk,
+               "one of " + ", ".join(RISK_MEASURES))
+        _check(isinstance(self.risk_beta, (int, float)) and 0.0 <= self.risk_beta <= 1.0,
+               name, "risk_beta", self.risk_beta, "a number in [0, 1]")
+        _check_finite_nonnegative(self, "risk_kappa")
         _check(self.rollout_a_min_mps2 <= self.rollout_a_max_mps2, name,
                "rollout_a_min_mps2", self.rollout_a_min_mps2, "<= rollout_a_max_mps2")
 

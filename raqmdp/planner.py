@@ -20,6 +20,7 @@ from .actions import LANE_KEEP_FIVE, Action, ActionSpace
 from .belief import Belief, Sample
 from .mcts import TreeBuffers, run_search
 from .params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
+from .risk import risk_scores
 from .unscented import SamplingConfig, belief_samples
 
 
@@ -41,13 +42,18 @@ class Decision:
     planning_ms: float
 
 
-def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float):
-    """Eq. 3, 4 and 1: (q_mean, q_var, score, best index) from per-sample Q values."""
+def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float,
+            risk: str = "mean-variance", beta: float = 1.0, kappa: float = 0.0):
+    """Eq. 3, 4 and 1: (q_mean, q_var, score, best index) from per-sample Q values.
+
+    risk, beta, kappa: the risk measure of the score (`raqmdp.risk`); the default is the
+    paper's eq. 1, Q_hat - alpha var_hat.
+    """
     q_samples = np.asarray(q_samples, dtype=np.float64)
     weights = np.asarray(weights, dtype=np.float64)
     q_mean = weights @ q_samples
     q_var = weights @ (q_samples - q_mean) ** 2
-    score = q_mean - alpha * q_var
+    score = risk_scores(q_samples, weights, q_mean, q_var, risk, alpha, beta, kappa)
     valid = np.isfinite(score)
     if not valid.any():
         raise ValueError("no action has a finite score (every action unvisited)")
@@ -114,7 +120,9 @@ class RAQMDPPlanner:
             q_samples[i], visits[i] = self._search(sample, n_queries)
         weights = np.array([s.weight for s in samples])
         # An action a tree never tried (fewer queries than actions) has no Q: unusable.
-        q_mean, q_var, score, best = combine(q_samples, weights, self.config.alpha)
+        c = self.config
+        q_mean, q_var, score, best = combine(q_samples, weights, c.alpha, c.risk,
+                                             c.risk_beta, c.risk_kappa)
         elapsed_ms = (time.perf_counter() - start) * 1e3
         return Decision(best, self.actions[best], score, q_mean, q_var, q_samples, visits,
                         weights, samples, sample_set.n_used, tuple(budgets), elapsed_ms)

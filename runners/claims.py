@@ -269,6 +269,17 @@ def calibration_lines(out: Path, info: dict) -> list[str]:
     return lines
 
 
+def risk_lines(out: Path) -> list[str]:
+    path = out / "risk_measures.md"
+    if not path.exists():
+        return []
+    text = path.read_text()
+    verdicts = text.split("## Which measure gives the better trade-off", 1)[-1].strip()
+    return ["## Risk measures beside mean-variance (CVaR, lower confidence bound)", "",
+            "Files: `risk_measures.md/.csv/.png` (RA-QMDP with each measure at three levels, "
+            "experiments 1 and 2). The rule and the answer:", "", verdicts, ""]
+
+
 def write_readme(out: Path, info: dict) -> None:
     e1 = info.get("exp1", {})
     e2 = info.get("exp2", {})
@@ -314,6 +325,7 @@ def write_readme(out: Path, info: dict) -> None:
         "",
         *calibration_lines(out, info),
         "",
+        *risk_lines(out),
         "## Experiment 2: highway ramp with limited field of view",
         "",
         "Files: `exp2_episodes.csv`, `exp2_table2.md` (Table 2 beside ours), "

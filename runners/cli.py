@@ -17,11 +17,12 @@ from pathlib import Path
 from raqmdp.baselines import PHANTOM_MODELS, PLANNERS
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.profiles import DEFAULT_PROFILE, profile_names
+from raqmdp.risk import RISK_MEASURES
 
 from .grid import BACKUPS, COST_KEYS
 
-CHOICE_FLAGS = ("cost_profile", "backup", "phantom")  # flags named like their columns
-NUMBER_FLAGS = COST_KEYS + ("uct_c",)
+CHOICE_FLAGS = ("cost_profile", "backup", "phantom", "risk")  # named like their columns
+NUMBER_FLAGS = COST_KEYS + ("uct_c", "risk_beta", "risk_kappa")
 
 EXIT_BAD_INPUT = 2
 
@@ -247,6 +248,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--uct-c", dest="uct_c", type=float, metavar="C",
                      help="UCT exploration constant C in cost units (default: the profile's)")
     run.add_argument("--backup", choices=BACKUPS, help="tree backup (default max)")
+    run.add_argument("--risk", choices=RISK_MEASURES,
+                     help="the decision's risk measure: mean-variance (eq. 1, --alpha), cvar "
+                          "(--risk-beta) or lcb (--risk-kappa); default mean-variance")
+    run.add_argument("--risk-beta", dest="risk_beta", type=float, metavar="B",
+                     help="CVaR's tail share beta in [0, 1] (default 0.1)")
+    run.add_argument("--risk-kappa", dest="risk_kappa", type=float, metavar="K",
+                     help="lcb: standard deviations below the mean (default 1)")
     run.add_argument("--phantom", choices=PHANTOM_MODELS,
                      help="where an undetected stationary object is assumed (default at-range)")
     run.add_argument("--out", help="episode table (CSV) to append the row to")
@@ -262,9 +270,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="fewer seeds and values (minutes)")
     rep.add_argument("--out-dir", default="results", help="output folder (default results/)")
     rep.add_argument("--workers", type=int, default=None, help="episode processes")
-    rep.add_argument("--only", choices=("exp1", "exp2", "calibration", "sensitivity"),
+    rep.add_argument("--only", choices=("exp1", "exp2", "calibration", "sensitivity", "risk"),
                      default=None, help="one part only (calibration: the cost weights' "
-                     "search; sensitivity: experiment 1's open choices)")
+                     "search; sensitivity: experiment 1's open choices; risk: CVaR and "
+                     "lcb beside mean-variance)")
     rep.set_defaults(func=cmd_reproduce)
 
     bench = sub.add_parser("bench", help="planner decision timing")

@@ -35,6 +35,7 @@ COLUMNS = (
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
+    "risk", "risk_beta", "risk_kappa",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
@@ -101,9 +102,13 @@ def build_config(config: dict):
     cost = replace(profile.weights, **weights)  # CostWeights validates
     uct_c = _number(config, "uct_c")
     fields["uct_c"] = profile.uct_c if uct_c is None else uct_c
-    for key in ("backup",):
+    for key in ("backup", "risk"):
         if config.get(key) not in (None, ""):
             fields[key] = config[key]
+    for key in ("risk_beta", "risk_kappa"):
+        value = _number(config, key)
+        if value is not None:
+            fields[key] = value
     planner_config = replace(PlannerConfig(), **fields)  # PlannerConfig validates
     seed = _number(config, "seed", integer=True)
     seed = 0 if seed is None else seed
@@ -121,10 +126,11 @@ def config_columns(episode) -> dict:
     sensor = scenario.sensor
     stationary = scenario.kind == "stationary-object"
     pc = episode.planner_config
+    ra = episode.planner == "ra-qmdp"  # the baselines are risk-neutral
     return {
         "scenario": scenario.name,
         "planner": episode.planner,
-        "alpha": pc.alpha if episode.planner == "ra-qmdp" else None,  # baselines: risk-neutral
+        "alpha": pc.alpha if ra and pc.risk == "mean-variance" else None,  # where it acts
         "epsilon": pc.epsilon if tree else None,
         "sensor_range_m": sensor["range_m"] if math.isfinite(sensor["range_m"]) else None,
         "queries": pc.queries if tree else None,
@@ -138,6 +144,9 @@ def config_columns(episode) -> dict:
         "uct_c": pc.uct_c if tree else None,
         "backup": pc.backup if tree else None,
         "phantom": episode.phantom if tree and stationary else None,
+        "risk": pc.risk if ra else None,
+        "risk_beta": pc.risk_beta if ra and pc.risk == "cvar" else None,
+        "risk_kappa": pc.risk_kappa if ra and pc.risk == "lcb" else None,
     }
 
 

@@ -33,6 +33,7 @@ from typing import Any
 from raqmdp.baselines import PHANTOM_MODELS, PLANNERS  # one list of planner names
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.profiles import WEIGHT_KEYS, profile_names
+from raqmdp.risk import RISK_MEASURES
 
 # Cost weights as config keys: cost_<CostWeights field>, overriding the profile's value.
 COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)
@@ -56,8 +57,12 @@ FIELDS: dict[str, tuple[str, str]] = {
     "uct_c": ("float>=0", "a number >= 0 (UCT exploration constant, cost units)"),
     "backup": ("choice", "one of " + ", ".join(BACKUPS)),
     "phantom": ("choice", "one of " + ", ".join(PHANTOM_MODELS)),
+    "risk": ("choice", "one of " + ", ".join(RISK_MEASURES)),
+    "risk_beta": ("float01", "a number in [0, 1] (CVaR's tail share)"),
+    "risk_kappa": ("float>=0", "a number >= 0 (standard deviations below the mean)"),
 }
-CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS}
+CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
+           "risk": RISK_MEASURES}
 UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH}  # inclusive upper bounds of int fields
 CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")

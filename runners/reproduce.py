@@ -17,7 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import calibrate, exp1, exp2, sensitivity
+from . import calibrate, exp1, exp2, risk_study, sensitivity
 from .claims import write_readme
 from .episodes import run_episode
 from .scenarios import identify
@@ -101,6 +101,18 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             _run(sensitivity.configs(seeds), path, workers, "sensitivity", info)
             sensitivity.write(sensitivity.load(path), out_dir)
             info["sensitivity"].update({"quick": quick, "seeds": seeds})
+        if only in (None, "risk"):
+            from raqmdp.cosim.scenario import load_scenario
+            from raqmdp.perception import SensorParams, paper_realization_seed
+
+            paper_seed = paper_realization_seed(SensorParams(**load_scenario(
+                exp2.SCENARIO).sensor))
+            seeds = exp2.mc_seeds(SEEDS_E2_QUICK if quick else SEEDS_E2, paper_seed)
+            e1 = risk_study.SEEDS_E1_QUICK if quick else risk_study.SEEDS_E1
+            path = out_dir / "risk_episodes.csv"
+            _run(risk_study.configs(e1, seeds), path, workers, "risk", info)
+            risk_study.write(risk_study.load(path), out_dir)
+            info["risk"].update({"quick": quick, "exp1_seeds": e1, "exp2_seeds": len(seeds)})
     except SweepInterrupted as exc:
         _say(f"{exc}")
         return 128 + exc.signum

@@ -83,3 +83,41 @@ def test_decision_record_is_complete_and_reproducible():
     np.testing.assert_array_equal(d.q_samples, again.q_samples)
     np.testing.assert_array_equal(d.visits, again.visits)
     assert d.action_index == again.action_index
+
+
+def test_cvar_by_hand_on_a_weighted_case():
+    from raqmdp.risk import cvar
+    q = np.array([-10.0, -100.0, -40.0])
+    w = np.array([0.5, 0.1, 0.4])
+    # Sorted: -100 (0.1), -40 (0.4), -10 (0.5). beta = 0.3: 0.1 of -100 and 0.2 of -40.
+    assert cvar(q, w, 0.3) == pytest.approx((0.1 * -100 + 0.2 * -40) / 0.3)
+    assert cvar(q, w, 0.1) == pytest.approx(-100.0)
+    assert cvar(q, w, 0.6) == pytest.approx((0.1 * -100 + 0.4 * -40 + 0.1 * -10) / 0.6)
+
+
+def test_cvar_tends_to_the_mean_and_to_the_worst_sample():
+    from raqmdp.risk import cvar
+    rng = np.random.default_rng(4)
+    q = rng.normal(-50.0, 20.0, 7)
+    w = rng.random(7)
+    w /= w.sum()
+    assert cvar(q, w, 1.0) == pytest.approx(float(w @ q))
+    assert cvar(q, w, 1e-9) == pytest.approx(float(q.min()))
+    assert cvar(q, w, 0.0) == float(q.min())
+    values = [cvar(q, w, b) for b in np.linspace(0.01, 1.0, 50)]
+    assert all(b >= a - 1e-12 for a, b in zip(values, values[1:]))  # rises with beta
+
+
+def test_risk_measures_in_combine():
+    # Two samples (weights 0.9, 0.1) x two actions: a safe one and a gamble.
+    q = np.array([[-20.0, -10.0], [-30.0, -100.0]])
+    w = np.array([0.9, 0.1])
+    _, _, _, best = combine(q, w, 0.0)
+    assert best == 1  # risk-neutral: mean -21 vs -19
+    assert combine(q, w, 0.0, "cvar", beta=0.1)[3] == 0  # worst 10%: -30 vs -100
+    assert combine(q, w, 0.0, "cvar", beta=1.0)[3] == 1  # CVaR_1 is the mean
+    mean, var, score, best = combine(q, w, 0.0, "lcb", kappa=1.0)
+    np.testing.assert_allclose(score, mean - np.sqrt(var))
+    assert best == 0  # -21 - 3 = -24 against -19 - 27 = -46
+    with pytest.raises(ValueError, match="risk"):
+        combine(q, w, 0.0, "median")

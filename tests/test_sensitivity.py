@@ -65,3 +65,12 @@ def test_each_criterion_can_fail():
     row = _table({**BASE, "P1": [9.0, 12.0, 14.0, 29.17], "RA(0.01,1)": [15, 19, 23, 29.17]})
     assert row["b_order_hits"] == 2 and row["b_order_hits_where_needed"] == 2
     assert row["b_order_ranges_where_needed"] == 2 and row["all_shown_where_needed"]
+
+
+def test_risk_study_configs_validate_and_label_back():
+    from runners import risk_study
+    configs = risk_study.configs(2, [0, 1])
+    assert len({episode_key(validate_config(c, "risk")) for c in configs}) == len(configs)
+    rows = pd.DataFrame(configs)
+    labels = {risk_study.label_of(r) for _, r in rows.iterrows()}
+    assert labels == {name for name, _ in risk_study.VARIANTS}

@@ -122,9 +122,10 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
         # The MCTS baselines are risk-neutral: argmax of the Q mean (alpha = 0). With one
         # sample, as in the paper, alpha could not act anyway; with several (phantom
         # "spread" for MCTS-P1) it must not.
-        alpha = config.planner_config.alpha if config.planner == "ra-qmdp" else 0.0
-        planner = RAQMDPPlanner(replace(config.planner_config, seed=planner_seed % (2 ** 63),
-                                        alpha=alpha),
+        pc = config.planner_config
+        if config.planner != "ra-qmdp":
+            pc = replace(pc, alpha=0.0, risk="mean-variance")
+        planner = RAQMDPPlanner(replace(pc, seed=planner_seed % (2 ** 63)),
                                 LANE_KEEP_FIVE, config.idm, config.cost, config.sampling,
                                 config.stop)
         _warm_up(config)
