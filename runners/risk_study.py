@@ -96,10 +96,23 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def pareto(table: pd.DataFrame, faster: str, safer: str) -> list[str]:
+    """Variants that no other variant beats in both columns (higher is better in both)."""
+    keep = []
+    for i, row in table.iterrows():
+        beaten = any(o[faster] >= row[faster] and o[safer] >= row[safer]
+                     and (o[faster] > row[faster] or o[safer] > row[safer])
+                     for j, o in table.iterrows() if j != i)
+        if not beaten:
+            keep.append(row["variant"])
+    return keep
+
+
 def verdict(table: pd.DataFrame) -> list[str]:
-    """Which measure gives the better trade-off, by a stated rule: in experiment 1 the
+    """Which measure gives the better trade-off, by stated rules: in experiment 1 the
     fastest variant at 60 m that keeps s*(v_mean) <= R at every R and never crashes; in
-    experiment 2 the largest headway at the merge without crashes."""
+    experiment 2 the variants on the Pareto front of (mean speed to the merge, headway at
+    the merge) among those without crashes."""
     lines = []
     safe = table[(table["exp1_crashes"] == 0)
                  & (table[[f"s*{r:g}" for r in RANGES_M]].values
@@ -111,14 +124,21 @@ def verdict(table: pd.DataFrame) -> list[str]:
                      f"is **{best['variant']}** ({best['v60']:.2f} m/s).")
     else:
         lines.append("- Experiment 1: no variant keeps s*(v_mean) <= R at every R.")
-    ok2 = table[table["exp2_crashes"] == 0].sort_values("exp2_headway", ascending=False)
+    ok2 = table[table["exp2_crashes"] == 0]
     if len(ok2):
-        b = ok2.iloc[0]
-        lines.append(f"- Experiment 2: the largest mean headway at the merge without crashes "
-                     f"is **{b['variant']}**, {b['exp2_headway']:.2f} s "
-                     f"[{b['exp2_headway_lo']:.2f}, {b['exp2_headway_hi']:.2f}]; the "
-                     f"spread over all variants is {table['exp2_headway'].min():.2f}-"
-                     f"{table['exp2_headway'].max():.2f} s.")
+        front = pareto(ok2, "exp2_v_mean", "exp2_headway")
+        per = {k: [v for v in front if v.startswith(k)] for k in ("mean-variance", "cvar", "lcb")}
+        lines.append("- Experiment 2: the Pareto front of (mean speed to the merge, headway at "
+                     "the merge), no crashes: " + ", ".join(
+                         f"{v} ({float(ok2.loc[ok2.variant == v, 'exp2_v_mean'].iloc[0]):.2f} "
+                         f"m/s, {float(ok2.loc[ok2.variant == v, 'exp2_headway'].iloc[0]):.2f} s)"
+                         for v in front)
+                     + "; on it: " + ", ".join(f"{k} {len(v)} of 3" for k, v in per.items())
+                     + f". Headways span {table['exp2_headway'].min():.2f}-"
+                     f"{table['exp2_headway'].max():.2f} s."
+                     + (" No variant dominates another: the measures trace one speed-headway"
+                        " curve, and what matters is how far along it the level puts the EV."
+                        if len(front) == len(ok2) else ""))
     return lines
 
 
