@@ -28,8 +28,9 @@ import numpy as np
 from .belief import Belief, EgoState, ObjectEstimate
 from .world import IN_LANE, WorldSnapshot
 
-PLANNERS = ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm")
-TREE_PLANNERS = PLANNERS[:-1]
+BELIEFS = ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy")
+"""The beliefs of the module table, named after the paper's planner that plans on each.
+The planners themselves (and `idm`, which plans on none) are `raqmdp.planners.REGISTRY`."""
 PHANTOM_MODELS = ("at-range", "spread")
 """Where the undetected stationary object (the phantom) is placed (docs/planner.md):
 
@@ -96,8 +97,8 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
                  context: BeliefContext, truth: WorldSnapshot | None = None,
                  objects_of_interest: Iterable[str] = ()) -> Belief:
     """The belief that `planner` plans with (see the module table)."""
-    if planner not in TREE_PLANNERS:
-        raise ValueError(f"planner {planner!r}: must be one of {', '.join(TREE_PLANNERS)}")
+    if planner not in BELIEFS:
+        raise ValueError(f"belief {planner!r}: must be one of {', '.join(BELIEFS)}")
     tracks = list(tracks)
     objects: list[ObjectEstimate] = []
     variances: list[float] = []

@@ -41,6 +41,17 @@ class Decision:
     queries_per_sample: tuple[int, ...]
     planning_ms: float
 
+    @classmethod
+    def of_action(cls, actions: ActionSpace, index: int, planning_ms: float = 0.0,
+                  score: np.ndarray | None = None) -> "Decision":
+        """A decision without a tree: action `index` of `actions` (for planners of one's own;
+        per-action arrays are the optional `score`, or empty)."""
+        n = len(actions)
+        empty = np.full(n, np.nan) if score is None else np.asarray(score, dtype=np.float64)
+        return cls(int(index), actions[index], empty, np.full(n, np.nan), np.full(n, np.nan),
+                   np.empty((0, n)), np.empty((0, n), dtype=np.int64), np.empty(0), (), 0, (),
+                   float(planning_ms))
+
 
 def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float,
             risk: str = "mean-variance", beta: float = 1.0, kappa: float = 0.0):

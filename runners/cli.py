@@ -14,7 +14,8 @@ import os
 import sys
 from pathlib import Path
 
-from raqmdp.baselines import PHANTOM_MODELS, PLANNERS
+from raqmdp.baselines import PHANTOM_MODELS
+from raqmdp.planners import BUILT_IN, planner_spec
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.profiles import DEFAULT_PROFILE, profile_names
 from raqmdp.risk import RISK_MEASURES
@@ -99,6 +100,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.out and args.trace and _same_file(args.out, args.trace):
         raise UsageError(f"--trace {args.trace} and --out {args.out} name the same file; "
                          "the trace would overwrite the episode table: give two files")
+    try:
+        planner_spec(args.planner)
+    except ValueError as exc:
+        raise UsageError(f"--planner {str(exc).removeprefix('planner = ')}") from None
     config = {"scenario": args.scenario, "planner": args.planner, "seed": args.seed}
     for key, value in (("alpha", args.alpha), ("epsilon", args.epsilon),
                        ("sensor_range_m", args.sensor_range), ("queries", args.queries),
@@ -227,7 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one episode and append its row")
     run.add_argument("scenario", help="a folder under sumo_scenarios/ or a path to one")
-    run.add_argument("--planner", choices=PLANNERS, default="ra-qmdp")
+    run.add_argument("--planner", default="ra-qmdp", metavar="NAME",
+                     help="one of " + ", ".join(BUILT_IN) + ", or a planner of your own as "
+                          "package.module:Name (docs/planner_plugins.md); default ra-qmdp")
     run.add_argument("--alpha", type=float, help="risk aversion alpha of eq. 1 (default 0.01)")
     run.add_argument("--epsilon", type=float, help="root epsilon-greedy (default 1.0)")
     run.add_argument("--sensor-range", type=float, metavar="M",

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from raqmdp import __version__
-from raqmdp.baselines import PLANNERS
+from raqmdp.planners import planner_spec
 from raqmdp.params import PlannerConfig
 
 from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
@@ -65,8 +65,7 @@ def build_config(config: dict):
         raise ValueError(f"unknown config key(s) {sorted(unknown)}: allowed are "
                          f"{', '.join(CONFIG_KEYS)}")
     planner = config.get("planner", "ra-qmdp")
-    if planner not in PLANNERS:
-        raise ValueError(f"planner = {planner!r}: must be one of {', '.join(PLANNERS)}")
+    planner_spec(planner)  # ValueError says what is allowed
     scenario = load_scenario(config.get("scenario", "stationary-object"))
     sensor: dict[str, float] = {}
     rng = _number(config, "sensor_range_m")
@@ -122,11 +121,12 @@ def build_config(config: dict):
 def config_columns(episode) -> dict:
     """The config part of the row, with the values actually used."""
     scenario = episode.scenario
-    tree = episode.planner != "idm"
+    spec = planner_spec(episode.planner)
+    tree = spec.make is not None
     sensor = scenario.sensor
     stationary = scenario.kind == "stationary-object"
     pc = episode.planner_config
-    ra = episode.planner == "ra-qmdp"  # the baselines are risk-neutral
+    ra = spec.risk_averse  # the baselines are risk-neutral
     return {
         "scenario": scenario.name,
         "planner": episode.planner,

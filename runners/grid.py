@@ -30,7 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from raqmdp.baselines import PHANTOM_MODELS, PLANNERS  # one list of planner names
+from raqmdp.baselines import PHANTOM_MODELS
+from raqmdp.planners import BUILT_IN, planner_spec  # the planner registry
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.profiles import WEIGHT_KEYS, profile_names
 from raqmdp.risk import RISK_MEASURES
@@ -42,7 +43,7 @@ BACKUPS = ("max", "mean")
 # Episode config fields, in expansion (and table column) order: name -> (kind, allowed).
 FIELDS: dict[str, tuple[str, str]] = {
     "scenario": ("str", "a non-empty scenario name or folder path"),
-    "planner": ("planner", "one of " + ", ".join(PLANNERS)),
+    "planner": ("planner", "one of " + ", ".join(BUILT_IN) + " or 'package.module:Name'"),
     "alpha": ("float>=0", "a number >= 0"),
     "epsilon": ("float01", "a number in [0, 1]"),
     "sensor_range_m": ("float>0", "a number > 0"),
@@ -115,8 +116,10 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
             raise bad("wrong type" if not isinstance(value, str) else "empty value")
         return value
     if kind == "planner":
-        if value not in PLANNERS:
-            raise bad("unknown planner")
+        try:
+            planner_spec(value)
+        except ValueError as exc:
+            raise bad(f"unknown planner ({exc})") from None
         return value
     if kind == "choice":
         if value not in CHOICES[key]:

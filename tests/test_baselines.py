@@ -51,6 +51,6 @@ def test_experiment2_beliefs():
     assert len(genie) == 1 and genie[0].objects[0, 1] == 23.1
 
 
-def test_unknown_planner_refused():
-    with pytest.raises(ValueError, match="planner"):
+def test_unknown_belief_refused():
+    with pytest.raises(ValueError, match="belief 'mcts-p2': must be one of"):
         build_belief("mcts-p2", EGO, [], CTX)

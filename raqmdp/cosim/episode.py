@@ -14,12 +14,13 @@ from dataclasses import dataclass, field, replace
 
 
 from ..actions import LANE_KEEP_FIVE, Action, HighLevel
-from ..baselines import PHANTOM_MODELS, PLANNERS, BeliefContext, build_belief
+from ..baselines import PHANTOM_MODELS, BeliefContext, build_belief
 from ..belief import Belief, EgoState, ObjectEstimate
 from ..params import CostWeights, IDMParams, PlannerConfig, StopParams
 from ..perception import Perception, SensorParams, episode_seed_sequences, perception_rng
 from ..perception.sensor import PLANNER_STREAM
 from ..planner import RAQMDPPlanner
+from ..planners import PlannerContext, planner_spec
 from ..unscented import SamplingConfig
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
@@ -52,8 +53,7 @@ class EpisodeConfig:
     cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
 
     def __post_init__(self) -> None:
-        if self.planner not in PLANNERS:
-            raise ValueError(f"planner = {self.planner!r}: must be one of {', '.join(PLANNERS)}")
+        planner_spec(self.planner)  # ValueError says what is allowed
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r}: must be an integer >= 0")
         if self.phantom not in PHANTOM_MODELS:
@@ -117,17 +117,18 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     stationary = {o.id for o in scenario.objects if o.role == "stationary-object"}
     merging = scenario.object_with_role("merging-vehicle")
     motion = MotionPlanner(config.idm, config.motion, config.stop)
+    spec = planner_spec(config.planner)
     planner = None
-    if config.planner != "idm":
+    if spec.make is not None:
         # The MCTS baselines are risk-neutral: argmax of the Q mean (alpha = 0). With one
         # sample, as in the paper, alpha could not act anyway; with several (phantom
         # "spread" for MCTS-P1) it must not.
         pc = config.planner_config
-        if config.planner != "ra-qmdp":
+        if not spec.risk_averse:
             pc = replace(pc, alpha=0.0, risk="mean-variance")
-        planner = RAQMDPPlanner(replace(pc, seed=planner_seed % (2 ** 63)),
-                                LANE_KEEP_FIVE, config.idm, config.cost, config.sampling,
-                                config.stop)
+        planner = spec.make(PlannerContext(replace(pc, seed=planner_seed % (2 ** 63)),
+                                           LANE_KEEP_FIVE, config.idm, config.cost,
+                                           config.sampling, config.stop))
         _warm_up(config)
     metrics = EpisodeMetrics(step_s=0.05,
                              merge_x_m=scenario.merge.x_m if scenario.merge else None,
@@ -168,7 +169,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                         undetected_stationary=tuple(
                             i for i in perception.undetected_objects_of_interest()
                             if i in stationary))
-                    belief = build_belief(config.planner,
+                    belief = build_belief(spec.belief,
                                           EgoState(ego.position_m, ego.speed_mps, accel),
                                           tracks, context, truth=world,
                                           objects_of_interest=interest)
