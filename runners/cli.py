@@ -151,6 +151,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     finally:
         if table is not None:
             table.close()
+    if args.plot:
+        import tempfile
+
+        from .episode_plot import plot_trace
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "trace.csv"
+            _write_trace(str(path), trace)
+            try:
+                plot_trace(path, args.plot, _summary_line(row))
+            except OSError as exc:
+                raise UsageError(f"--plot {args.plot}: cannot write: {exc.strerror or exc}") \
+                    from None
     if args.trace:
         try:
             _write_trace(args.trace, trace)
@@ -161,19 +173,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_trace(path: str, trace: list[dict]) -> None:
-    columns: list[str] = []
-    for row in trace:
-        for key in row:
-            if key not in columns:
-                columns.append(key)
-    tmp = Path(str(path) + ".tmp")
-    with open(tmp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=columns)
-        writer.writeheader()
-        for row in trace:
-            writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
-    os.replace(tmp, path)
+def _write_trace(path: str, trace) -> None:
+    from .episode_plot import write_trace
+    write_trace(path, trace)
 
 
 def _fmt(value, unit="", digits=2) -> str:
@@ -215,6 +217,19 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only)
     except (GridError, TableError, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from .episode_plot import plot_trace
+    out = args.out or (args.trace[:-4] if args.trace.endswith(".csv") else args.trace) + ".png"
+    try:
+        written = plot_trace(args.trace, out)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    except OSError as exc:
+        raise UsageError(f"--out {out}: cannot write: {exc.strerror or exc}") from None
+    print(f"raqmdp plot: wrote {written}")
+    return 0
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -265,7 +280,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--phantom", choices=PHANTOM_MODELS,
                      help="where an undetected stationary object is assumed (default at-range)")
     run.add_argument("--out", help="episode table (CSV) to append the row to")
-    run.add_argument("--trace", help="per-step trace (CSV) to write")
+    run.add_argument("--trace", help="trace to write: TRACE.csv per step, plus "
+                     "TRACE.decisions.csv and TRACE.vehicles.csv (long form)")
+    run.add_argument("--plot", metavar="PNG", help="also draw the episode (as raqmdp plot)")
     run.set_defaults(func=cmd_run)
 
     sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)")
@@ -282,6 +299,11 @@ def build_parser() -> argparse.ArgumentParser:
                      "search; sensitivity: experiment 1's open choices; risk: CVaR and "
                      "lcb beside mean-variance)")
     rep.set_defaults(func=cmd_reproduce)
+
+    plot = sub.add_parser("plot", help="draw one episode from its trace (raqmdp run --trace)")
+    plot.add_argument("trace", help="TRACE.csv written by raqmdp run --trace")
+    plot.add_argument("--out", help="PNG to write (default: TRACE.png)")
+    plot.set_defaults(func=cmd_plot)
 
     bench = sub.add_parser("bench", help="planner decision timing")
     bench.add_argument("--json", action="store_true", help="one JSON object")

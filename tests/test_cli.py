@@ -73,8 +73,12 @@ def test_trace_has_decisions(tmp_path):
     assert done.returncode == 0, done.stderr
     steps = rows(trace)
     assert len(steps) > 100
-    decisions = [s for s in steps if s.get("q_mean_0")]
-    assert decisions and decisions[0]["weights"] == "0.1;0.9"
+    decided = [s for s in steps if s.get("decision_ms")]
+    assert decided and decided[0]["samples"] == "2"
+    decisions = rows(tmp_path / "trace.decisions.csv")  # long form: decision x action x sample
+    first = [d for d in decisions if d["decision"] == "0"]
+    assert len(first) == 5 * 2
+    assert sorted({d["weight"] for d in first}) == ["0.1", "0.9"]
     for key in ("time_s", "ev_speed_mps", "ev_accel_mps2", "action", "true_gap_m",
                 "known_gap_m", "known_headway_s"):
         assert key in steps[0]

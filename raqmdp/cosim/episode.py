@@ -26,6 +26,7 @@ from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
 from .session import SumoSession
+from .trace import EpisodeTrace
 
 logger = logging.getLogger(__name__)
 
@@ -66,7 +67,7 @@ class EpisodeResult:
     status: str  # ok | crashed
     metrics: dict
     decisions_ms: list = field(default_factory=list)
-    trace: list = field(default_factory=list)
+    trace: EpisodeTrace = field(default_factory=EpisodeTrace)
     sumo_version: str = ""
     end_reason: str = ""
     planner_seed: int = 0
@@ -154,6 +155,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             world = sim.snapshot()
             ego = world.ego
             tracks = perception.observe(world)
+            if config.keep_trace:
+                result.trace.add_vehicles(world, tracks)
             for obj_id in stationary:
                 if perception.detected(obj_id):
                     obj = world.other(obj_id)
@@ -176,6 +179,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                     decision = planner.decide(belief)
                     action = decision.action
                     result.decisions_ms.append(decision.planning_ms)
+                    if config.keep_trace:
+                        result.trace.add_decision(world.time_s, decision, LANE_KEEP_FIVE.labels)
                 metrics.on_decision(accel)
             gap, lead_speed = _lead_from_tracks(ego.position_m, tracks,
                                                 include_merging=planner is None)
@@ -190,9 +195,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             after = sim.snapshot()
             true_gap = metrics.on_step(after, accel)
             if config.keep_trace:
-                result.trace.append(_trace_row(after, accel, action, gap, lead_speed,
-                                               true_gap, decision if step % DECISION_EVERY == 1
-                                               else None))
+                result.trace.add_step(after, accel, action, gap, lead_speed, true_gap,
+                                      decision if step % DECISION_EVERY == 1 else None)
             if sim.colliding_with_ego():
                 metrics.crashed = True
             if metrics.crashed:
@@ -219,28 +223,3 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
     return result
-
-
-def _trace_row(world, accel, action, gap, lead_speed, true_gap, decision) -> dict:
-    ego = world.ego
-    row = {
-        "time_s": round(world.time_s, 3),
-        "ev_position_m": ego.position_m,
-        "ev_speed_mps": ego.speed_mps,
-        "ev_accel_mps2": accel,
-        "action": action.label,
-        "known_gap_m": gap if math.isfinite(gap) else None,
-        "known_lead_speed_mps": lead_speed if math.isfinite(gap) else None,
-        "known_headway_s": gap / ego.speed_mps if math.isfinite(gap) and ego.speed_mps > 0.1
-        else None,
-        "true_gap_m": true_gap if math.isfinite(true_gap) else None,
-    }
-    if decision is not None:
-        row["decision_ms"] = round(decision.planning_ms, 3)
-        row["samples"] = len(decision.samples)
-        row["weights"] = ";".join(f"{w:.4g}" for w in decision.weights)
-        for i in range(len(decision.q_mean)):
-            row[f"q_mean_{i}"] = round(float(decision.q_mean[i]), 4)
-            row[f"q_var_{i}"] = round(float(decision.q_var[i]), 4)
-        row["visits"] = ";".join(",".join(str(int(n)) for n in v) for v in decision.visits)
-    return row

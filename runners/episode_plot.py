@@ -1,0 +1,124 @@
+"""One episode's trace on disk and as a figure: `raqmdp run --trace T.csv`, `raqmdp plot T.csv`.
+
+A trace is three CSV files (`raqmdp.cosim.trace.EpisodeTrace`): T.csv (one row per 20 Hz
+step), T.decisions.csv (one row per decision x action x belief sample) and T.vehicles.csv
+(one row per step x other vehicle). The figure has four panels over time: positions of
+the EV and the other vehicles; speeds, with the tracker's estimate +- one sigma against
+the truth; the gap the motion planner knew against the true one; and at every decision
+each action's Q mean +- std (sqrt of eq. 4's variance), the chosen one marked.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+
+def sibling(path: str | Path, part: str) -> Path:
+    """T.csv -> T.<part>.csv (the trace's other files)."""
+    p = Path(path)
+    stem = p.name[:-4] if p.name.endswith(".csv") else p.name
+    return p.with_name(f"{stem}.{part}.csv")
+
+
+def _write_rows(path: Path, rows: list[dict]) -> None:
+    columns: list[str] = []
+    for row in rows:
+        for key in row:
+            if key not in columns:
+                columns.append(key)
+    tmp = Path(str(path) + ".tmp")
+    with open(tmp, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+    os.replace(tmp, path)
+
+
+def write_trace(path: str | Path, trace) -> list[Path]:
+    """Write a trace's three files (each atomically); returns their paths."""
+    out = [Path(path), sibling(path, "decisions"), sibling(path, "vehicles")]
+    for target, rows in zip(out, (list(trace), getattr(trace, "decisions", []),
+                                  getattr(trace, "vehicles", []))):
+        _write_rows(target, rows)
+    return out
+
+
+def read_trace(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """(steps, decisions, vehicles); ValueError naming the file when one is not a trace."""
+    frames = []
+    for target, needed in ((Path(path), ("time_s", "ev_position_m", "ev_speed_mps")),
+                           (sibling(path, "decisions"), ("time_s", "action", "q_mean")),
+                           (sibling(path, "vehicles"), ("time_s", "id", "speed_mps"))):
+        try:
+            df = pd.read_csv(target)
+        except FileNotFoundError:
+            raise ValueError(f"{target}: not found (a trace is written by raqmdp run "
+                             "--trace)") from None
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+            raise ValueError(f"{target}: not a trace file ({exc})") from None
+        missing = [c for c in needed if c not in df.columns]
+        if missing and not (target != Path(path) and df.empty):
+            raise ValueError(f"{target}: not a trace file (no column {missing[0]!r})")
+        frames.append(df)
+    return tuple(frames)
+
+
+def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
+    steps, decisions, vehicles = read_trace(path)
+    fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    ax_x, ax_v, ax_g, ax_q = axes
+    ax_x.plot(steps.time_s, steps.ev_position_m, "k-", lw=2, label="EV")
+    ax_v.plot(steps.time_s, steps.ev_speed_mps, "k-", lw=2, label="EV")
+    for vid, g in vehicles.groupby("id") if len(vehicles) else ():
+        line, = ax_x.plot(g.time_s, g.position_m, lw=1, label=str(vid))
+        ax_v.plot(g.time_s, g.speed_mps, lw=1, color=line.get_color(), label=f"{vid} (true)")
+        tr = g[g["tracked"].astype(str).str.lower() == "true"]
+        if len(tr):
+            est = pd.to_numeric(tr.est_speed_mps, errors="coerce")
+            std = pd.to_numeric(tr.est_speed_std_mps, errors="coerce").fillna(0.0)
+            ax_v.plot(tr.time_s, est, "--", lw=1, color=line.get_color(),
+                      label=f"{vid} (tracked)")
+            ax_v.fill_between(tr.time_s, est - std, est + std, color=line.get_color(),
+                              alpha=0.2)
+    ax_x.set_ylabel("position [m]")
+    ax_v.set_ylabel("speed [m/s]")
+    for col, style, name in (("known_gap_m", "b-", "known to the motion planner"),
+                             ("true_gap_m", "r:", "true")):
+        if col in steps:
+            ax_g.plot(steps.time_s, pd.to_numeric(steps[col], errors="coerce"), style,
+                      label=name)
+    ax_g.set_ylabel("gap to the lead [m]")
+    if len(decisions):
+        per = decisions.drop_duplicates(["decision", "action"])
+        for i, (label, g) in enumerate(per.groupby("action", sort=False)):
+            mean = pd.to_numeric(g.q_mean, errors="coerce")
+            std = np.sqrt(pd.to_numeric(g.q_var, errors="coerce").clip(lower=0.0))
+            line, = ax_q.plot(g.time_s, mean, lw=1, label=label)
+            ax_q.fill_between(g.time_s, mean - std, mean + std, color=line.get_color(),
+                              alpha=0.12)
+            chosen = g[g["chosen"].astype(str).str.lower() == "true"]
+            ax_q.plot(chosen.time_s, pd.to_numeric(chosen.q_mean, errors="coerce"), "o",
+                      ms=3, color=line.get_color())
+    ax_q.set_yscale("symlog", linthresh=10.0)
+    ax_q.set_ylabel("Q mean +- std (reward, symlog)")
+    ax_q.set_xlabel("time [s]  (dots: the chosen action)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best")
+    fig.suptitle(title or f"Episode trace {Path(path).name}", fontsize=11)
+    fig.tight_layout()
+    out = Path(out_png)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
