@@ -94,7 +94,7 @@ def is_user_planner(name: str) -> bool:
 def planner_spec(name: str) -> PlannerSpec:
     """The spec of a built-in name or of "package.module:Name" (imported); ValueError with
     what is allowed otherwise."""
-    if name in REGISTRY:
+    if isinstance(name, str) and name in REGISTRY:
         return REGISTRY[name]
     if not isinstance(name, str) or not is_user_planner(name):
         raise ValueError(f"planner = {name!r}: must be one of {', '.join(BUILT_IN)} or "

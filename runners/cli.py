@@ -7,23 +7,13 @@ traceback; nothing already written is touched.
 from __future__ import annotations
 
 import argparse
-import csv
 import logging
-import math
 import os
 import sys
 from pathlib import Path
 
-from raqmdp.baselines import PHANTOM_MODELS
-from raqmdp.planners import BUILT_IN, planner_spec
-from raqmdp.params import MAX_DEPTH, MAX_QUERIES
-from raqmdp.profiles import DEFAULT_PROFILE, profile_names
-from raqmdp.risk import RISK_MEASURES
 
-from .grid import BACKUPS, COST_KEYS
-
-CHOICE_FLAGS = ("cost_profile", "backup", "phantom", "risk")  # named like their columns
-NUMBER_FLAGS = COST_KEYS + ("uct_c", "risk_beta", "risk_kappa")
+from .fields import BY_NAME, DECLARATIONS
 
 EXIT_BAD_INPUT = 2
 
@@ -51,19 +41,6 @@ def _check_output(path: str | None, flag: str) -> None:
         raise UsageError(f"{flag} {path}: not writable")
 
 
-def _float_arg(name: str, value: float | None, *, low: float | None = None,
-               high: float | None = None, strict_low: bool = False, allowed: str = "") -> None:
-    if value is None:
-        return
-    bad = math.isnan(value) or math.isinf(value)
-    if low is not None and (value <= low if strict_low else value < low):
-        bad = True
-    if high is not None and value > high:
-        bad = True
-    if bad:
-        raise UsageError(f"{name} {value!r}: must be {allowed}")
-
-
 def _same_file(a: str, b: str) -> bool:
     """True if two paths name one file: equal resolved paths, or one inode (hard links)."""
     pa, pb = Path(a).resolve(), Path(b).resolve()
@@ -75,52 +52,91 @@ def _same_file(a: str, b: str) -> bool:
         return False
 
 
+def _flag_type(kind: str):
+    return int if kind.startswith("int") else float if kind.startswith("float") else str
+
+
+def _add_field_flags(parser: argparse.ArgumentParser) -> None:
+    """One flag per declared field (runners/fields.py), named like its column."""
+    for f in DECLARATIONS:
+        if f.name == "scenario":
+            continue
+        parser.add_argument(f.flag, *f.aliases, dest=f.name, type=_flag_type(f.kind),
+                            metavar=f.name.split("_")[-1].upper() if f.kind == "str"
+                            else {"int": "N", "flo": "X"}.get(f.kind[:3], "NAME"),
+                            help=f"{f.help}; allowed: {f.allowed}".replace("%", "%%"))
+
+
+def _table_config(path: str, key: str) -> dict:
+    """The config of row `key` of episode table `path` (its last row), from its columns."""
+    import pandas as pd
+
+    from .statuses import latest
+    try:
+        df = latest(pd.read_csv(path, dtype=str, keep_default_na=False))
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise UsageError(f"--from {path}: cannot read it as an episode table ({exc})") from None
+    if "episode_key" not in df.columns:
+        raise UsageError(f"--from {path}: not an episode table (no episode_key column)")
+    hit = df[df["episode_key"] == key]
+    if hit.empty:
+        raise UsageError(f"--key {key}: no such episode in {path}")
+    row = hit.iloc[-1]
+    config = {}
+    for f in DECLARATIONS:
+        text = str(row.get(f.name, "")).strip()
+        if text:
+            t = _flag_type(f.kind)
+            config[f.name] = t(float(text)) if t is int else t(text)
+    folder = str(row.get("scenario_dir", "")).strip()
+    if folder and Path(folder).is_dir():
+        config["scenario"] = folder  # the folder the row was made from
+    return config
+
+
+def _run_config(args: argparse.Namespace) -> dict:
+    """The episode config of `raqmdp run`: --from/--key's row, then the flags given."""
+    from .grid import GridError, normalize_value
+
+    config: dict = {}
+    if args.from_table or args.key:
+        if not (args.from_table and args.key):
+            raise UsageError("--from TABLE.csv and --key KEY go together")
+        config = _table_config(args.from_table, args.key)
+    elif args.scenario is None:
+        raise UsageError("SCENARIO is required (or --from TABLE.csv --key KEY)")
+    if args.scenario is not None:
+        config["scenario"] = args.scenario
+    config.setdefault("planner", "ra-qmdp")
+    config.setdefault("seed", 0)
+    for f in DECLARATIONS:
+        value = getattr(args, f.name, None)
+        if f.name != "scenario" and value is not None:
+            config[f.name] = value
+    for name, value in list(config.items()):
+        try:
+            config[name] = normalize_value(name, value)
+        except GridError as exc:
+            flag = BY_NAME[name].flag if name != "scenario" else "SCENARIO"
+            raise UsageError(f"{flag} {value!r}: {getattr(exc, 'why', 'bad value')}; "
+                             f"allowed: {getattr(exc, 'allowed', '')}") from None
+    return config
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .episodes import build_config, run_episode
-    from .grid import FIELDS, FLOAT_UPPER, GridError, episode_key, normalize_value
+    from .grid import episode_key
     from .scenarios import identify
     from .table import EpisodeTable, TableError, provenance
 
-    _float_arg("--sensor-range", args.sensor_range, low=0.0, strict_low=True,
-               allowed="a finite number > 0 [m]")
-    _float_arg("--alpha", args.alpha, low=0.0, high=FLOAT_UPPER["alpha"],
-               allowed=f"a finite number >= 0 and <= {FLOAT_UPPER['alpha']:g}")
-    _float_arg("--epsilon", args.epsilon, low=0.0, high=1.0, allowed="a number in [0, 1]")
-    _float_arg("--detection-width", args.detection_width, low=0.0, strict_low=True,
-               allowed="a finite number > 0 [m]")
-    _float_arg("--speed-noise", args.speed_noise, low=0.0, allowed="a finite number >= 0 [m/s]")
-    if args.queries is not None and not 1 <= args.queries <= MAX_QUERIES:
-        raise UsageError(f"--queries {args.queries}: must be an integer in [1, {MAX_QUERIES}]")
-    if args.depth is not None and not 1 <= args.depth <= MAX_DEPTH:
-        raise UsageError(f"--depth {args.depth}: must be an integer in [1, {MAX_DEPTH}]")
-    if args.seed < 0:
-        raise UsageError(f"--seed {args.seed}: must be an integer >= 0")
+    config = _run_config(args)
     _check_output(args.out, "--out")
     _check_output(args.trace, "--trace")
     if args.out and args.trace and _same_file(args.out, args.trace):
         raise UsageError(f"--trace {args.trace} and --out {args.out} name the same file; "
                          "the trace would overwrite the episode table: give two files")
-    try:
-        planner_spec(args.planner)
-    except ValueError as exc:
-        raise UsageError(f"--planner {str(exc).removeprefix('planner = ')}") from None
-    config = {"scenario": args.scenario, "planner": args.planner, "seed": args.seed}
-    for key, value in (("alpha", args.alpha), ("epsilon", args.epsilon),
-                       ("sensor_range_m", args.sensor_range), ("queries", args.queries),
-                       ("depth", args.depth), ("detection_width_m", args.detection_width),
-                       ("speed_noise_mps", args.speed_noise)):
-        if value is not None:
-            config[key] = value
-    for key in CHOICE_FLAGS + NUMBER_FLAGS:
-        value = getattr(args, key)
-        if value is not None:
-            try:
-                config[key] = normalize_value(key, value)
-            except GridError:
-                raise UsageError(f"--{key.replace('_', '-')} {value!r}: must be "
-                                 f"{FIELDS[key][1]}") from None
     try:  # refuse bad input before SUMO starts
-        identity = identify(args.scenario)
+        identity = identify(config["scenario"])
         build_config(config)
     except ValueError as exc:  # ScenarioError is a ValueError
         raise UsageError(str(exc)) from None
@@ -135,7 +151,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         try:
             row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"])
         except ValueError as exc:
-            raise UsageError(f"{args.scenario}: the episode failed: {exc}") from None
+            raise UsageError(f"{config['scenario']}: the episode failed: {exc}") from None
         row["status"] = "ok"
         content = table is None or table.content_keys  # an older table keeps name keys
         row["episode_key"] = episode_key(config, identity.hash if content else None)
@@ -242,55 +258,36 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="raqmdp", description="RA-QMDP behavior planning in a SUMO co-simulation testbed")
+    common = argparse.ArgumentParser(add_help=False)  # -v/-q on every subcommand too
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="log progress")
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="only errors")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    parser.add_argument("-q", "--quiet", action="store_true", help="only errors")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    run = sub.add_parser("run", help="run one episode and append its row")
-    run.add_argument("scenario", help="a folder under sumo_scenarios/ or a path to one")
-    run.add_argument("--planner", default="ra-qmdp", metavar="NAME",
-                     help="one of " + ", ".join(BUILT_IN) + ", or a planner of your own as "
-                          "package.module:Name (docs/planner_plugins.md); default ra-qmdp")
-    run.add_argument("--alpha", type=float, help="risk aversion alpha of eq. 1 (default 0.01)")
-    run.add_argument("--epsilon", type=float, help="root epsilon-greedy (default 1.0)")
-    run.add_argument("--sensor-range", type=float, metavar="M",
-                     help="sensor range R: 10%% detection probability [m]")
-    run.add_argument("--detection-width", type=float, metavar="M",
-                     help="width k of the logistic detection curve [m]")
-    run.add_argument("--speed-noise", type=float, metavar="MPS",
-                     help="initial std of the merging vehicle's speed noise [m/s]")
-    run.add_argument("--queries", type=int, help="tree queries per decision (default 20000)")
-    run.add_argument("--depth", type=int, help="tree depth in 0.5 s steps (default 15)")
-    run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--cost-profile", dest="cost_profile", choices=profile_names(),
-                     help=f"named cost weights and UCT constant (default {DEFAULT_PROFILE}; "
-                          "raqmdp/data/cost_profiles.toml)")
-    for key in COST_KEYS:
-        run.add_argument("--" + key.replace("_", "-"), dest=key, type=float, metavar="W",
-                         help=f"override the profile's {key.removeprefix('cost_')} weight")
-    run.add_argument("--uct-c", dest="uct_c", type=float, metavar="C",
-                     help="UCT exploration constant C in cost units (default: the profile's)")
-    run.add_argument("--backup", choices=BACKUPS, help="tree backup (default max)")
-    run.add_argument("--risk", choices=RISK_MEASURES,
-                     help="the decision's risk measure: mean-variance (eq. 1, --alpha), cvar "
-                          "(--risk-beta) or lcb (--risk-kappa); default mean-variance")
-    run.add_argument("--risk-beta", dest="risk_beta", type=float, metavar="B",
-                     help="CVaR's tail share beta in [0, 1] (default 0.1)")
-    run.add_argument("--risk-kappa", dest="risk_kappa", type=float, metavar="K",
-                     help="lcb: standard deviations below the mean (default 1)")
-    run.add_argument("--phantom", choices=PHANTOM_MODELS,
-                     help="where an undetected stationary object is assumed (default at-range)")
+    run = sub.add_parser("run", help="run one episode and append its row", parents=[common])
+    run.add_argument("scenario", nargs="?", default=None,
+                     help="a folder under sumo_scenarios/ or a path to one")
+    _add_field_flags(run)
+    run.add_argument("--from", dest="from_table", metavar="TABLE.csv",
+                     help="rerun a row of an episode table (with --key): its config columns, "
+                          "then any flag given here")
+    run.add_argument("--key", help="the row's episode_key (with --from)")
     run.add_argument("--out", help="episode table (CSV) to append the row to")
     run.add_argument("--trace", help="trace to write: TRACE.csv per step, plus "
                      "TRACE.decisions.csv and TRACE.vehicles.csv (long form)")
     run.add_argument("--plot", metavar="PNG", help="also draw the episode (as raqmdp plot)")
     run.set_defaults(func=cmd_run)
 
-    sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)")
+    sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)", parents=[common])
     from .sweep import add_sweep_arguments
     add_sweep_arguments(sweep)
     sweep.set_defaults(func=cmd_sweep)
 
-    rep = sub.add_parser("reproduce", help="the paper's two experiments into results/")
+    rep = sub.add_parser("reproduce", help="the paper's two experiments into results/",
+                         parents=[common])
     rep.add_argument("--quick", action="store_true", help="fewer seeds and values (minutes)")
     rep.add_argument("--out-dir", default="results", help="output folder (default results/)")
     rep.add_argument("--workers", type=int, default=None, help="episode processes")
@@ -300,12 +297,13 @@ def build_parser() -> argparse.ArgumentParser:
                      "lcb beside mean-variance)")
     rep.set_defaults(func=cmd_reproduce)
 
-    plot = sub.add_parser("plot", help="draw one episode from its trace (raqmdp run --trace)")
+    plot = sub.add_parser("plot", help="draw one episode from its trace (raqmdp run --trace)",
+                          parents=[common])
     plot.add_argument("trace", help="TRACE.csv written by raqmdp run --trace")
     plot.add_argument("--out", help="PNG to write (default: TRACE.png)")
     plot.set_defaults(func=cmd_plot)
 
-    bench = sub.add_parser("bench", help="planner decision timing")
+    bench = sub.add_parser("bench", help="planner decision timing", parents=[common])
     bench.add_argument("--json", action="store_true", help="one JSON object")
     bench.add_argument("--decisions", type=int, default=30, help="timed decisions per belief")
     bench.add_argument("--quick", action="store_true", help="skip the scaling rows")
@@ -316,7 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+    level = logging.ERROR if getattr(args, "quiet", False) else (
+        logging.INFO if getattr(args, "verbose", False) else logging.WARNING)
+    logging.basicConfig(level=level,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         return int(args.func(args) or 0)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from raqmdp.params import PlannerConfig
 
 from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
 
+from .fields import BY_NAME
 from .grid import CONFIG_COLUMNS, COST_KEYS
 
 COLUMNS = (
@@ -41,81 +41,46 @@ TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
 
 
-def _number(config: dict, key: str, *, integer: bool = False) -> Any:
-    value = config.get(key)
-    if value is None or value == "":
-        return None
-    if integer:
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                and not (isinstance(value, float) and value.is_integer()):
-            raise ValueError(f"{key} = {value!r}: must be an integer")
-        return int(value)
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-        raise ValueError(f"{key} = {value!r}: must be a number")
-    return float(value)
-
-
 def build_config(config: dict):
-    """Validate a config dict and build the EpisodeConfig (ValueError names the key)."""
+    """Validate a config dict and build the EpisodeConfig (ValueError names the key).
+
+    Every value is checked by the one declaration of its field (`runners.fields`,
+    `runners.grid.validate_config`); each goes where its declaration's target says:
+    PlannerConfig.<x>, SensorParams.<x> (a scenario override), CostWeights.<x> (over the
+    profile's), or the episode's own fields.
+    """
     from raqmdp.cosim.episode import EpisodeConfig
     from raqmdp.cosim.scenario import load_scenario, with_overrides
+
+    from .grid import GridError, validate_config
 
     unknown = set(config) - set(CONFIG_KEYS)
     if unknown:
         raise ValueError(f"unknown config key(s) {sorted(unknown)}: allowed are "
                          f"{', '.join(CONFIG_KEYS)}")
-    planner = config.get("planner", "ra-qmdp")
-    planner_spec(planner)  # ValueError says what is allowed
-    scenario = load_scenario(config.get("scenario", "stationary-object"))
-    sensor: dict[str, float] = {}
-    rng = _number(config, "sensor_range_m")
-    if rng is not None:
-        if not (rng > 0) or math.isnan(rng):
-            raise ValueError(f"sensor_range_m = {rng!r}: must be a number > 0")
-        sensor["range_m"] = rng
-    width = _number(config, "detection_width_m")
-    if width is not None:
-        sensor["detection_width_m"] = width
-    noise = _number(config, "speed_noise_mps")
-    if noise is not None:
-        sensor["speed_bias_std_mps"] = noise
-    if sensor:
-        scenario = with_overrides(scenario, sensor=sensor)
-    offset = _number(config, "ego_start_offset_m")
-    if offset:
+    try:
+        given = validate_config({"scenario": "stationary-object", "planner": "ra-qmdp",
+                                 "seed": 0, **config}, "config")
+    except GridError as exc:
+        raise ValueError(str(exc)) from None
+    groups: dict[str, dict] = {"PlannerConfig": {}, "SensorParams": {}, "CostWeights": {}}
+    for name, value in given.items():
+        owner, _, attr = BY_NAME[name].target.partition(".")
+        if owner in groups:
+            groups[owner][attr] = value
+    scenario = load_scenario(given["scenario"])
+    if groups["SensorParams"]:
+        scenario = with_overrides(scenario, sensor=groups["SensorParams"])
+    if given.get("ego_start_offset_m"):
         from raqmdp.cosim.variants import with_ego_start_offset
-        scenario = with_ego_start_offset(scenario, offset)
-    fields = {}
-    for key, integer in (("alpha", False), ("epsilon", False), ("queries", True),
-                         ("depth", True)):
-        value = _number(config, key, integer=integer)
-        if value is not None:
-            fields[key] = value
-    profile_name = config.get("cost_profile") or DEFAULT_PROFILE
-    profile = cost_profile(profile_name)  # ValueError names the allowed profiles
-    weights = {}
-    for key in COST_KEYS:
-        value = _number(config, key)
-        if value is not None:
-            weights[key.removeprefix("cost_")] = value
-    cost = replace(profile.weights, **weights)  # CostWeights validates
-    uct_c = _number(config, "uct_c")
-    fields["uct_c"] = profile.uct_c if uct_c is None else uct_c
-    for key in ("backup", "risk"):
-        if config.get(key) not in (None, ""):
-            fields[key] = config[key]
-    for key in ("risk_beta", "risk_kappa"):
-        value = _number(config, key)
-        if value is not None:
-            fields[key] = value
-    planner_config = replace(PlannerConfig(), **fields)  # PlannerConfig validates
-    seed = _number(config, "seed", integer=True)
-    seed = 0 if seed is None else seed
-    if seed < 0:
-        raise ValueError(f"seed = {seed}: must be an integer >= 0")
-    phantom = config.get("phantom") or "at-range"
-    return EpisodeConfig(scenario, planner, planner_config, seed, cost=cost, phantom=phantom,
-                         cost_profile=profile_name)
+        scenario = with_ego_start_offset(scenario, given["ego_start_offset_m"])
+    profile_name = given.get("cost_profile", DEFAULT_PROFILE)
+    profile = cost_profile(profile_name)
+    cost = replace(profile.weights, **groups["CostWeights"])  # CostWeights validates
+    planner_fields = {"uct_c": profile.uct_c, **groups["PlannerConfig"]}
+    planner_config = replace(PlannerConfig(), **planner_fields)  # PlannerConfig validates
+    return EpisodeConfig(scenario, given["planner"], planner_config, given["seed"], cost=cost,
+                         phantom=given.get("phantom", "at-range"), cost_profile=profile_name)
 
 
 def config_columns(episode) -> dict:
@@ -185,5 +150,6 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = ""):
         episode = replace(episode, keep_trace=True)
     result = run(episode)
     row = row_from_result(episode, result, git_sha)
-    row["ego_start_offset_m"] = _number(config, "ego_start_offset_m")
+    offset = config.get("ego_start_offset_m")
+    row["ego_start_offset_m"] = None if offset in (None, "") else float(offset)
     return (row, result.trace) if keep_trace else row

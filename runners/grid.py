@@ -30,40 +30,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from raqmdp.baselines import PHANTOM_MODELS
-from raqmdp.planners import BUILT_IN, planner_spec  # the planner registry
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
-from raqmdp.profiles import WEIGHT_KEYS, profile_names
-from raqmdp.risk import RISK_MEASURES
+from raqmdp.planners import planner_spec  # the planner registry
 
-# Cost weights as config keys: cost_<CostWeights field>, overriding the profile's value.
-COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)
-BACKUPS = ("max", "mean")
+# The fields are declared once, in runners/fields.py; re-exported here for the sweep code.
+from .fields import BACKUPS, CHOICES, COST_KEYS, FIELDS  # noqa: F401
 
-# Episode config fields, in expansion (and table column) order: name -> (kind, allowed).
-FIELDS: dict[str, tuple[str, str]] = {
-    "scenario": ("str", "a non-empty scenario name or folder path"),
-    "planner": ("planner", "one of " + ", ".join(BUILT_IN) + " or 'package.module:Name'"),
-    "alpha": ("float>=0", "a number >= 0"),
-    "epsilon": ("float01", "a number in [0, 1]"),
-    "sensor_range_m": ("float>0", "a number > 0"),
-    "queries": ("int>=1", f"an integer in [1, {MAX_QUERIES}]"),
-    "depth": ("int>=1", f"an integer in [1, {MAX_DEPTH}]"),
-    "seed": ("int>=0", "an integer >= 0"),
-    "detection_width_m": ("float>0", "a number > 0"),
-    "speed_noise_mps": ("float>=0", "a number >= 0"),
-    "ego_start_offset_m": ("float", "a number (shift of the EV's start along its lane)"),
-    "cost_profile": ("choice", "one of " + ", ".join(profile_names())),
-    **{key: ("float>=0", "a number >= 0") for key in COST_KEYS},
-    "uct_c": ("float>=0", "a number >= 0 (UCT exploration constant, cost units)"),
-    "backup": ("choice", "one of " + ", ".join(BACKUPS)),
-    "phantom": ("choice", "one of " + ", ".join(PHANTOM_MODELS)),
-    "risk": ("choice", "one of " + ", ".join(RISK_MEASURES)),
-    "risk_beta": ("float01", "a number in [0, 1] (CVaR's tail share)"),
-    "risk_kappa": ("float>=0", "a number >= 0 (standard deviations below the mean)"),
-}
-CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
-           "risk": RISK_MEASURES}
 UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH}  # inclusive upper bounds of int fields
 CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")
@@ -106,8 +78,10 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
     kind, allowed = FIELDS[key]
 
     def bad(why: str) -> GridError:
-        return GridError(f"{source}: key '{name or key}': {why} {value!r}; "
-                         f"allowed: {allowed}")
+        error = GridError(f"{source}: key '{name or key}': {why} {value!r}; "
+                          f"allowed: {allowed}")
+        error.why, error.allowed = why, allowed  # for callers that word it their way
+        return error
 
     if isinstance(value, bool):
         raise bad("wrong type")

@@ -1,0 +1,92 @@
+"""Every episode config field, declared once: name, kind, what is allowed, help, where it
+goes. The grid's validation (`runners.grid.normalize_value`), the `raqmdp run` flags
+(`--<name with dashes>`, plus older aliases), the table's config columns (in this order)
+and `runners.episodes.build_config` all read this table; `tests/test_fields.py` walks it.
+
+kind: "str", "planner", "choice" (one of `CHOICES[name]`), "int>=0", "int>=1", "float",
+"float>=0", "float>0", "float01" (in [0, 1]). Units are in the names (SI).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from raqmdp.baselines import PHANTOM_MODELS
+from raqmdp.params import MAX_DEPTH, MAX_QUERIES
+from raqmdp.planners import BUILT_IN
+from raqmdp.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
+from raqmdp.risk import RISK_MEASURES
+
+COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)  # cost_<CostWeights field>
+BACKUPS = ("max", "mean")
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    kind: str
+    allowed: str
+    help: str
+    target: str  # where the value goes (documentation; build_config does it)
+    aliases: tuple[str, ...] = ()  # older flag spellings that still work
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.name.replace("_", "-")
+
+
+DECLARATIONS: tuple[Field, ...] = (
+    Field("scenario", "str", "a non-empty scenario name or folder path",
+          "a folder under sumo_scenarios/ or a path to one", "Scenario (load_scenario)"),
+    Field("planner", "planner", "one of " + ", ".join(BUILT_IN) + " or 'package.module:Name'",
+          "the behavior planner (docs/planner_plugins.md); default ra-qmdp",
+          "raqmdp.planners.planner_spec"),
+    Field("alpha", "float>=0", "a number >= 0 (and <= 1e6)",
+          "risk aversion alpha of eq. 1 (mean-variance; default 0.01)", "PlannerConfig.alpha"),
+    Field("epsilon", "float01", "a number in [0, 1]",
+          "root epsilon-greedy: share of least-visited picks (default 1)",
+          "PlannerConfig.epsilon"),
+    Field("sensor_range_m", "float>0", "a number > 0",
+          "sensor range R: 10% detection probability [m] (default: the scenario's)",
+          "SensorParams.range_m", ("--sensor-range",)),
+    Field("queries", "int>=1", f"an integer in [1, {MAX_QUERIES}]",
+          "tree queries per decision, split over the samples (default 20000)",
+          "PlannerConfig.queries"),
+    Field("depth", "int>=1", f"an integer in [1, {MAX_DEPTH}]",
+          "tree depth in 0.5 s steps (default 15)", "PlannerConfig.depth"),
+    Field("seed", "int>=0", "an integer >= 0", "episode seed (every random stream; default 0)",
+          "EpisodeConfig.seed"),
+    Field("detection_width_m", "float>0", "a number > 0",
+          "width k of the logistic detection curve [m] (default: the scenario's)",
+          "SensorParams.detection_width_m", ("--detection-width",)),
+    Field("speed_noise_mps", "float>=0", "a number >= 0",
+          "initial std of the merging vehicle's speed bias [m/s] (default: the scenario's)",
+          "SensorParams.speed_bias_std_mps", ("--speed-noise",)),
+    Field("ego_start_offset_m", "float", "a number (shift of the EV's start along its lane)",
+          "shift of the EV's start along its lane [m] (default 0)",
+          "the route file's departPos (raqmdp.cosim.variants)"),
+    Field("cost_profile", "choice", "one of " + ", ".join(profile_names()),
+          f"named cost weights and UCT constant (default {DEFAULT_PROFILE}; "
+          "raqmdp/data/cost_profiles.toml)", "raqmdp.profiles.cost_profile"),
+    *(Field(key, "float>=0", "a number >= 0",
+            f"override the profile's {key.removeprefix('cost_')} weight (docs/cost.md)",
+            f"CostWeights.{key.removeprefix('cost_')}") for key in COST_KEYS),
+    Field("uct_c", "float>=0", "a number >= 0 (UCT exploration constant, cost units)",
+          "UCT exploration constant C in cost units (default: the profile's)",
+          "PlannerConfig.uct_c"),
+    Field("backup", "choice", "one of " + ", ".join(BACKUPS),
+          "tree backup: max (Bellman) or mean (default max)", "PlannerConfig.backup"),
+    Field("phantom", "choice", "one of " + ", ".join(PHANTOM_MODELS),
+          "where an undetected stationary object is assumed (default at-range)",
+          "EpisodeConfig.phantom"),
+    Field("risk", "choice", "one of " + ", ".join(RISK_MEASURES),
+          "the decision's risk measure (default mean-variance, eq. 1)", "PlannerConfig.risk"),
+    Field("risk_beta", "float01", "a number in [0, 1] (CVaR's tail share)",
+          "CVaR's tail share beta (default 0.1)", "PlannerConfig.risk_beta"),
+    Field("risk_kappa", "float>=0", "a number >= 0 (standard deviations below the mean)",
+          "lcb: standard deviations below the mean (default 1)", "PlannerConfig.risk_kappa"),
+)
+BY_NAME = {f.name: f for f in DECLARATIONS}
+FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}
+CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
+           "risk": RISK_MEASURES}
