@@ -135,6 +135,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.out and args.trace and _same_file(args.out, args.trace):
         raise UsageError(f"--trace {args.trace} and --out {args.out} name the same file; "
                          "the trace would overwrite the episode table: give two files")
+    if config.get("sumo_outputs") and "sumo_output_dir" not in config:
+        from .episodes import sumo_output_dir
+        config["sumo_output_dir"] = str(sumo_output_dir(args.out))
     try:  # refuse bad input before SUMO starts
         identity = identify(config["scenario"])
         build_config(config)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from raqmdp.params import PlannerConfig
 from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
 
 from .fields import BY_NAME
-from .grid import CONFIG_COLUMNS, COST_KEYS
+from .grid import CONFIG_COLUMNS, COST_KEYS, episode_key, validate_config
 
 COLUMNS = (
     "scenario", "planner", "alpha", "epsilon", "sensor_range_m", "queries", "depth", "seed",
@@ -35,7 +36,8 @@ COLUMNS = (
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
-    "risk", "risk_beta", "risk_kappa",
+    "risk", "risk_beta", "risk_kappa", "sumo_outputs", "sumo_output_dir", "sumo_args",
+    "sumo_seed", "min_ttc_s", "sumo_output_files",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
@@ -81,6 +83,14 @@ def build_config(config: dict):
     planner_config = replace(PlannerConfig(), **planner_fields)  # PlannerConfig validates
     return EpisodeConfig(scenario, given["planner"], planner_config, given["seed"], cost=cost,
                          phantom=given.get("phantom", "at-range"), cost_profile=profile_name)
+
+
+def sumo_output_dir(table: str | Path | None) -> Path:
+    """Where an episode's SUMO outputs go by default: TABLE.sumo/ beside the table."""
+    if table is None:
+        return Path(".")
+    p = Path(table)
+    return p.with_name((p.name[:-4] if p.name.endswith(".csv") else p.name) + ".sumo")
 
 
 def config_columns(episode) -> dict:
@@ -143,13 +153,36 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = ""):
 
     git_sha is left empty by default: the sweep driver fills provenance in once.
     """
+    import shlex
+
     from raqmdp.cosim.episode import run_episode as run
+
+    from . import sumo_outputs
 
     episode = build_config(config)
     if keep_trace:
         episode = replace(episode, keep_trace=True)
+    given = validate_config({"scenario": "stationary-object", "planner": "ra-qmdp", "seed": 0,
+                             **config})
+    paths: dict = {}
+    if given.get("sumo_outputs"):
+        from .scenarios import identify
+        key = episode_key(config, identify(given["scenario"]).hash)
+        directory = Path(given.get("sumo_output_dir", ".")).resolve()  # SUMO: cwd-free
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = sumo_outputs.output_paths(directory, key, given["sumo_outputs"])
+    args = sumo_outputs.sumo_options(paths, episode.scenario.ego_id) \
+        + shlex.split(given.get("sumo_args", ""))
+    if args:
+        episode = replace(episode, sumo_args=tuple(args))
     result = run(episode)
     row = row_from_result(episode, result, git_sha)
+    row["sumo_seed"] = result.sumo_seed
+    if "ssm" in paths:
+        row["min_ttc_s"] = sumo_outputs.min_ttc_s(paths["ssm"], episode.scenario.ego_id)
+    row["sumo_output_files"] = " ".join(str(p) for p in paths.values()) or None
+    for name in ("sumo_outputs", "sumo_output_dir", "sumo_args"):
+        row[name] = given.get(name)
     offset = config.get("ego_start_offset_m")
     row["ego_start_offset_m"] = None if offset in (None, "") else float(offset)
     return (row, result.trace) if keep_trace else row

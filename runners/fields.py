@@ -3,8 +3,10 @@ goes. The grid's validation (`runners.grid.normalize_value`), the `raqmdp run` f
 (`--<name with dashes>`, plus older aliases), the table's config columns (in this order)
 and `runners.episodes.build_config` all read this table; `tests/test_fields.py` walks it.
 
-kind: "str", "planner", "choice" (one of `CHOICES[name]`), "int>=0", "int>=1", "float",
-"float>=0", "float>0", "float01" (in [0, 1]). Units are in the names (SI).
+kind: "str", "planner", "choice" (one of `CHOICES[name]`), "outputs" (a comma-separated
+subset of `SUMO_OUTPUTS`), "args" (SUMO options, split like a shell), "int>=0", "int>=1",
+"float", "float>=0", "float>0", "float01" (in [0, 1]). Units are in the names (SI).
+`NOT_IN_KEY` fields say where results go, not what they are: the episode key ignores them.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from raqmdp.risk import RISK_MEASURES
 
 COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)  # cost_<CostWeights field>
 BACKUPS = ("max", "mean")
+SUMO_OUTPUTS = ("fcd", "ssm", "tripinfo")  # SUMO's own outputs an episode can write
+NOT_IN_KEY = ("sumo_output_dir",)
 
 
 @dataclass(frozen=True)
@@ -85,6 +89,15 @@ DECLARATIONS: tuple[Field, ...] = (
           "CVaR's tail share beta (default 0.1)", "PlannerConfig.risk_beta"),
     Field("risk_kappa", "float>=0", "a number >= 0 (standard deviations below the mean)",
           "lcb: standard deviations below the mean (default 1)", "PlannerConfig.risk_kappa"),
+    Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
+          "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "
+          "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sumo_outputs)"),
+    Field("sumo_output_dir", "str", "a folder path",
+          "where the SUMO outputs go, as <episode_key>.<output>.xml (default: beside the "
+          "table, TABLE.sumo/, or the current folder)", "SUMO options (runners.sumo_outputs)"),
+    Field("sumo_args", "args", "SUMO options, e.g. '--lateral-resolution 0.8'",
+          "any other SUMO options, appended last; refused if SUMO rejects them",
+          "EpisodeConfig.sumo_args"),
 )
 BY_NAME = {f.name: f for f in DECLARATIONS}
 FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}

@@ -34,7 +34,7 @@ from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.planners import planner_spec  # the planner registry
 
 # The fields are declared once, in runners/fields.py; re-exported here for the sweep code.
-from .fields import BACKUPS, CHOICES, COST_KEYS, FIELDS  # noqa: F401
+from .fields import BACKUPS, CHOICES, COST_KEYS, FIELDS, NOT_IN_KEY, SUMO_OUTPUTS  # noqa: F401
 
 UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH}  # inclusive upper bounds of int fields
 CONFIG_COLUMNS = tuple(FIELDS)
@@ -89,6 +89,20 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
         if not isinstance(value, str) or not value.strip():
             raise bad("wrong type" if not isinstance(value, str) else "empty value")
         return value
+    if kind == "outputs":
+        parts = [p.strip() for p in value.split(",")] if isinstance(value, str) else None
+        if not parts or not all(p in SUMO_OUTPUTS for p in parts):
+            raise bad("unknown output" if parts else "wrong type")
+        return ",".join(p for p in SUMO_OUTPUTS if p in parts)  # canonical order
+    if kind == "args":
+        import shlex
+        try:
+            words = shlex.split(value) if isinstance(value, str) else None
+        except ValueError:
+            words = None
+        if not words or not words[0].startswith("-"):
+            raise bad("not SUMO options")
+        return shlex.join(words)
     if kind == "planner":
         try:
             planner_spec(value)
@@ -155,6 +169,8 @@ def episode_key(config: dict[str, Any], scenario_hash: str | None = None) -> str
     name, so every spelling of one folder gives one key and an edited scenario a new one.
     """
     canonical = validate_config(config)
+    for name in NOT_IN_KEY:
+        canonical.pop(name, None)
     if scenario_hash is not None:
         canonical["scenario"] = "sha256:" + scenario_hash
     text = json.dumps(canonical, sort_keys=True, separators=(",", ":"))

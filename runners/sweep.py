@@ -21,6 +21,7 @@ from typing import Any, Callable, Sequence
 
 from runners.executors import DaskExecutor, ExecutorError, LocalExecutor
 from runners.worker import DEFAULT_MAX_EPISODES
+from runners.episodes import sumo_output_dir
 from runners.grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridError,
                           check_timeout, episode_key, load_grid, validate_config)
 from runners.scenarios import ScenarioIdentity, identify
@@ -153,6 +154,9 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     if len(configs) > MAX_EPISODES:
         raise GridError(f"{source}: {len(configs)} episodes; allowed: at most {MAX_EPISODES}")
     checked = [validate_config(c, f"{source}[{i}]") for i, c in enumerate(configs)]
+    beside = str(sumo_output_dir(out_path))  # SUMO outputs go beside the table by default
+    checked = [{**c, "sumo_output_dir": beside} if c.get("sumo_outputs")
+               and "sumo_output_dir" not in c else c for c in checked]
     _check_episode_fn(episode_fn)
     identities: dict[str, tuple[str, str] | None] = {}
     if check_scenario is not None:

@@ -52,6 +52,7 @@ class EpisodeConfig:
     stop: StopParams = StopParams()
     phantom: str = "at-range"  # where an undetected stationary object is assumed
     cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
+    sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed
@@ -136,7 +137,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                              merging_id=merging.id if merging else None)
     result = EpisodeResult("ok", {}, planner_seed=planner_seed, sumo_seed=sumo_seed)
 
-    with SumoSession(scenario, seed=sumo_seed) as sim:
+    with SumoSession(scenario, seed=sumo_seed, extra_args=config.sumo_args) as sim:
         result.sumo_version = sim.sumo_version()
         for _ in range(400):
             if sim.ego_present():
