@@ -4,6 +4,8 @@ The planner API (this package's top level) never imports libsumo; the co-simulat
 layer (`raqmdp.cosim`) does.
 """
 
+from importlib.metadata import PackageNotFoundError, version as _dist_version
+
 from .actions import LANE_KEEP_FIVE, Action, ActionSpace, HighLevel
 from .belief import Belief, EgoState, ObjectEstimate, Sample
 from .models import idm_acceleration, safe_distance
@@ -11,7 +13,10 @@ from .params import CostWeights, IDMParams, PlannerConfig
 from .planner import Decision, RAQMDPPlanner, combine
 from .unscented import SamplingConfig, belief_samples, sigma_points
 
-__version__ = "0.1.0"
+try:  # the one version source is pyproject.toml's [project] version
+    __version__ = _dist_version("raqmdp")
+except PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "Action", "ActionSpace", "Belief", "CostWeights", "Decision", "EgoState", "HighLevel",

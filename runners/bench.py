@@ -63,7 +63,7 @@ def time_decisions(belief: Belief, config: PlannerConfig, n: int, warmup: int = 
 
 _FIRST_DECISION = (
     "import time; t = time.perf_counter(); "
-    "from runners.bench import exp1_belief; from raqmdp import RAQMDPPlanner; "
+    f"from {__package__}.bench import exp1_belief; from raqmdp import RAQMDPPlanner; "
     "RAQMDPPlanner().decide(exp1_belief()); print(time.perf_counter() - t)"
 )
 

@@ -24,9 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from runners.grid import load_grid
-from runners.sweep import DEFAULT_EPISODE_FN, run_configs
-from runners.table import provenance
+from .grid import load_grid
+from .sweep import DEFAULT_EPISODE_FN, run_configs
+from .table import provenance
 
 
 def noop_episode(config: dict) -> dict:

@@ -218,10 +218,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return main_bench(json_output=args.json, decisions=args.decisions, quick=args.quick)
 
 
+def _version() -> str:
+    from raqmdp import __version__
+    return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="raqmdp", description="RA-QMDP behavior planning in a SUMO co-simulation testbed")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    parser.add_argument("--version", action="version", version=f"raqmdp {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run one episode and append its row")

@@ -16,7 +16,7 @@ import time
 import uuid
 from typing import Any, Callable
 
-from runners.worker import DEFAULT_MAX_EPISODES, WorkerProcess, resolve
+from .worker import DEFAULT_MAX_EPISODES, WorkerProcess, resolve
 
 __all__ = ["DaskExecutor", "ExecutorError", "LocalExecutor", "release_workers", "resolve",
            "run_in_worker"]

@@ -19,17 +19,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from runners.executors import DaskExecutor, ExecutorError, LocalExecutor
-from runners.worker import DEFAULT_MAX_EPISODES
-from runners.grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridError,
+from .executors import DaskExecutor, ExecutorError, LocalExecutor
+from .worker import DEFAULT_MAX_EPISODES
+from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridError,
                           check_timeout, episode_key, load_grid, validate_config)
-from runners.scenarios import ScenarioIdentity, identify
-from runners.progress import Progress
-from runners.table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance
+from .scenarios import ScenarioIdentity, identify
+from .progress import Progress
+from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance
 
 log = logging.getLogger(__name__)
 
-DEFAULT_EPISODE_FN = "runners.episodes:run_episode"
+DEFAULT_EPISODE_FN = f"{__package__}.episodes:run_episode"  # runners or raqmdp.runners
 POLL_S = 0.2  # how long the driver waits for results before checking for a stop [s]
 
 
@@ -283,7 +283,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
 
 def scenario_checker() -> Callable[[str], Any]:
     """The scenario check of the command line: validation and content identity."""
-    from runners.scenarios import identify
+    from .scenarios import identify
     return identify
 
 

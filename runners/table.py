@@ -31,8 +31,8 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
-from runners.grid import CONFIG_COLUMNS
-from runners.statuses import OK, normalized
+from .grid import CONFIG_COLUMNS
+from .statuses import OK, normalized
 
 try:
     import fcntl
@@ -90,7 +90,11 @@ def provenance() -> dict[str, str]:
     except Exception:  # a broken package must not stop the sweep from recording rows
         version = _version("raqmdp")
     repo = Path(__file__).resolve().parent.parent
-    sha = _git(repo, "rev-parse", "HEAD")
+    # Only the source checkout's own repository: an installed copy inside some other
+    # git work tree (a venv in a project folder) has no revision of its own.
+    top = _git(repo, "rev-parse", "--show-toplevel") if (repo / "pyproject.toml").is_file() \
+        else None
+    sha = _git(repo, "rev-parse", "HEAD") if top and Path(top).resolve() == repo else None
     # results/ is written by the runs themselves: only code and data changes count.
     dirty = _git(repo, "status", "--porcelain", "--untracked-files=no", "--", ".",
                  ":(exclude)results") if sha else None

@@ -48,7 +48,7 @@ _BOOTSTRAP = (
     "import json, sys\n"
     "init = json.loads(sys.stdin.readline())\n"
     "sys.path[:0] = init['sys_path']\n"
-    "from runners.worker import _worker_main\n"
+    f"from {__package__}.worker import _worker_main\n"  # runners or raqmdp.runners
     "_worker_main(init)\n"
 )
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib.resources
 import logging
 import math
 import os
@@ -112,10 +113,15 @@ class Scenario:
 
 
 def scenarios_dir() -> Path:
-    """The scenario library: $RAQMDP_SCENARIOS_DIR, else the repository's sumo_scenarios/."""
+    """The scenario library: $RAQMDP_SCENARIOS_DIR, else the copy installed with the
+    package (raqmdp/sumo_scenarios/ in a wheel), else the source tree's sumo_scenarios/
+    (a checkout, installed editable or not)."""
     override = os.environ.get("RAQMDP_SCENARIOS_DIR")
     if override:
         return Path(override)
+    installed = importlib.resources.files("raqmdp") / "sumo_scenarios"
+    if installed.is_dir():
+        return Path(str(installed))
     return Path(__file__).resolve().parents[2] / "sumo_scenarios"
 
 
