@@ -206,7 +206,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from .grid import GridError
     from .table import TableError
     try:
-        return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only)
+        return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only,
+                         resume=args.resume)
     except (GridError, TableError, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
 
@@ -271,6 +272,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--only", choices=("exp1", "exp2", "calibration", "sensitivity"),
                      default=None, help="one part only (calibration: the cost weights' "
                      "search; sensitivity: experiment 1's open choices)")
+    rep.add_argument("--resume", choices=("revision", "any"), default="revision",
+                     help="which finished rows of the tables count as done: rows of this "
+                     "revision only (default; a fresh clone simulates every episode), or "
+                     "any row (rebuild tables and figures from the committed rows)")
     rep.set_defaults(func=cmd_reproduce)
 
     bench = sub.add_parser("bench", help="planner decision timing")

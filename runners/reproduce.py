@@ -35,13 +35,21 @@ def _say(message: str) -> None:
     print(f"raqmdp reproduce: {message}", file=sys.stderr, flush=True)
 
 
-def _run(configs: list[dict], path: Path, workers: int | None, label: str, info: dict) -> None:
-    """Run the missing episodes; record their wall time only when some ran."""
+def _run(configs: list[dict], path: Path, workers: int | None, label: str, info: dict,
+         resume: str = "revision") -> None:
+    """Run the missing episodes; record their wall time only when some ran.
+
+    resume "revision" (the default): only rows of this revision (git_sha, library
+    versions) count as done, so the committed tables of another revision are simulated
+    again; "any": every finished row counts (regenerate the reports from the tables).
+    """
     start = time.time()
     summary = run_configs(configs, path, workers=workers, progress=sys.stderr.isatty(),
-                          source=label, timeout_s=900.0, check_scenario=identify)
+                          source=label, timeout_s=900.0, check_scenario=identify,
+                          resume=resume)
     wall = time.time() - start
-    _say(f"{label}: {summary.total} episodes ({summary.skipped} already done, "
+    done = "already done" if resume == "any" else "already done at this revision"
+    _say(f"{label}: {summary.total} episodes ({summary.skipped} {done}, "
          f"{summary.ran} ran, {summary.failed} failed) in {wall:.0f} s -> {path}")
     entry = info.setdefault(label, {})
     entry["episodes"] = summary.total
@@ -56,7 +64,7 @@ def _traces(configs: dict[str, dict]) -> dict[str, list[dict]]:
 
 
 def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
-              only: str | None = None) -> int:
+              only: str | None = None, resume: str = "revision") -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.time()
     info_path = out_dir / "run_info.json"
@@ -65,7 +73,7 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
         if only in (None, "exp1"):
             path = out_dir / "exp1_episodes.csv"
             _run(exp1.configs(SEEDS_E1_QUICK if quick else SEEDS_E1, quick), path, workers,
-                 "exp1", info)
+                 "exp1", info, resume)
             df = exp1._load(path)
             tables = exp1.summaries(df, out_dir)
             exp1.figure1(tables["by_range"], out_dir)
@@ -80,7 +88,7 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             seeds = exp2.mc_seeds(SEEDS_E2_QUICK if quick else SEEDS_E2, paper_seed)
             path = out_dir / "exp2_episodes.csv"
             _run(exp2.configs(seeds, OFFSET_SEEDS_QUICK if quick else OFFSET_SEEDS, quick),
-                 path, workers, "exp2", info)
+                 path, workers, "exp2", info, resume)
             df = exp2._load(path)
             exp2.table2(df, paper_seed, out_dir)
             exp2.mc_summary(df, out_dir)
@@ -91,14 +99,14 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             info["exp2"].update({"quick": quick, "seeds": len(seeds), "paper_seed": paper_seed})
         if only in (None, "calibration"):
             path = out_dir / "exp1_calibration_episodes.csv"
-            _run(calibrate.configs(), path, workers, "calibration", info)
+            _run(calibrate.configs(), path, workers, "calibration", info, resume)
             table = calibrate.score(sensitivity.load(path))
             calibrate.write(table, out_dir)
             info["calibration"].update({"best_is_default": calibrate.best_is_default(table)})
         if only in (None, "sensitivity"):
             seeds = sensitivity.SEEDS_QUICK if quick else sensitivity.SEEDS
             path = out_dir / "exp1_sensitivity_episodes.csv"
-            _run(sensitivity.configs(seeds), path, workers, "sensitivity", info)
+            _run(sensitivity.configs(seeds), path, workers, "sensitivity", info, resume)
             sensitivity.write(sensitivity.load(path), out_dir)
             info["sensitivity"].update({"quick": quick, "seeds": seeds})
     except SweepInterrupted as exc:
@@ -107,7 +115,8 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
     prov = provenance()
     info.update({"finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
                  "command": "raqmdp reproduce" + (" --quick" if quick else "")
-                 + (f" --only {only}" if only else ""),
+                 + (f" --only {only}" if only else "")
+                 + (f" --resume {resume}" if resume != "revision" else ""),
                  "last_wall_s": round(time.time() - start, 1), "host_cpus": _cpus(),
                  "python": platform.python_version(), **prov})
     info_path.write_text(json.dumps(info, indent=2) + "\n")

@@ -25,11 +25,14 @@ from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridEr
                           check_timeout, episode_key, load_grid, validate_config)
 from .scenarios import ScenarioIdentity, identify
 from .progress import Progress
-from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance
+from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance, revision_of
 
 log = logging.getLogger(__name__)
 
 DEFAULT_EPISODE_FN = f"{__package__}.episodes:run_episode"  # runners or raqmdp.runners
+# Which finished rows count as done: any row ("any"), or only rows written by this
+# revision of the code and libraries ("revision": `runners.table.REVISION_COLUMNS`).
+RESUME_MODES = ("any", "revision")
 POLL_S = 0.2  # how long the driver waits for results before checking for a stop [s]
 
 
@@ -128,7 +131,8 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                 progress: bool = True, timeout_s: float = DEFAULT_TIMEOUT_S,
                 source: str = "<configs>",
                 check_scenario: Callable[[str], Any] | None = identify,
-                episodes_per_process: int = DEFAULT_MAX_EPISODES) -> SweepSummary:
+                episodes_per_process: int = DEFAULT_MAX_EPISODES,
+                resume: str = "any") -> SweepSummary:
     """Run each config not yet finished in the table at `out_path`, one row each.
 
     configs: episode config dicts (keys of `runners.grid.FIELDS`); checked before anything
@@ -143,8 +147,14 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         from it becomes a `GridError`. The default, `runners.scenarios.identify`, also
         returns the scenario's content identity, which then stands for the scenario in
         the episode key; None: no check, the key uses the scenario string as given.
+    resume: "any": a finished row of any revision counts as done (a sweep resumed after a
+        kill); "revision": only a finished row whose git_sha, git_dirty and library
+        versions equal this driver's, so a table from another revision is run again
+        (its rows stay; the new last row of a key wins).
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
+    if resume not in RESUME_MODES:
+        raise GridError(f"resume {resume!r}: allowed: {', '.join(RESUME_MODES)}")
     check_timeout(timeout_s, f"{source}: timeout_s")
     if isinstance(episodes_per_process, bool) or not isinstance(episodes_per_process, int) \
             or episodes_per_process < 1:
@@ -178,9 +188,18 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
             log.warning("%s: %d duplicate configs run once", source,
                         len(checked) - len(unique))
         total = len(unique)
-        todo = [(k, c) for k, c in unique.items() if k not in table.keys]
+        driver = provenance()
+        done = table.keys
+        if resume == "revision":
+            here = revision_of(driver)
+            done = {k for k in table.keys if table.revision.get(k) == here}
+            older = len(set(unique) & (table.keys - done))
+            if older:
+                log.info("%s: %d finished episodes of another revision run again",
+                         out_path, older)
+        todo = [(k, c) for k, c in unique.items() if k not in done]
         skipped = total - len(todo)
-        rerun = sum(1 for k, _ in todo if k in table.last)
+        rerun = sum(1 for k, _ in todo if k in table.last and k not in table.keys)
         if rerun:
             log.warning("%s: %d episodes whose last row is a failure run again", out_path,
                         rerun)
@@ -191,7 +210,6 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         else:
             executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1, len(todo))),
                                      episodes_per_process)
-        driver = provenance()
         bar = Progress(len(todo), skipped, enabled=progress)
         held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
 

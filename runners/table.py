@@ -29,7 +29,7 @@ import os
 import subprocess
 import time
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 from .grid import CONFIG_COLUMNS
 from .statuses import OK, normalized
@@ -51,6 +51,9 @@ PROVENANCE_COLUMNS = (
     "raqmdp_version", "git_sha", "git_dirty", "sumo_version", "numpy_version",
     "numba_version", "host", "started_at", "wall_s",
 )
+# The columns that say which code and libraries wrote a row: `EpisodeTable.revision`.
+REVISION_COLUMNS = ("git_sha", "git_dirty", "raqmdp_version", "sumo_version",
+                    "numpy_version", "numba_version")
 IDENTITY_COLUMNS = ("episode_key", "scenario_dir", "scenario_hash", "status", "error")
 BASE_COLUMNS = CONFIG_COLUMNS + IDENTITY_COLUMNS + METRIC_COLUMNS + PROVENANCE_COLUMNS
 # A file is an episode table of this project only if its header has all of these.
@@ -106,6 +109,15 @@ def provenance() -> dict[str, str]:
         "numpy_version": _version("numpy"),
         "numba_version": _version("numba"),
     }
+
+
+def revision_of(values: Mapping[str, Any]) -> tuple[str, ...]:
+    """The `REVISION_COLUMNS` cells of a row or of `provenance()`, as compared by a
+    resume that reuses only this revision's rows ("" for an absent value; SUMO's own
+    "SUMO 1.28.0" and the wheel's "1.28.0" are one version)."""
+    cells = {c: _cell(values.get(c)) for c in REVISION_COLUMNS}
+    cells["sumo_version"] = cells["sumo_version"].removeprefix("SUMO ").strip()
+    return tuple(cells[c] for c in REVISION_COLUMNS)
 
 
 def _cell(value: Any) -> str:
@@ -165,14 +177,17 @@ class EpisodeTable:
 
     Use `EpisodeTable.open(path)`. `columns`: the header (None for a new table); `keys`:
     episode keys whose last row is a finished episode; `last`: key -> the status of its
-    last row (normalized: `runners.statuses.normalized`).
+    last row (normalized: `runners.statuses.normalized`); `revision`: key -> the
+    `REVISION_COLUMNS` values of its last row (empty strings for absent columns).
     """
 
     def __init__(self, path: Path, columns: tuple[str, ...] | None,
-                 last: dict[str, str], fd: int, lock_fd: int):
+                 last: dict[str, str], fd: int, lock_fd: int,
+                 revision: dict[str, tuple[str, ...]] | None = None):
         self.path = path
         self.columns = columns
         self.last = last
+        self.revision = revision if revision is not None else {}
         self.keys = {k for k, status in last.items() if status == OK}
         self._fd = fd
         self._lock_fd = lock_fd
@@ -202,7 +217,7 @@ class EpisodeTable:
         try:
             fd = _lock(real, os.O_RDWR | os.O_CREAT)
             try:
-                columns, last = _check_and_repair(fd, path)
+                columns, last, revision = _check_and_repair(fd, path)
             except BaseException:
                 os.close(fd)
                 raise
@@ -217,7 +232,7 @@ class EpisodeTable:
         except BaseException:
             os.close(lock_fd)
             raise
-        return cls(real, columns, last, fd, lock_fd)
+        return cls(real, columns, last, fd, lock_fd, revision)
 
     @property
     def content_keys(self) -> bool:
@@ -244,6 +259,7 @@ class EpisodeTable:
         self._written.append(line)
         key = str(row.get("episode_key", ""))
         self.last[key] = normalized(_cell(row.get("status")), _cell(row.get("crashed")))
+        self.revision[key] = revision_of({c: row.get(c) for c in columns})
         if self.last[key] == OK:
             self.keys.add(key)
         else:
@@ -312,10 +328,12 @@ class EpisodeTable:
 
 
 def _check_and_repair(fd: int, path: Path
-                      ) -> tuple[tuple[str, ...] | None, dict[str, str]]:
+                      ) -> tuple[tuple[str, ...] | None, dict[str, str],
+                                 dict[str, tuple[str, ...]]]:
     """Check the whole file, then complete or remove a torn last line (the only change).
 
-    Returns (header or None for an empty file, key -> status of its last row).
+    Returns (header or None for an empty file, key -> status of its last row,
+    key -> `REVISION_COLUMNS` values of its last row).
     """
     def refuse(why: str) -> TableError:
         return TableError(f"{path}: {why}; not an episode table of this project, so it "
@@ -333,7 +351,7 @@ def _check_and_repair(fd: int, path: Path
         handle.seek(0)
         first = handle.readline()
         if not first:
-            return None, {}
+            return None, {}, {}
         decoded = text(first[:-1]) if first.endswith(b"\n") else None
         header = _record(decoded) if decoded is not None else None
         if header is None or len(set(header)) != len(header) or \
@@ -344,6 +362,8 @@ def _check_and_repair(fd: int, path: Path
             raise refuse(why)
         columns = tuple(header)
         last: dict[str, str] = {}
+        revision: dict[str, tuple[str, ...]] = {}
+        at = [columns.index(c) if c in columns else None for c in REVISION_COLUMNS]
         index = columns.index("episode_key")
         status_at = columns.index("status")
         crashed_at = columns.index("crashed") if "crashed" in columns else None
@@ -353,6 +373,8 @@ def _check_and_repair(fd: int, path: Path
                 return False
             crashed = record[crashed_at] if crashed_at is not None else ""
             last[record[index]] = normalized(record[status_at], crashed)
+            revision[record[index]] = revision_of(
+                {c: record[i] for c, i in zip(REVISION_COLUMNS, at) if i is not None})
             return True
 
         cut, tail, number = len(first), b"", 1
@@ -388,4 +410,4 @@ def _check_and_repair(fd: int, path: Path
             code = errno.errorcode.get(exc.errno or 0, "")
             raise TableError(f"{path}: cannot repair the last line: "
                              f"{exc.strerror or code}") from None
-    return columns, last
+    return columns, last, revision
