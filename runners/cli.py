@@ -87,6 +87,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     _float_arg("--detection-width", args.detection_width, low=0.0, strict_low=True,
                allowed="a finite number > 0 [m]")
     _float_arg("--speed-noise", args.speed_noise, low=0.0, allowed="a finite number >= 0 [m/s]")
+    _float_arg("--gui-delay", args.gui_delay, low=0.0, allowed="a finite number >= 0 [ms]")
+    if args.gui_delay is not None and not args.gui:
+        raise UsageError(f"--gui-delay {args.gui_delay!r}: only with --gui")
+    if args.gui and sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise UsageError("--gui: no display (DISPLAY is not set): sumo-gui needs one; run "
+                         "on a desktop, under xvfb-run, or without --gui")
     if args.queries is not None and not 1 <= args.queries <= MAX_QUERIES:
         raise UsageError(f"--queries {args.queries}: must be an integer in [1, {MAX_QUERIES}]")
     if args.depth is not None and not 1 <= args.depth <= MAX_DEPTH:
@@ -127,7 +134,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         prov = provenance()
         try:
-            row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"])
+            row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"],
+                                     backend=_backend(args))
         except ValueError as exc:
             raise UsageError(f"{args.scenario}: the episode failed: {exc}") from None
         row["status"] = "ok"
@@ -153,6 +161,14 @@ def cmd_run(args: argparse.Namespace) -> int:
                 from None
     print(_summary_line(row))
     return 0
+
+
+def _backend(args: argparse.Namespace):
+    """libsumo, or sumo-gui through TraCI with --gui (the same episode, watched)."""
+    if not args.gui:
+        return None
+    from raqmdp.cosim.session import SumoBackend
+    return SumoBackend.watch(50.0 if args.gui_delay is None else args.gui_delay)
 
 
 def _write_trace(path: str, trace: list[dict]) -> None:
@@ -258,6 +274,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="where an undetected stationary object is assumed (default at-range)")
     run.add_argument("--out", help="episode table (CSV) to append the row to")
     run.add_argument("--trace", help="per-step trace (CSV) to write")
+    run.add_argument("--gui", action="store_true",
+                     help="watch the episode in sumo-gui (through TraCI; the same episode "
+                          "and row as the default in-process libsumo)")
+    run.add_argument("--gui-delay", type=float, metavar="MS",
+                     help="sumo-gui's pause per 0.05 s step [ms] (default 50: real time)")
     run.set_defaults(func=cmd_run)
 
     sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)")

@@ -164,16 +164,21 @@ def row_from_result(episode, result, git_sha: str = "") -> dict:
     return row
 
 
-def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = ""):
+def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
+                backend=None):
     """Run one episode; returns the row (and the trace when keep_trace).
 
     git_sha is left empty by default: the sweep driver fills provenance in once.
+    backend: a `raqmdp.cosim.session.SumoBackend` (default libsumo); not a config key:
+    the episode and its row are the same through every backend.
     """
     from raqmdp.cosim.episode import run_episode as run
 
     episode = build_config(config)
     if keep_trace:
         episode = replace(episode, keep_trace=True)
+    if backend is not None:
+        episode = replace(episode, backend=backend)
     result = run(episode)
     row = row_from_result(episode, result, git_sha)
     row["ego_start_offset_m"] = _number(config, "ego_start_offset_m")

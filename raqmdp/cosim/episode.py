@@ -24,7 +24,7 @@ from ..unscented import SamplingConfig
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
-from .session import SumoSession
+from .session import SumoBackend, SumoSession
 
 logger = logging.getLogger(__name__)
 
@@ -50,6 +50,7 @@ class EpisodeConfig:
     stop: StopParams = StopParams()
     phantom: str = "at-range"  # where an undetected stationary object is assumed
     cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
+    backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -133,7 +134,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                              merging_id=merging.id if merging else None)
     result = EpisodeResult("ok", {}, planner_seed=planner_seed, sumo_seed=sumo_seed)
 
-    with SumoSession(scenario, seed=sumo_seed) as sim:
+    with SumoSession(scenario, seed=sumo_seed, backend=config.backend) as sim:
         result.sumo_version = sim.sumo_version()
         for _ in range(400):
             if sim.ego_present():

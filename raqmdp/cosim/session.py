@@ -1,8 +1,13 @@
-"""The one libsumo simulation of a process, as a context manager.
+"""The SUMO simulation of an episode, as a context manager.
 
-This is the only module that imports libsumo (inside `SumoSession.start`, so importing
-raqmdp never needs it). libsumo runs one simulation per process: a second session started
-while one is running is refused with RuntimeError rather than silently replacing it.
+This is the only module that imports libsumo or traci (inside `SumoSession.start`, so
+importing raqmdp never needs them). The session reaches SUMO through its `SumoBackend`:
+in process through libsumo (the default), or through TraCI to a SUMO process of the
+eclipse-sumo wheel (`sumo`, or `sumo-gui` to watch the episode). Both expose one API, so
+the episode is the same code either way. libsumo runs one simulation per process: a
+second libsumo session started while one is running is refused with RuntimeError rather
+than silently replacing it. The connection belongs to the session (TraCI's module-level
+"current connection" is never switched).
 
     with SumoSession(load_scenario("highway-ramp"), seed=1) as sim:
         while not sim.ego_present():
@@ -18,10 +23,16 @@ SUMO's `--end` is not honoured by libsumo: the caller loops on its own horizon.
 
 from __future__ import annotations
 
+import contextlib
+import io
+import itertools
 import logging
 import math
 import os
+import subprocess
 import tempfile
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
@@ -36,22 +47,77 @@ EGO_SPEED_MODE = 32  # every SUMO check off: the testbed alone sets the ego's sp
 EGO_LANE_CHANGE_MODE = 0  # no lane change of SUMO's own for the ego
 
 
+BACKENDS = ("libsumo", "traci")
+TRACI_RETRIES = 5  # TraCI: connection attempts (1 s apart), and restarts of a SUMO that died
+_labels = itertools.count()  # TraCI connection labels, unique in the process
+
+
+@dataclass(frozen=True)
+class SumoBackend:
+    """How a session reaches SUMO.
+
+    kind: "libsumo" (in process, the default) or "traci" (a SUMO process of the
+    eclipse-sumo wheel over a socket); gui: run `sumo-gui` instead of `sumo` (TraCI only),
+    started at once and closed at the end; gui_delay_ms: sumo-gui's pause per step [ms]
+    (50 ms plays a 0.05 s step in real time; 0 as fast as it can draw).
+    """
+
+    kind: str = "libsumo"
+    gui: bool = False
+    gui_delay_ms: float = 50.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in BACKENDS:
+            raise ValueError(f"backend kind = {self.kind!r}: must be one of "
+                             f"{', '.join(BACKENDS)}")
+        if self.gui and self.kind != "traci":
+            raise ValueError("gui = True needs kind 'traci': sumo-gui is driven over TraCI")
+        if not (math.isfinite(self.gui_delay_ms) and self.gui_delay_ms >= 0):
+            raise ValueError(f"gui_delay_ms = {self.gui_delay_ms!r}: must be a finite "
+                             "number >= 0")
+
+    @classmethod
+    def watch(cls, delay_ms: float = 50.0) -> SumoBackend:
+        """sumo-gui through TraCI."""
+        return cls("traci", gui=True, gui_delay_ms=delay_ms)
+
+    def binary(self) -> str:
+        """The SUMO program: "sumo" for libsumo (a name only: libsumo runs in process),
+        else the eclipse-sumo wheel's `sumo` or `sumo-gui` (never a system SUMO)."""
+        if self.kind == "libsumo":
+            return "sumo"
+        import sumo  # the eclipse-sumo wheel
+
+        return str(Path(sumo.SUMO_HOME) / "bin" / ("sumo-gui" if self.gui else "sumo"))
+
+    def options(self) -> list[str]:
+        """Options of this backend's program (sumo-gui's start, quit and delay)."""
+        if not self.gui:
+            return []
+        return ["--start", "true", "--quit-on-end", "true",
+                "--delay", repr(float(self.gui_delay_ms))]
+
+
 class EgoNotPresent(RuntimeError):
     """The ego is not in the simulation (not departed yet, or arrived)."""
 
 
 class SumoSession:
-    """Owns the process's libsumo simulation of one scenario; closes in `__exit__`.
+    """Owns one SUMO simulation of one scenario and its connection; closes in `__exit__`.
 
     scenario: a validated `Scenario`; seed: SUMO's `--seed` (an explicit int);
     step_s: simulation step [s]; warnings: let SUMO print its warnings (collisions among
-    them) to stderr; extra_args: further SUMO options, appended last.
+    them) to stderr; extra_args: further SUMO options, appended last; backend: libsumo
+    (default) or TraCI to `sumo` / `sumo-gui` (`SumoBackend`).
     """
 
-    _active: ClassVar[SumoSession | None] = None  # the running session of this process
+    _active: ClassVar[SumoSession | None] = None  # the running libsumo session
 
     def __init__(self, scenario: Scenario, seed: int, *, step_s: float = STEP_S,
-                 warnings: bool = False, extra_args: tuple[str, ...] = ()):
+                 warnings: bool = False, extra_args: tuple[str, ...] = (),
+                 backend: SumoBackend = SumoBackend()):
+        if not isinstance(backend, SumoBackend):
+            raise ValueError(f"backend = {backend!r}: must be a SumoBackend")
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
         if not (math.isfinite(step_s) and step_s > 0):
@@ -61,6 +127,7 @@ class SumoSession:
         self.step_s = float(step_s)
         self._warnings = warnings
         self._extra_args = tuple(extra_args)
+        self.backend = backend
         self._lib = None
         self._frame: RoadFrame | None = None
         self._lengths: dict[str, float] = {}
@@ -69,8 +136,8 @@ class SumoSession:
     # ------------------------------------------------------------------ lifecycle
 
     def command(self) -> list[str]:
-        """The SUMO command line this session starts."""
-        args = ["sumo", "-c", str(self.scenario.sumocfg),
+        """The SUMO command line this session starts (its program: `SumoBackend.binary`)."""
+        args = [self.backend.binary(), "-c", str(self.scenario.sumocfg),
                 "--step-length", repr(self.step_s),
                 "--seed", str(self.seed),
                 "--begin", "0",
@@ -81,41 +148,65 @@ class SumoSession:
                 "--duration-log.disable", "true"]
         if not self._warnings:
             args += ["--no-warnings", "true"]
-        return args + list(self._extra_args)
+        return args + self.backend.options() + list(self._extra_args)
 
     def start(self) -> SumoSession:
-        if SumoSession._active is not None:
+        in_process = self.backend.kind == "libsumo"
+        if in_process and SumoSession._active is not None:
             raise RuntimeError(
                 f"a SUMO session ({SumoSession._active.scenario.name}) is already running "
                 f"in this process; libsumo allows one simulation per process: close it "
                 f"first or run this one in another process")
-        import libsumo
-
         self._frame = RoadFrame.from_net(
             self.scenario.net,
             *((self.scenario.merge.x_m, self.scenario.merge.ramp_edges,
                self.scenario.merge.target_lane) if self.scenario.merge else ()))
         fd, error_log = tempfile.mkstemp(prefix="raqmdp-sumo-", suffix=".log")
         os.close(fd)
-        SumoSession._active = self
+        if in_process:
+            SumoSession._active = self
         try:
-            libsumo.start(self.command() + ["--error-log", error_log])
+            self._lib = self._connect(self.command() + ["--error-log", error_log])
         except Exception as exc:
-            SumoSession._active = None
+            if SumoSession._active is self:
+                SumoSession._active = None
             detail = Path(error_log).read_text(errors="replace").strip()
             message = " ".join(str(exc).split())
             if detail and detail not in message:
                 message += f"; SUMO's log: {' '.join(detail.split())}"
-            raise ScenarioError(self.scenario.sumocfg, "sumo",
-                                f"SUMO could not load the scenario: {message}") from None
+            what = "SUMO could not load the scenario" if in_process else \
+                f"{Path(self.backend.binary()).name} did not start or load the scenario"
+            raise ScenarioError(self.scenario.sumocfg, "sumo", f"{what}: {message}") from None
         finally:
             try:
                 os.unlink(error_log)
             except OSError:
                 pass
-        self._lib = libsumo
         logger.debug("started %s", " ".join(self.command()))
         return self
+
+    def _connect(self, command: list[str]):
+        """libsumo itself (one simulation per process), or this session's own TraCI
+        connection (the traci module's current connection is left as it was)."""
+        if self.backend.kind == "libsumo":
+            import libsumo
+
+            libsumo.start(command)
+            return libsumo
+        import traci
+
+        label = f"raqmdp-{os.getpid()}-{next(_labels)}"
+        said = io.StringIO()  # traci prints and warns about its retries: into the log
+        try:
+            with contextlib.redirect_stdout(said), warnings.catch_warnings(record=True) as seen:
+                warnings.simplefilter("always")
+                traci.start(command, label=label, stdout=subprocess.DEVNULL, doSwitch=False,
+                            numRetries=TRACI_RETRIES)
+        finally:
+            for line in [said.getvalue()] + [str(w.message) for w in seen]:
+                if line.strip():
+                    logger.debug("traci: %s", " ".join(line.split()))
+        return traci.getConnection(label)
 
     def close(self) -> None:
         """Close the simulation; safe to call twice."""
