@@ -15,9 +15,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from raqmdp.models import safe_distance  # noqa: E402
+from raqmdp.params import IDMParams  # noqa: E402
 
 from .plots import speed_over_time  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
@@ -166,27 +168,68 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
     return {"by_range": by_range, "table1": table1, "widths": widths}
 
 
+def rss_safe_speed(range_m: float, params: IDMParams = IDMParams()) -> float:
+    """The speed v with s*(v, 0) = R (paper eq. 8) [m/s]: faster than it, the EV cannot
+    stop for an object first seen at the sensor range R (bisection; s* grows with v)."""
+    low, high = 0.0, 100.0
+    if float(safe_distance(low, 0.0, params)) >= range_m:
+        return 0.0
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if float(safe_distance(mid, 0.0, params)) < range_m \
+            else (low, mid)
+    return 0.5 * (low + high)
+
+
 def figure1(by_range: pd.DataFrame, out_dir: Path) -> None:
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for planner, marker in zip(PLANNERS, "osD"):
+    fig = figure1_figure(by_range)
+    fig.savefig(out_dir / "exp1_fig1_velocity_jerk.png", dpi=130)
+    plt.close(fig)
+
+
+def figure1_figure(by_range: pd.DataFrame):
+    """The paper's Fig. 1 (velocity vs jerk as R varies) as two panels against R: mean EV
+    speed and max |jerk| per planner, mean and 95% CI over seeds; planners side by side
+    at each R; a cross marks a range where some episodes crashed."""
+    fig, (speed_ax, jerk_ax) = plt.subplots(2, 1, figsize=(7.5, 7), sharex=True)
+    ranges = sorted(by_range["sensor_range_m"].unique()) if len(by_range) else []
+    if ranges:
+        grid = np.linspace(min(ranges), max(ranges), 200)
+        speed_ax.plot(grid, [rss_safe_speed(r) for r in grid], color="grey", lw=1, ls="--",
+                      label="RSS-safe speed: s*(v, 0) = R")
+    dodge = 0.012 * (max(ranges) - min(ranges)) if len(ranges) > 1 else 0.0
+    for i, (planner, marker) in enumerate(zip(PLANNERS, "osD")):
         g = by_range[by_range["planner"] == planner].sort_values("sensor_range_m")
         if g.empty:
             continue
-        ax.errorbar(g["max_abs_jerk_mps3"], g["v_mean_mps"],
-                    xerr=[g["max_abs_jerk_mps3"] - g["jerk_lo"], g["jerk_hi"] - g["max_abs_jerk_mps3"]],
-                    yerr=[g["v_mean_mps"] - g["v_mean_lo"], g["v_mean_hi"] - g["v_mean_mps"]],
-                    marker=marker, capsize=3, label=LABELS[planner])
-        for _, row in g.iterrows():
-            ax.annotate(f"{row['sensor_range_m']:g}", (row["max_abs_jerk_mps3"], row["v_mean_mps"]),
-                        textcoords="offset points", xytext=(4, 4), fontsize=7)
-    ax.set_xlabel("max |jerk| (2 Hz-sampled acceleration) [m/s$^3$]")
-    ax.set_ylabel("mean EV speed before detection [m/s]")
-    ax.set_title("Experiment 1: velocity vs jerk as the sensor range R varies\n(labels: R in m; mean and 95% CI over seeds)", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend()
+        x = g["sensor_range_m"] + (i - 1) * dodge
+        line = speed_ax.errorbar(x, g["v_mean_mps"],
+                                 yerr=[g["v_mean_mps"] - g["v_mean_lo"],
+                                       g["v_mean_hi"] - g["v_mean_mps"]],
+                                 marker=marker, ms=5, capsize=3, label=LABELS[planner])
+        jerk_ax.errorbar(x, g["max_abs_jerk_mps3"],
+                         yerr=[g["max_abs_jerk_mps3"] - g["jerk_lo"],
+                               g["jerk_hi"] - g["max_abs_jerk_mps3"]],
+                         marker=marker, ms=5, capsize=3, color=line[0].get_color(),
+                         label=LABELS[planner])
+        crashed = g["crash_share"] > 0
+        if crashed.any():
+            speed_ax.scatter(x[crashed], g.loc[crashed, "v_mean_mps"], marker="x", s=60,
+                             color="red", zorder=4,
+                             label="some episodes crashed" if i == 0 else None)
+    speed_ax.set_ylabel("mean EV speed before detection [m/s]", fontsize=9)
+    speed_ax.set_title("Experiment 1: speed and jerk against the sensor range R\n"
+                       "(mean and 95% CI over seeds)", fontsize=10)
+    speed_ax.legend(fontsize=8, loc="lower right")
+    jerk_ax.set_ylabel("max |jerk| (2 Hz-sampled) [m/s$^3$]", fontsize=9)
+    jerk_ax.set_xlabel("sensor range R [m] (10% detection probability)")
+    for ax in (speed_ax, jerk_ax):
+        ax.grid(alpha=0.3)
+        # a range within 5 m of the previous one is labelled a line lower (50 and 53)
+        ax.set_xticks(ranges, [("\n" if i and r - ranges[i - 1] < 5 else "") + f"{r:g}"
+                               for i, r in enumerate(ranges)], fontsize=8)
     fig.tight_layout()
-    fig.savefig(out_dir / "exp1_fig1_velocity_jerk.png", dpi=130)
-    plt.close(fig)
+    return fig
 
 
 def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> None:

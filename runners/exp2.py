@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .plots import speed_over_time  # noqa: E402
+from .plots import merge_over_time  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 from .statuses import OK, latest  # noqa: E402
 
@@ -195,25 +195,35 @@ def offset_sweep(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
 
 
 def distributions(df: pd.DataFrame, out_dir: Path) -> None:
+    fig = distributions_figure(df)
+    fig.savefig(out_dir / "exp2_distributions.png", dpi=130)
+    plt.close(fig)
+
+
+def distributions_figure(df: pd.DataFrame):
+    """Headway, gap and jerk at the merge per planner over the Monte Carlo seeds: a box
+    (mean as a triangle) over every episode's dot."""
     mc = df[(df["ego_start_offset_m"] == 0.0) & (df["status"] == OK)]
     fig, axes = plt.subplots(1, 3, figsize=(11, 4))
     for ax, metric, label in zip(axes, ("headway_at_merge_s", "gap_at_merge_m", "max_abs_jerk_mps3"),
                                  ("time headway at merge [s]", "gap at merge [m]",
                                   "max |jerk| (2 Hz) [m/s$^3$]")):
         data = [mc.loc[mc["planner"] == p, metric].dropna().to_numpy() for p in PLANNERS]
-        ax.boxplot(data, showmeans=True)
+        # Every episode is a dot; the box has no flier markers of its own, so an outlier
+        # is drawn once.
+        ax.boxplot(data, showmeans=True, showfliers=False)
         ax.set_xticks(range(1, len(PLANNERS) + 1), [LABELS[p].split("(")[0] for p in PLANNERS])
         for i, d in enumerate(data, start=1):
-            ax.scatter(np.full(d.size, i) + np.linspace(-0.15, 0.15, d.size), d, s=6, alpha=0.4)
+            ax.scatter(np.full(d.size, i) + np.linspace(-0.15, 0.15, d.size), d, s=6, alpha=0.4,
+                       zorder=3)
         ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3)
     fig.suptitle("Experiment 2: distributions over noise seeds")
     fig.tight_layout()
-    fig.savefig(out_dir / "exp2_distributions.png", dpi=130)
-    plt.close(fig)
+    return fig
 
 
 def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> None:
-    speed_over_time(traces, LABELS,
-                    f"Experiment 2: EV speed for the paper's noise realization (seed {seed})",
-                    out_dir / "exp2_fig3_speed.png")
+    merge_over_time(traces, LABELS,
+                    f"Experiment 2: the paper's noise realization (seed {seed}): EV and "
+                    "merging vehicle (MV)", out_dir / "exp2_fig3_speed.png")

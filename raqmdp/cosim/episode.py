@@ -189,9 +189,11 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             after = sim.snapshot()
             true_gap = metrics.on_step(after, accel)
             if config.keep_trace:
-                result.trace.append(_trace_row(after, accel, action, gap, lead_speed,
-                                               true_gap, decision if step % DECISION_EVERY == 1
-                                               else None))
+                row = _trace_row(after, accel, action, gap, lead_speed, true_gap,
+                                 decision if step % DECISION_EVERY == 1 else None)
+                if merging is not None:
+                    row.update(_merging_columns(after, merging.id, tracks))
+                result.trace.append(row)
             if sim.colliding_with_ego():
                 metrics.crashed = True
             if metrics.crashed:
@@ -218,6 +220,19 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
     return result
+
+
+def _merging_columns(world, merging_id: str, tracks) -> dict:
+    """The merging vehicle in the trace: its true speed, the tracker's estimate and its
+    std (sigma_N), and the signed gap from the EV's front to its rear (> 0: MV ahead)."""
+    mv = world.other(merging_id)
+    track = next((t for t in tracks if t.id == merging_id), None)
+    return {
+        "mv_speed_mps": mv.speed_mps if mv else None,
+        "mv_speed_estimate_mps": track.speed_mps if track else None,
+        "mv_speed_std_mps": math.sqrt(track.speed_var_mps2) if track else None,
+        "mv_gap_m": mv.position_m - mv.length_m - world.ego.position_m if mv else None,
+    }
 
 
 def _trace_row(world, accel, action, gap, lead_speed, true_gap, decision) -> dict:
