@@ -9,6 +9,7 @@ install, so pip never sees (or touches) the editable install of the source tree.
 from __future__ import annotations
 
 import csv
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -40,12 +41,24 @@ def test_repository_ships_license_citation_and_type_marker():
     assert (REPO / "raqmdp" / "py.typed").is_file()
 
 
+# What a source distribution holds: the wheel is built from a copy of these, so the build
+# neither writes into the checkout nor picks up stale files from an old build/ folder.
+SOURCES = ("pyproject.toml", "README.md", "LICENSE", "raqmdp", "runners", "sumo_scenarios")
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
+    source = tmp_path_factory.mktemp("source")
+    for name in SOURCES:
+        if (REPO / name).is_dir():
+            shutil.copytree(REPO / name, source / name,
+                            ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            shutil.copy2(REPO / name, source / name)
     out = tmp_path_factory.mktemp("dist")
     done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
                            "--no-build-isolation", "--no-index", "-q", "-w", str(out),
-                           str(REPO)], capture_output=True, text=True, timeout=600)
+                           str(source)], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     (found,) = out.glob("raqmdp-*.whl")
     return found
