@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import sys
 from pathlib import Path
@@ -130,6 +131,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .table import EpisodeTable, TableError, provenance
 
     config = _run_config(args)
+    if args.gui_delay is not None and not (math.isfinite(args.gui_delay)
+                                           and args.gui_delay >= 0):
+        raise UsageError(f"--gui-delay {args.gui_delay!r}: must be a finite number >= 0 [ms]")
+    if args.gui_delay is not None and not args.gui:
+        raise UsageError(f"--gui-delay {args.gui_delay!r}: only with --gui")
+    if args.gui and sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise UsageError("--gui: no display (DISPLAY is not set): sumo-gui needs one; run "
+                         "on a desktop, under xvfb-run, or without --gui")
     _check_output(args.out, "--out")
     _check_output(args.trace, "--trace")
     if args.out and args.trace and _same_file(args.out, args.trace):
@@ -152,7 +162,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         prov = provenance()
         try:
-            row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"])
+            row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"],
+                                     backend=_backend(args))
         except ValueError as exc:
             raise UsageError(f"{config['scenario']}: the episode failed: {exc}") from None
         row["status"] = "ok"
@@ -190,6 +201,14 @@ def cmd_run(args: argparse.Namespace) -> int:
                 from None
     print(_summary_line(row))
     return 0
+
+
+def _backend(args: argparse.Namespace):
+    """libsumo, or sumo-gui through TraCI with --gui (the same episode, watched)."""
+    if not args.gui:
+        return None
+    from raqmdp.cosim.session import SumoBackend
+    return SumoBackend.watch(50.0 if args.gui_delay is None else args.gui_delay)
 
 
 def _write_trace(path: str, trace) -> None:
@@ -233,7 +252,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from .grid import GridError
     from .table import TableError
     try:
-        return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only)
+        return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only,
+                         resume=args.resume)
     except (GridError, TableError, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
 
@@ -258,6 +278,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return main_bench(json_output=args.json, decisions=args.decisions, quick=args.quick)
 
 
+def _version() -> str:
+    from raqmdp import __version__
+    return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="raqmdp", description="RA-QMDP behavior planning in a SUMO co-simulation testbed")
@@ -268,6 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="only errors")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
     parser.add_argument("-q", "--quiet", action="store_true", help="only errors")
+    parser.add_argument("--version", action="version", version=f"raqmdp {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run one episode and append its row", parents=[common])
@@ -282,6 +308,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--trace", help="trace to write: TRACE.csv per step, plus "
                      "TRACE.decisions.csv and TRACE.vehicles.csv (long form)")
     run.add_argument("--plot", metavar="PNG", help="also draw the episode (as raqmdp plot)")
+    run.add_argument("--gui", action="store_true",
+                     help="watch the episode in sumo-gui (through TraCI; the same episode "
+                          "and row as the default in-process libsumo)")
+    run.add_argument("--gui-delay", type=float, metavar="MS",
+                     help="sumo-gui's pause per 0.05 s step [ms] (default 50: real time)")
     run.set_defaults(func=cmd_run)
 
     sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)", parents=[common])
@@ -298,6 +329,10 @@ def build_parser() -> argparse.ArgumentParser:
                      default=None, help="one part only (calibration: the cost weights' "
                      "search; sensitivity: experiment 1's open choices; risk: CVaR and "
                      "lcb beside mean-variance)")
+    rep.add_argument("--resume", choices=("revision", "any"), default="revision",
+                     help="which finished rows of the tables count as done: rows of this "
+                     "revision only (default; a fresh clone simulates every episode), or "
+                     "any row (rebuild tables and figures from the committed rows)")
     rep.set_defaults(func=cmd_reproduce)
 
     plot = sub.add_parser("plot", help="draw one episode from its trace (raqmdp run --trace)",

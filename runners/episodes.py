@@ -148,10 +148,13 @@ def row_from_result(episode, result, git_sha: str = "") -> dict:
     return row
 
 
-def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = ""):
+def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
+                backend=None):
     """Run one episode; returns the row (and the trace when keep_trace).
 
     git_sha is left empty by default: the sweep driver fills provenance in once.
+    backend: a `raqmdp.cosim.session.SumoBackend` (default libsumo); not a config key:
+    the episode and its row are the same through every backend.
     """
     import shlex
 
@@ -175,6 +178,8 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = ""):
         + shlex.split(given.get("sumo_args", ""))
     if args:
         episode = replace(episode, sumo_args=tuple(args))
+    if backend is not None:
+        episode = replace(episode, backend=backend)
     result = run(episode)
     row = row_from_result(episode, result, git_sha)
     row["sumo_seed"] = result.sumo_seed

@@ -18,7 +18,6 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 
 from raqmdp import PlannerConfig, RAQMDPPlanner
 from raqmdp.belief import EgoState

@@ -25,7 +25,7 @@ from ..unscented import SamplingConfig
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
-from .session import SumoSession
+from .session import SumoBackend, SumoSession
 from .trace import EpisodeTrace
 
 logger = logging.getLogger(__name__)
@@ -53,6 +53,7 @@ class EpisodeConfig:
     phantom: str = "at-range"  # where an undetected stationary object is assumed
     cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
     sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
+    backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed
@@ -137,7 +138,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                              merging_id=merging.id if merging else None)
     result = EpisodeResult("ok", {}, planner_seed=planner_seed, sumo_seed=sumo_seed)
 
-    with SumoSession(scenario, seed=sumo_seed, extra_args=config.sumo_args) as sim:
+    with SumoSession(scenario, seed=sumo_seed, extra_args=config.sumo_args,
+                     backend=config.backend) as sim:
         result.sumo_version = sim.sumo_version()
         for _ in range(400):
             if sim.ego_present():
@@ -197,7 +199,9 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             true_gap = metrics.on_step(after, accel)
             if config.keep_trace:
                 result.trace.add_step(after, accel, action, gap, lead_speed, true_gap,
-                                      decision if step % DECISION_EVERY == 1 else None)
+                                      decision if step % DECISION_EVERY == 1 else None,
+                                      _merging_columns(after, merging.id, tracks)
+                                      if merging is not None else None)
             if sim.colliding_with_ego():
                 metrics.crashed = True
             if metrics.crashed:
@@ -224,3 +228,16 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
     return result
+
+
+def _merging_columns(world, merging_id: str, tracks) -> dict:
+    """The merging vehicle in the trace: its true speed, the tracker's estimate and its
+    std (sigma_N), and the signed gap from the EV's front to its rear (> 0: MV ahead)."""
+    mv = world.other(merging_id)
+    track = next((t for t in tracks if t.id == merging_id), None)
+    return {
+        "mv_speed_mps": mv.speed_mps if mv else None,
+        "mv_speed_estimate_mps": track.speed_mps if track else None,
+        "mv_speed_std_mps": math.sqrt(track.speed_var_mps2) if track else None,
+        "mv_gap_m": mv.position_m - mv.length_m - world.ego.position_m if mv else None,
+    }

@@ -34,7 +34,8 @@ class EpisodeTrace:
     def __getitem__(self, index):
         return self.steps[index]
 
-    def add_step(self, world, accel, action, gap, lead_speed, true_gap, decision) -> None:
+    def add_step(self, world, accel, action, gap, lead_speed, true_gap, decision,
+                 extra: dict | None = None) -> None:
         ego = world.ego
         row = {
             "time_s": round(world.time_s, 3),
@@ -51,6 +52,8 @@ class EpisodeTrace:
         if decision is not None:
             row["decision_ms"] = round(decision.planning_ms, 3)
             row["samples"] = len(decision.samples)
+        if extra:
+            row.update(extra)
         self.steps.append(row)
 
     def add_decision(self, time_s: float, decision, labels: tuple[str, ...]) -> None:
