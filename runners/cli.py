@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 
-from .fields import BY_NAME, DECLARATIONS
+from .sweeps.fields import BY_NAME, DECLARATIONS
 
 EXIT_BAD_INPUT = 2
 
@@ -58,7 +58,7 @@ def _flag_type(kind: str):
 
 
 def _add_field_flags(parser: argparse.ArgumentParser) -> None:
-    """One flag per declared field (runners/fields.py), named like its column."""
+    """One flag per declared field (runners/sweeps/fields.py), named like its column."""
     for f in DECLARATIONS:
         if f.name == "scenario":
             continue
@@ -72,7 +72,7 @@ def _table_config(path: str, key: str) -> dict:
     """The config of row `key` of episode table `path` (its last row), from its columns."""
     import pandas as pd
 
-    from .statuses import latest
+    from .sweeps.statuses import latest
     try:
         df = latest(pd.read_csv(path, dtype=str, keep_default_na=False))
     except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -97,7 +97,7 @@ def _table_config(path: str, key: str) -> dict:
 
 def _run_config(args: argparse.Namespace) -> dict:
     """The episode config of `raqmdp run`: --from/--key's row, then the flags given."""
-    from .grid import GridError, normalize_value
+    from .sweeps.grid import GridError, normalize_value
 
     config: dict = {}
     if args.from_table or args.key:
@@ -125,10 +125,10 @@ def _run_config(args: argparse.Namespace) -> dict:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .episodes import build_config, run_episode
-    from .grid import episode_key
-    from .scenarios import identify
-    from .table import EpisodeTable, TableError, provenance
+    from .sweeps.episodes import build_config, run_episode
+    from .sweeps.grid import episode_key
+    from .sweeps.scenarios import identify
+    from .sweeps.table import EpisodeTable, TableError, provenance
 
     config = _run_config(args)
     if args.gui_delay is not None and not (math.isfinite(args.gui_delay)
@@ -146,7 +146,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(f"--trace {args.trace} and --out {args.out} name the same file; "
                          "the trace would overwrite the episode table: give two files")
     if config.get("sumo_outputs") and "sumo_output_dir" not in config:
-        from .episodes import sumo_output_dir
+        from .sweeps.episodes import sumo_output_dir
         config["sumo_output_dir"] = str(sumo_output_dir(args.out))
     try:  # refuse bad input before SUMO starts
         identity = identify(config["scenario"])
@@ -237,20 +237,20 @@ def _summary_line(row: dict) -> str:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import main_sweep
+    from .sweeps.sweep import main_sweep
     return main_sweep(args)
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce
+    from .paper.reproduce import reproduce
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
     out_dir = Path(args.out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise UsageError(f"--out-dir {args.out_dir}: is a file; expected a folder")
-    from .executors import ExecutorError
-    from .grid import GridError
-    from .table import TableError
+    from .sweeps.executors import ExecutorError
+    from .sweeps.grid import GridError
+    from .sweeps.table import TableError
     try:
         return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only,
                          resume=args.resume)
@@ -272,7 +272,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import main_bench
+    from .checks.bench import main_bench
     if args.decisions < 1:
         raise UsageError(f"--decisions {args.decisions}: must be an integer >= 1")
     return main_bench(json_output=args.json, decisions=args.decisions, quick=args.quick)
@@ -316,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
 
     sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)", parents=[common])
-    from .sweep import add_sweep_arguments
+    from .sweeps.sweep import add_sweep_arguments
     add_sweep_arguments(sweep)
     sweep.set_defaults(func=cmd_sweep)
 

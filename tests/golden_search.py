@@ -18,10 +18,13 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+if __name__ == "__main__":  # run as a script from anywhere: import the checkout's runners
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
 
 from raqmdp import PlannerConfig, RAQMDPPlanner
 from raqmdp.belief import EgoState
-from runners.bench import exp1_belief, exp2_belief, traffic_belief
+from runners.checks.bench import exp1_belief, exp2_belief, traffic_belief
 
 PATH = Path(__file__).parent / "data" / "golden_search.json"
 SPEEDS = (15.0, 20.0, 25.0)
@@ -62,5 +65,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
     sys.exit(main(sys.argv[1:]))

@@ -1,7 +1,7 @@
 """Fake episode functions for the sweep tests: each runs inside an episode process.
 
 A row depends only on the config, never on the worker or the order, as the real
-`runners.episodes.run_episode` must.
+`runners.sweeps.episodes.run_episode` must.
 """
 
 import hashlib

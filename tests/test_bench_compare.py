@@ -1,6 +1,6 @@
-"""`runners.bench_compare`: a bad revision is refused with exit status 2."""
+"""`runners.checks.bench_compare`: a bad revision is refused with exit status 2."""
 
-from runners.bench_compare import main
+from runners.checks.bench_compare import main
 
 
 def test_unknown_revision_exits_2_naming_it(capsys):

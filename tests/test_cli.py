@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from runners.episodes import COLUMNS, TIMING_COLUMNS
+from runners.sweeps.episodes import COLUMNS, TIMING_COLUMNS
 
 pytestmark = pytest.mark.sumo
 

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from runners.episode_plot import plot_trace, read_trace, sibling, write_trace
-from runners.episodes import run_episode
+from runners.sweeps.episodes import run_episode
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,7 @@ CONFIGS = {
 
 
 def _run(config):
-    from runners.episodes import run_episode
+    from runners.sweeps.episodes import run_episode
     return run_episode(config)
 
 

@@ -6,11 +6,11 @@ import sys
 
 import pytest
 
-from runners.episodes import COLUMNS
-from runners.fields import BY_NAME, DECLARATIONS, FIELDS
-from runners.grid import CONFIG_COLUMNS, normalize_value
+from runners.sweeps.episodes import COLUMNS
+from runners.sweeps.fields import BY_NAME, DECLARATIONS, FIELDS
+from runners.sweeps.grid import CONFIG_COLUMNS, normalize_value
 from runners.cli import build_parser
-from runners.table import BASE_COLUMNS
+from runners.sweeps.table import BASE_COLUMNS
 
 
 def test_every_field_has_one_declaration_a_flag_help_and_a_column():

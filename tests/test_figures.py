@@ -12,8 +12,8 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
 from raqmdp.models import safe_distance  # noqa: E402
-from runners import exp1, exp2  # noqa: E402
-from runners.plots import merge_figure  # noqa: E402
+from runners.paper import exp1, exp2  # noqa: E402
+from runners.paper.plots import merge_figure  # noqa: E402
 
 RANGES = (30.0, 50.0, 53.0, 60.0, 100.0)
 

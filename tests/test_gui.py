@@ -74,7 +74,7 @@ def test_bad_gui_flags_exit_2_naming_the_flag(argv, flag, capsys):
 
 
 def _rows(scenario: str) -> tuple[dict, dict]:
-    from runners.episodes import run_episode
+    from runners.sweeps.episodes import run_episode
     config = {"scenario": scenario, "planner": "ra-qmdp", "seed": 3, "queries": 200,
               "depth": 6}
     return run_episode(dict(config)), run_episode(dict(config), backend=SumoBackend("traci"))

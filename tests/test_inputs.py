@@ -13,11 +13,11 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from runners.cli import main  # noqa: E402
-from runners.episodes import build_config, row_from_result  # noqa: E402
-from runners.grid import GridError, episode_key, parse_grid  # noqa: E402
-from runners.scenarios import identify  # noqa: E402
-from runners.sweep import main_sweep, run_configs  # noqa: E402
-from runners.table import EpisodeTable  # noqa: E402
+from runners.sweeps.episodes import build_config, row_from_result  # noqa: E402
+from runners.sweeps.grid import GridError, episode_key, parse_grid  # noqa: E402
+from runners.sweeps.scenarios import identify  # noqa: E402
+from runners.sweeps.sweep import main_sweep, run_configs  # noqa: E402
+from runners.sweeps.table import EpisodeTable  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 LIBRARY = REPO / "sumo_scenarios"
@@ -187,7 +187,7 @@ def test_run_on_a_full_disk_exits_2_and_keeps_the_table(tmp_path, monkeypatch, c
     def full(fd, data):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr("runners.table._os_write", full)
+    monkeypatch.setattr("runners.sweeps.table._os_write", full)
     code = main(["run", "stationary-object", "--planner", "idm", "--seed", "1",
                  "--out", str(out)])
     assert code == 2 and "No space left" in one_line(capsys)

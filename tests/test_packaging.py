@@ -122,5 +122,5 @@ def test_installed_wheel_runs_a_bundled_scenario_from_another_folder(wheel, tmp_
     assert row["raqmdp_version"] == _pyproject_version()
     assert row["git_sha"] == ""  # an installed copy has no revision of its own
 
-    from runners.scenarios import identify
+    from runners.sweeps.scenarios import identify
     assert row["scenario_hash"] == identify("stationary-object").hash  # the same files

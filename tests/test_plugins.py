@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from raqmdp.planners import BUILT_IN, REGISTRY, PlannerSpec, planner_spec, register
-from runners.episodes import build_config, run_episode
-from runners.grid import GridError, validate_config
+from runners.sweeps.episodes import build_config, run_episode
+from runners.sweeps.grid import GridError, validate_config
 
 
 def test_built_in_planners_are_registered_specs():

@@ -8,7 +8,7 @@ import pytest
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
 from raqmdp.params import CostWeights
 from raqmdp.profiles import DEFAULT_PROFILE, _profile, cost_profile, profile_names
-from runners.episodes import build_config, config_columns
+from runners.sweeps.episodes import build_config, config_columns
 
 
 def test_default_profile_is_the_dataclass_default():

@@ -6,9 +6,9 @@ import csv
 
 import numpy as np
 
-from runners import exp1, exp2
-from runners.claims import write_readme
-from runners.episodes import COLUMNS
+from runners.paper import exp1, exp2
+from runners.paper.claims import write_readme
+from runners.sweeps.episodes import COLUMNS
 
 
 def _write(path, rows):
@@ -80,7 +80,7 @@ def test_report_pipeline_writes_every_file(tmp_path):
 
 
 def test_readme_counts_failures_apart(tmp_path):
-    from runners.claims import _failures
+    from runners.paper.claims import _failures
 
     rows = _exp2_rows()
     rows[0] = {**rows[0], "status": "timeout", "crashed": None}

@@ -19,12 +19,12 @@ if str(REPO) not in sys.path:  # episode processes import runners and tests from
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from runners import reproduce  # noqa: E402
+from runners.paper import reproduce  # noqa: E402
 from runners.cli import build_parser, main  # noqa: E402
-from runners.grid import GridError  # noqa: E402
-from runners.statuses import latest  # noqa: E402
-from runners.sweep import run_configs  # noqa: E402
-from runners.table import EpisodeTable, provenance, revision_of  # noqa: E402
+from runners.sweeps.grid import GridError  # noqa: E402
+from runners.sweeps.statuses import latest  # noqa: E402
+from runners.sweeps.sweep import run_configs  # noqa: E402
+from runners.sweeps.table import EpisodeTable, provenance, revision_of  # noqa: E402
 
 FAKE = "tests.sweep_fixtures:ok_episode"
 CONFIGS = [{"scenario": "stationary-object", "planner": "mcts-p1", "sensor_range_m": 60.0,

@@ -4,8 +4,8 @@ README's rules and the trade-off criteria to each configuration."""
 import pandas as pd
 import pytest
 
-from runners import sensitivity
-from runners.grid import episode_key, validate_config
+from runners.paper import sensitivity
+from runners.sweeps.grid import episode_key, validate_config
 
 
 def test_every_config_of_the_study_validates_and_has_its_own_key():
@@ -68,7 +68,7 @@ def test_each_criterion_can_fail():
 
 
 def test_risk_study_configs_validate_and_label_back():
-    from runners import risk_study
+    from runners.paper import risk_study
     configs = risk_study.configs(2, [0, 1])
     assert len({episode_key(validate_config(c, "risk")) for c in configs}) == len(configs)
     rows = pd.DataFrame(configs)

@@ -10,11 +10,11 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from runners import exp1  # noqa: E402
-from runners.episodes import COLUMNS  # noqa: E402
-from runners.statuses import finished, normalized  # noqa: E402
-from runners.sweep import main_sweep, run_configs  # noqa: E402
-from runners.table import EpisodeTable  # noqa: E402
+from runners.paper import exp1  # noqa: E402
+from runners.sweeps.episodes import COLUMNS  # noqa: E402
+from runners.sweeps.statuses import finished, normalized  # noqa: E402
+from runners.sweeps.sweep import main_sweep, run_configs  # noqa: E402
+from runners.sweeps.table import EpisodeTable  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 
@@ -107,8 +107,8 @@ def test_reports_count_failures_apart_and_read_history(tmp_path):
 
 def test_a_table_of_the_previous_version_resumes_without_rerunning(tmp_path):
     """Its keys were made from the scenario name: they stay so, nothing runs twice."""
-    from runners.grid import episode_key
-    from runners.table import BASE_COLUMNS
+    from runners.sweeps.grid import episode_key
+    from runners.sweeps.table import BASE_COLUMNS
 
     out = tmp_path / "old.csv"
     columns = [c for c in BASE_COLUMNS if c not in ("scenario_dir", "scenario_hash")]

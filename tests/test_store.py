@@ -19,8 +19,8 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from runners.cli import main  # noqa: E402
-from runners.sweep import main_sweep, run_configs  # noqa: E402
-from runners.table import EpisodeTable, TableError  # noqa: E402
+from runners.sweeps.sweep import main_sweep, run_configs  # noqa: E402
+from runners.sweeps.table import EpisodeTable, TableError  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 
@@ -168,7 +168,7 @@ def test_a_deleted_table_stays_locked_and_is_recreated_with_the_sweeps_rows(tmp_
 
 DRIVER = """
 import sys
-from runners.sweep import main_sweep
+from runners.sweeps.sweep import main_sweep
 sys.exit(main_sweep([{grid!r}, "--out", {out!r}, "--workers", "1", "--no-progress",
                      "--episode-fn", "tests.sweep_fixtures:slow_episode"]))
 """
@@ -223,7 +223,7 @@ def test_disk_full_stops_cleanly_and_keeps_the_complete_rows(tmp_path, monkeypat
     def full(fd, data):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr("runners.table._os_write", full)
+    monkeypatch.setattr("runners.sweeps.table._os_write", full)
     with pytest.raises(TableError, match=r"t.csv: cannot write: No space left"):
         run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode",
                     progress=False)
@@ -234,7 +234,7 @@ def test_disk_full_stops_cleanly_and_keeps_the_complete_rows(tmp_path, monkeypat
     line = one_error_line(capsys)
     assert code == 2 and "No space left" in line and str(fresh) in line
     assert fresh.read_bytes() == b""
-    monkeypatch.setattr("runners.table._os_write", real_write)
+    monkeypatch.setattr("runners.sweeps.table._os_write", real_write)
     assert run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode",
                        progress=False).ran == 2
 

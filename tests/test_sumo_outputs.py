@@ -4,10 +4,10 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from runners.episodes import run_episode
-from runners.grid import GridError, episode_key, normalize_value
-from runners.scenarios import identify
-from runners.sumo_outputs import min_ttc_s
+from runners.sweeps.episodes import run_episode
+from runners.sweeps.grid import GridError, episode_key, normalize_value
+from runners.sweeps.scenarios import identify
+from runners.sweeps.sumo_outputs import min_ttc_s
 
 
 def test_output_and_args_values_are_checked():

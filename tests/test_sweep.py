@@ -22,11 +22,11 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # episode processes import runners and tests from here
     sys.path.insert(0, str(REPO))
 
-from runners.grid import GridError, episode_key, load_grid, parse_grid  # noqa: E402
-from runners.progress import Progress  # noqa: E402
-from runners.scenarios import identify  # noqa: E402
-from runners.sweep import main_sweep, run_configs, run_sweep  # noqa: E402
-from runners.table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance  # noqa: E402
+from runners.sweeps.grid import GridError, episode_key, load_grid, parse_grid  # noqa: E402
+from runners.sweeps.progress import Progress  # noqa: E402
+from runners.sweeps.scenarios import identify  # noqa: E402
+from runners.sweeps.sweep import main_sweep, run_configs, run_sweep  # noqa: E402
+from runners.sweeps.table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 GRIDS = REPO / "runners" / "grids"
@@ -331,7 +331,7 @@ def test_one_and_two_workers_give_identical_rows(tmp_path):
 
 DRIVER = """
 import sys
-from runners.sweep import main_sweep
+from runners.sweeps.sweep import main_sweep
 sys.exit(main_sweep([{grid!r}, "--out", {out!r}, "--workers", "2",
                      "--episode-fn", "tests.sweep_fixtures:{episode}"]))
 """

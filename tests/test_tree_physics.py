@@ -64,9 +64,9 @@ def test_cost_to_go_and_root_order_when_no_comfortable_stop_is_possible(r_m, pro
 
 def test_mcts_p1_settles_at_one_speed_against_the_receding_phantom():
     # MCTS-P1's belief never changes (an object R ahead): its closed loop settles at one
-    # speed, below v_desired and RSS-safe toward an object R ahead (runners.phantom_loop).
+    # speed, below v_desired and RSS-safe toward an object R ahead (runners.checks.phantom_loop).
     from raqmdp.models import safe_distance
-    from runners.phantom_loop import settle
+    from runners.checks.phantom_loop import settle
     tail = settle(60.0, 15, "calibrated")[-20:]
     assert max(tail) - min(tail) < 0.3
     assert safe_distance(tail[-1], 0.0) <= 60.0 < safe_distance(29.17, 0.0)

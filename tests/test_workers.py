@@ -11,8 +11,8 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from runners.sweep import run_configs  # noqa: E402
-from runners.table import PROVENANCE_COLUMNS  # noqa: E402
+from runners.sweeps.sweep import run_configs  # noqa: E402
+from runners.sweeps.table import PROVENANCE_COLUMNS  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 # Columns that may differ between runs of one episode: timing and where/when it ran.

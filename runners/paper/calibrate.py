@@ -1,6 +1,6 @@
 """Calibration search of the cost weights on a stated subset of experiment 1 (issue 10, item 3).
 
-`python -m runners.calibrate [--out-dir results] [--workers N]`
+`python -m runners.paper.calibrate [--out-dir results] [--workers N]`
 
 The rule (docs/cost.md, "Calibration rule"), fixed before the held-out claims were looked
 at for any candidate:
@@ -38,7 +38,7 @@ from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
 
 from .exp1 import RANGES_M, SCENARIO, TABLE_RANGE_M
 from .stats import markdown_table
-from .sweep import run_configs
+from ..sweeps.sweep import run_configs
 
 GRID = {
     "cost_speed": (5.0, 10.0, 20.0),
@@ -119,7 +119,7 @@ def write(table: pd.DataFrame, out_dir: Path) -> None:
     table.to_csv(out_dir / "exp1_calibration.csv", index=False)
     head = table.head(12)
     text = ["# Experiment 1: calibration search of the cost weights", "",
-            "The rule is in docs/cost.md (\"Calibration rule\") and runners/calibrate.py; "
+            "The rule is in docs/cost.md (\"Calibration rule\") and runners/paper/calibrate.py; "
             f"{len(table)} candidates, one seed, MCTS-P1 at R = "
             + ", ".join(f"{r:g}" for r in RANGES_M)
             + " m and RA-QMDP(0, 1) at 60 m. Lower score is better; the 12 best:", "",
@@ -131,7 +131,7 @@ def write(table: pd.DataFrame, out_dir: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.calibrate", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m runners.paper.calibrate", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out-dir", default="results")
     parser.add_argument("--workers", type=int, default=None)

@@ -1,6 +1,6 @@
 """Compare the planner's decision time with another git revision, on this machine, now.
 
-    python -m runners.bench_compare REV [--rounds 3] [--decisions 30]
+    python -m runners.checks.bench_compare REV [--rounds 3] [--decisions 30]
 
 The machine is shared and its speed changes over minutes, so two `raqmdp bench` runs made
 at different times do not compare. This script checks REV out in a temporary worktree and
@@ -20,7 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]  # runners/checks/ -> the checkout
 BELIEFS = ("exp1", "exp2")
 
 
@@ -72,7 +72,7 @@ def compare(rev: str, rounds: int, decisions: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.bench_compare",
+    parser = argparse.ArgumentParser(prog="python -m runners.checks.bench_compare",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("rev", help="git revision to compare the working tree with")
     parser.add_argument("--rounds", type=int, default=3, help="bench runs per side (3)")

@@ -1,4 +1,4 @@
-"""MCTS-P1's closed loop without SUMO: `python -m runners.phantom_loop [--depth D] R ...`.
+"""MCTS-P1's closed loop without SUMO: `python -m runners.checks.phantom_loop [--depth D] R ...`.
 
 The planner re-plans every 0.5 s against an object that is always R ahead (MCTS-P1's
 belief before detection), and the EV executes the chosen interval's acceleration on a
@@ -39,7 +39,7 @@ def settle(r_m: float, depth: int, profile: str, v0: float = 29.17) -> list[floa
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.phantom_loop", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m runners.checks.phantom_loop", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("ranges", nargs="*", type=float,
                         default=[30, 40, 50, 53, 60, 70, 80, 100, 120, 150])

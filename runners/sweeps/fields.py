@@ -1,7 +1,7 @@
 """Every episode config field, declared once: name, kind, what is allowed, help, where it
-goes. The grid's validation (`runners.grid.normalize_value`), the `raqmdp run` flags
+goes. The grid's validation (`runners.sweeps.grid.normalize_value`), the `raqmdp run` flags
 (`--<name with dashes>`, plus older aliases), the table's config columns (in this order)
-and `runners.episodes.build_config` all read this table; `tests/test_fields.py` walks it.
+and `runners.sweeps.episodes.build_config` all read this table; `tests/test_fields.py` walks it.
 
 kind: "str", "planner", "choice" (one of `CHOICES[name]`), "outputs" (a comma-separated
 subset of `SUMO_OUTPUTS`), "args" (SUMO options, split like a shell), "int>=0", "int>=1",
@@ -91,10 +91,10 @@ DECLARATIONS: tuple[Field, ...] = (
           "lcb: standard deviations below the mean (default 1)", "PlannerConfig.risk_kappa"),
     Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
           "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "
-          "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sumo_outputs)"),
+          "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sweeps.sumo_outputs)"),
     Field("sumo_output_dir", "str", "a folder path",
           "where the SUMO outputs go, as <episode_key>.<output>.xml (default: beside the "
-          "table, TABLE.sumo/, or the current folder)", "SUMO options (runners.sumo_outputs)"),
+          "table, TABLE.sumo/, or the current folder)", "SUMO options (runners.sweeps.sumo_outputs)"),
     Field("sumo_args", "args", "SUMO options, e.g. '--lateral-resolution 0.8'",
           "any other SUMO options, appended last; refused if SUMO rejects them",
           "EpisodeConfig.sumo_args"),

@@ -1,10 +1,10 @@
 """Sweep throughput: episodes per minute of a grid with 1 and 2 (or more) workers.
 
-    python -m runners.bench_sweep runners/grids/example.toml --workers 1 2 --limit 8
-    python -m runners.bench_sweep GRID --workers 2 --compare REV [--rounds 2]
+    python -m runners.checks.bench_sweep runners/grids/example.toml --workers 1 2 --limit 8
+    python -m runners.checks.bench_sweep GRID --workers 2 --compare REV [--rounds 2]
 
 Each worker count runs the same first `--limit` episodes into a fresh temporary table.
-`--episode-fn runners.bench_sweep:noop_episode` measures the cost of the isolation itself
+`--episode-fn runners.checks.bench_sweep:noop_episode` measures the cost of the isolation itself
 (worker processes, the table). `--episodes-per-process 1` gives a fresh process per
 episode. `--compare REV` checks git revision REV out in a temporary worktree and
 alternates this script between REV's code and the working tree, `--rounds` times each
@@ -24,9 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from .grid import load_grid
-from .sweep import DEFAULT_EPISODE_FN, run_configs
-from .table import provenance
+from ..sweeps.grid import load_grid
+from ..sweeps.sweep import DEFAULT_EPISODE_FN, run_configs
+from ..sweeps.table import provenance
 
 
 def noop_episode(config: dict) -> dict:
@@ -34,7 +34,7 @@ def noop_episode(config: dict) -> dict:
     return {**config, "status": "ok"}
 
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]  # runners/checks/ -> the checkout
 
 
 def bench(grid_path: str, workers: list[int], limit: int | None, episode_fn: str,
@@ -65,7 +65,7 @@ def bench(grid_path: str, workers: list[int], limit: int | None, episode_fn: str
 def _run_side(tree: Path, cache: Path, args: list[str]) -> float:
     """Episodes per minute of the last table line of this script run from `tree`."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(tree))
-    done = subprocess.run([sys.executable, "-m", "runners.bench_sweep", *args], cwd=tree,
+    done = subprocess.run([sys.executable, "-m", "runners.checks.bench_sweep", *args], cwd=tree,
                           env=env, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"bench in {tree} failed: {done.stderr.strip()[-600:]}")
@@ -101,7 +101,7 @@ def compare(rev: str, grid: str, workers: int, limit: int | None, rounds: int) -
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.bench_sweep",
+    parser = argparse.ArgumentParser(prog="python -m runners.checks.bench_sweep",
                                      description=__doc__.splitlines()[0])
     parser.add_argument("grid")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])

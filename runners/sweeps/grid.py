@@ -33,7 +33,7 @@ from typing import Any
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.planners import planner_spec  # the planner registry
 
-# The fields are declared once, in runners/fields.py; re-exported here for the sweep code.
+# The fields are declared once, in runners/sweeps/fields.py; re-exported here for the sweep code.
 from .fields import BACKUPS, CHOICES, COST_KEYS, FIELDS, NOT_IN_KEY, SUMO_OUTPUTS  # noqa: F401
 
 UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH}  # inclusive upper bounds of int fields
@@ -165,7 +165,7 @@ def episode_key(config: dict[str, Any], scenario_hash: str | None = None) -> str
     """Short identity of an episode: sha256 of its canonical config (16 hex digits).
 
     Canonical means checked values (60 and 60.0 are the same), sorted keys, compact JSON.
-    scenario_hash (`runners.scenarios.identify`): the scenario's content stands for its
+    scenario_hash (`runners.sweeps.scenarios.identify`): the scenario's content stands for its
     name, so every spelling of one folder gives one key and an edited scenario a new one.
     """
     canonical = validate_config(config)

@@ -1,7 +1,7 @@
 """Run episodes isolated from the driver: in warm worker processes, N at a time.
 
 A segfault, a hang or an exception in an episode becomes a result record with status
-"killed", "timeout" or "error" instead of taking the sweep down (`runners.worker`). The
+"killed", "timeout" or "error" instead of taking the sweep down (`runners.sweeps.worker`). The
 same workers run locally (`LocalExecutor`: a thread per concurrent episode, each owning
 one warm worker process) and on a Dask cluster (`DaskExecutor`: each Dask worker thread
 owns one warm worker process and runs its tasks in it).

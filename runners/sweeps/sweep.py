@@ -32,7 +32,7 @@ log = logging.getLogger(__name__)
 
 DEFAULT_EPISODE_FN = f"{__package__}.episodes:run_episode"  # runners or raqmdp.runners
 # Which finished rows count as done: any row ("any"), or only rows written by this
-# revision of the code and libraries ("revision": `runners.table.REVISION_COLUMNS`).
+# revision of the code and libraries ("revision": `runners.sweeps.table.REVISION_COLUMNS`).
 RESUME_MODES = ("any", "revision")
 POLL_S = 0.2  # how long the driver waits for results before checking for a stop [s]
 
@@ -136,7 +136,7 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                 resume: str = "any") -> SweepSummary:
     """Run each config not yet finished in the table at `out_path`, one row each.
 
-    configs: episode config dicts (keys of `runners.grid.FIELDS`); checked before anything
+    configs: episode config dicts (keys of `runners.sweeps.grid.FIELDS`); checked before anything
         runs (`GridError`, naming `source`). Duplicates (same key) run once.
     workers: concurrent episode processes on this machine (default os.cpu_count()).
     scheduler: address of a Dask scheduler; if given, episodes run on that cluster.
@@ -145,7 +145,7 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     episodes_per_process: episodes a warm worker process runs before it is replaced
         (1: a fresh process per episode); a failed episode always replaces its worker.
     check_scenario: called once per distinct scenario before anything runs; a ValueError
-        from it becomes a `GridError`. The default, `runners.scenarios.identify`, also
+        from it becomes a `GridError`. The default, `runners.sweeps.scenarios.identify`, also
         returns the scenario's content identity, which then stands for the scenario in
         the episode key; None: no check, the key uses the scenario string as given.
     resume: "any": a finished row of any revision counts as done (a sweep resumed after a

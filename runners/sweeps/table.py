@@ -10,7 +10,7 @@ Invariants (docs/sweeps.md, "The table"):
   interrupted write): a complete record there gets its newline, anything else is removed.
 - History is kept: a key may have several rows; the last row of a key is its state.
   `keys` are the keys whose last row is a finished episode (status "ok", or an old
-  collision row: `runners.statuses`).
+  collision row: `runners.sweeps.statuses`).
 - One writer: an exclusive lock on a sidecar `<resolved path>.lock` (never deleted, so
   deleting the table or reaching it through a symlink does not bypass it) and on the
   table itself (hard links). Before each append the path is checked to still be the open
@@ -92,7 +92,7 @@ def provenance() -> dict[str, str]:
         version = raqmdp.__version__
     except Exception:  # a broken package must not stop the sweep from recording rows
         version = _version("raqmdp")
-    repo = Path(__file__).resolve().parent.parent
+    repo = Path(__file__).resolve().parents[2]  # runners/sweeps/ -> the checkout
     # Only the source checkout's own repository: an installed copy inside some other
     # git work tree (a venv in a project folder) has no revision of its own.
     top = _git(repo, "rev-parse", "--show-toplevel") if (repo / "pyproject.toml").is_file() \
@@ -177,7 +177,7 @@ class EpisodeTable:
 
     Use `EpisodeTable.open(path)`. `columns`: the header (None for a new table); `keys`:
     episode keys whose last row is a finished episode; `last`: key -> the status of its
-    last row (normalized: `runners.statuses.normalized`); `revision`: key -> the
+    last row (normalized: `runners.sweeps.statuses.normalized`); `revision`: key -> the
     `REVISION_COLUMNS` values of its last row (empty strings for absent columns).
     """
 

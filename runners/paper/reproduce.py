@@ -1,5 +1,5 @@
 """`raqmdp reproduce`: both experiments of the paper, the calibration search of the cost
-weights (runners/calibrate.py) and experiment 1's sensitivity study (runners/sensitivity.py),
+weights (runners/paper/calibrate.py) and experiment 1's sensitivity study (runners/paper/sensitivity.py),
 into results/.
 
 Episodes run through the sweep machinery (warm worker processes, resumable tables), the
@@ -19,10 +19,10 @@ from pathlib import Path
 
 from . import calibrate, exp1, exp2, risk_study, sensitivity
 from .claims import write_readme
-from .episodes import run_episode
-from .scenarios import identify
-from .sweep import SweepInterrupted, run_configs
-from .table import provenance
+from ..sweeps.episodes import run_episode
+from ..sweeps.scenarios import identify
+from ..sweeps.sweep import SweepInterrupted, run_configs
+from ..sweeps.table import provenance
 
 log = logging.getLogger(__name__)
 

@@ -1,6 +1,6 @@
 """One episode from a flat config dict to one episode-table row (DESIGN section 6).
 
-Config keys are the table's column names (`runners.grid.FIELDS`): scenario, planner,
+Config keys are the table's column names (`runners.sweeps.grid.FIELDS`): scenario, planner,
 alpha, epsilon, sensor_range_m, queries, depth, seed, detection_width_m, speed_noise_mps,
 ego_start_offset_m, and the planner's open choices: cost_profile (a named profile of
 raqmdp/data/cost_profiles.toml), cost_<weight> (one weight of it overridden), uct_c
@@ -46,8 +46,8 @@ CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
 def build_config(config: dict):
     """Validate a config dict and build the EpisodeConfig (ValueError names the key).
 
-    Every value is checked by the one declaration of its field (`runners.fields`,
-    `runners.grid.validate_config`); each goes where its declaration's target says:
+    Every value is checked by the one declaration of its field (`runners.sweeps.fields`,
+    `runners.sweeps.grid.validate_config`); each goes where its declaration's target says:
     PlannerConfig.<x>, SensorParams.<x> (a scenario override), CostWeights.<x> (over the
     profile's), or the episode's own fields.
     """

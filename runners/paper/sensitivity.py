@@ -3,7 +3,7 @@
 Configurations: cost profile (raqmdp/data/cost_profiles.toml) x tree backup x where the
 undetected object is placed (`raqmdp.baselines.PHANTOM_MODELS`); in each, the planners of
 `VARIANTS` at the sensor ranges `RANGES_M`, seed-matched. Every configuration's claims of
-section 4.1 get their verdicts from `runners.claims.exp1_verdicts`, the rules of
+section 4.1 get their verdicts from `runners.paper.claims.exp1_verdicts`, the rules of
 results/README.md, plus the trade-off criteria of `tradeoff` (what the testbed must show
 for alpha to matter) and the headline numbers at R = 60 m.
 
@@ -28,7 +28,7 @@ from raqmdp.params import IDMParams  # noqa: E402
 from .claims import exp1_verdicts  # noqa: E402
 from .exp1 import SCENARIO, TABLE_RANGE_M, _summarise  # noqa: E402
 from .stats import markdown_table  # noqa: E402
-from .statuses import latest  # noqa: E402
+from ..sweeps.statuses import latest  # noqa: E402
 
 PROFILES = ("calibrated", "testbed-v1", "plain")
 BACKUPS = ("max", "mean")
@@ -196,7 +196,7 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
         "",
         f"Configurations: cost profile x backup x phantom placement; planners "
         f"{', '.join(names)}; R in {', '.join(f'{r:g}' for r in RANGES_M)} m; {seeds} "
-        "seeds each (written by `raqmdp reproduce`; runners/sensitivity.py).",
+        "seeds each (written by `raqmdp reproduce`; runners/paper/sensitivity.py).",
         "",
         "## Claims of section 4.1 (the rules of results/README.md)",
         "",

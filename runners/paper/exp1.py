@@ -23,7 +23,7 @@ from raqmdp.params import IDMParams  # noqa: E402
 
 from .plots import speed_over_time  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
-from .statuses import OK, latest  # noqa: E402
+from ..sweeps.statuses import OK, latest  # noqa: E402
 
 SCENARIO = "stationary-object"
 RANGES_M = (30, 40, 50, 53, 60, 70, 80, 100, 120, 150)

@@ -23,7 +23,7 @@ from raqmdp.models import safe_distance  # noqa: E402
 from .exp1 import SCENARIO as EXP1_SCENARIO  # noqa: E402
 from .exp2 import SCENARIO as EXP2_SCENARIO  # noqa: E402
 from .stats import markdown_table, mean_ci  # noqa: E402
-from .statuses import OK, latest  # noqa: E402
+from ..sweeps.statuses import OK, latest  # noqa: E402
 
 # (label, config keys of the risk measure)
 VARIANTS = (
@@ -155,7 +155,7 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
             f"before detection v [m/s] and s*(v, 0) [m] at R = 40, 60, 80 m ({n1} seeds); "
             "experiment 2: mean speed to the merge, headway at the merge and minimum time "
             f"headway [s] over {int(table['exp2_n'].max())} noise seeds. Written by "
-            "`raqmdp reproduce` (runners/risk_study.py).", "",
+            "`raqmdp reproduce` (runners/paper/risk_study.py).", "",
             markdown_table(show), "## Which measure gives the better trade-off", "",
             *verdict(table), ""]
     (out_dir / "risk_measures.md").write_text("\n".join(text))

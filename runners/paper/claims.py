@@ -15,7 +15,7 @@ import pandas as pd
 from raqmdp.models import safe_distance
 
 from .exp1 import TABLE_RANGE_M
-from .statuses import OK, latest
+from ..sweeps.statuses import OK, latest
 
 V_DESIRED = 29.17
 

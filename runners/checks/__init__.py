@@ -1,0 +1,1 @@
+"""Benchmarks and model checks (python -m runners.checks.<name>)."""

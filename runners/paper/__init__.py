@@ -1,0 +1,1 @@
+"""The paper experiments, the calibration, the studies and the results report."""

@@ -1,0 +1,1 @@
+"""Running episodes: fields, grids, the episode table, workers and sweeps."""
