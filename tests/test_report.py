@@ -23,6 +23,8 @@ def _exp1_rows():
     rng = np.random.default_rng(0)
     rows = []
     for cfg in exp1.configs(3, quick=True):
+        if cfg["planner"] == "ra-qmdp":  # the row records the alpha used: the default 0.01
+            cfg = {"alpha": 0.01, **cfg}
         v = {"mcts-p0": 29.17, "mcts-p1": 15.0, "ra-qmdp": 20.0}[cfg["planner"]] - cfg.get("alpha", 0.0) * 10
         crashed = cfg["planner"] == "mcts-p0" and cfg["sensor_range_m"] < 53
         rows.append({**dict.fromkeys(COLUMNS), **cfg, "status": "crashed" if crashed else "ok",

@@ -65,8 +65,21 @@ SMALL = """
 
 def test_example_grids_load():
     sizes = {p.name: len(load_grid(p)) for p in GRIDS.glob("*.toml")}
-    assert sizes == {"example.toml": 12, "exp1_range.toml": 300, "exp1_alpha.toml": 30,
-                     "exp1_epsilon.toml": 40, "exp2_mc.toml": 150}
+    assert sizes == {"example.toml": 12, "exp1_range.toml": 300, "exp1_alpha.toml": 20,
+                     "exp1_epsilon.toml": 30, "exp1_width.toml": 60, "exp2_mc.toml": 150,
+                     "exp2_offset.toml": 180}
+
+
+def test_the_experiments_come_from_the_grid_files():
+    # One source: raqmdp reproduce's experiment episodes are the grid files' (seeds and
+    # --quick lists replaced), so a grid file swept by hand gives the same episode keys.
+    from runners.paper import exp1, exp2
+    from runners.sweeps.grid import episode_key
+    by_hand = {episode_key(c) for name in exp1.GRIDS for c in load_grid(GRIDS / name).configs()}
+    assert {episode_key(c) for c in exp1.configs(10, quick=False)} == by_hand
+    mc = {episode_key(c) for name in ("exp2_mc.toml", "exp2_offset.toml")
+          for c in load_grid(GRIDS / name).configs()}
+    assert {episode_key(c) for c in exp2.configs(list(range(50)), 10, quick=False)} == mc
 
 
 def test_grid_expansion_is_a_deterministic_cross_product(tmp_path):

@@ -22,11 +22,13 @@ from raqmdp.models import safe_distance  # noqa: E402
 from raqmdp.params import IDMParams  # noqa: E402
 
 from .plots import speed_over_time  # noqa: E402
+from .grids import axis, grid_configs  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
 
 SCENARIO = "stationary-object"
-RANGES_M = (30, 40, 50, 53, 60, 70, 80, 100, 120, 150)
+GRIDS = ("exp1_range.toml", "exp1_alpha.toml", "exp1_epsilon.toml", "exp1_width.toml")
+RANGES_M = tuple(int(r) for r in axis("exp1_range.toml", "sensor_range_m"))
 RANGES_QUICK_M = (40, 60, 80, 120)
 PLANNERS = ("mcts-p0", "mcts-p1", "ra-qmdp")
 LABELS = {"mcts-p0": "MCTS-P0", "mcts-p1": "MCTS-P1", "ra-qmdp": "RA-QMDP(0.01, 1)"}
@@ -39,12 +41,6 @@ TABLE1 = (  # (alpha, epsilon, paper v_mean, paper s*(v_mean, 0), paper max |jer
     (0.01, 0.0, 16.48, 40.22, 5.5),
 )
 TABLE_RANGE_M = 60.0
-WIDTHS_M = (1.0, 3.0, 10.0)
-
-
-def _alpha(planner: str) -> dict:
-    """RA-QMDP's alpha = 0.01; the MCTS baselines are risk-neutral (alpha does not apply)."""
-    return {"alpha": 0.01} if planner == "ra-qmdp" else {}
 
 
 def main_rows(df: pd.DataFrame) -> pd.Series:
@@ -53,26 +49,12 @@ def main_rows(df: pd.DataFrame) -> pd.Series:
 
 
 def configs(seeds: int, quick: bool) -> list[dict]:
-    out = []
-    base = {"scenario": SCENARIO, "epsilon": 1.0}
-    for r in (RANGES_QUICK_M if quick else RANGES_M):
-        for planner in PLANNERS:
-            for seed in range(seeds):
-                out.append({**base, **_alpha(planner), "planner": planner,
-                            "sensor_range_m": float(r), "seed": seed})
-    for alpha, epsilon, *_ in TABLE1:
-        for seed in range(seeds):
-            out.append({**base, "planner": "ra-qmdp", "alpha": alpha, "epsilon": epsilon,
-                        "sensor_range_m": TABLE_RANGE_M, "seed": seed})
-    for width in WIDTHS_M:
-        for planner in PLANNERS:
-            for seed in range(seeds):
-                cfg = {**base, **_alpha(planner), "planner": planner,
-                       "sensor_range_m": TABLE_RANGE_M, "seed": seed}
-                if width != 3.0:
-                    cfg["detection_width_m"] = width
-                out.append(cfg)
-    return out
+    """Every episode of experiment 1: the grid files are the one source (`GRIDS`), with the
+    seeds 0..seeds-1 and, for --quick, R in RANGES_QUICK_M."""
+    quick_ranges = {"sensor_range_m": tuple(float(r) for r in RANGES_QUICK_M)} if quick else {}
+    return [c for name in GRIDS
+            for c in grid_configs(name, seeds=tuple(range(seeds)),
+                                  **(quick_ranges if name == "exp1_range.toml" else {}))]
 
 
 def _load(path: Path) -> pd.DataFrame:
@@ -238,5 +220,5 @@ def speed_figure(traces: dict[str, list[dict]], out_dir: Path, seed: int) -> Non
 
 
 def trace_configs(seed: int = 0) -> dict[str, dict]:
-    return {p: {"scenario": SCENARIO, "planner": p, **_alpha(p), "epsilon": 1.0,
+    return {p: {"scenario": SCENARIO, "planner": p, "epsilon": 1.0,
                 "sensor_range_m": TABLE_RANGE_M, "seed": seed} for p in PLANNERS}

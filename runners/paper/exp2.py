@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .plots import merge_over_time  # noqa: E402
+from .grids import axis, grid_configs  # noqa: E402
 from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
 
@@ -37,7 +38,7 @@ PAPER_TABLE2 = {  # metric -> (Genie, Noisy, RA-QMDP)
 METRICS = ("gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
            "mv_speed_at_merge_mps", "max_abs_jerk_mps3", "max_abs_jerk_20hz_mps3",
            "min_time_headway_s", "min_gap_m")
-OFFSETS_M = (-10.0, -5.0, -3.0, 0.0, 1.5, 3.0, 5.0)  # ego start shift; 0 = MV 3 m ahead
+OFFSETS_M = (0.0,) + axis("exp2_offset.toml", "ego_start_offset_m")  # 0: MV 3 m ahead
 OFFSETS_QUICK_M = (-5.0, 0.0, 3.0)
 
 
@@ -56,13 +57,12 @@ def mc_seeds(n: int, paper_seed: int) -> list[int]:
 
 
 def configs(seeds: list[int], offset_seeds: int, quick: bool) -> list[dict]:
-    out = [base(p, s) for s in seeds for p in PLANNERS]
-    for offset in (OFFSETS_QUICK_M if quick else OFFSETS_M):
-        if offset == 0.0:
-            continue  # the Monte Carlo rows are the offset-0 rows
-        out += [{**base(p, s), "ego_start_offset_m": offset}
-                for s in range(offset_seeds) for p in PLANNERS]
-    return out
+    """Every episode of experiment 2: the grid files are the one source (exp2_mc.toml with
+    these seeds, exp2_offset.toml with seeds 0..offset_seeds-1, --quick: OFFSETS_QUICK_M)."""
+    offsets = {"ego_start_offset_m": tuple(o for o in OFFSETS_QUICK_M if o != 0.0)} \
+        if quick else {}
+    return grid_configs("exp2_mc.toml", seeds=tuple(seeds)) + grid_configs(
+        "exp2_offset.toml", seeds=tuple(range(offset_seeds)), **offsets)
 
 
 def _load(path: Path) -> pd.DataFrame:
