@@ -232,8 +232,13 @@ def init_node_k(irec, frec, xrec, o, slots, n_act, crashed, reward, x, v, a):
 @kernel
 def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, uniforms,
              sqrt_log, inv_sqrt, inv_n, p, irec, frec, xrec, layout, path_node, path_act,
-             out_q, out_n):
+             out_q, out_n, forced, start_nodes):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
+
+    forced: int64 [n_queries], the root action of each query, or -1 for the kernel's own
+    rule (epsilon-greedy / UCT): a root rule of the planner's can drive the root this way.
+    start_nodes: 0 builds a new tree; n > 0 continues the tree of n nodes already in the
+    records (the same root state), so a planner can search in rounds.
 
     bounds: float64 [A, 2] action intervals. uniforms: float64 [n_queries] in [0, 1)
     (the epsilon-greedy draws). sqrt_log[N] = sqrt(log N), inv_sqrt[n] = 1 / sqrt(n),
@@ -267,9 +272,12 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
     max_backup = p.max_backup > 0.5
     u32_one = np.uint32(1)
 
-    init_node_k(irec, frec, xrec, zero, slots, n_act, False, 0.0, ego_x, ego_v, ego_a)
-    frec[c_val] = -UNTRIED
-    next_free = stride
+    if start_nodes == 0:
+        init_node_k(irec, frec, xrec, zero, slots, n_act, False, 0.0, ego_x, ego_v, ego_a)
+        frec[c_val] = -UNTRIED
+        next_free = stride
+    else:
+        next_free = np.uint64(start_nodes) * stride
     if depth < 1:
         n_queries = 0
 
@@ -277,7 +285,10 @@ def search_k(ego_x, ego_v, ego_a, objs, ego_len, bounds, depth, n_queries, unifo
         # ---- selection: epsilon-greedy at the root, the stored UCT choice below
         a_sel = np.uint64(irec[c_best])
         nxt = np.uint64(irec[c_best_child])
-        if uniforms[q] < p.epsilon:
+        if forced[q] >= 0:
+            a_sel = np.uint64(forced[q])
+            nxt = np.uint64(irec[a_sel])
+        elif uniforms[q] < p.epsilon:
             a_sel = zero
             best_n = irec[c_n]
             for a in range(1, n_act):
@@ -399,11 +410,16 @@ class TreeBuffers:
         self.xrec = _aligned(m * 4, np.float64)
         self.path_node = np.zeros(depth + 1, dtype=np.uint64)
         self.path_act = np.zeros(depth + 1, dtype=np.uint64)
+        self._no_forcing = np.full(max_queries, -1, dtype=np.int64)
         n = np.arange(max_queries + 2, dtype=np.float64)
         with np.errstate(divide="ignore", invalid="ignore"):
             self.sqrt_log = np.sqrt(np.log(np.maximum(n, 1.0)))
             self.inv_sqrt = np.where(n > 0, 1.0 / np.sqrt(np.maximum(n, 1.0)), 0.0)
             self.inv_n = np.where(n > 0, 1.0 / np.maximum(n, 1.0), 0.0)
+
+    def no_forcing(self, n: int) -> np.ndarray:
+        """int64 [n] of -1: no root action forced (the kernel's own rule for every query)."""
+        return self._no_forcing[:n]
 
 
 def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_length: float,
@@ -441,9 +457,18 @@ def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_le
 def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_length: float,
                bounds: np.ndarray, depth: int, n_queries: int, uniforms: np.ndarray,
                params: KernelParams, buffers: TreeBuffers, out_q: np.ndarray,
-               out_n: np.ndarray) -> int:
-    """`search_k` on the arrays of `buffers`, without checks (the planner's hot path)."""
+               out_n: np.ndarray, forced: np.ndarray | None = None,
+               start_nodes: int = 0) -> int:
+    """`search_k` on the arrays of `buffers`, without checks (the planner's hot path).
+
+    forced: root action per query (-1: the kernel's rule); None: none forced.
+    start_nodes: continue a tree of that many nodes (the previous call's return value).
+    Returns the nodes in the tree after the call.
+    """
     b = buffers
+    if forced is None:
+        forced = b.no_forcing(n_queries)
     return int(search_k(ego_x, ego_v, ego_a, objs, ego_length, bounds, depth, n_queries,
                         uniforms, b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.irec, b.frec,
-                        b.xrec, b.layout, b.path_node, b.path_act, out_q, out_n))
+                        b.xrec, b.layout, b.path_node, b.path_act, out_q, out_n, forced,
+                        int(start_nodes)))

@@ -138,6 +138,9 @@ class PlannerConfig:
         (Q mean - risk_kappa x Q standard deviation).
     risk_beta: beta of CVaR in [0, 1] (1: the mean; 0: the worst sample).
     risk_kappa: kappa of the lower confidence bound, >= 0.
+    root_rule / split / rounds: how the queries are spent (`raqmdp.allocation`): the
+        paper's "epsilon-greedy" root and "even" split (defaults, one round), or "racing"
+        at the root and/or an "adaptive" split over the samples, in `rounds` rounds.
     """
 
     depth: int = 15
@@ -154,6 +157,9 @@ class PlannerConfig:
     risk: str = "mean-variance"
     risk_beta: float = 0.1
     risk_kappa: float = 1.0
+    root_rule: str = "epsilon-greedy"
+    split: str = "even"
+    rounds: int = 8
 
     def __post_init__(self) -> None:
         name = "PlannerConfig"
@@ -178,6 +184,12 @@ class PlannerConfig:
         _check(isinstance(self.risk_beta, (int, float)) and 0.0 <= self.risk_beta <= 1.0,
                name, "risk_beta", self.risk_beta, "a number in [0, 1]")
         _check_finite_nonnegative(self, "risk_kappa")
+        _check(self.root_rule in ("epsilon-greedy", "racing"), name, "root_rule",
+               self.root_rule, '"epsilon-greedy" or "racing"')
+        _check(self.split in ("even", "adaptive"), name, "split", self.split,
+               '"even" or "adaptive"')
+        _check(isinstance(self.rounds, int) and not isinstance(self.rounds, bool)
+               and 1 <= self.rounds <= 64, name, "rounds", self.rounds, "an integer in [1, 64]")
         _check(self.rollout_a_min_mps2 <= self.rollout_a_max_mps2, name,
                "rollout_a_min_mps2", self.rollout_a_min_mps2, "<= rollout_a_max_mps2")
 

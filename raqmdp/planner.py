@@ -20,6 +20,7 @@ from .actions import LANE_KEEP_FIVE, Action, ActionSpace
 from .belief import Belief, Sample
 from .mcts import TreeBuffers, run_search
 from .params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
+from .allocation import candidates, forced_roots, split_round
 from .risk import risk_scores
 from .unscented import SamplingConfig, belief_samples
 
@@ -54,7 +55,8 @@ class Decision:
 
 
 def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float,
-            risk: str = "mean-variance", beta: float = 1.0, kappa: float = 0.0):
+            risk: str = "mean-variance", beta: float = 1.0, kappa: float = 0.0,
+            allow_none: bool = False):
     """Eq. 3, 4 and 1: (q_mean, q_var, score, best index) from per-sample Q values.
 
     risk, beta, kappa: the risk measure of the score (`raqmdp.risk`); the default is the
@@ -67,6 +69,8 @@ def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float,
     score = risk_scores(q_samples, weights, q_mean, q_var, risk, alpha, beta, kappa)
     valid = np.isfinite(score)
     if not valid.any():
+        if allow_none:
+            return q_mean, q_var, score, -1
         raise ValueError("no action has a finite score (every action unvisited)")
     best = int(np.argmax(np.where(valid, score, -np.inf)))
     return q_mean, q_var, score, best
@@ -106,6 +110,7 @@ class RAQMDPPlanner:
         self._buffers = TreeBuffers(config.queries, len(actions), config.depth)
         self._out_q = np.empty(len(actions))
         self._out_n = np.empty(len(actions), dtype=np.int64)
+        self._round_buffers: list[TreeBuffers] = []  # one tree per sample (rounds)
 
     def _search(self, sample: Sample, n_queries: int):
         uniforms = self._rng.random(n_queries)
@@ -116,6 +121,42 @@ class RAQMDPPlanner:
                    self._out_q, self._out_n)
         return self._out_q.copy(), self._out_n.copy()
 
+    def _rounds(self, samples, weights: np.ndarray):
+        """The search in rounds (`raqmdp.allocation`): racing root and/or adaptive split."""
+        c = self.config
+        s, n_act = len(samples), len(self.actions)
+        while len(self._round_buffers) < s:
+            self._round_buffers.append(TreeBuffers(c.queries, n_act, c.depth))
+        nodes = [0] * s
+        q_samples = np.full((s, n_act), np.nan)
+        visits = np.zeros((s, n_act), dtype=np.int64)
+        spent = [0] * s
+        per_round = split_queries(c.queries, c.rounds)
+        for r, total in enumerate(per_round):
+            if r == 0:
+                keep = np.ones(n_act, dtype=bool)
+            else:
+                _, _, score, _ = combine(q_samples, weights, c.alpha, c.risk, c.risk_beta,
+                                         c.risk_kappa, allow_none=True)
+                keep = candidates(score, visits, c.uct_c) if c.root_rule == "racing" \
+                    else np.ones(n_act, dtype=bool)
+            budgets = split_round(total, weights, q_samples, keep) \
+                if c.split == "adaptive" and r > 0 else split_queries(total, s)
+            for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
+                if n_queries < 1:
+                    continue
+                forced = forced_roots(visits[i], keep, n_queries) \
+                    if c.root_rule == "racing" else None
+                ego = sample.ego
+                nodes[i] = run_search(
+                    float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
+                    sample.objects, float(self.sampling.ego_length_m), self._bounds, c.depth,
+                    n_queries, self._rng.random(n_queries), self._params,
+                    self._round_buffers[i], self._out_q, self._out_n, forced, nodes[i])
+                q_samples[i], visits[i] = self._out_q, self._out_n
+                spent[i] += n_queries
+        return q_samples, visits, tuple(spent)
+
     def decide(self, belief: Belief) -> Decision:
         start = time.perf_counter()
         sample_set = belief_samples(belief, self.sampling)
@@ -125,11 +166,14 @@ class RAQMDPPlanner:
             raise ValueError(f"queries = {self.config.queries} is fewer than the "
                              f"{len(samples)} belief samples")
         n_act = len(self.actions)
-        q_samples = np.empty((len(samples), n_act))
-        visits = np.empty((len(samples), n_act), dtype=np.int64)
-        for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
-            q_samples[i], visits[i] = self._search(sample, n_queries)
         weights = np.array([s.weight for s in samples])
+        if self.config.root_rule == "epsilon-greedy" and self.config.split == "even":
+            q_samples = np.empty((len(samples), n_act))
+            visits = np.empty((len(samples), n_act), dtype=np.int64)
+            for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
+                q_samples[i], visits[i] = self._search(sample, n_queries)
+        else:
+            q_samples, visits, budgets = self._rounds(samples, weights)
         # An action a tree never tried (fewer queries than actions) has no Q: unusable.
         c = self.config
         q_mean, q_var, score, best = combine(q_samples, weights, c.alpha, c.risk,

@@ -325,7 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="fewer seeds and values (minutes)")
     rep.add_argument("--out-dir", default="results", help="output folder (default results/)")
     rep.add_argument("--workers", type=int, default=None, help="episode processes")
-    rep.add_argument("--only", choices=("exp1", "exp2", "calibration", "sensitivity", "risk"),
+    rep.add_argument("--only", choices=("exp1", "exp2", "calibration", "sensitivity", "risk",
+                                        "allocation"),
                      default=None, help="one part only (calibration: the cost weights' "
                      "search; sensitivity: experiment 1's open choices; risk: CVaR and "
                      "lcb beside mean-variance)")

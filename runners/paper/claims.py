@@ -269,6 +269,17 @@ def calibration_lines(out: Path, info: dict) -> list[str]:
     return lines
 
 
+def allocation_lines(out: Path) -> list[str]:
+    path = out / "allocation.md"
+    if not path.exists():
+        return []
+    target = [line for line in path.read_text().splitlines() if line.startswith("Target")]
+    return ["## Spending the queries: racing and an adaptive split", "",
+            "Files: `allocation.md/.csv/.png` (agreement with a 10x-budget reference and "
+            "regret vs the budget, per rule, on 322 recorded beliefs; docs/allocation.md).",
+            "", *target, ""]
+
+
 def risk_lines(out: Path) -> list[str]:
     path = out / "risk_measures.md"
     if not path.exists():
@@ -326,6 +337,7 @@ def write_readme(out: Path, info: dict) -> None:
         *calibration_lines(out, info),
         "",
         *risk_lines(out),
+        *allocation_lines(out),
         "## Experiment 2: highway ramp with limited field of view",
         "",
         "Files: `exp2_episodes.csv`, `exp2_table2.md` (Table 2 beside ours), "

@@ -17,7 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import calibrate, exp1, exp2, risk_study, sensitivity
+from . import allocation_study, calibrate, exp1, exp2, risk_study, sensitivity
 from .claims import write_readme
 from ..sweeps.episodes import run_episode
 from ..sweeps.scenarios import identify
@@ -121,6 +121,14 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             _run(risk_study.configs(e1, seeds), path, workers, "risk", info)
             risk_study.write(risk_study.load(path), out_dir)
             info["risk"].update({"quick": quick, "exp1_seeds": e1, "exp2_seeds": len(seeds)})
+        if only in (None, "allocation"):
+            start_s = time.time()
+            allocation_study.write(allocation_study.run(allocation_study.load_beliefs()),
+                                   out_dir)
+            info["allocation"] = {"beliefs": len(allocation_study.load_beliefs()),
+                                  "wall_s": round(time.time() - start_s, 1)}
+            _say(f"allocation: {info['allocation']['beliefs']} recorded beliefs in "
+                 f"{info['allocation']['wall_s']:.0f} s")
     except SweepInterrupted as exc:
         _say(f"{exc}")
         return 128 + exc.signum

@@ -36,7 +36,7 @@ COLUMNS = (
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
-    "risk", "risk_beta", "risk_kappa", "sumo_outputs", "sumo_output_dir", "sumo_args",
+    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "sumo_outputs", "sumo_output_dir", "sumo_args",
     "sumo_seed", "min_ttc_s", "sumo_output_files",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
@@ -122,6 +122,10 @@ def config_columns(episode) -> dict:
         "risk": pc.risk if ra else None,
         "risk_beta": pc.risk_beta if ra and pc.risk == "cvar" else None,
         "risk_kappa": pc.risk_kappa if ra and pc.risk == "lcb" else None,
+        "root_rule": pc.root_rule if tree else None,
+        "split": pc.split if tree else None,
+        "rounds": pc.rounds if tree and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
+        else None,
     }
 
 

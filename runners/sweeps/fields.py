@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from raqmdp.allocation import ROOT_RULES, SPLITS
 from raqmdp.baselines import PHANTOM_MODELS
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.planners import BUILT_IN
@@ -89,6 +90,14 @@ DECLARATIONS: tuple[Field, ...] = (
           "CVaR's tail share beta (default 0.1)", "PlannerConfig.risk_beta"),
     Field("risk_kappa", "float>=0", "a number >= 0 (standard deviations below the mean)",
           "lcb: standard deviations below the mean (default 1)", "PlannerConfig.risk_kappa"),
+    Field("root_rule", "choice", "one of " + ", ".join(ROOT_RULES),
+          "how the root spends the queries: the paper's epsilon-greedy, or racing on the "
+          "risk-averse score (raqmdp/allocation.py)", "PlannerConfig.root_rule"),
+    Field("split", "choice", "one of " + ", ".join(SPLITS),
+          "how the queries are split over the belief samples: even (the paper's) or "
+          "adaptive", "PlannerConfig.split"),
+    Field("rounds", "int>=1", "an integer in [1, 64]",
+          "search rounds of racing / the adaptive split (default 8)", "PlannerConfig.rounds"),
     Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
           "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "
           "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sweeps.sumo_outputs)"),
@@ -102,4 +111,4 @@ DECLARATIONS: tuple[Field, ...] = (
 BY_NAME = {f.name: f for f in DECLARATIONS}
 FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}
 CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
-           "risk": RISK_MEASURES}
+           "risk": RISK_MEASURES, "root_rule": ROOT_RULES, "split": SPLITS}

@@ -36,7 +36,7 @@ from raqmdp.planners import planner_spec  # the planner registry
 # The fields are declared once, in runners/sweeps/fields.py; re-exported here for the sweep code.
 from .fields import BACKUPS, CHOICES, COST_KEYS, FIELDS, NOT_IN_KEY, SUMO_OUTPUTS  # noqa: F401
 
-UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH}  # inclusive upper bounds of int fields
+UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH, "rounds": 64}  # inclusive upper bounds of int fields
 CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")
 GRID_KEYS = tuple(k for k in FIELDS if k != "seed") + ("seeds", "timeout_s")

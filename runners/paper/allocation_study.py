@@ -1,0 +1,217 @@
+"""Spending the queries where the risk is: agreement and regret vs budget (issue 14, part 1).
+
+A fixed set of beliefs recorded from real episodes of both scenarios
+(tests/data/recorded_beliefs.json, made by `python -m runners.paper.allocation_study
+--record`) is decided by RA-QMDP(0.01) with each query-spending rule at budgets of 2K, 5K,
+10K and 20K queries, and by a reference with 10x the paper's budget (200K queries,
+epsilon = 1, even split). Agreement: the share of beliefs whose chosen action is the
+reference's; regret: the reference's score of its own choice minus its score of the
+chosen action (cost units, >= 0). Outputs (results/): allocation.csv, allocation.md,
+allocation.png; `raqmdp reproduce --only allocation`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner  # noqa: E402
+from raqmdp.planners import PlannerContext  # noqa: E402
+
+from .stats import markdown_table  # noqa: E402
+
+BELIEFS_PATH = Path(__file__).resolve().parents[2] / "tests" / "data" / "recorded_beliefs.json"
+BUDGETS = (2_000, 5_000, 10_000, 20_000)
+REFERENCE_QUERIES = 200_000
+RULES = {  # name -> PlannerConfig fields
+    "epsilon 0": {"epsilon": 0.0},
+    "epsilon 0.5": {"epsilon": 0.5},
+    "epsilon 1": {"epsilon": 1.0},
+    "racing": {"root_rule": "racing"},
+    "adaptive split": {"split": "adaptive"},
+    "racing + adaptive split": {"root_rule": "racing", "split": "adaptive"},
+}
+EPISODES = (  # (scenario, extra config): RA-QMDP's own episodes, seed 0
+    ("stationary-object", {"sensor_range_m": 40.0}),
+    ("stationary-object", {"sensor_range_m": 60.0}),
+    ("stationary-object", {"sensor_range_m": 80.0}),
+    ("stationary-object", {"sensor_range_m": 120.0}),
+    ("highway-ramp", {"seed": 0}),
+    ("highway-ramp", {"seed": 1}),
+    ("highway-ramp", {"seed": 2}),
+    ("highway-ramp", {"seed": 3}),
+)
+
+
+# ------------------------------------------------------------------ beliefs as data
+
+def belief_to_dict(belief: Belief, source: str) -> dict:
+    cov = belief.covariance
+    return {"source": source,
+            "ego": [belief.ego.position_m, belief.ego.speed_mps, belief.ego.accel_mps2],
+            "objects": [{"id": o.id, "position_m": o.position_m, "speed_mps": o.speed_mps,
+                         "length_m": o.length_m, "lane_from_m": o.lane_from_m,
+                         "existence_prob": o.existence_prob, "group": o.group}
+                        for o in belief.objects],
+            "covariance": None if cov is None else np.asarray(cov).tolist()}
+
+
+def belief_from_dict(d: dict) -> Belief:
+    objects = tuple(ObjectEstimate(**o) for o in d["objects"])
+    cov = None if d["covariance"] is None else np.array(d["covariance"], dtype=np.float64)
+    return Belief(EgoState(*d["ego"]), objects, cov)
+
+
+_RECORDED: list[dict] = []
+
+
+class Recorder:
+    """RA-QMDP that records every belief it decides on (used by --record)."""
+
+    belief = "ra-qmdp"
+    risk_averse = True
+
+    def __init__(self, context: PlannerContext):
+        self.planner = RAQMDPPlanner(context.config, context.actions, context.idm,
+                                     context.cost, context.sampling, context.stop)
+        self.source = ""
+
+    def decide(self, belief: Belief):
+        _RECORDED.append(belief_to_dict(belief, f"{_SOURCE[0]} t={len(_RECORDED)}"))
+        return self.planner.decide(belief)
+
+
+_SOURCE = [""]
+
+
+def record(path: Path = BELIEFS_PATH) -> int:
+    from ..sweeps.episodes import run_episode
+    _RECORDED.clear()
+    for scenario, extra in EPISODES:
+        _SOURCE[0] = f"{scenario} {extra}"
+        run_episode({"scenario": scenario, "planner": f"{__name__}:Recorder", "seed": 0,
+                     **extra})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(_RECORDED, indent=0) + "\n")
+    return len(_RECORDED)
+
+
+def load_beliefs(path: Path = BELIEFS_PATH) -> list[tuple[str, Belief]]:
+    return [(d["source"], belief_from_dict(d)) for d in json.loads(path.read_text())]
+
+
+# ------------------------------------------------------------------ the study
+
+def _decide(belief: Belief, queries: int, seed: int, **fields):
+    return RAQMDPPlanner(PlannerConfig(queries=queries, seed=seed, **fields)).decide(belief)
+
+
+def run(beliefs: list[tuple[str, Belief]]) -> pd.DataFrame:
+    rows = []
+    for k, (source, belief) in enumerate(beliefs):
+        ref = _decide(belief, REFERENCE_QUERIES, 10_000 + k)
+        for name, fields in RULES.items():
+            for budget in BUDGETS:
+                d = _decide(belief, budget, k, **fields)
+                regret = float(ref.score[ref.action_index] - ref.score[d.action_index])
+                rows.append({"belief": k, "source": source.split(" t=")[0], "rule": name,
+                             "queries": budget, "agree": d.action_index == ref.action_index,
+                             "regret": max(0.0, regret) if math.isfinite(regret) else math.nan,
+                             "planning_ms": d.planning_ms})
+    return pd.DataFrame(rows)
+
+
+def summary(df: pd.DataFrame) -> pd.DataFrame:
+    g = df.groupby(["rule", "queries"], sort=False)
+    out = g.agg(agreement=("agree", "mean"), regret_mean=("regret", "mean"),
+                regret_p95=("regret", lambda x: float(np.nanpercentile(x, 95))),
+                planning_ms=("planning_ms", "median")).reset_index()
+    return out
+
+
+def matching_budget(table: pd.DataFrame) -> dict[str, int | None]:
+    """Per rule: the smallest budget whose agreement reaches epsilon = 1's at 20K."""
+    target = float(table[(table.rule == "epsilon 1") & (table.queries == BUDGETS[-1])]
+                   .agreement.iloc[0])
+    out = {}
+    for rule, g in table.groupby("rule", sort=False):
+        ok = g[g.agreement >= target - 1e-12].queries
+        out[rule] = int(ok.min()) if len(ok) else None
+    return out
+
+
+def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
+    table = summary(df)
+    table.to_csv(out_dir / "allocation.csv", index=False)
+    match = matching_budget(table)
+    target = float(table[(table.rule == "epsilon 1") & (table.queries == BUDGETS[-1])]
+                   .agreement.iloc[0])
+    wide = table.pivot(index="rule", columns="queries", values="agreement").reindex(RULES)
+    reg = table.pivot(index="rule", columns="queries", values="regret_mean").reindex(RULES)
+    show = pd.DataFrame({"rule": list(RULES), **{
+        f"{b // 1000}K agreement / regret": [f"{wide.loc[r, b]:.3f} / {reg.loc[r, b]:.2f}"
+                                             for r in RULES] for b in BUDGETS},
+        "queries to reach epsilon 1 at 20K": [
+            "-" if match[r] is None else f"{match[r] // 1000}K" for r in RULES]})
+    n = df["belief"].nunique()
+    sources = df.drop_duplicates("belief")["source"].value_counts().to_dict()
+    text = ["# Spending the queries: agreement with a 10x reference, and regret", "",
+            f"{n} beliefs recorded from RA-QMDP's own episodes ("
+            + ", ".join(f"{v} from {k}" for k, v in sources.items())
+            + "; tests/data/recorded_beliefs.json). Reference: 200K queries, epsilon 1, "
+            "even split. Regret in cost units (the reference's score of its choice minus "
+            "of the rule's). Rules: raqmdp/allocation.py, docs/planner.md. Written by "
+            "`raqmdp reproduce` (runners/paper/allocation_study.py).", "",
+            markdown_table(show), "",
+            f"Target of issue 14: a new rule reaches epsilon = 1's agreement at 20K "
+            f"({target:.3f}) with at most 5K queries: "
+            + ", ".join(f"{r}: {'-' if match[r] is None else str(match[r] // 1000) + 'K'}"
+                        for r in ("racing", "adaptive split", "racing + adaptive split"))
+            + ".", ""]
+    (out_dir / "allocation.md").write_text("\n".join(text))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for rule in RULES:
+        g = table[table.rule == rule]
+        a1.plot(g.queries / 1000, g.agreement, "-o", label=rule)
+        a2.plot(g.queries / 1000, g.regret_mean, "-o", label=rule)
+    a1.set_ylabel("agreement with the 200K reference")
+    a2.set_ylabel("mean regret [cost units]")
+    for ax in (a1, a2):
+        ax.set_xlabel("queries per decision [thousands]")
+        ax.grid(alpha=0.3)
+    a1.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out_dir / "allocation.png", dpi=120)
+    plt.close(fig)
+    return table
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m runners.paper.allocation_study",
+                                     description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--record", action="store_true",
+                        help="re-record the beliefs into tests/data/recorded_beliefs.json")
+    parser.add_argument("--out-dir", default="results")
+    args = parser.parse_args(argv)
+    if args.record:
+        print(f"recorded {record()} beliefs into {BELIEFS_PATH}")
+        return 0
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    print(markdown_table(write(run(load_beliefs()), out)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
