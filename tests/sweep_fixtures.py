@@ -4,6 +4,7 @@ A row depends only on the config, never on the worker or the order, as the real
 `runners.sweeps.episodes.run_episode` must.
 """
 
+import csv
 import hashlib
 import os
 import signal
@@ -87,3 +88,9 @@ def segfault_on_seed_1_with_pid(config: dict) -> dict:
     if config["seed"] == 1:
         os.kill(os.getpid(), signal.SIGSEGV)
     return pid_episode(config)
+
+
+def read_rows(path) -> list[dict]:
+    """The rows of a CSV table, as dicts of strings (for the tests)."""
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))

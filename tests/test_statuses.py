@@ -18,10 +18,7 @@ from runners.sweeps.table import EpisodeTable  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 
-
-def read_rows(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+from tests.sweep_fixtures import read_rows  # noqa: E402
 
 
 def configs(n):

@@ -2,7 +2,6 @@
 locks, full disks. Each test reproduces a defect of the first table (see docs/sweeps.md).
 """
 
-import csv
 import errno
 import os
 import subprocess
@@ -24,10 +23,7 @@ from runners.sweeps.table import EpisodeTable, TableError  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 
-
-def read_rows(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+from tests.sweep_fixtures import read_rows  # noqa: E402
 
 
 def configs(n, planner="idm"):

@@ -43,7 +43,25 @@ TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
 
 
-def build_config(config: dict):
+DEFAULTS = {"scenario": "stationary-object", "planner": "ra-qmdp", "seed": 0}
+
+
+def checked_config(config: dict) -> dict:
+    """The config with every value checked by its field's declaration and the required
+    fields' defaults filled in (ValueError naming the key)."""
+    from .grid import GridError
+
+    unknown = set(config) - set(CONFIG_KEYS)
+    if unknown:
+        raise ValueError(f"unknown config key(s) {sorted(unknown)}: allowed are "
+                         f"{', '.join(CONFIG_KEYS)}")
+    try:
+        return validate_config({**DEFAULTS, **config}, "config")
+    except GridError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def build_config(config: dict, given: dict | None = None):
     """Validate a config dict and build the EpisodeConfig (ValueError names the key).
 
     Every value is checked by the one declaration of its field (`runners.sweeps.fields`,
@@ -54,17 +72,7 @@ def build_config(config: dict):
     from raqmdp.cosim.episode import EpisodeConfig
     from raqmdp.cosim.scenario import load_scenario, with_overrides
 
-    from .grid import GridError, validate_config
-
-    unknown = set(config) - set(CONFIG_KEYS)
-    if unknown:
-        raise ValueError(f"unknown config key(s) {sorted(unknown)}: allowed are "
-                         f"{', '.join(CONFIG_KEYS)}")
-    try:
-        given = validate_config({"scenario": "stationary-object", "planner": "ra-qmdp",
-                                 "seed": 0, **config}, "config")
-    except GridError as exc:
-        raise ValueError(str(exc)) from None
+    given = checked_config(config) if given is None else given
     groups: dict[str, dict] = {"PlannerConfig": {}, "SensorParams": {}, "CostWeights": {}}
     for name, value in given.items():
         owner, _, attr = BY_NAME[name].target.partition(".")
@@ -166,11 +174,10 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
 
     from . import sumo_outputs
 
-    episode = build_config(config)
+    given = checked_config(config)
+    episode = build_config(config, given)
     if keep_trace:
         episode = replace(episode, keep_trace=True)
-    given = validate_config({"scenario": "stationary-object", "planner": "ra-qmdp", "seed": 0,
-                             **config})
     paths: dict = {}
     if given.get("sumo_outputs"):
         from .scenarios import identify
