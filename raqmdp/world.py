@@ -5,8 +5,13 @@ Road frame: `position_m` is the front bumper's longitudinal coordinate along the
 will have at the merge point minus its remaining distance to it. `lane_from_m` says from
 which road coordinate the vehicle occupies the EV's lane: -inf if it is on it now, the
 merge point for a vehicle on a ramp that merges into it, +inf for a vehicle that never
-shares it (another lane). These types carry no libsumo object: perception and the planner
-read them with libsumo absent.
+shares it (another lane, as the EV is now).
+
+Lanes: `road_lane` is the main-road lane index (0 = rightmost) a vehicle is on, or, for a
+vehicle on a ramp, the lane it merges into; `road_from_m` is the road coordinate from
+which it is on that lane (-inf: on it now; the merge point for a ramp vehicle). These two
+do not depend on the EV's lane, so a multi-lane model can place every vehicle. These types
+carry no libsumo object: perception and the planner read them with libsumo absent.
 """
 
 from __future__ import annotations
@@ -30,6 +35,8 @@ class VehicleTruth:
     lane_index: int  # lane index on its current edge (0 = rightmost)
     edge_id: str  # SUMO edge (or internal edge) it is on
     lane_from_m: float = IN_LANE  # see module docstring
+    road_lane: int = 0  # main-road lane it is on or merges into (module docstring)
+    road_from_m: float = IN_LANE  # road coordinate from which it is on road_lane [m]
 
 
 @dataclass(frozen=True)

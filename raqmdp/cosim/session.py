@@ -313,6 +313,10 @@ class SumoSession:
                 lane_from = IN_LANE if lane == ego_lane else NEVER_IN_LANE
             else:
                 lane_from = IN_LANE if road_lane == ego_road_lane else NEVER_IN_LANE
+            if road_lane is None:  # on the ramp: the lane it merges into, from x_m
+                lane_on, lane_on_from = frame.target_lane, frame.merge_x_m
+            else:
+                lane_on, lane_on_from = road_lane, IN_LANE
             length = self._lengths.get(vid)
             if length is None:
                 length = self._lengths[vid] = vehicle.getLength(vid)
@@ -325,7 +329,9 @@ class SumoSession:
                 length_m=length,
                 lane_index=vehicle.getLaneIndex(vid),
                 edge_id=vehicle.getRoadID(vid),
-                lane_from_m=lane_from)
+                lane_from_m=lane_from,
+                road_lane=int(lane_on) if lane_on is not None else 0,
+                road_from_m=lane_on_from if lane_on_from is not None else IN_LANE)
             if vid == ego_id:
                 ego = truth
             else:
