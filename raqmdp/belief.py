@@ -1,7 +1,8 @@
 """The belief b(s) the behavior planner receives, and the samples drawn from it.
 
-The planner's model is 1-D along the road: the EV (position, speed, acceleration) and other
-vehicles (position, speed, length, `lane_from_m`: see `raqmdp.world`). The belief holds the
+The planner's model is along the road, in lanes (`raqmdp.road`): the EV (position, speed,
+acceleration, lane and lane change) and other vehicles (position, speed, length, lane,
+and `lane_from_m`, the road coordinate from which it is in that lane). The belief holds the
 mean of every object's state, one covariance over the stacked continuous variables
 [position_0, speed_0, position_1, speed_1, ...], and the discrete variable of each object's
 existence (`existence_prob` < 1: present with that probability, else absent). Objects that
@@ -18,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .road import SINGLE_LANE, Road
 from .world import IN_LANE
 
 
@@ -26,6 +28,25 @@ class EgoState:
     position_m: float  # front bumper, road coordinate [m]
     speed_mps: float  # [m/s]
     accel_mps2: float = 0.0  # acceleration applied over the last step (for jerk) [m/s^2]
+    lane: int = 0  # main-road lane (0 = rightmost); while changing, the lane it leaves
+    target_lane: int | None = None  # the lane it is changing into (None: not changing)
+    lane_change_steps: int = 0  # planner steps the change still takes (0: not changing)
+
+    def __post_init__(self) -> None:
+        if self.lane_change_steps < 0:
+            raise ValueError(f"EgoState.lane_change_steps = {self.lane_change_steps}: "
+                             "must be >= 0")
+        if self.lane_change_steps > 0 and (self.target_lane is None
+                                           or abs(self.target_lane - self.lane) != 1):
+            raise ValueError(f"EgoState: a lane change from lane {self.lane} needs an "
+                             f"adjacent target_lane, got {self.target_lane!r}")
+
+    @property
+    def lateral(self) -> tuple[int, int, int]:
+        """(lane, target, remaining) as the tree's kernels take it (raqmdp.road)."""
+        if self.lane_change_steps > 0:
+            return self.lane, int(self.target_lane), self.lane_change_steps
+        return self.lane, self.lane, 0
 
 
 @dataclass(frozen=True)
@@ -36,9 +57,10 @@ class ObjectEstimate:
     position_m: float  # front bumper [m]
     speed_mps: float  # [m/s]
     length_m: float = 5.0  # [m]
-    lane_from_m: float = IN_LANE  # road coordinate from which it is in the EV's lane [m]
+    lane_from_m: float = IN_LANE  # road coordinate from which it is in `lane` [m]
     existence_prob: float = 1.0  # discrete variable: probability the object is there
     group: str = ""  # objects sharing a group: at most one of them is present
+    lane: int = 0  # main-road lane it drives in (or merges into), 0 = rightmost
 
     def __post_init__(self) -> None:
         for name in ("position_m", "speed_mps", "length_m"):
@@ -63,6 +85,7 @@ class Belief:
     ego: EgoState
     objects: tuple[ObjectEstimate, ...] = ()
     covariance: np.ndarray | None = field(default=None, compare=False)
+    road: Road = SINGLE_LANE  # the lanes (map knowledge); default one unbounded lane
 
     def __post_init__(self) -> None:
         k = len(self.objects)
@@ -104,8 +127,8 @@ class Belief:
 class Sample:
     """One state drawn from the belief (a sigma point x a discrete realization).
 
-    objects: float64 [K, 4] with columns position_m, speed_mps, length_m, lane_from_m;
-    only the objects present in this realization.
+    objects: float64 [K, 5] with columns position_m, speed_mps, length_m, lane_from_m,
+    lane (`raqmdp.road`); only the objects present in this realization.
     """
 
     ego: EgoState

@@ -70,6 +70,7 @@ class CostWeights:
     crash     = crash + crash_per_mps * |v - v_other|             (safety, ends the search)
     brake     = hard_brake * max(0, -a - hard_brake_threshold)^2  (comfort)
     jerk      = jerk * j^2                                        (comfort)
+    lane_change = lane_change, once per lane change started       (comfort)
 
     The defaults are the `calibrated` profile of raqmdp/data/cost_profiles.toml (the
     project's default; docs/cost.md has the values' reasons and the calibration rule).
@@ -85,6 +86,7 @@ class CostWeights:
     hard_brake: float = 1.0
     hard_brake_threshold_mps2: float = 2.0
     jerk: float = 0.02
+    lane_change: float = 1.0
 
     def __post_init__(self) -> None:
         _check_finite_nonnegative(self, *(f.name for f in fields(self)))
@@ -220,11 +222,17 @@ class KernelParams(NamedTuple):
     stop_gap: float
     stop_lead_v: float
     stop_taper: float
+    w_lane_change: float
+    lc_steps: int  # planner steps of a lane change (ActionSpace.lane_change_s / step_s)
 
 
 def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(),
                   planner: PlannerConfig = PlannerConfig(),
-                  stop: StopParams = StopParams()) -> KernelParams:
+                  stop: StopParams = StopParams(), lane_change_s: float = 3.0) -> KernelParams:
+    lc_steps = int(round(lane_change_s / planner.step_s))
+    if lc_steps < 1:
+        raise ValueError(f"lane_change_s = {lane_change_s!r}: must last at least one planner "
+                         f"step ({planner.step_s} s)")
     if stop.gap_m < idm.s0_m:
         raise ValueError(f"StopParams.gap_m = {stop.gap_m!r}: must be >= IDMParams.s0_m "
                          f"({idm.s0_m})")
@@ -241,4 +249,5 @@ def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(
         max_backup=1.0 if planner.backup == "max" else 0.0,
         stop_gap=float(stop.gap_m), stop_lead_v=float(stop.stationary_lead_mps),
         stop_taper=float(stop.taper_s),
+        w_lane_change=float(cost.lane_change), lc_steps=lc_steps,
     )

@@ -19,6 +19,7 @@ import numpy as np
 from .actions import LANE_KEEP_FIVE, Action, ActionSpace
 from .belief import Belief, Sample
 from .mcts import TreeBuffers, run_search
+from .road import lane_rows
 from .params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
 from .allocation import candidates, forced_roots, split_round
 from .risk import risk_scores
@@ -104,24 +105,27 @@ class RAQMDPPlanner:
         self.cost = cost
         self.sampling = sampling
         self.stop = stop
-        self._params = kernel_params(idm, cost, config, stop)
-        self._bounds = actions.bounds()
+        self._params = kernel_params(idm, cost, config, stop, actions.lane_change_s)
+        self._acts = actions.table()
         self._rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(config.seed)))
         self._buffers = TreeBuffers(config.queries, len(actions), config.depth)
         self._out_q = np.empty(len(actions))
         self._out_n = np.empty(len(actions), dtype=np.int64)
         self._round_buffers: list[TreeBuffers] = []  # one tree per sample (rounds)
 
-    def _search(self, sample: Sample, n_queries: int):
+    def _search(self, sample: Sample, n_queries: int, road: np.ndarray, n_lanes: int):
         uniforms = self._rng.random(n_queries)
+        objs, lane_start = lane_rows(sample.objects, n_lanes)
         ego = sample.ego
+        lane, target, remaining = ego.lateral
         run_search(float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
-                   sample.objects, float(self.sampling.ego_length_m), self._bounds,
+                   objs, float(self.sampling.ego_length_m), self._acts,
                    self.config.depth, n_queries, uniforms, self._params, self._buffers,
-                   self._out_q, self._out_n)
+                   self._out_q, self._out_n, lane_start=lane_start, road=road,
+                   ego_lane=lane, ego_target=target, ego_remaining=remaining)
         return self._out_q.copy(), self._out_n.copy()
 
-    def _rounds(self, samples, weights: np.ndarray):
+    def _rounds(self, samples, weights: np.ndarray, road: np.ndarray, n_lanes: int):
         """The search in rounds (`raqmdp.allocation`): racing root and/or adaptive split."""
         c = self.config
         s, n_act = len(samples), len(self.actions)
@@ -132,6 +136,7 @@ class RAQMDPPlanner:
         visits = np.zeros((s, n_act), dtype=np.int64)
         spent = [0] * s
         per_round = split_queries(c.queries, c.rounds)
+        rows = [lane_rows(sample.objects, n_lanes) for sample in samples]
         for r, total in enumerate(per_round):
             if r == 0:
                 keep = np.ones(n_act, dtype=bool)
@@ -148,11 +153,14 @@ class RAQMDPPlanner:
                 forced = forced_roots(visits[i], keep, n_queries) \
                     if c.root_rule == "racing" else None
                 ego = sample.ego
+                lane, target, remaining = ego.lateral
                 nodes[i] = run_search(
                     float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
-                    sample.objects, float(self.sampling.ego_length_m), self._bounds, c.depth,
+                    rows[i][0], float(self.sampling.ego_length_m), self._acts, c.depth,
                     n_queries, self._rng.random(n_queries), self._params,
-                    self._round_buffers[i], self._out_q, self._out_n, forced, nodes[i])
+                    self._round_buffers[i], self._out_q, self._out_n, forced, nodes[i],
+                    lane_start=rows[i][1], road=road, ego_lane=lane, ego_target=target,
+                    ego_remaining=remaining)
                 q_samples[i], visits[i] = self._out_q, self._out_n
                 spent[i] += n_queries
         return q_samples, visits, tuple(spent)
@@ -167,13 +175,17 @@ class RAQMDPPlanner:
                              f"{len(samples)} belief samples")
         n_act = len(self.actions)
         weights = np.array([s.weight for s in samples])
+        road, n_lanes = belief.road.array(), belief.road.n_lanes
+        if not 0 <= belief.ego.lane < n_lanes:
+            raise ValueError(f"the EV's lane {belief.ego.lane} is not a lane of the belief's "
+                             f"road (0..{n_lanes - 1})")
         if self.config.root_rule == "epsilon-greedy" and self.config.split == "even":
             q_samples = np.empty((len(samples), n_act))
             visits = np.empty((len(samples), n_act), dtype=np.int64)
             for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
-                q_samples[i], visits[i] = self._search(sample, n_queries)
+                q_samples[i], visits[i] = self._search(sample, n_queries, road, n_lanes)
         else:
-            q_samples, visits, budgets = self._rounds(samples, weights)
+            q_samples, visits, budgets = self._rounds(samples, weights, road, n_lanes)
         # An action a tree never tried (fewer queries than actions) has no Q: unusable.
         c = self.config
         q_mean, q_var, score, best = combine(q_samples, weights, c.alpha, c.risk,

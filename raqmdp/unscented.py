@@ -103,22 +103,26 @@ def reduced_sigma_points(mean: np.ndarray, cov: np.ndarray, w0: float, min_offse
 
 def _feasible(point: np.ndarray, belief: Belief, present: tuple[bool, ...],
               config: SamplingConfig) -> bool:
+    """No negative or too high speed, no object overlapping the EV in a lane it occupies,
+    no two objects overlapping in one lane."""
     ego_x = belief.ego.position_m
-    in_lane = []
+    ego_lanes = set(belief.ego.lateral[:2])
+    in_lane: dict[int, list] = {}
     for j, obj in enumerate(belief.objects):
         if not present[j]:
             continue
         x, v = point[2 * j], point[2 * j + 1]
         if not (0.0 <= v <= config.max_speed_mps):
             return False
-        if x >= obj.lane_from_m:  # shares the EV's lane now
-            if -config.ego_length_m < x - ego_x < obj.length_m:
+        if x >= obj.lane_from_m:  # on its lane now
+            if obj.lane in ego_lanes and -config.ego_length_m < x - ego_x < obj.length_m:
                 return False
-            in_lane.append((x - obj.length_m, x))
-    in_lane.sort()
-    for (rear_a, front_a), (rear_b, _) in zip(in_lane, in_lane[1:]):
-        if rear_b < front_a:
-            return False
+            in_lane.setdefault(obj.lane, []).append((x - obj.length_m, x))
+    for spans in in_lane.values():
+        spans.sort()
+        for (rear_a, front_a), (rear_b, _) in zip(spans, spans[1:]):
+            if rear_b < front_a:
+                return False
     return True
 
 
@@ -184,9 +188,9 @@ def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) ->
         if not kept or total <= 0.0:
             kept, total = [(0, points[0], 1.0)], 1.0  # fall back to the mean point
         for i, pt, w in kept:
-            rows = [[pt[2 * j], pt[2 * j + 1], obj.length_m, obj.lane_from_m]
+            rows = [[pt[2 * j], pt[2 * j + 1], obj.length_m, obj.lane_from_m, obj.lane]
                     for j, obj in enumerate(belief.objects) if present[j]]
-            objects = np.array(rows, dtype=np.float64).reshape(-1, 4)
+            objects = np.array(rows, dtype=np.float64).reshape(-1, 5)
             objects[:, 3] = np.clip(objects[:, 3], -BIG, BIG)
             absent = [o.id for o, here in zip(belief.objects, present) if not here]
             label = f"sigma{i}" + (f" without {','.join(absent)}" if absent else "")

@@ -8,7 +8,21 @@ import pytest
 
 from raqmdp import LANE_KEEP_FIVE, IDMParams, CostWeights, PlannerConfig
 from raqmdp.jit import BIG
-from raqmdp.mcts import TreeBuffers, rollout_k, search, step_k
+from raqmdp import rollout as tree_model
+from raqmdp.mcts import TreeBuffers, object_rows, search
+from raqmdp.road import lane_rows
+
+
+def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
+    """The tree's step for a LaneKeep interval on one lane: (x1, v1, a_eff, cost, crashed)."""
+    rows, start = lane_rows(object_rows(objs), 1)
+    out = tree_model.step_k(x, v, a_prev, 0, 0, 0, t0, lo, hi, 0, 0, rows, start, ego_len, p)
+    return out[0], out[1], out[2], out[6], out[7]
+
+
+def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
+    rows, start = lane_rows(object_rows(objs), 1)
+    return tree_model.rollout_k(x, v, a_prev, 0, 0, 0, d0, depth, rows, start, ego_len, p)
 from raqmdp.params import StopParams, kernel_params
 
 BOUNDS = LANE_KEEP_FIVE.bounds()

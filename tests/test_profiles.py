@@ -29,7 +29,7 @@ def test_unknown_profile_and_bad_values_are_refused():
     with pytest.raises(ValueError, match="must be one of .*testbed-v1"):
         cost_profile("nope")
     table = {k: 1.0 for k in ("speed", "closeness", "crash", "crash_per_mps", "hard_brake",
-                              "hard_brake_threshold_mps2", "jerk", "uct_c")}
+                              "hard_brake_threshold_mps2", "jerk", "lane_change", "uct_c")}
     with pytest.raises(ValueError, match="'jerk' = -1"):
         _profile("x", {**table, "jerk": -1}, "f.toml")
     with pytest.raises(ValueError, match="unknown key 'jerkk'"):

@@ -90,7 +90,7 @@ def test_experiment1_discrete_realizations():
     phantom = ObjectEstimate("phantom", 165.0, 0.0, 5.0, existence_prob=0.1)
     out = belief_samples(Belief(EgoState(100.0, 25.0), (phantom,)))
     assert [s.weight for s in out.samples] == pytest.approx([0.1, 0.9])
-    assert out.samples[0].objects.shape == (1, 4) and out.samples[1].objects.shape == (0, 4)
+    assert out.samples[0].objects.shape == (1, 5) and out.samples[1].objects.shape == (0, 5)
     # Probability 0 or 1: a single realization (MCTS-P0 / MCTS-P1).
     for p, rows in ((0.0, 0), (1.0, 1)):
         b = Belief(EgoState(100.0, 25.0), (ObjectEstimate("phantom", 165.0, 0.0, 5.0,
