@@ -2,19 +2,27 @@
 
 | planner    | belief                                                                 |
 |------------|------------------------------------------------------------------------|
-| ra-qmdp    | tracks with their variances; an undetected stationary object of        |
-|            | interest is present at the sensor range R with probability p(R) = 0.1  |
-| mcts-p0    | tracks' means; the undetected object is present at R with probability 0|
-| mcts-p1    | tracks' means; the undetected object is present at R with probability 1|
-| mcts-genie | the true state of every object of interest (noise-free observations)   |
-| mcts-noisy | tracks' means only (one sample), no undetected object                  |
+| ra-qmdp    | tracks with their variances; in each lane of `phantom_lanes` with no   |
+|            | tracked vehicle ahead, a stationary object (the phantom) is present at |
+|            | the sensor range R with probability p(R) = 0.1                         |
+| mcts-p0    | tracks' means; the phantom is present with probability 0               |
+| mcts-p1    | tracks' means; the phantom is present with probability 1               |
+| mcts-genie | the true state of every vehicle in the planner's lanes (noise-free)    |
+| mcts-noisy | tracks' means only (one sample), no phantom                            |
 | idm        | no tree search: the motion planner's IDM with the widest interval      |
 
 The baselines are risk-neutral MCTS: they take the action of the largest Q mean (alpha = 0;
 with one sample, as in the paper, alpha could not act anyway, and with the `spread`
 phantom MCTS-P1 has three samples, whose Q variance must not steer a baseline). Epsilon
 and the query budget are the same for all. The belief is built from what perception reports,
-except for mcts-genie, which is defined by seeing the truth.
+except for mcts-genie, which is defined by seeing the truth: what lies beyond the sensor's
+range enters the other beliefs only as the phantom, a prior (docs/lanes.md), never from
+the scenario's truth. A lane with a tracked vehicle ahead of the EV gets no phantom: the
+EV meets that vehicle first (the simplification is documented there).
+
+Lanes: a belief holds the vehicles of `BeliefContext.lanes` (the lanes the planner can
+occupy: its own for LaneKeep only, every lane of the road with lane changes); a vehicle of
+another lane cannot touch the EV in the planner's model.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ from typing import Iterable, Protocol
 import numpy as np
 
 from .belief import Belief, EgoState, ObjectEstimate
+from .road import SINGLE_LANE, Road
 from .world import IN_LANE, WorldSnapshot
 
 BELIEFS = ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy")
@@ -56,8 +65,10 @@ class BeliefContext:
     """What a belief builder may know besides the tracks.
 
     sensor_range_m: R. detection_at_range: p(R), the detection probability at R (0.1).
-    undetected_stationary: ids of stationary objects of interest not detected yet; while
-        any is, a stationary object may stand just beyond R (the phantom).
+    phantom_lanes: lanes in which a stationary object may stand just beyond R (the
+        phantom), unless a tracked vehicle is ahead of the EV in that lane.
+    lanes: lanes whose vehicles the belief holds (None: every lane).
+    road: the lanes the planner may use (map knowledge, `raqmdp.road.Road`).
     phantom_length_m: the length assumed for it.
     phantom: where it is placed, one of PHANTOM_MODELS.
     detection_width_m: k of the detection curve (the spread model's spacing).
@@ -65,7 +76,9 @@ class BeliefContext:
 
     sensor_range_m: float = math.inf
     detection_at_range: float = 0.1
-    undetected_stationary: tuple[str, ...] = ()
+    phantom_lanes: tuple[int, ...] = (0,)
+    lanes: tuple[int, ...] | None = None
+    road: Road = SINGLE_LANE
     phantom_length_m: float = 5.0
     phantom: str = "at-range"
     detection_width_m: float = 3.0
@@ -93,44 +106,66 @@ def phantom_placements(context: BeliefContext, p: float) -> list[tuple[str, floa
     return [(f"phantom@R+{i}w", r + i * w, p / 3.0) for i in range(3)]
 
 
+def _lane_of(track) -> tuple[int, float]:
+    """(lane, from where it is on it) of a track; a track without a lane (a 1-D caller's)
+    is on lane 0 from its lane_from_m."""
+    road_from = getattr(track, "road_from_m", None)
+    return int(getattr(track, "lane", 0)), float(track.lane_from_m if road_from is None
+                                                 else road_from)
+
+
+def phantom_lanes_free(ego: EgoState, tracks: list, lanes: Iterable[int]) -> list[int]:
+    """The lanes of `lanes` with no tracked vehicle ahead of the EV (on the lane now)."""
+    taken = set()
+    for t in tracks:
+        lane, lane_from = _lane_of(t)
+        if t.position_m > ego.position_m and t.position_m >= lane_from:
+            taken.add(lane)
+    return [lane for lane in lanes if lane not in taken]
+
+
 def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
                  context: BeliefContext, truth: WorldSnapshot | None = None,
                  objects_of_interest: Iterable[str] = ()) -> Belief:
     """The belief that `planner` plans with (see the module table)."""
     if planner not in BELIEFS:
         raise ValueError(f"belief {planner!r}: must be one of {', '.join(BELIEFS)}")
-    tracks = list(tracks)
+    wanted = None if context.lanes is None else set(context.lanes)
+    tracks = [t for t in tracks if wanted is None or _lane_of(t)[0] in wanted]
     objects: list[ObjectEstimate] = []
     variances: list[float] = []
     if planner == "mcts-genie":
         if truth is None:
             raise ValueError("mcts-genie needs the true world state")
         interest = set(objects_of_interest)
-        truth_by_id = {v.id: v for v in truth.others}
-        track_ids = {t.id for t in tracks}
-        for vid in sorted(interest | track_ids):
-            v = truth_by_id.get(vid)
-            if v is None:
+        for v in sorted(truth.others, key=lambda v: v.id):
+            if wanted is not None and v.road_lane not in wanted:
+                continue
+            if wanted is None and v.id not in interest and v.id not in {t.id for t in tracks}:
                 continue
             objects.append(ObjectEstimate(v.id, v.position_m, v.speed_mps, v.length_m,
-                                          v.lane_from_m))
+                                          v.road_from_m, lane=v.road_lane))
             variances += [0.0, 0.0]
     else:
         for t in tracks:
+            lane, lane_from = _lane_of(t)
             objects.append(ObjectEstimate(t.id, t.position_m, t.speed_mps, t.length_m,
-                                          t.lane_from_m))
+                                          lane_from, lane=lane))
             if planner == "ra-qmdp":
                 variances += [float(getattr(t, "position_var_m2", 0.0)),
                               float(t.speed_var_mps2)]
             else:
                 variances += [0.0, 0.0]
         p = phantom_probability(planner, context)
-        if context.undetected_stationary and p > 0.0 and math.isfinite(context.sensor_range_m):
-            for name, gap, prob in phantom_placements(context, p):
-                front = ego.position_m + gap + context.phantom_length_m
-                objects.append(ObjectEstimate(name, front, 0.0, context.phantom_length_m,
-                                              IN_LANE, existence_prob=prob,
-                                              group="phantom" if prob < 1.0 else ""))
-                variances += [0.0, 0.0]
+        if p > 0.0 and math.isfinite(context.sensor_range_m):
+            for lane in phantom_lanes_free(ego, tracks, context.phantom_lanes):
+                stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"
+                for name, gap, prob in phantom_placements(context, p):
+                    front = ego.position_m + gap + context.phantom_length_m
+                    objects.append(ObjectEstimate(
+                        name.replace("phantom", stem, 1), front, 0.0,
+                        context.phantom_length_m, IN_LANE, existence_prob=prob,
+                        group=stem if prob < 1.0 else "", lane=lane))
+                    variances += [0.0, 0.0]
     cov = np.diag(variances) if variances else None
-    return Belief(ego, tuple(objects), cov)
+    return Belief(ego, tuple(objects), cov, road=context.road)

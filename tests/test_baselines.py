@@ -11,7 +11,7 @@ from raqmdp.unscented import belief_samples
 from raqmdp.world import VehicleTruth, WorldSnapshot
 
 EGO = EgoState(100.0, 25.0)
-CTX = BeliefContext(sensor_range_m=60.0, detection_at_range=0.1, undetected_stationary=("obj",))
+CTX = BeliefContext(sensor_range_m=60.0, detection_at_range=0.1)
 
 
 def track(speed=20.0, var=4.0):
@@ -33,8 +33,11 @@ def test_experiment1_beliefs(planner, weights):
 
 
 def test_no_phantom_once_detected():
-    ctx = BeliefContext(sensor_range_m=60.0, undetected_stationary=())
-    assert len(belief_samples(build_belief("ra-qmdp", EGO, [], ctx)).samples) == 1
+    ctx = BeliefContext(sensor_range_m=60.0)
+    obj = Track("obj", 150.0, 0.0, 0.0, 5.0, -math.inf, 0.0, 1.0, 1.0)
+    assert len(belief_samples(build_belief("ra-qmdp", EGO, [obj], ctx)).samples) == 1
+    behind = Track("car", 90.0, 25.0, 0.0, 5.0, -math.inf, 0.0, 1.0, 1.0)
+    assert len(belief_samples(build_belief("ra-qmdp", EGO, [behind], ctx)).samples) == 2
 
 
 def test_experiment2_beliefs():

@@ -485,9 +485,9 @@ def test_tracker_coasts_with_the_track_age_of_the_decaying_noise():
     assert track.speed_var_mps2 < var_hidden
 
 
-def test_other_vehicles_pass_through_exactly():
+def test_other_vehicles_pass_through_exactly_on_request():
     params = SensorParams(range_m=10.0, speed_bias_std_mps=2.0, position_noise_m=1.0)
-    perception = Perception(params, perception_rng(0), {"obj"})
+    perception = Perception(params, perception_rng(0), {"obj"}, exact_others=True)
     world = snapshot(0.0, vehicle("car", 300.0, 23.0), vehicle("obj", 400.0))
     (car,) = perception.observe(world)
     assert (car.id, car.position_m, car.speed_mps, car.speed_var_mps2) == ("car", 300.0,
@@ -506,3 +506,30 @@ def test_perception_imports_without_libsumo_or_pandas():
     code = ("import sys; sys.modules['libsumo'] = None; sys.modules['pandas'] = None; "
             "import raqmdp.perception")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_every_vehicle_goes_through_the_sensor_model():
+    """Beyond range a vehicle that is not declared is not seen either; once close it is
+    measured with noise; and the declared object's draws do not change when it exists."""
+    params = SensorParams(range_m=40.0, speed_bias_std_mps=2.0, position_noise_m=1.0)
+
+    def run(with_car: bool):
+        perception = Perception(params, perception_rng(3), {"obj"})
+        seen, car_meas = [], []
+        for k in range(200):
+            t = 0.05 * k
+            cars = (vehicle("car", 200.0, 0.0),) if with_car else ()
+            tracks = perception.observe(snapshot(t, vehicle("obj", 150.0), *cars,
+                                                 ego_m=1.0 * k))
+            seen.append(tuple((tr.id, tr.position_m, tr.speed_mps) for tr in tracks
+                              if tr.id == "obj"))
+            car_meas.append(next((tr for tr in tracks if tr.id == "car"), None))
+        return seen, car_meas
+
+    alone, _ = run(False)
+    together, car = run(True)
+    assert alone == together  # the declared object's stream is its own
+    assert car[0] is None  # 195 m ahead with R = 40 m: not detected
+    first = next(i for i, c in enumerate(car) if c is not None)
+    assert 200.0 - 5.0 - 1.0 * first < 70.0  # detected near the range, not at any distance
+    assert any(abs(c.position_m - 200.0) > 1e-6 for c in car if c is not None)  # noisy

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 
-from ..actions import LANE_KEEP_FIVE, Action, HighLevel
+from ..actions import ACTION_SPACES, LANE_KEEP_FIVE, Action, ActionSpace, HighLevel
 from ..baselines import PHANTOM_MODELS, BeliefContext, build_belief
 from ..belief import Belief, EgoState, ObjectEstimate
 from ..params import CostWeights, IDMParams, PlannerConfig, StopParams
@@ -54,9 +54,13 @@ class EpisodeConfig:
     cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
     sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
     backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
+    actions: str = ""  # the action space, one of ACTION_SPACES; "": the scenario's default
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed
+        if self.actions and self.actions not in ACTION_SPACES:
+            raise ValueError(f"actions = {self.actions!r}: must be one of "
+                             f"{', '.join(ACTION_SPACES)}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r}: must be an integer >= 0")
         if self.phantom not in PHANTOM_MODELS:
@@ -84,19 +88,36 @@ def stream_seeds(seed: int) -> tuple[int, int]:
     return planner_seed, sumo_seed
 
 
-def _lead_from_tracks(ego_x: float, tracks, include_merging: bool = False) -> tuple[float, float]:
-    """Gap and speed of the nearest tracked vehicle ahead in the EV's lane now.
+def episode_actions(config: EpisodeConfig) -> ActionSpace:
+    """The episode's action space: the `actions` key, else the scenario's default."""
+    name = config.actions or getattr(config.scenario, "actions", "") or "lane-keep"
+    return ACTION_SPACES[name]
 
-    include_merging: also a vehicle that will merge into the lane and is ahead of the EV
+
+def lane_changes_enabled(config: EpisodeConfig) -> bool:
+    """Whether SUMO runs with continuous lane changes (`--lanechange.duration`): when the
+    episode's or the scenario's action space changes lanes, so that every planner of a
+    lane scenario meets the same traffic."""
+    scenario_actions = getattr(config.scenario, "actions", "") or "lane-keep"
+    return episode_actions(config).changes_lanes or \
+        ACTION_SPACES[scenario_actions].changes_lanes
+
+
+def _lead_from_tracks(ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = (0,),
+                      include_merging: bool = False) -> tuple[float, float]:
+    """Gap and speed of the nearest tracked vehicle ahead in the lanes the EV occupies.
+
+    include_merging: also a vehicle that will merge into one of them and is ahead of the EV
     (projected to the merge point), the usual virtual lead of a merge. The `idm` policy
     uses it; with a tree planner the behavior planner owns the merge decision, and the
     motion planner guards only the lane as it is.
     """
     gap, speed = math.inf, 0.0
     for t in tracks:
-        if t.position_m <= ego_x or t.lane_from_m >= math.inf:
+        lane, lane_from = _track_lane(t)
+        if t.position_m <= ego_x or lane not in lanes:
             continue
-        if t.position_m < t.lane_from_m and not include_merging:
+        if t.position_m < lane_from and not include_merging:
             continue
         g = t.position_m - t.length_m - ego_x
         if g < gap:
@@ -104,10 +125,28 @@ def _lead_from_tracks(ego_x: float, tracks, include_merging: bool = False) -> tu
     return gap, speed
 
 
-def _warm_up(config: EpisodeConfig) -> None:
+def _track_lane(track) -> tuple[int, float]:
+    road_from = getattr(track, "road_from_m", None)
+    return int(getattr(track, "lane", 0)), float(track.lane_from_m if road_from is None
+                                                 else road_from)
+
+
+@dataclass
+class _LaneChange:
+    """A lane change under way in SUMO: from, to, and when it ends [s]."""
+
+    from_lane: int
+    to_lane: int
+    end_s: float
+
+    def remaining_steps(self, now_s: float, step_s: float) -> int:
+        return max(0, math.ceil((self.end_s - now_s) / step_s - 1e-9))
+
+
+def _warm_up(config: EpisodeConfig, actions: ActionSpace = LANE_KEEP_FIVE) -> None:
     """Load the compiled kernels before the clock starts (own planner: the episode's
     random stream is untouched), so decision times measure planning, not the cache."""
-    planner = RAQMDPPlanner(replace(config.planner_config, queries=50), LANE_KEEP_FIVE,
+    planner = RAQMDPPlanner(replace(config.planner_config, queries=50), actions,
                             config.idm, config.cost, config.sampling, config.stop)
     planner.decide(Belief(EgoState(0.0, 20.0), (ObjectEstimate("warm-up", 60.0, 0.0),)))
 
@@ -121,6 +160,10 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     merging = scenario.object_with_role("merging-vehicle")
     motion = MotionPlanner(config.idm, config.motion, config.stop)
     spec = planner_spec(config.planner)
+    actions = episode_actions(config)
+    sumo_args = config.sumo_args
+    if lane_changes_enabled(config):
+        sumo_args = ("--lanechange.duration", repr(actions.lane_change_s)) + tuple(sumo_args)
     planner = None
     if spec.make is not None:
         # The MCTS baselines are risk-neutral: argmax of the Q mean (alpha = 0). With one
@@ -130,15 +173,15 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
         if not spec.risk_averse:
             pc = replace(pc, alpha=0.0, risk="mean-variance")
         planner = spec.make(PlannerContext(replace(pc, seed=planner_seed % (2 ** 63)),
-                                           LANE_KEEP_FIVE, config.idm, config.cost,
+                                           actions, config.idm, config.cost,
                                            config.sampling, config.stop))
-        _warm_up(config)
+        _warm_up(config, actions)
     metrics = EpisodeMetrics(step_s=0.05,
                              merge_x_m=scenario.merge.x_m if scenario.merge else None,
                              merging_id=merging.id if merging else None)
     result = EpisodeResult("ok", {}, planner_seed=planner_seed, sumo_seed=sumo_seed)
 
-    with SumoSession(scenario, seed=sumo_seed, extra_args=config.sumo_args,
+    with SumoSession(scenario, seed=sumo_seed, extra_args=sumo_args,
                      backend=config.backend) as sim:
         result.sumo_version = sim.sumo_version()
         for _ in range(400):
@@ -148,6 +191,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
         sim.take_control_of_ego()
         metrics.step_s = sim.step_s
         perception = Perception(sensor, perception_rng(config.seed), interest)
+        road = sim.road()
+        change: _LaneChange | None = None  # the lane change under way
         start_s = sim.time_s
         accel = 0.0  # effective EV acceleration of the last step
         action = IDM_ACTION
@@ -165,27 +210,40 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                     obj = world.other(obj_id)
                     gap = obj.position_m - obj.length_m - ego.position_m if obj else math.nan
                     metrics.on_detection(world.time_s, gap)
+            if change is not None and world.time_s >= change.end_s - 1e-9:
+                change = None
             if step % DECISION_EVERY == 0:
                 if planner is not None:
+                    ego_state = _ego_state(ego, accel, change, world.time_s,
+                                           config.planner_config.step_s)
                     context = BeliefContext(
                         sensor_range_m=sensor.range_m,
                         detection_at_range=config.detection_at_range,
                         phantom=config.phantom,
                         detection_width_m=sensor.detection_width_m,
-                        undetected_stationary=tuple(
-                            i for i in perception.undetected_objects_of_interest()
-                            if i in stationary))
-                    belief = build_belief(spec.belief,
-                                          EgoState(ego.position_m, ego.speed_mps, accel),
-                                          tracks, context, truth=world,
+                        phantom_lanes=_planner_lanes(ego_state, road, actions),
+                        lanes=None if actions.changes_lanes else
+                        tuple(sorted(set(ego_state.lateral[:2]))),
+                        road=road)
+                    belief = build_belief(spec.belief, ego_state, tracks, context, truth=world,
                                           objects_of_interest=interest)
                     decision = planner.decide(belief)
                     action = decision.action
                     result.decisions_ms.append(decision.planning_ms)
+                    if action.lane_offset != 0 and change is None:
+                        target = ego_state.lane + action.lane_offset
+                        sim.change_ego_lane(target, 2.0 * actions.lane_change_s)
+                        change = _LaneChange(ego_state.lane, target,
+                                             world.time_s + actions.lane_change_s)
+                        if hasattr(metrics, "on_lane_change_command"):
+                            metrics.on_lane_change_command(world.time_s, ego_state.lane,
+                                                           target)
                     if config.keep_trace:
-                        result.trace.add_decision(world.time_s, decision, LANE_KEEP_FIVE.labels)
+                        result.trace.add_decision(world.time_s, decision, actions.labels)
                 metrics.on_decision(accel)
-            gap, lead_speed = _lead_from_tracks(ego.position_m, tracks,
+            occupied = {ego.road_lane} if change is None else {change.from_lane,
+                                                                change.to_lane}
+            gap, lead_speed = _lead_from_tracks(ego.position_m, tracks, occupied,
                                                 include_merging=planner is None)
             command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)
             v_next = sim.apply_ego_acceleration(command)
@@ -228,6 +286,26 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
     return result
+
+
+def _ego_state(ego, accel: float, change: _LaneChange | None, now_s: float,
+               step_s: float) -> EgoState:
+    """The EV's state for the planner: its lane, or the change under way."""
+    if change is not None:
+        steps = change.remaining_steps(now_s, step_s)
+        if steps > 0:
+            return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.from_lane,
+                            target_lane=change.to_lane, lane_change_steps=steps)
+        return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.to_lane)
+    return EgoState(ego.position_m, ego.speed_mps, accel, lane=ego.road_lane)
+
+
+def _planner_lanes(ego: EgoState, road, actions: ActionSpace) -> tuple[int, ...]:
+    """The lanes the planner can occupy: its own (and target) for LaneKeep only, every
+    lane of the road with lane changes."""
+    if actions.changes_lanes:
+        return tuple(range(road.n_lanes))
+    return tuple(sorted(set(ego.lateral[:2])))
 
 
 def _merging_columns(world, merging_id: str, tracks) -> dict:

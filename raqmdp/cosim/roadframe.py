@@ -16,6 +16,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..road import Road
+
 _NO_SWITCH = math.inf  # switch_pos_m of a lane that is before the merge point all along
 
 
@@ -99,10 +101,21 @@ class RoadFrame:
     """Maps (lane id, lane position, x) to the road coordinate; see module docstring."""
 
     def __init__(self, lanes: dict[str, _LaneFrame], merge_x_m: float | None,
-                 target_lane: int | None):
+                 target_lane: int | None,
+                 lane_extents: dict[int, tuple[float, float]] | None = None):
         self._lanes = lanes
         self.merge_x_m = merge_x_m
         self.target_lane = target_lane
+        self.lane_extents = dict(lane_extents or {})  # road lane -> (from x, to x) [m]
+
+    def road(self) -> Road:
+        """The planner's `Road`: every main-road lane over the x it spans (its edges'
+        lanes of that index, merged), and the merge, if any."""
+        if not self.lane_extents:
+            return Road()
+        n = max(self.lane_extents) + 1
+        lanes = tuple(self.lane_extents.get(i, (0.0, 1e-3)) for i in range(n))
+        return Road(lanes, self.merge_x_m, self.target_lane or 0)
 
     @classmethod
     def from_net(cls, net_path: str | Path, merge_x_m: float | None = None,
@@ -119,7 +132,16 @@ class RoadFrame:
             if lane.internal:
                 road_lane = _leads_into(lane_id, lanes, successors)
             frames[lane_id] = _LaneFrame(0.0, 0.0, road_lane)
-        return cls(frames, merge_x_m, target_lane if merge_x_m is not None else None)
+        extents: dict[int, tuple[float, float]] = {}
+        for lane_id, lane in lanes.items():
+            frame = frames[lane_id]
+            if lane.internal or frame.road_lane is None or frame.switch_pos_m != 0.0 \
+                    or not lane.shape:
+                continue
+            xs = [x for x, _ in lane.shape]
+            lo, hi = extents.get(frame.road_lane, (math.inf, -math.inf))
+            extents[frame.road_lane] = (min(lo, min(xs)), max(hi, max(xs)))
+        return cls(frames, merge_x_m, target_lane if merge_x_m is not None else None, extents)
 
     def position_m(self, lane_id: str, lane_pos_m: float, x_m: float) -> float:
         frame = self._lanes[lane_id]

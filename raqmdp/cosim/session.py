@@ -277,6 +277,29 @@ class SumoSession:
         vehicle.setSpeed(ego, speed)
         return speed
 
+    def road(self):
+        """The planner's `raqmdp.road.Road` of this network (lanes, their extents, merge)."""
+        if self._frame is None:
+            raise RuntimeError("the SUMO session is not running (start it or use `with`)")
+        return self._frame.road()
+
+    def change_ego_lane(self, road_lane: int, hold_s: float) -> None:
+        """Start the ego's change into main-road lane `road_lane` now.
+
+        SUMO moves it over continuously in `--lanechange.duration` seconds (the session's
+        caller sets it; lane-change mode 0: SUMO neither vetoes nor adds a change, so the
+        planner alone is responsible), and keeps the request for hold_s seconds.
+        """
+        if not self._controlled:
+            raise RuntimeError("call take_control_of_ego() before commanding the ego")
+        ego = self._require_ego()
+        vehicle = self._sim().vehicle
+        lanes = self._sim().edge.getLaneNumber(vehicle.getRoadID(ego)) \
+            if not vehicle.getRoadID(ego).startswith(":") else None
+        if lanes is not None and not 0 <= road_lane < lanes:
+            raise ValueError(f"lane {road_lane}: the ego's edge has lanes 0..{lanes - 1}")
+        vehicle.changeLane(ego, int(road_lane), float(hold_s))
+
     def _require_ego(self) -> str:
         ego = self.scenario.ego_id
         if not self.ego_present():

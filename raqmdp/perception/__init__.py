@@ -2,8 +2,9 @@
 
 `Perception(params, rng, objects_of_interest).observe(world)` is called every 20 Hz frame
 and returns the tracks the behavior and motion planners see; they never see the world
-snapshot. Objects of interest go through detection (range), field of view and noise; every
-other vehicle is passed through with exact measurements (speed variance 0). numpy/scipy
+snapshot. Every vehicle goes through detection (range), field of view and noise (the
+scenario's declared objects of interest on the perception stream, the others on streams of
+their own: raqmdp.perception.sensor); `exact_others=True` passes the others through exactly. numpy/scipy
 only: this layer never imports libsumo. See docs/sensor_model.md.
 """
 
@@ -29,15 +30,16 @@ class Perception:
     """Sensor + tracker of one episode.
 
     params: the sensor model. rng: the perception stream, `perception_rng(seed)`.
-    objects_of_interest: ids subject to the sensor model; None means every other vehicle.
+    objects_of_interest: the scenario's declared objects; None means every other vehicle.
     tracker_params: speed-filter tuning (default TrackerParams()).
+    exact_others: measure the vehicles that are not declared exactly (`Sensor`).
     """
 
     def __init__(self, params: SensorParams, rng: np.random.Generator,
                  objects_of_interest: set[str] | frozenset[str] | None = None,
-                 tracker_params: TrackerParams | None = None):
+                 tracker_params: TrackerParams | None = None, exact_others: bool = False):
         self.params = params
-        self.sensor = Sensor(params, rng, objects_of_interest)
+        self.sensor = Sensor(params, rng, objects_of_interest, exact_others)
         self.tracker = Tracker(params, tracker_params or TrackerParams())
 
     def observe(self, world: WorldSnapshot) -> tuple[Track, ...]:

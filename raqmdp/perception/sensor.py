@@ -28,12 +28,17 @@ two children from it: [detection, noise]; the n-th object of interest to be dete
 order of first detection; objects detected in the same frame in order of id) measures
 with the n-th child spawned from the noise stream. Each measurement draws, in this order,
 e (bias innovation), the white-noise normal, the position-noise normal, always all three.
-Vehicles that are not objects of interest are passed through with exact measurements.
+Every other vehicle goes through the same model with streams of its own: a pair
+(detection, noise) spawned from a third child of the perception stream with the CRC-32 of
+its id as spawn key, so the declared objects draw exactly as they did when the other
+vehicles were passed through exactly (`Sensor(exact_others=True)`, still available), and a
+vehicle's draws do not depend on which other vehicles exist.
 """
 
 from __future__ import annotations
 
 import math
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -212,18 +217,30 @@ class Detection:
     length_m: float  # [m]
     lane_from_m: float  # map knowledge: see raqmdp.world [m]
     exact: bool = False
+    lane: int = 0  # main-road lane it is on or merges into (raqmdp.world.road_lane)
+    road_from_m: float | None = None  # from where it is on that lane (None: lane_from_m) [m]
 
 
 class Sensor:
     """Detection, field of view and noise for one episode (state: who is detected, noise).
 
-    objects_of_interest: ids subject to the sensor model; None means every other vehicle.
+    objects_of_interest: the scenario's declared objects; None means every other vehicle.
+    exact_others: False (default): every vehicle goes through the sensor model; the
+        declared objects draw from the perception stream in id order as they always did
+        (so experiments 1 and 2 keep their draws), every other vehicle from a stream of
+        its own (the episode's seed and the vehicle id: its draws do not depend on who
+        else is on the road). True: the other vehicles are measured exactly at any range
+        (the behaviour before the sensor model covered all traffic).
     """
 
     def __init__(self, params: SensorParams, rng: np.random.Generator,
-                 objects_of_interest: set[str] | frozenset[str] | None = None):
+                 objects_of_interest: set[str] | frozenset[str] | None = None,
+                 exact_others: bool = False):
         self.params = params
         self._detection_rng, self._noise_rng = rng.spawn(2)
+        (self._others_seed,) = rng.spawn(1)  # spawned after: the first two are unchanged
+        self._others_rngs: dict[str, tuple[np.random.Generator, np.random.Generator]] = {}
+        self._exact_others = bool(exact_others)
         self._interest = None if objects_of_interest is None else frozenset(objects_of_interest)
         self._noise: dict[str, SpeedNoise] = {}  # id -> stream, insertion = detection order
         self._first_measured_s: dict[str, float] = {}  # age 0 of the bias std decay
@@ -233,10 +250,28 @@ class Sensor:
     def is_of_interest(self, vehicle_id: str) -> bool:
         return self._interest is None or vehicle_id in self._interest
 
-    def detected(self, vehicle_id: str) -> bool:
-        """True once an object of interest is detected; a pass-through vehicle while it is
-        in the last snapshot."""
+    def is_modelled(self, vehicle_id: str) -> bool:
+        """Whether the sensor model applies (detection, view, noise) to this vehicle."""
+        return not self._exact_others or self.is_of_interest(vehicle_id)
+
+    def _streams(self, vehicle_id: str) -> tuple[np.random.Generator, np.random.Generator]:
+        """(detection, noise) generators of a vehicle: the shared perception streams for
+        a declared object, a pair of its own (seeded by its id) for any other."""
         if self.is_of_interest(vehicle_id):
+            return self._detection_rng, self._noise_rng
+        pair = self._others_rngs.get(vehicle_id)
+        if pair is None:
+            base = self._others_seed.bit_generator.seed_seq
+            seq = np.random.SeedSequence(base.entropy, spawn_key=tuple(base.spawn_key) + (
+                zlib.crc32(vehicle_id.encode("utf-8")),))
+            det, noise = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(2))
+            pair = self._others_rngs[vehicle_id] = (det, noise)
+        return pair
+
+    def detected(self, vehicle_id: str) -> bool:
+        """True once a modelled vehicle has been detected; an exactly measured one while
+        it is in the last snapshot."""
+        if self.is_modelled(vehicle_id):
             return vehicle_id in self._noise
         return vehicle_id in self._last_ids
 
@@ -255,15 +290,17 @@ class Sensor:
         return vehicle.position_m >= self.params.visible_from_m
 
     def measure(self, world: WorldSnapshot) -> tuple[Detection, ...]:
-        """Detections of this frame, sorted by id: objects of interest that are detected
-        and visible (noisy), and every other vehicle (exact)."""
+        """Detections of this frame, sorted by id: the modelled vehicles that are detected
+        and visible (noisy), and the exactly measured ones (`exact_others`)."""
         self._last_ids = tuple(v.id for v in world.others)
         out = []
         for vehicle in sorted(world.others, key=lambda v: v.id):
-            if not self.is_of_interest(vehicle.id):
+            if not self.is_modelled(vehicle.id):
                 out.append(Detection(vehicle.id, world.time_s, vehicle.position_m,
                                      vehicle.speed_mps, vehicle.length_m,
-                                     vehicle.lane_from_m, exact=True))
+                                     vehicle.lane_from_m, exact=True,
+                                     lane=vehicle.road_lane,
+                                     road_from_m=vehicle.road_from_m))
                 continue
             if not self.visible(vehicle):
                 continue
@@ -274,12 +311,13 @@ class Sensor:
 
     def _detect(self, ego: VehicleTruth, vehicle: VehicleTruth) -> bool:
         gap_m = vehicle.position_m - vehicle.length_m - ego.position_m
+        detection_rng, noise_rng = self._streams(vehicle.id)
         if gap_m < 0 or math.isinf(self.params.range_m):
             hit = True  # overlapping or behind the EV, or unlimited range: no draw
         else:
-            hit = self._detection_rng.random() < detection_probability(gap_m, self.params)
+            hit = detection_rng.random() < detection_probability(gap_m, self.params)
         if hit:
-            self._noise[vehicle.id] = SpeedNoise(_child_generator(self._noise_rng),
+            self._noise[vehicle.id] = SpeedNoise(_child_generator(noise_rng),
                                                  self.params.speed_bias_corr_s)
         return hit
 
@@ -293,4 +331,5 @@ class Sensor:
         speed = (vehicle.speed_mps + p.speed_bias_std_at(age_s) * u
                  + p.speed_white_std_mps * white)
         return Detection(vehicle.id, time_s, vehicle.position_m + p.position_noise_m * position,
-                         speed, vehicle.length_m, vehicle.lane_from_m)
+                         speed, vehicle.length_m, vehicle.lane_from_m, lane=vehicle.road_lane,
+                         road_from_m=vehicle.road_from_m)

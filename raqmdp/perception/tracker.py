@@ -77,6 +77,8 @@ class Track:
     age_s: float  # time since first detection [s]
     last_seen_s: float  # time of the latest measurement [s]
     measured_speed_mps: float = math.nan  # latest raw speed measurement, for traces [m/s]
+    lane: int = 0  # main-road lane it is on or merges into (raqmdp.world.road_lane)
+    road_from_m: float | None = None  # from where it is on that lane (None: lane_from_m) [m]
 
 
 class SpeedFilter:
@@ -143,6 +145,8 @@ class _TrackState:
     lane_from_m: float
     measured_speed_mps: float
     speed_filter: SpeedFilter | None  # None: exactly measured vehicle
+    lane: int = 0
+    road_from_m: float | None = None
 
 
 class Tracker:
@@ -182,7 +186,8 @@ class Tracker:
                 var = float(state.speed_filter.cov[0, 0])
             out.append(Track(vehicle_id, state.position_m, speed, var, state.length_m,
                              state.lane_from_m, state.first_seen_s, time_s - state.first_seen_s,
-                             state.last_seen_s, state.measured_speed_mps))
+                             state.last_seen_s, state.measured_speed_mps, state.lane,
+                             state.road_from_m))
         return tuple(out)
 
     def _coast(self, state: _TrackState, time_s: float) -> None:
@@ -198,7 +203,8 @@ class Tracker:
         if state is None:
             flt = None if d.exact else SpeedFilter(d.speed_mps, self.sensor, self.params)
             self._tracks[d.id] = _TrackState(d.time_s, d.time_s, d.time_s, d.position_m,
-                                             d.length_m, d.lane_from_m, d.speed_mps, flt)
+                                             d.length_m, d.lane_from_m, d.speed_mps, flt,
+                                             d.lane, d.road_from_m)
             return
         if state.speed_filter is not None:
             state.speed_filter.predict(d.time_s - state.time_s)
@@ -207,4 +213,5 @@ class Tracker:
         state.position_m = d.position_m
         state.length_m = d.length_m
         state.lane_from_m = d.lane_from_m
+        state.lane, state.road_from_m = d.lane, d.road_from_m
         state.measured_speed_mps = d.speed_mps

@@ -26,7 +26,7 @@ STEP_S = 0.5
 def settle(r_m: float, depth: int, profile: str, v0: float = 29.17) -> list[float]:
     p = cost_profile(profile)
     planner = RAQMDPPlanner(PlannerConfig(depth=depth, uct_c=p.uct_c), cost=p.weights)
-    context = BeliefContext(sensor_range_m=r_m, undetected_stationary=("object",))
+    context = BeliefContext(sensor_range_m=r_m)
     x, v, a = 0.0, v0, 0.0
     speeds = []
     for _ in range(DECISIONS):

@@ -36,7 +36,7 @@ COLUMNS = (
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
-    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "sumo_outputs", "sumo_output_dir", "sumo_args",
+    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "actions", "sumo_outputs", "sumo_output_dir", "sumo_args",
     "sumo_seed", "min_ttc_s", "sumo_output_files",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
@@ -90,7 +90,8 @@ def build_config(config: dict, given: dict | None = None):
     planner_fields = {"uct_c": profile.uct_c, **groups["PlannerConfig"]}
     planner_config = replace(PlannerConfig(), **planner_fields)  # PlannerConfig validates
     return EpisodeConfig(scenario, given["planner"], planner_config, given["seed"], cost=cost,
-                         phantom=given.get("phantom", "at-range"), cost_profile=profile_name)
+                         phantom=given.get("phantom", "at-range"), cost_profile=profile_name,
+                         actions=given.get("actions", ""))
 
 
 def sumo_output_dir(table: str | Path | None) -> Path:
@@ -134,6 +135,8 @@ def config_columns(episode) -> dict:
         "split": pc.split if tree else None,
         "rounds": pc.rounds if tree and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
         else None,
+        "actions": (episode.actions or getattr(scenario, "actions", "") or "lane-keep")
+        if tree else None,
     }
 
 

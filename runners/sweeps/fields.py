@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from raqmdp.actions import ACTION_SPACES
 from raqmdp.allocation import ROOT_RULES, SPLITS
 from raqmdp.baselines import PHANTOM_MODELS
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
@@ -98,6 +99,10 @@ DECLARATIONS: tuple[Field, ...] = (
           "adaptive", "PlannerConfig.split"),
     Field("rounds", "int>=1", "an integer in [1, 64]",
           "search rounds of racing / the adaptive split (default 8)", "PlannerConfig.rounds"),
+    Field("actions", "choice", "one of " + ", ".join(ACTION_SPACES),
+          "the planner's action space: lane-keep (the paper's five intervals), lane-change "
+          "(+ LaneChange_L/R), lane-change-yield (+ Yield) (default: the scenario's; "
+          "docs/lanes.md)", "EpisodeConfig.actions"),
     Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
           "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "
           "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sweeps.sumo_outputs)"),
@@ -111,4 +116,5 @@ DECLARATIONS: tuple[Field, ...] = (
 BY_NAME = {f.name: f for f in DECLARATIONS}
 FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}
 CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
-           "risk": RISK_MEASURES, "root_rule": ROOT_RULES, "split": SPLITS}
+           "risk": RISK_MEASURES, "root_rule": ROOT_RULES, "split": SPLITS,
+           "actions": tuple(ACTION_SPACES)}
