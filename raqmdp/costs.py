@@ -77,4 +77,4 @@ def object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p):
         c = p.w_close * close * close
         cost += c
         close_sum += c
-    return cost, close_sum, crash_sum, crashed
+    return cost, crashed

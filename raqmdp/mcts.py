@@ -51,23 +51,46 @@ def layout_k(slots):
 
 
 @kernel(inline="always")
-def init_node_k(irec, frec, xrec, o, slots, acts, crashed, reward, x, v, a, lane, target,
-                remaining, road, p):
+def always_offered_k(acts):
+    """(bit mask of the actions offered everywhere (LaneKeep), whether any other exists)."""
+    mask = np.uint64(0)
+    others = False
+    for a in range(acts.shape[0]):
+        if int(acts[a, KIND]) == 0:
+            mask |= np.uint64(1) << np.uint64(a)
+        else:
+            others = True
+    return mask, others
+
+
+@kernel(inline="always")
+def offered_k(acts, always, others, x, v, lane, remaining, road, p):
+    """Bit mask of the actions offered at this EV state (`raqmdp.road.available_k`)."""
+    mask = always
+    if others:
+        for a in range(acts.shape[0]):
+            if int(acts[a, KIND]) != 0 and available_k(acts, a, x, v, lane, remaining, road,
+                                                       p.lc_steps, p.dt):
+                mask |= np.uint64(1) << np.uint64(a)
+    return mask
+
+
+@kernel(inline="always")
+def init_node_k(irec, frec, xrec, o, slots, offered, crashed, reward, x, v, a, lane, target,
+                remaining):
     """Node o with every offered action untried, its crash flag, edge reward and EV state.
 
-    A slot beyond the actions, or an action the road does not offer here, scores
-    -UNTRIED: never chosen. The value (VAL) is the caller's to set.
+    offered: bit mask of the actions offered here (`offered_k`). A slot beyond the
+    actions, or an action the road does not offer here, scores -UNTRIED: never chosen.
+    The value (VAL) is the caller's to set.
     """
     _, x_shift, c_n, c_best, c_best_child, c_term, c_nn, _, c_r = layout_k(slots)
     f = o >> np.uint64(1)
-    n_act = acts.shape[0]
     for b in range(slots):
         ub = np.uint64(b)
         irec[o + ub] = 0
         irec[o + c_n + ub] = 0
-        offered = b < n_act and available_k(acts, b, x, v, lane, remaining, road,
-                                            p.lc_steps, p.dt)
-        frec[f + ub] = UNTRIED if offered else -UNTRIED
+        frec[f + ub] = UNTRIED if (offered >> ub) & np.uint64(1) else -UNTRIED
     irec[o + c_best] = 0
     irec[o + c_best_child] = 0
     irec[o + c_term] = 1 if crashed else 0
@@ -127,10 +150,13 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
     c = p.uct_c
     max_backup = p.max_backup > 0.5
     u32_one = np.uint32(1)
+    always, others = always_offered_k(acts)
 
     if start_nodes == 0:
-        init_node_k(irec, frec, xrec, zero, slots, acts, False, 0.0, ego_x, ego_v, ego_a,
-                    ego_lane, ego_target, ego_remaining, road, p)
+        init_node_k(irec, frec, xrec, zero, slots,
+                    offered_k(acts, always, others, ego_x, ego_v, ego_lane, ego_remaining,
+                              road, p),
+                    False, 0.0, ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining)
         frec[c_val] = -UNTRIED
         next_free = stride
     else:
@@ -172,10 +198,11 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
                     xrec[px], xrec[px + one], xrec[px + one + one],
                     int(xrec[px + np.uint64(3)]), int(xrec[px + np.uint64(4)]),
                     int(xrec[px + np.uint64(5)]), d * p.dt, acts[a_sel, LO], acts[a_sel, HI],
-                    int(acts[a_sel, KIND]), int(acts[a_sel, OFFSET]), objs, lane_start,
-                    ego_len, p)
-                init_node_k(irec, frec, xrec, nxt, slots, acts, crashed, -cost, x1, v1, a1,
-                            l1, g1, r1, road, p)
+                    int(acts[a_sel, KIND]) if others else 0,
+                    int(acts[a_sel, OFFSET]) if others else 0, objs, lane_start, ego_len, p)
+                init_node_k(irec, frec, xrec, nxt, slots,
+                            offered_k(acts, always, others, x1, v1, l1, r1, road, p),
+                            crashed, -cost, x1, v1, a1, l1, g1, r1)
                 irec[node + a_sel] = nxt
                 if not crashed and d + 1 < depth:
                     leaf = rollout_k(x1, v1, a1, l1, g1, r1, d + 1, depth, objs, lane_start,

@@ -223,7 +223,7 @@ class KernelParams(NamedTuple):
     stop_lead_v: float
     stop_taper: float
     w_lane_change: float
-    lc_steps: int  # planner steps of a lane change (ActionSpace.lane_change_s / step_s)
+    lc_steps: float  # planner steps of a lane change (ActionSpace.lane_change_s / step_s)
 
 
 def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(),
@@ -249,5 +249,5 @@ def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(
         max_backup=1.0 if planner.backup == "max" else 0.0,
         stop_gap=float(stop.gap_m), stop_lead_v=float(stop.stationary_lead_mps),
         stop_taper=float(stop.taper_s),
-        w_lane_change=float(cost.lane_change), lc_steps=lc_steps,
+        w_lane_change=float(cost.lane_change), lc_steps=float(lc_steps),
     )

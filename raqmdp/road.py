@@ -165,7 +165,7 @@ def lateral_k(kind, offset, lane, target, remaining, lc_steps):
     is kept. The caller advances it with `lateral_end_k` after the step.
     """
     if kind == KIND_LANE_CHANGE and remaining == 0:
-        return lane, lane + offset, lc_steps, True
+        return lane, lane + offset, int(lc_steps), True
     return lane, target, remaining, False
 
 

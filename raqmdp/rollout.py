@@ -40,11 +40,26 @@ def step_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs
     cost = speed_cost_k(v1, p)
     cost += brake_cost_k(ae, p)
     cost += jerk_cost_k(ae, a_prev, p)
-    cost, _, _, crashed = object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p)
+    cost, crashed = object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p)
     if started:
         cost += lane_change_cost_k(started, p)
     lane, target, remaining = lateral_end_k(lane, target, remaining)
     return x1, v1, ae, lane, target, remaining, cost, crashed
+
+
+@kernel(inline="always")
+def lane_step_k(x, v, a_prev, t0, lo, hi, objs, j0, j1, ego_len, p):
+    """`step_k` of LaneKeep [lo, hi] in one lane (rows j0:j1), no change under way:
+    (x1, v1, a_eff, cost, crashed). The same arithmetic, for the rollout's hot loop."""
+    gap, v_lead = lead_k(x, t0, objs, j0, j1, False)
+    a = lane_keep_accel_k(v, gap, v_lead, lo, hi, p)
+    x1, v1, ae = advance_k(x, v, a, p.dt)
+    cost = speed_cost_k(v1, p)
+    cost += brake_cost_k(ae, p)
+    cost += jerk_cost_k(ae, a_prev, p)
+    cost, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
+                                         ego_len, p)
+    return x1, v1, ae, cost, crashed
 
 
 @kernel(inline="always")
@@ -116,8 +131,7 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
     scale = 1.0
     d = d0
     end = depth
-    while d < end:
-        a_before = a_prev
+    while d < end and remaining > 0:  # a lane change under way: it goes on
         x, v, a_prev, lane, target, remaining, cost, crashed = step_k(
             x, v, a_prev, lane, target, remaining, d * p.dt, p.rollout_lo, p.rollout_hi,
             KIND_LANE_KEEP, 0, objs, lane_start, ego_len, p)
@@ -126,14 +140,23 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
         d += 1
         if crashed:
             end = d
-        elif a_prev == 0.0 and a_before == 0.0 and d < end and remaining == 0:
-            j0, j1 = span_k(lane, lane, lane_start)
-            if steady_k(x, v, d * p.dt, objs, j0, j1, ego_len, p):
-                # Steady state (see steady_k): every remaining step costs the same.
-                for _ in range(d, end):
-                    total -= scale * cost
-                    scale *= p.discount
-                end = d
+    j0, j1 = span_k(lane, lane, lane_start)  # then one lane: its objects only
+    while d < end:
+        a_before = a_prev
+        x, v, a_prev, cost, crashed = lane_step_k(x, v, a_prev, d * p.dt, p.rollout_lo,
+                                                  p.rollout_hi, objs, j0, j1, ego_len, p)
+        total -= scale * cost
+        scale *= p.discount
+        d += 1
+        if crashed:
+            end = d
+        elif a_prev == 0.0 and a_before == 0.0 and d < end \
+                and steady_k(x, v, d * p.dt, objs, j0, j1, ego_len, p):
+            # Steady state (see steady_k): every remaining step costs the same.
+            for _ in range(d, end):
+                total -= scale * cost
+                scale *= p.discount
+            end = d
     return total
 
 

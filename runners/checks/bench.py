@@ -22,6 +22,8 @@ import numba
 import numpy as np
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
+from raqmdp.actions import LANE_CHANGE_SEVEN, LANE_KEEP_FIVE, ActionSpace
+from raqmdp.road import Road
 from raqmdp.world import IN_LANE, NEVER_IN_LANE
 
 
@@ -49,8 +51,33 @@ def traffic_belief(n_vehicles: int) -> Belief:
     return Belief(base.ego, tuple(others), cov)
 
 
-def time_decisions(belief: Belief, config: PlannerConfig, n: int, warmup: int = 3) -> np.ndarray:
-    planner = RAQMDPPlanner(config)
+def lanes_belief(n_vehicles: int = 20, n_lanes: int = 3, phantoms: bool = False) -> Belief:
+    """A dense 3-lane highway: the EV at 25 m/s in the middle lane, n vehicles spread over
+    the lanes from 100 m behind to 200 m ahead at 20-30 m/s (exactly known); phantoms:
+    the EV's lane ahead cleared and a stationary object at R = 60 m in it with p = 0.1,
+    as the belief of a lane without a tracked vehicle ahead."""
+    ego = EgoState(1000.0, 25.0, 0.0, lane=1)
+    rng = np.random.default_rng(12)
+    objects = []
+    for i in range(n_vehicles):
+        lane = i % n_lanes
+        x = 1000.0 - 100.0 + 300.0 * (i // n_lanes + rng.uniform(0.1, 0.9)) / (
+            (n_vehicles + n_lanes - 1) // n_lanes)
+        if phantoms and lane == 1 and x > 1000.0:
+            x = 1000.0 - 40.0 - 30.0 * (i // n_lanes)
+        if abs(x - 1000.0) < 8.0 and lane == 1:
+            x -= 15.0
+        objects.append(ObjectEstimate(f"v{i}", x, float(rng.uniform(20.0, 30.0)), 5.0,
+                                      lane=lane))
+    if phantoms:
+        objects.append(ObjectEstimate("phantom", 1000.0 + 65.0, 0.0, 5.0, existence_prob=0.1,
+                                      lane=1))
+    return Belief(ego, tuple(objects), road=Road.straight(n_lanes))
+
+
+def time_decisions(belief: Belief, config: PlannerConfig, n: int, warmup: int = 3,
+                   actions: ActionSpace = LANE_KEEP_FIVE) -> np.ndarray:
+    planner = RAQMDPPlanner(config, actions)
     for _ in range(warmup):
         planner.decide(belief)
     out = np.empty(n)
