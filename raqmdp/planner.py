@@ -19,7 +19,9 @@ import numpy as np
 from .actions import LANE_KEEP_FIVE, Action, ActionSpace
 from .belief import Belief, Sample
 from .mcts import TreeBuffers, run_search
+from .costs import TERMS
 from .road import lane_rows
+from .rollout import step_terms_k
 from .params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
 from .allocation import candidates, forced_roots, split_round
 from .risk import risk_scores
@@ -164,6 +166,27 @@ class RAQMDPPlanner:
                 q_samples[i], visits[i] = self._out_q, self._out_n
                 spent[i] += n_queries
         return q_samples, visits, tuple(spent)
+
+    def first_step_costs(self, decision: Decision) -> np.ndarray:
+        """float64 [S, A, len(raqmdp.costs.TERMS)]: each cost term of the first step of
+        each action in each sample of `decision` (NaN where the action was not offered or
+        not tried). What a trace shows to explain a choice; not part of the decision."""
+        out = np.full((len(decision.samples), len(self.actions), len(TERMS)), np.nan)
+        for i, sample in enumerate(decision.samples):
+            n_lanes = 1 + int(max([sample.ego.lane, *(sample.ego.lateral[:2])]
+                                  + [int(l) for l in sample.objects[:, 4]] or [0]))
+            objs, lane_start = lane_rows(sample.objects, n_lanes)
+            lane, target, remaining = sample.ego.lateral
+            for a in range(len(self.actions)):
+                if not np.isfinite(decision.q_samples[i, a]):
+                    continue
+                lo, hi, offset, kind = self._acts[a]
+                out[i, a] = step_terms_k(
+                    float(sample.ego.position_m), float(sample.ego.speed_mps),
+                    float(sample.ego.accel_mps2), lane, target, remaining, 0.0, lo, hi,
+                    int(kind), int(offset), objs, lane_start, float(self.sampling.ego_length_m),
+                    self._params)
+        return out
 
     def decide(self, belief: Belief) -> Decision:
         start = time.perf_counter()

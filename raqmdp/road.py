@@ -7,10 +7,14 @@ drive at constant velocity in their lane (paper section 4); a vehicle on a ramp 
 lane it merges into from its `lane_from` coordinate on (the merge point).
 
 The EV's lateral state is (lane, target, remaining): not changing lanes, target = lane and
-remaining = 0; while changing, the EV occupies both `lane` and `target` for `remaining`
-more planner steps (the whole change: a conservative footprint, docs/lanes.md), then
-lane = target. So every check over "the vehicles the EV may touch" runs over the objects
-of one or two adjacent lanes. The planner sorts a sample's objects by lane and passes
+remaining = 0; while changing, `remaining` more planner steps of a change of lc_steps,
+then lane = target. The EV moves over at a constant lateral speed; a step that starts
+before LEAD_SWITCH of the change follows the nearer of the two lanes' leads, a later one
+the target lane's (the midpoint, where SUMO moves the vehicle to the new lane); a step
+that starts before SOURCE_CLEAR of it can touch vehicles in both lanes, a later one only
+in the target lane (a 1.8 m wide car in a 3.2 m lane is over the line from 22% to 78% of
+the way; docs/lanes.md). So every check over "the vehicles the EV may touch" runs over
+the objects of one or two adjacent lanes. The planner sorts a sample's objects by lane and passes
 `lane_start` (int64 [L + 1]: objects of lane l are rows lane_start[l]:lane_start[l + 1]),
 so that range is one contiguous slice.
 
@@ -32,6 +36,8 @@ from .jit import BIG, kernel
 POS, SPEED, LENGTH, LANE_FROM, LANE = 0, 1, 2, 3, 4
 N_COLUMNS = 5
 KIND_LANE_KEEP, KIND_LANE_CHANGE, KIND_YIELD = 0, 1, 2  # as raqmdp.actions
+LEAD_SWITCH = 0.5  # share of a lane change after which the target lane's lead is followed
+SOURCE_CLEAR = 0.75  # share after which the EV no longer touches its old lane
 LO, HI, OFFSET, KIND = 0, 1, 2, 3  # columns of an action table (ActionSpace.table)
 
 
@@ -167,6 +173,16 @@ def lateral_k(kind, offset, lane, target, remaining, lc_steps):
     if kind == KIND_LANE_CHANGE and remaining == 0:
         return lane, lane + offset, int(lc_steps), True
     return lane, target, remaining, False
+
+
+@kernel(inline="always")
+def phase_k(remaining, lc_steps):
+    """(follows the target lane's lead only, is clear of the old lane) for a step that
+    starts with `remaining` steps of the change to go (both False when not changing)."""
+    if remaining <= 0:
+        return False, False
+    done = 1.0 - remaining / lc_steps  # share of the change behind at the step's start
+    return done >= LEAD_SWITCH, done >= SOURCE_CLEAR
 
 
 @kernel(inline="always")

@@ -11,12 +11,31 @@ rollout_hi] = [-8, 0], and changes no lane (a change already running goes on). C
 
 from __future__ import annotations
 
+import numpy as np
+
 from .costs import (brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k,
-                    speed_cost_k)
+                    object_terms_k, speed_cost_k)
 from .jit import BIG, kernel
 from .models import advance_k, lane_keep_accel_k, reference_accel_k, safe_distance_k
 from .road import (HI, KIND, KIND_LANE_KEEP, KIND_YIELD, LANE_FROM, LENGTH, LO, OFFSET, POS,
-                   SPEED, lateral_end_k, lateral_k, lead_k, span_k)
+                   SPEED, lateral_end_k, lateral_k, lead_k, phase_k, span_k)
+
+
+@kernel(inline="always")
+def move_k(x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, p):
+    """The kinematic part of a step: (x1, v1, a_eff, lane, target, remaining, started,
+    j0, j1) with the lateral state of the step (before `lateral_end_k`) and the rows of
+    the lanes it occupies (`raqmdp.road.phase_k`: whose lead it follows, where it can
+    touch another vehicle)."""
+    lane, target, remaining, started = lateral_k(kind, offset, lane, target, remaining,
+                                                 p.lc_steps)
+    follows, clears = phase_k(remaining, p.lc_steps)
+    j0, j1 = span_k(target if follows else lane, target, lane_start)
+    gap, v_lead = lead_k(x, t0, objs, j0, j1, kind == KIND_YIELD)
+    a = lane_keep_accel_k(v, gap, v_lead, lo, hi, p)
+    x1, v1, ae = advance_k(x, v, a, p.dt)
+    j0, j1 = span_k(target if clears else lane, target, lane_start)
+    return x1, v1, ae, lane, target, remaining, started, j0, j1
 
 
 @kernel(inline="always")
@@ -29,22 +48,34 @@ def step_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs
     every lane the EV occupies during it; crashes are detected on the swept interval (a
     vehicle jumped over within one step is a crash too).
     """
-    lane, target, remaining, started = lateral_k(kind, offset, lane, target, remaining,
-                                                 p.lc_steps)
-    j0, j1 = span_k(lane, target, lane_start)
-    gap, v_lead = lead_k(x, t0, objs, j0, j1, kind == KIND_YIELD)
-    a = lane_keep_accel_k(v, gap, v_lead, lo, hi, p)
-    x1, v1, ae = advance_k(x, v, a, p.dt)
-    t1 = t0 + p.dt
-
+    x1, v1, ae, lane, target, remaining, started, j0, j1 = move_k(
+        x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, p)
     cost = speed_cost_k(v1, p)
     cost += brake_cost_k(ae, p)
     cost += jerk_cost_k(ae, a_prev, p)
-    cost, crashed = object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p)
+    cost, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1, ego_len, p)
     if started:
         cost += lane_change_cost_k(started, p)
     lane, target, remaining = lateral_end_k(lane, target, remaining)
     return x1, v1, ae, lane, target, remaining, cost, crashed
+
+
+@kernel
+def step_terms_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs,
+                 lane_start, ego_len, p):
+    """The cost terms of `step_k`'s step, each on its own, in the order of
+    `raqmdp.costs.TERMS` (float64 [6]); their sum is step_k's cost up to rounding."""
+    x1, v1, ae, lane, target, remaining, started, j0, j1 = move_k(
+        x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, p)
+    out = np.empty(6)
+    out[0] = speed_cost_k(v1, p)
+    out[1] = brake_cost_k(ae, p)
+    out[2] = jerk_cost_k(ae, a_prev, p)
+    close, crash = object_terms_k(x, x1, v1, t0, t0 + p.dt, objs, j0, j1, ego_len, p)
+    out[3] = close
+    out[4] = crash
+    out[5] = lane_change_cost_k(started, p)
+    return out
 
 
 @kernel(inline="always")
@@ -53,7 +84,7 @@ def lane_step_k(x, v, a_prev, t0, lo, hi, objs, j0, j1, ego_len, p):
     (x1, v1, a_eff, cost, crashed). The same arithmetic, for the rollout's hot loop."""
     gap, v_lead = lead_k(x, t0, objs, j0, j1, False)
     a = lane_keep_accel_k(v, gap, v_lead, lo, hi, p)
-    x1, v1, ae = advance_k(x, v, a, p.dt)
+    x1, v1, ae = advance_k(x, v, a, p.dt)  # as move_k, without a lateral state
     cost = speed_cost_k(v1, p)
     cost += brake_cost_k(ae, p)
     cost += jerk_cost_k(ae, a_prev, p)

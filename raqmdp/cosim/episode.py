@@ -21,6 +21,7 @@ from ..perception import Perception, SensorParams, episode_seed_sequences, perce
 from ..perception.sensor import PLANNER_STREAM
 from ..planner import RAQMDPPlanner
 from ..planners import PlannerContext, planner_spec
+from ..road import LEAD_SWITCH
 from ..unscented import SamplingConfig
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
@@ -142,6 +143,12 @@ class _LaneChange:
     def remaining_steps(self, now_s: float, step_s: float) -> int:
         return max(0, math.ceil((self.end_s - now_s) / step_s - 1e-9))
 
+    def lead_lanes(self, now_s: float, duration_s: float) -> set[int]:
+        """Whose lead the motion planner follows: both lanes' nearer one in the first
+        LEAD_SWITCH of the change, the target lane's after (as the tree, raqmdp.road)."""
+        done = 1.0 - (self.end_s - now_s) / duration_s
+        return {self.to_lane} if done >= LEAD_SWITCH else {self.from_lane, self.to_lane}
+
 
 def _warm_up(config: EpisodeConfig, actions: ActionSpace = LANE_KEEP_FIVE) -> None:
     """Load the compiled kernels before the clock starts (own planner: the episode's
@@ -239,10 +246,13 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                             metrics.on_lane_change_command(world.time_s, ego_state.lane,
                                                            target)
                     if config.keep_trace:
-                        result.trace.add_decision(world.time_s, decision, actions.labels)
+                        result.trace.add_decision(
+                            world.time_s, decision, actions.labels,
+                            planner.first_step_costs(decision)
+                            if hasattr(planner, "first_step_costs") else None)
                 metrics.on_decision(accel)
-            occupied = {ego.road_lane} if change is None else {change.from_lane,
-                                                                change.to_lane}
+            occupied = {ego.road_lane} if change is None else \
+                change.lead_lanes(world.time_s, actions.lane_change_s)
             gap, lead_speed = _lead_from_tracks(ego.position_m, tracks, occupied,
                                                 include_merging=planner is None)
             command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)

@@ -3,8 +3,9 @@
 `EpisodeTrace.steps` has one row per 20 Hz step (EV state, the action in force, the gap
 the motion planner knew and the true one, the decision time on the step after a
 decision); `decisions` one row per decision x action x belief sample (actions and samples
-by name, the sample's weight, its tree's Q and root visits, and the action's Q mean,
-variance, score and whether it was chosen); `vehicles` one row per step x other vehicle
+by name, the sample's weight, its tree's Q and root visits, the action's Q mean,
+variance, score and whether it was chosen, and the cost of its first step per term,
+cost_<term> of raqmdp.costs.TERMS); `vehicles` one row per step x other vehicle
 (its true position and speed, and the tracker's estimate with its speed std when it is
 tracked). Iterating an `EpisodeTrace` gives its steps.
 """
@@ -56,7 +57,12 @@ class EpisodeTrace:
             row.update(extra)
         self.steps.append(row)
 
-    def add_decision(self, time_s: float, decision, labels: tuple[str, ...]) -> None:
+    def add_decision(self, time_s: float, decision, labels: tuple[str, ...],
+                     step_costs=None) -> None:
+        """step_costs: float [S, A, terms] of `RAQMDPPlanner.first_step_costs`, shown as
+        cost_<term> columns (the first step's cost per term), or None."""
+        from ..costs import TERMS
+
         index = self.decisions[-1]["decision"] + 1 if self.decisions else 0
         for a, label in enumerate(labels):
             common = {"time_s": round(time_s, 3), "decision": index, "action": label,
@@ -68,10 +74,14 @@ class EpisodeTrace:
                 self.decisions.append({**common, "sample": "", "weight": None, "q": None,
                                        "visits": None})
             for i, sample in enumerate(decision.samples):
-                self.decisions.append({**common, "sample": sample.label or f"sample{i}",
-                                       "weight": float(decision.weights[i]),
-                                       "q": _finite(float(decision.q_samples[i, a])),
-                                       "visits": int(decision.visits[i, a])})
+                row = {**common, "sample": sample.label or f"sample{i}",
+                       "weight": float(decision.weights[i]),
+                       "q": _finite(float(decision.q_samples[i, a])),
+                       "visits": int(decision.visits[i, a])}
+                if step_costs is not None:
+                    row.update({f"cost_{t}": _finite(float(step_costs[i, a, k]))
+                                for k, t in enumerate(TERMS)})
+                self.decisions.append(row)
 
     def add_vehicles(self, world, tracks) -> None:
         by_id = {t.id: t for t in tracks}
