@@ -12,9 +12,10 @@ def test_bench_json_has_the_contract_keys():
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout.strip().splitlines()[-1])
     assert report["queries"] == 20_000 and report["depth"] == 15
-    for name, samples in (("exp1", 2), ("exp2", 3)):
+    for name, samples in (("exp1", 2), ("exp2", 3), ("lanes", 1), ("lanes_phantom", 2)):
         assert report[name]["samples"] == samples
         assert 0 < report[name]["p50_ms"] <= report[name]["max_ms"]
+    assert (report["lanes"]["actions"], report["lanes"]["vehicles"]) == (7, 20)
     for key in ("jit_compile_cold_s", "cache_load_warm_s"):
         assert math.isfinite(report[key]) and report[key] > 0
     for key in ("reference_before", "reference_after"):

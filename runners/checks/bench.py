@@ -1,8 +1,9 @@
 """`raqmdp bench`: decision timing of the RA-QMDP planner (a benchmark, not a test).
 
 Times `decisions` decisions (after warm-up) of 20K queries at depth 15 for the Experiment 1
-belief (2 samples: object at R with weight 0.1, road clear) and the Experiment 2 belief
-(3 sigma points of the merging vehicle's speed), on one thread; the JIT compile time in a
+belief (2 samples: object at R with weight 0.1, road clear), the Experiment 2 belief
+(3 sigma points of the merging vehicle's speed) and two lane beliefs (`lanes_belief`: 20
+vehicles in 3 lanes, 7 actions; with a phantom in the EV's lane, 2 samples), on one thread; the JIT compile time in a
 cold process (empty numba cache) and the load time with a warm cache (both in fresh
 subprocesses); and how the time grows with queries, depth and the number of vehicles. Two
 fixed reference loops, timed before and after the decisions, show how fast the shared
@@ -167,6 +168,15 @@ def run_bench(decisions: int = 30, quick: bool = False) -> dict:
                         "p50_ms": round(float(np.median(ms)), 3),
                         "max_ms": round(float(ms.max()), 3),
                         "mean_ms": round(float(ms.mean()), 3)}
+    for name, belief in (("lanes", lanes_belief(20, 3)),
+                         ("lanes_phantom", lanes_belief(20, 3, phantoms=True))):
+        ms = time_decisions(belief, config, decisions, actions=LANE_CHANGE_SEVEN)
+        report[name] = {"samples": len(RAQMDPPlanner(config, LANE_CHANGE_SEVEN)
+                                       .decide(belief).samples),
+                        "actions": len(LANE_CHANGE_SEVEN), "vehicles": 20, "lanes": 3,
+                        "p50_ms": round(float(np.median(ms)), 3),
+                        "max_ms": round(float(ms.max()), 3),
+                        "mean_ms": round(float(ms.mean()), 3)}
     report["reference_after"] = machine_reference()
     cold, warm = compile_and_load_s()
     report["jit_compile_cold_s"] = round(cold, 3)
@@ -198,6 +208,11 @@ def main_bench(json_output: bool = False, decisions: int = 30, quick: bool = Fal
     for name in ("exp1", "exp2"):
         r = report[name]
         print(f"  {name} belief ({r['samples']} samples): median {r['p50_ms']:.2f} ms, "
+              f"max {r['max_ms']:.2f} ms")
+    for name in ("lanes", "lanes_phantom"):
+        r = report[name]
+        print(f"  {name} belief ({r['vehicles']} vehicles in {r['lanes']} lanes, "
+              f"{r['actions']} actions, {r['samples']} samples): median {r['p50_ms']:.2f} ms, "
               f"max {r['max_ms']:.2f} ms")
     before, after = report["reference_before"], report["reference_after"]
     print(f"  machine reference, before / after the timed decisions: 10M dependent "
