@@ -291,6 +291,12 @@ def risk_lines(out: Path) -> list[str]:
             "experiments 1 and 2). The rule and the answer:", "", verdicts, ""]
 
 
+def exp3_lines(out: Path) -> list[str]:
+    from .exp3 import readme_lines
+
+    return readme_lines(out)
+
+
 def write_readme(out: Path, info: dict) -> None:
     e1 = info.get("exp1", {})
     e2 = info.get("exp2", {})
@@ -346,6 +352,7 @@ def write_readme(out: Path, info: dict) -> None:
         "",
         *exp2_claims(out, info),
         "",
+        *exp3_lines(out),
     ]
     notes = out.parent / "docs" / "results_notes.md"
     if notes.exists():

@@ -17,7 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import allocation_study, calibrate, exp1, exp2, risk_study, sensitivity
+from . import allocation_study, calibrate, exp1, exp2, exp3, risk_study, sensitivity
 from .claims import write_readme
 from ..sweeps.episodes import run_episode
 from ..sweeps.scenarios import identify
@@ -121,6 +121,12 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             _run(risk_study.configs(e1, seeds), path, workers, "risk", info)
             risk_study.write(risk_study.load(path), out_dir)
             info["risk"].update({"quick": quick, "exp1_seeds": e1, "exp2_seeds": len(seeds)})
+        if only in (None, "exp3"):
+            path = out_dir / "exp3_episodes.csv"
+            _run(exp3.configs(quick), path, workers, "exp3", info, resume)
+            exp3.write(exp3.load(path), out_dir)
+            info["exp3"].update({"quick": quick,
+                                 "seeds": exp3.SEEDS_QUICK if quick else exp3.SEEDS})
         if only in (None, "allocation"):
             start_s = time.time()
             allocation_study.write(allocation_study.run(allocation_study.load_beliefs()),

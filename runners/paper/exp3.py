@@ -1,0 +1,184 @@
+"""Experiment 3 (issue 12, beyond the paper): lane changes planned under uncertainty.
+
+Three lane scenarios (runners/grids/exp3_object.toml, exp3_highway.toml, exp3_ramp.toml):
+passing a stationary object on three lanes with traffic beside it, a dense three-lane
+highway, and the ramp merge with a free left lane. Each with RA-QMDP (lane changes), its
+baselines (MCTS-P0/P1 on the object and the highway, Genie/Noisy on the ramp), the
+LaneKeep-only RA-QMDP (the same planner with `actions = lane-keep`: what lane changes
+buy) and `sumo` (SUMO's IDM + LC2013 drive the EV, seeing the truth), seed-matched.
+
+Outputs (results/): exp3_episodes.csv, exp3_lanes.csv/.md (per scenario, traffic
+density, sensor range and planner: crashes, mean speed over the stretch, min time to
+collision in the EV's lane, lane changes, unsafe and aborted ones, time per lane) and
+exp3_speed_ttc.png (speed vs min TTC, crashes marked); `raqmdp reproduce --only exp3`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .grids import grid_configs  # noqa: E402
+from .stats import markdown_table, mean_ci  # noqa: E402
+from ..sweeps.statuses import OK, latest  # noqa: E402
+
+GRIDS = ("exp3_object.toml", "exp3_highway.toml", "exp3_ramp.toml")
+SEEDS, SEEDS_QUICK = 10, 3
+LANE_KEEP = "ra-qmdp (lane-keep)"
+METRICS = ("v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes", "unsafe_lane_changes",
+           "aborted_lane_changes", "time_lane0_s", "time_lane1_s", "time_lane2_s",
+           "min_gap_m", "sim_time_s", "traffic_density", "sensor_range_m")
+ORDER = ("ra-qmdp", LANE_KEEP, "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "sumo")
+
+
+def configs(quick: bool = False) -> list[dict]:
+    """Every episode of experiment 3: each grid, and each grid's LaneKeep-only RA-QMDP."""
+    seeds = tuple(range(SEEDS_QUICK if quick else SEEDS))
+    out = []
+    for name in GRIDS:
+        out += grid_configs(name, seeds=seeds)
+        out += grid_configs(name, seeds=seeds, planner=("ra-qmdp",), actions=("lane-keep",))
+    return out
+
+
+def variant(row: pd.Series) -> str:
+    if row["planner"] == "ra-qmdp" and row.get("actions") == "lane-keep":
+        return LANE_KEEP
+    return str(row["planner"])
+
+
+def load(path: Path) -> pd.DataFrame:
+    df = latest(pd.read_csv(path))
+    for col in METRICS:
+        df[col] = pd.to_numeric(df[col], errors="coerce")
+    df["crashed"] = df["crashed"].astype(str).str.lower() == "true"
+    df["variant"] = [variant(r) for _, r in df.iterrows()]
+    df["traffic_density"] = df["traffic_density"].fillna(0.0)
+    df["sensor_range_m"] = df["sensor_range_m"].fillna(math.inf)
+    return df
+
+
+def summarise(df: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    keys = ["scenario", "traffic_density", "sensor_range_m"]
+    for (scenario, density, r), g in df.groupby(keys, sort=True):
+        for name in ORDER:
+            h = g[g["variant"] == name]
+            if not len(h):
+                continue
+            ok = h[h["status"] == OK]
+            v = mean_ci(ok["v_mean_stretch_mps"])
+            ttc = ok["min_ttc_lane_s"].dropna()
+            rows.append({
+                "scenario": scenario, "traffic_density": density, "sensor_range_m": r,
+                "planner": name, "n": len(ok), "failed": int(len(h) - len(ok)),
+                "crashes": int(ok["crashed"].sum()),
+                "v_mean": v[0], "v_lo": v[1], "v_hi": v[2],
+                "min_ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
+                "min_ttc_p10_s": float(ttc.quantile(0.1)) if len(ttc) else math.nan,
+                "lane_changes": float(ok["lane_changes"].mean()),
+                "unsafe_lane_changes": int(ok["unsafe_lane_changes"].sum()),
+                "aborted_lane_changes": int(ok["aborted_lane_changes"].sum()),
+                **{f"time_lane{i}_share": float((ok[f"time_lane{i}_s"]
+                                                 / ok["sim_time_s"]).mean())
+                   for i in range(3)},
+            })
+    return pd.DataFrame(rows)
+
+
+def verdicts(table: pd.DataFrame) -> list[str]:
+    """What lane changes buy, by stated rules, per scenario x density x range: RA-QMDP
+    against the LaneKeep-only RA-QMDP (mean speed, crashes) and against sumo."""
+    lines = []
+    for (scenario, density, r), g in table.groupby(["scenario", "traffic_density",
+                                                    "sensor_range_m"], sort=True):
+        by = {row["planner"]: row for _, row in g.iterrows()}
+        ra, lk, sumo = by.get("ra-qmdp"), by.get(LANE_KEEP), by.get("sumo")
+        if ra is None or lk is None:
+            continue
+        where = f"{scenario}, {density:g} veh/km/lane" + (
+            f", R = {r:g} m" if math.isfinite(r) else "")
+        dv = ra["v_mean"] - lk["v_mean"]
+        text = (f"- {where}: RA-QMDP {ra['v_mean']:.2f} m/s with {ra['lane_changes']:.1f} "
+                f"lane changes per episode, {ra['crashes']} crashes, "
+                f"{ra['unsafe_lane_changes']} unsafe changes; LaneKeep-only "
+                f"{lk['v_mean']:.2f} m/s, {lk['crashes']} crashes: lane changes buy "
+                f"{dv:+.2f} m/s")
+        if sumo is not None:
+            text += (f"; sumo {sumo['v_mean']:.2f} m/s, {sumo['crashes']} crashes, "
+                     f"{sumo['lane_changes']:.1f} changes")
+        lines.append(text + ".")
+    return lines
+
+
+def figure(df: pd.DataFrame, out_dir: Path) -> Path:
+    scenarios = sorted(df["scenario"].unique())
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(5.2 * len(scenarios), 4.2),
+                             squeeze=False)
+    colors = dict(zip(ORDER, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    for ax, scenario in zip(axes[0], scenarios):
+        g = df[(df["scenario"] == scenario) & (df["status"] == OK)]
+        for name in ORDER:
+            h = g[g["variant"] == name]
+            if not len(h):
+                continue
+            ttc = h["min_ttc_lane_s"].clip(upper=20.0).fillna(20.0)
+            ax.scatter(ttc, h["v_mean_stretch_mps"], s=14, alpha=0.6, color=colors[name],
+                       label=f"{name} ({int(h['crashed'].sum())} crashes)")
+            crashed = h[h["crashed"]]
+            ax.scatter(ttc[h["crashed"]], crashed["v_mean_stretch_mps"], marker="x", s=40,
+                       color=colors[name])
+        ax.set_title(scenario)
+        ax.set_xlabel("min time to collision in the EV's lane [s] (20 = none / >= 20)")
+        ax.set_ylabel("mean speed over the episode [m/s]")
+        ax.legend(fontsize=7)
+    fig.suptitle("Experiment 3: speed vs min TTC per episode (x: crash)")
+    fig.tight_layout()
+    path = out_dir / "exp3_speed_ttc.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
+    table = summarise(df)
+    table.to_csv(out_dir / "exp3_lanes.csv", index=False)
+    shown = table.copy()
+    shown["v_mean"] = [f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
+                       zip(table["v_mean"], table["v_lo"], table["v_hi"])]
+    cols = ["scenario", "traffic_density", "sensor_range_m", "planner", "n", "crashes",
+            "v_mean", "min_ttc_median_s", "min_ttc_p10_s", "lane_changes",
+            "unsafe_lane_changes", "aborted_lane_changes", "time_lane0_share",
+            "time_lane1_share", "time_lane2_share"]
+    text = ["# Experiment 3: lane changes under uncertainty (issue 12)", "",
+            "Per scenario, traffic density [veh/km/lane], sensor range [m] and planner: "
+            "episodes, crashes, mean speed over the episode with its 95% CI, min time to "
+            "collision in the EV's lane (median and 10th percentile over episodes; none "
+            "closing: empty), lane changes per episode, unsafe and aborted changes (totals), "
+            "share of time in each lane. Metrics: docs/metrics.md; planners: "
+            "runners/paper/exp3.py.", "",
+            markdown_table(shown[cols]), "",
+            "## What lane changes buy", "",
+            "Rule: RA-QMDP (lane changes) against the LaneKeep-only RA-QMDP, the same "
+            "planner, belief and cost, seed-matched.", "", *verdicts(table), ""]
+    (out_dir / "exp3_lanes.md").write_text("\n".join(text))
+    figure(df, out_dir)
+    return table
+
+
+def readme_lines(out: Path) -> list[str]:
+    path = out / "exp3_lanes.md"
+    if not path.exists():
+        return []
+    verdict = path.read_text().split("## What lane changes buy", 1)[-1].strip()
+    return ["## Experiment 3: lane changes (beyond the paper)", "",
+            "Files: `exp3_episodes.csv`, `exp3_lanes.md/.csv` (per scenario, density, range "
+            "and planner), `exp3_speed_ttc.png` (speed vs min TTC). Scenarios: "
+            "stationary-object-lanes, dense-highway, highway-ramp-lanes (docs/scenarios.md); "
+            "the model of a lane change: docs/lanes.md.", "", verdict, ""]
