@@ -8,8 +8,13 @@ from raqmdp.cosim.metrics import EpisodeMetrics
 from raqmdp.world import IN_LANE, VehicleTruth, WorldSnapshot
 
 
-def vt(vid, x, v, lane_from=IN_LANE):
-    return VehicleTruth(vid, x, v, 0.0, 5.0, 0, "e", lane_from)
+def vt(vid, x, v, lane_from=IN_LANE, road_lane=None):
+    """A vehicle as the session reports it with the EV on lane 0: lane_from inf means
+    another lane (1), a finite lane_from a ramp vehicle merging into lane 0 there."""
+    if road_lane is None:
+        road_lane = 1 if lane_from == math.inf else 0
+    road_from = lane_from if math.isfinite(lane_from) else IN_LANE
+    return VehicleTruth(vid, x, v, 0.0, 5.0, road_lane, "e", lane_from, road_lane, road_from)
 
 
 def test_jerk_at_2hz_and_20hz_and_v_mean_window():

@@ -22,6 +22,7 @@ from ..perception.sensor import PLANNER_STREAM
 from ..planner import RAQMDPPlanner
 from ..planners import PlannerContext, planner_spec
 from ..unscented import SamplingConfig
+from .kinds import STOPPED_HOLD_S, STOPPED_MPS, scenario_kind  # noqa: F401 (API)
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
@@ -32,8 +33,6 @@ logger = logging.getLogger(__name__)
 
 SUMO_STREAM = 2
 DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
-STOPPED_MPS = 0.05
-STOPPED_HOLD_S = 1.0
 IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
 
 
@@ -133,9 +132,11 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                                            LANE_KEEP_FIVE, config.idm, config.cost,
                                            config.sampling, config.stop))
         _warm_up(config)
-    metrics = EpisodeMetrics(step_s=0.05,
+    kind = scenario_kind(scenario.kind)
+    metrics = EpisodeMetrics(step_s=0.05, kind=kind,
                              merge_x_m=scenario.merge.x_m if scenario.merge else None,
                              merging_id=merging.id if merging else None)
+    ending = kind.end_condition(scenario)  # the kind's end rule and its state
     result = EpisodeResult("ok", {}, planner_seed=planner_seed, sumo_seed=sumo_seed)
 
     with SumoSession(scenario, seed=sumo_seed, extra_args=config.sumo_args,
@@ -152,7 +153,6 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
         accel = 0.0  # effective EV acceleration of the last step
         action = IDM_ACTION
         decision = None
-        stopped_since = None
         step = 0
         while True:
             world = sim.snapshot()
@@ -212,19 +212,10 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             if elapsed >= scenario.episode.max_time_s:
                 result.end_reason = "time limit"
                 break
-            if stationary and all(perception.detected(i) for i in stationary):
-                if after.ego.speed_mps < STOPPED_MPS:
-                    stopped_since = stopped_since if stopped_since is not None else after.time_s
-                    if after.time_s - stopped_since >= STOPPED_HOLD_S:
-                        result.end_reason = "stopped behind the object"
-                        break
-                else:
-                    stopped_since = None
-            if metrics.merged and scenario.episode.end_after_merge_s is not None:
-                last = max(metrics.ev_merge_s, metrics.mv_merge_s)
-                if after.time_s - last >= scenario.episode.end_after_merge_s:
-                    result.end_reason = "after the merge"
-                    break
+            reason = ending.check(after, metrics, perception.detected)
+            if reason is not None:
+                result.end_reason = reason
+                break
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
     return result

@@ -24,13 +24,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from .kinds import KINDS as KIND_REGISTRY
 from .roadframe import NetGeometryError, RoadFrame, merge_junction_extent, read_net
 
 logger = logging.getLogger(__name__)
 
 SCENARIO_FILE = "scenario.toml"
-KINDS = ("stationary-object", "highway-ramp")
-ROLES = ("stationary-object", "merging-vehicle")
+KINDS = tuple(KIND_REGISTRY)  # raqmdp.cosim.kinds: one registered object per kind
+ROLES = tuple(dict.fromkeys(r for k in KIND_REGISTRY.values() for r in k.roles))
+ACTION_SPACES = ("lane-keep", "lane-change")  # [planner] actions: the default action space
 NETCONVERT_OPTIONS = ("--offset.disable-normalization", "true")  # keep x as in .nod.xml
 _MERGE_TOLERANCE_M = 0.5  # how far x_m may lie outside the merge junction's x extent
 
@@ -66,6 +68,31 @@ class MergeSpec:
 class EpisodeSpec:
     max_time_s: float  # horizon of an episode [s]
     end_after_merge_s: float | None = None  # ramp: stop this long after the merge [s]
+    end_x_m: float | None = None  # highway: stop when the EV's front reaches this x [m]
+
+
+@dataclass(frozen=True)
+class TrafficSpec:
+    """[traffic]: vehicles generated at episode start (raqmdp.cosim.traffic).
+
+    density_per_km: vehicles per km per lane (0: none; the `traffic_density` key
+    overrides it); lanes: the main-road lanes filled; from_m / to_m: the stretch of road
+    coordinate they are placed on [m]; vtype: the vType (or vTypeDistribution) id of the
+    route files they use; route: the route id; ego_clear_m: no vehicle this close (bumper
+    to bumper) to the EV's start in the EV's lane [m]; alongside_lanes: lanes in which a
+    vehicle starts next to the EV (same position and speed); seed: None = the episode's
+    SUMO seed, else this fixed seed.
+    """
+
+    density_per_km: float
+    lanes: tuple[int, ...]
+    from_m: float
+    to_m: float
+    vtype: str
+    route: str
+    ego_clear_m: float = 50.0
+    alongside_lanes: tuple[int, ...] = ()
+    seed: int | None = None
 
 
 SENSOR_DEFAULTS: dict[str, float] = {  # as raqmdp.perception (docs/sensor_model.md)
@@ -107,6 +134,9 @@ class Scenario:
     sensor: Mapping[str, float]  # the [sensor] fields, floats (+-inf allowed)
     episode: EpisodeSpec
     description: str = ""
+    actions: str = "lane-keep"  # [planner] actions: one of ACTION_SPACES
+    traffic: TrafficSpec | None = None  # [traffic]: generated vehicles, or none
+    lanes: int = 1  # lanes of the main road (the most of any main-road edge)
 
     def object_with_role(self, role: str) -> ObjectOfInterest | None:
         return next((obj for obj in self.objects if obj.role == role), None)
@@ -131,7 +161,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     toml_path = folder / SCENARIO_FILE
     config = _read_toml(toml_path)
     _reject_unknown(toml_path, "", config, {"scenario", "ego", "objects", "merge", "sensor",
-                                            "episode"})
+                                            "episode", "planner", "traffic"})
     head = _table(toml_path, config, "scenario")
     _reject_unknown(toml_path, "scenario", head, {"name", "description", "sumocfg", "kind"})
     name = _string(toml_path, head, "scenario", "name", default=folder.name)
@@ -152,7 +182,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     ego_table = _table(toml_path, config, "ego")
     _reject_unknown(toml_path, "ego", ego_table, {"id"})
     ego_id = _string(toml_path, ego_table, "ego", "id")
-    objects = _read_objects(toml_path, config)
+    objects = _read_objects(toml_path, config, kind)
     route_ids = _route_ids(routes)
     for field, vehicle_id in [("ego.id", ego_id)] + [
             (f"objects[{i}].id", obj.id) for i, obj in enumerate(objects)]:
@@ -166,16 +196,31 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     merge = _read_merge(toml_path, config, kind, net)
     sensor = validate_sensor(toml_path, _table(toml_path, config, "sensor"))
     episode = _read_episode(toml_path, config, kind)
+    actions = _read_actions(toml_path, config)
+    lanes = main_road_lanes(net, merge.ramp_edges if merge else ())
+    traffic = _read_traffic(toml_path, config, routes, lanes)
     return Scenario(name=name, folder=folder, sumocfg=cfg_path, net=net, routes=routes,
                     kind=kind, ego_id=ego_id, objects=objects, merge=merge, sensor=sensor,
-                    episode=episode, description=str(head.get("description", "")))
+                    episode=episode, description=str(head.get("description", "")),
+                    actions=actions, traffic=traffic, lanes=lanes)
 
 
 def with_overrides(scenario: Scenario, *, sensor: Mapping[str, Any] | None = None,
                    max_time_s: float | None = None,
-                   end_after_merge_s: float | None = None) -> Scenario:
-    """A copy of the scenario with some sensor / episode fields replaced (validated)."""
+                   end_after_merge_s: float | None = None,
+                   traffic_density: float | None = None) -> Scenario:
+    """A copy of the scenario with some sensor / episode / traffic fields replaced
+    (validated). traffic_density [vehicles/km/lane] needs a [traffic] table, except 0."""
     where = scenario.folder / SCENARIO_FILE
+    if traffic_density is not None:
+        density = _check_density(where, "traffic_density", traffic_density)
+        if scenario.traffic is not None:
+            scenario = dataclasses.replace(scenario, traffic=dataclasses.replace(
+                scenario.traffic, density_per_km=density))
+        elif density != 0.0:
+            raise ScenarioError(where, "traffic_density",
+                                f"{traffic_density!r}: scenario {scenario.name!r} has no "
+                                f"[traffic] table to fill; only 0 is allowed for it")
     new_sensor = scenario.sensor
     if sensor:
         new_sensor = validate_sensor(where, {**scenario.sensor, **sensor})
@@ -436,7 +481,7 @@ def _check_positive(path, field: str, raw: Any) -> float:
     return value
 
 
-def _read_objects(path: Path, config: Mapping) -> tuple[ObjectOfInterest, ...]:
+def _read_objects(path: Path, config: Mapping, kind: str) -> tuple[ObjectOfInterest, ...]:
     entries = config.get("objects", [])
     if not isinstance(entries, list):
         raise ScenarioError(path, "objects", "must be an array of tables [[objects]]")
@@ -445,20 +490,25 @@ def _read_objects(path: Path, config: Mapping) -> tuple[ObjectOfInterest, ...]:
         _reject_unknown(path, f"objects[{i}]", entry, {"id", "role"})
         object_id = _string(path, entry, f"objects[{i}]", "id")
         role = entry.get("role")
-        if role not in ROLES:
-            raise ScenarioError(path, f"objects[{i}].role", f"{role!r} is not one of {ROLES}")
+        allowed = KIND_REGISTRY[kind].roles
+        if role not in allowed:
+            raise ScenarioError(path, f"objects[{i}].role",
+                                f"{role!r} is not allowed in a {kind} scenario: allowed "
+                                f"roles {allowed}")
         objects.append(ObjectOfInterest(object_id, role))
     return tuple(objects)
 
 
 def _read_merge(path: Path, config: Mapping, kind: str, net: Path) -> MergeSpec | None:
     table = config.get("merge")
-    if kind != "highway-ramp":
+    if not KIND_REGISTRY[kind].needs_merge:
         if table is not None:
-            raise ScenarioError(path, "merge", "only a highway-ramp scenario has [merge]")
+            with_merge = [k for k, v in KIND_REGISTRY.items() if v.needs_merge]
+            raise ScenarioError(path, "merge", f"only a scenario of kind {with_merge} has "
+                                               f"[merge], not {kind!r}")
         return None
     if not isinstance(table, dict):
-        raise ScenarioError(path, "merge", "a highway-ramp scenario needs a [merge] table")
+        raise ScenarioError(path, "merge", f"a {kind} scenario needs a [merge] table")
     _reject_unknown(path, "merge", table, {"node", "x_m", "ramp_edges", "target_lane"})
     node = _string(path, table, "merge", "node")
     x_m = _as_float(table.get("x_m"))
@@ -497,13 +547,108 @@ def _read_merge(path: Path, config: Mapping, kind: str, net: Path) -> MergeSpec 
 
 def _read_episode(path: Path, config: Mapping, kind: str) -> EpisodeSpec:
     table = _table(path, config, "episode")
-    _reject_unknown(path, "episode", table, {"max_time_s", "end_after_merge_s"})
+    _reject_unknown(path, "episode", table, {"max_time_s", "end_after_merge_s", "end_x_m"})
     max_time = _check_positive(path, "episode.max_time_s", table.get("max_time_s"))
-    end_after = None
-    if kind == "highway-ramp":
-        end_after = _check_positive(path, "episode.end_after_merge_s",
-                                    table.get("end_after_merge_s"))
-    elif "end_after_merge_s" in table:
-        raise ScenarioError(path, "episode.end_after_merge_s",
-                            "only a highway-ramp scenario has a merge to end after")
-    return EpisodeSpec(max_time_s=max_time, end_after_merge_s=end_after)
+    fields = KIND_REGISTRY[kind].episode_fields
+    values: dict[str, float | None] = {}
+    for name in ("end_after_merge_s", "end_x_m"):
+        if name in fields and (fields[name] or name in table):
+            values[name] = _check_positive(path, f"episode.{name}", table.get(name))
+        elif name in table:
+            owners = [k for k, v in KIND_REGISTRY.items() if name in v.episode_fields]
+            raise ScenarioError(path, f"episode.{name}",
+                                f"only a scenario of kind {owners} has it, not {kind!r}")
+    return EpisodeSpec(max_time_s=max_time, **values)
+
+
+def _read_actions(path: Path, config: Mapping) -> str:
+    table = config.get("planner", {})
+    if not isinstance(table, dict):
+        raise ScenarioError(path, "planner", "must be a table [planner]")
+    _reject_unknown(path, "planner", table, {"actions"})
+    actions = table.get("actions", "lane-keep")
+    if actions not in ACTION_SPACES:
+        raise ScenarioError(path, "planner.actions",
+                            f"{actions!r} is not one of {ACTION_SPACES}")
+    return actions
+
+
+def main_road_lanes(net: Path, ramp_edges: tuple[str, ...] = ()) -> int:
+    """The most lanes of any main-road (non-internal, non-ramp) edge of the net."""
+    lanes, _, _ = read_net(net)
+    counts: dict[str, int] = {}
+    for lane in lanes.values():
+        if not lane.internal and lane.edge not in ramp_edges:
+            counts[lane.edge] = max(counts.get(lane.edge, 0), lane.index + 1)
+    return max(counts.values(), default=1)
+
+
+def _check_density(path, field: str, raw: Any) -> float:
+    value = _as_float(raw)
+    if value is None or not math.isfinite(value) or value < 0:
+        raise ScenarioError(path, field, f"{raw!r} is not allowed: must be a finite number "
+                                         f">= 0 (vehicles per km per lane)")
+    return value + 0.0
+
+
+def _lane_list(path, field: str, raw: Any, lanes: int) -> tuple[int, ...]:
+    if not isinstance(raw, list) or not all(
+            isinstance(i, int) and not isinstance(i, bool) and 0 <= i < lanes for i in raw) \
+            or len(set(raw)) != len(raw):
+        raise ScenarioError(path, field, f"{raw!r}: must be a list of distinct main-road "
+                                         f"lane indices in 0 .. {lanes - 1}")
+    return tuple(raw)
+
+
+def _read_traffic(path: Path, config: Mapping, routes: tuple[Path, ...], lanes: int
+                  ) -> TrafficSpec | None:
+    table = config.get("traffic")
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ScenarioError(path, "traffic", "must be a table [traffic]")
+    _reject_unknown(path, "traffic", table, {"density_per_km", "lanes", "from_m", "to_m",
+                                             "vtype", "route", "ego_clear_m",
+                                             "alongside_lanes", "seed"})
+    density = _check_density(path, "traffic.density_per_km", table.get("density_per_km"))
+    lane_list = _lane_list(path, "traffic.lanes", table.get("lanes"), lanes)
+    bounds = []
+    for name in ("from_m", "to_m"):
+        value = _as_float(table.get(name))
+        if value is None or not math.isfinite(value) or value < 0:
+            raise ScenarioError(path, f"traffic.{name}", f"{table.get(name)!r}: must be a "
+                                                         f"finite number >= 0 [m]")
+        bounds.append(value)
+    if bounds[1] <= bounds[0]:
+        raise ScenarioError(path, "traffic.to_m", f"{bounds[1]} must be > from_m "
+                                                  f"({bounds[0]})")
+    vtype = _string(path, table, "traffic", "vtype")
+    route = _string(path, table, "traffic", "route")
+    defined = _route_definitions(routes)
+    for name, value, tags in (("vtype", vtype, ("vType", "vTypeDistribution")),
+                              ("route", route, ("route",))):
+        known = sorted(i for tag in tags for i in defined.get(tag, ()))
+        if value not in known:
+            raise ScenarioError(path, f"traffic.{name}", f"no {'/'.join(tags)} {value!r} in "
+                                                         f"the route files; known: {known}")
+    clear = _as_float(table.get("ego_clear_m", 50.0))
+    if clear is None or not math.isfinite(clear) or clear < 0:
+        raise ScenarioError(path, "traffic.ego_clear_m", f"{table.get('ego_clear_m')!r}: "
+                                                         f"must be a finite number >= 0 [m]")
+    alongside = _lane_list(path, "traffic.alongside_lanes", table.get("alongside_lanes", []),
+                           lanes)
+    seed = table.get("seed")
+    if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool) or seed < 0):
+        raise ScenarioError(path, "traffic.seed", f"{seed!r}: must be an integer >= 0 (or "
+                                                  f"left out: the episode's SUMO seed)")
+    return TrafficSpec(density, lane_list, bounds[0], bounds[1], vtype, route, clear,
+                       alongside, seed)
+
+
+def _route_definitions(routes: tuple[Path, ...]) -> dict[str, set[str]]:
+    out: dict[str, set[str]] = {}
+    for path in routes:
+        for element in parse_xml(path):
+            if element.get("id"):
+                out.setdefault(element.tag, set()).add(element.get("id"))
+    return out
