@@ -46,13 +46,16 @@ class PlannerSpec:
     """name: the --planner value. belief: the belief it plans on (`BELIEFS`).
     make: builds the planner, or None for no behavior planner (the motion planner's IDM
     with the widest interval drives). risk_averse: False forces alpha = 0 and the mean
-    (the paper's MCTS baselines are risk-neutral)."""
+    (the paper's MCTS baselines are risk-neutral). sumo_drives: no behavior or motion
+    planner of ours: SUMO's own car-following and lane-change models drive the ego (the
+    `sumo` reference planner, make None)."""
 
     name: str
     belief: str
     make: Callable[[PlannerContext], BehaviorPlanner] | None
     risk_averse: bool = False
     description: str = ""
+    sumo_drives: bool = False
 
     def __post_init__(self) -> None:
         if self.make is not None and self.belief not in BELIEFS:
@@ -84,6 +87,9 @@ for _name, _risk, _text in (
     register(PlannerSpec(_name, _name, _ra_qmdp, _risk, _text))
 register(PlannerSpec("idm", "ra-qmdp", None, False,
                      "no tree search: the motion planner's IDM with the widest interval"))
+register(PlannerSpec("sumo", "ra-qmdp", None, False,
+                     "reference: SUMO's own IDM (Table 1 limits) and LC2013 drive the ego, on "
+                     "the truth", sumo_drives=True))
 BUILT_IN = tuple(REGISTRY)
 
 

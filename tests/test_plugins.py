@@ -13,8 +13,10 @@ from runners.sweeps.grid import GridError, validate_config
 
 
 def test_built_in_planners_are_registered_specs():
-    assert BUILT_IN == ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm")
-    assert [n for n in BUILT_IN if REGISTRY[n].make is None] == ["idm"]
+    assert BUILT_IN == ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm",
+                        "sumo")
+    assert [n for n in BUILT_IN if REGISTRY[n].make is None] == ["idm", "sumo"]
+    assert [n for n in BUILT_IN if REGISTRY[n].sumo_drives] == ["sumo"]
     assert [n for n in BUILT_IN if REGISTRY[n].risk_averse] == ["ra-qmdp"]
     with pytest.raises(ValueError, match="registered already"):
         register(PlannerSpec("idm", "ra-qmdp", None))

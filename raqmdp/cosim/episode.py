@@ -27,6 +27,7 @@ from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
 from .session import SumoBackend, SumoSession
+from .traffic import with_traffic
 from .trace import EpisodeTrace
 
 logger = logging.getLogger(__name__)
@@ -112,9 +113,9 @@ def _warm_up(config: EpisodeConfig) -> None:
 
 
 def run_episode(config: EpisodeConfig) -> EpisodeResult:
-    scenario = config.scenario
-    sensor = SensorParams(**scenario.sensor)
     planner_seed, sumo_seed = stream_seeds(config.seed)
+    scenario = with_traffic(config.scenario, sumo_seed)  # [traffic]: generated vehicles
+    sensor = SensorParams(**scenario.sensor)
     interest = {o.id for o in scenario.objects}
     stationary = {o.id for o in scenario.objects if o.role == "stationary-object"}
     merging = scenario.object_with_role("merging-vehicle")
@@ -146,7 +147,10 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             if sim.ego_present():
                 break
             sim.step()
-        sim.take_control_of_ego()
+        if spec.sumo_drives:
+            sim.let_sumo_drive_ego(config.idm)
+        else:
+            sim.take_control_of_ego()
         metrics.step_s = sim.step_s
         perception = Perception(sensor, perception_rng(config.seed), interest)
         start_s = sim.time_s
@@ -187,15 +191,18 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                 metrics.on_decision(accel)
             gap, lead_speed = _lead_from_tracks(ego.position_m, tracks,
                                                 include_merging=planner is None)
-            command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)
-            v_next = sim.apply_ego_acceleration(command)
-            accel = (v_next - ego.speed_mps) / sim.step_s
+            if not spec.sumo_drives:
+                command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)
+                v_next = sim.apply_ego_acceleration(command)
+                accel = (v_next - ego.speed_mps) / sim.step_s
             sim.step()
             step += 1
             if not sim.ego_present():
                 result.end_reason = "ego left the network"
                 break
             after = sim.snapshot()
+            if spec.sumo_drives:  # SUMO drove: the acceleration it applied
+                accel = (after.ego.speed_mps - ego.speed_mps) / sim.step_s
             true_gap = metrics.on_step(after, accel)
             if config.keep_trace:
                 result.trace.add_step(after, accel, action, gap, lead_speed, true_gap,

@@ -19,7 +19,8 @@
   their TTC is below UNSAFE_TTC_S), aborted_lane_changes (commanded through
   `on_lane_change_command` and not completed within its duration + 1 s), time_laneN_s.
 - merge instant (highway-ramp): when the second of EV and merging vehicle passes the
-  merge point; gap/headway/EV speed at that instant; the MV's speed when it passed it.
+  merge point; gap/headway/EV speed at that instant (gap and headway only if the EV is
+  then on the MV's lane); the MV's speed when it passed it.
 """
 
 from __future__ import annotations
@@ -200,6 +201,9 @@ class EpisodeMetrics:
         if self.merge_instant_s is None and self.ev_merge_s is not None \
                 and self.mv_merge_s is not None and mv is not None:
             self.merge_instant_s = world.time_s
+            self.ev_speed_at_merge_mps = ego.speed_mps
+            if mv.road_lane != ego.road_lane:  # the EV moved over: no gap in one lane
+                return
             d = mv.position_m - ego.position_m
             if d > 0:
                 gap, follower = d - mv.length_m, ego.speed_mps
@@ -207,7 +211,6 @@ class EpisodeMetrics:
                 gap, follower = -d - ego.length_m, mv.speed_mps
             self.gap_at_merge_m = gap
             self.headway_at_merge_s = gap / follower if follower > 0 else math.inf
-            self.ev_speed_at_merge_mps = ego.speed_mps
 
     @property
     def merged(self) -> bool:

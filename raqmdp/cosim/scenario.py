@@ -81,7 +81,9 @@ class TrafficSpec:
     route files they use; route: the route id; ego_clear_m: no vehicle this close (bumper
     to bumper) to the EV's start in the EV's lane [m]; alongside_lanes: lanes in which a
     vehicle starts next to the EV (same position and speed); seed: None = the episode's
-    SUMO seed, else this fixed seed.
+    SUMO seed, else this fixed seed; inflow_speed_mps: > 0 adds a flow per lane from the
+    road's start keeping the density at that speed (period 1000 / (density x speed) s),
+    0 none.
     """
 
     density_per_km: float
@@ -93,6 +95,7 @@ class TrafficSpec:
     ego_clear_m: float = 50.0
     alongside_lanes: tuple[int, ...] = ()
     seed: int | None = None
+    inflow_speed_mps: float = 0.0
 
 
 SENSOR_DEFAULTS: dict[str, float] = {  # as raqmdp.perception (docs/sensor_model.md)
@@ -198,7 +201,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     episode = _read_episode(toml_path, config, kind)
     actions = _read_actions(toml_path, config)
     lanes = main_road_lanes(net, merge.ramp_edges if merge else ())
-    traffic = _read_traffic(toml_path, config, routes, lanes)
+    traffic = _read_traffic(toml_path, config, routes, lanes, net)
     return Scenario(name=name, folder=folder, sumocfg=cfg_path, net=net, routes=routes,
                     kind=kind, ego_id=ego_id, objects=objects, merge=merge, sensor=sensor,
                     episode=episode, description=str(head.get("description", "")),
@@ -600,8 +603,8 @@ def _lane_list(path, field: str, raw: Any, lanes: int) -> tuple[int, ...]:
     return tuple(raw)
 
 
-def _read_traffic(path: Path, config: Mapping, routes: tuple[Path, ...], lanes: int
-                  ) -> TrafficSpec | None:
+def _read_traffic(path: Path, config: Mapping, routes: tuple[Path, ...], lanes: int,
+                  net: Path) -> TrafficSpec | None:
     table = config.get("traffic")
     if table is None:
         return None
@@ -609,7 +612,8 @@ def _read_traffic(path: Path, config: Mapping, routes: tuple[Path, ...], lanes: 
         raise ScenarioError(path, "traffic", "must be a table [traffic]")
     _reject_unknown(path, "traffic", table, {"density_per_km", "lanes", "from_m", "to_m",
                                              "vtype", "route", "ego_clear_m",
-                                             "alongside_lanes", "seed"})
+                                             "alongside_lanes", "seed",
+                                             "inflow_speed_mps"})
     density = _check_density(path, "traffic.density_per_km", table.get("density_per_km"))
     lane_list = _lane_list(path, "traffic.lanes", table.get("lanes"), lanes)
     bounds = []
@@ -641,8 +645,29 @@ def _read_traffic(path: Path, config: Mapping, routes: tuple[Path, ...], lanes: 
     if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool) or seed < 0):
         raise ScenarioError(path, "traffic.seed", f"{seed!r}: must be an integer >= 0 (or "
                                                   f"left out: the episode's SUMO seed)")
+    inflow = _as_float(table.get("inflow_speed_mps", 0.0))
+    if inflow is None or not math.isfinite(inflow) or inflow < 0:
+        raise ScenarioError(path, "traffic.inflow_speed_mps",
+                            f"{table.get('inflow_speed_mps')!r}: must be a finite number >= 0 "
+                            f"[m/s] (0: no inflow)")
+    first_edge = _route_first_edge(routes, route)
+    edge_lengths = {lane.edge: lane.length_m for lane in read_net(net)[0].values()}
+    if first_edge in edge_lengths and bounds[1] > edge_lengths[first_edge]:
+        raise ScenarioError(path, "traffic.to_m",
+                            f"{bounds[1]} is beyond the end of the route's first edge "
+                            f"{first_edge!r} ({edge_lengths[first_edge]:.2f} m): departPos "
+                            f"is along that edge")
     return TrafficSpec(density, lane_list, bounds[0], bounds[1], vtype, route, clear,
-                       alongside, seed)
+                       alongside, seed, inflow)
+
+
+def _route_first_edge(routes: tuple[Path, ...], route_id: str) -> str | None:
+    for path in routes:
+        for element in parse_xml(path):
+            if element.tag == "route" and element.get("id") == route_id:
+                edges = (element.get("edges") or "").split()
+                return edges[0] if edges else None
+    return None
 
 
 def _route_definitions(routes: tuple[Path, ...]) -> dict[str, set[str]]:

@@ -45,6 +45,9 @@ logger = logging.getLogger(__name__)
 STEP_S = 0.05  # simulation step [s] (the motion planner's 20 Hz)
 EGO_SPEED_MODE = 32  # every SUMO check off: the testbed alone sets the ego's speed
 EGO_LANE_CHANGE_MODE = 0  # no lane change of SUMO's own for the ego
+SUMO_SPEED_MODE = 31  # SUMO's default: every safety check on (the `sumo` planner)
+SUMO_LANE_CHANGE_MODE = 1621  # SUMO's default lane-change mode (the `sumo` planner)
+SUMO_EGO_TYPE = "raqmdp-sumo-ego"  # the ego's vType under the `sumo` planner
 
 
 BACKENDS = ("libsumo", "traci")
@@ -261,6 +264,31 @@ class SumoSession:
         vehicle.setLaneChangeMode(ego, EGO_LANE_CHANGE_MODE)
         vehicle.setSpeed(ego, vehicle.getSpeed(ego))
         self._controlled = True
+
+    def let_sumo_drive_ego(self, idm) -> None:
+        """Leave the ego to SUMO's own models (the `sumo` reference planner): its vType's
+        car-following model (IDM in the scenarios) with the limits of `idm`
+        (raqmdp.params.IDMParams, the paper's Table 1: accel a_max, decel b_safe,
+        emergencyDecel b_max, maxSpeed v_desired) and its lane-change model (LC2013) in
+        SUMO's default speed mode (31) and lane-change mode (1621). SUMO's driver sees
+        the truth, not the sensor model."""
+        sim = self._sim()
+        vehicle, vtypes = sim.vehicle, sim.vehicletype
+        ego = self._require_ego()
+        # SUMO's IDM caches 2 sqrt(accel decel) when its vType is built, so setting the
+        # limits on the ego's own type would leave the gap term of the wide limits: set
+        # them on a copy, then build the ego's type as a copy of that copy.
+        draft, final = f"{SUMO_EGO_TYPE}-draft", SUMO_EGO_TYPE
+        vtypes.copy(vehicle.getTypeID(ego), draft)
+        vtypes.setAccel(draft, idm.a_max_mps2)
+        vtypes.setDecel(draft, idm.b_safe_mps2)
+        vtypes.setEmergencyDecel(draft, idm.b_max_mps2)
+        vtypes.setMaxSpeed(draft, idm.v_desired_mps)
+        vtypes.copy(draft, final)
+        vehicle.setType(ego, final)
+        vehicle.setSpeedMode(ego, SUMO_SPEED_MODE)
+        vehicle.setLaneChangeMode(ego, SUMO_LANE_CHANGE_MODE)
+        self._controlled = False
 
     def apply_ego_acceleration(self, accel_mps2: float) -> float:
         """Command v_next = max(0, v + a * step_s) for the next step; returns v_next [m/s].

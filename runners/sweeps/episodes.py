@@ -2,7 +2,7 @@
 
 Config keys are the table's column names (`runners.sweeps.grid.FIELDS`): scenario, planner,
 alpha, epsilon, sensor_range_m, queries, depth, seed, detection_width_m, speed_noise_mps,
-ego_start_offset_m, and the planner's open choices: cost_profile (a named profile of
+ego_start_offset_m, traffic_density, and the planner's open choices: cost_profile (a named profile of
 raqmdp/data/cost_profiles.toml), cost_<weight> (one weight of it overridden), uct_c
 (default: the profile's), backup, phantom. A key left out takes the planner's, profile's
 or scenario's default, and the row says which value was used.
@@ -38,6 +38,10 @@ COLUMNS = (
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
     "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "sumo_outputs", "sumo_output_dir", "sumo_args",
     "sumo_seed", "min_ttc_s", "sumo_output_files",
+    # lanes (issue 12; docs/metrics.md)
+    "traffic_density", "v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes",
+    "unsafe_lane_changes", "aborted_lane_changes", "time_lane0_s", "time_lane1_s",
+    "time_lane2_s",
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
@@ -81,6 +85,8 @@ def build_config(config: dict, given: dict | None = None):
     scenario = load_scenario(given["scenario"])
     if groups["SensorParams"]:
         scenario = with_overrides(scenario, sensor=groups["SensorParams"])
+    if "traffic_density" in given:
+        scenario = with_overrides(scenario, traffic_density=given["traffic_density"])
     if given.get("ego_start_offset_m"):
         from raqmdp.cosim.variants import with_ego_start_offset
         scenario = with_ego_start_offset(scenario, given["ego_start_offset_m"])
@@ -119,6 +125,7 @@ def config_columns(episode) -> dict:
         "queries": pc.queries if tree else None,
         "depth": pc.depth if tree else None,
         "seed": episode.seed,
+        "traffic_density": scenario.traffic.density_per_km if scenario.traffic else None,
         "detection_width_m": sensor["detection_width_m"] if stationary else None,
         "speed_noise_mps": sensor["speed_bias_std_mps"] if not stationary else None,
         "cost_profile": episode.cost_profile if tree else None,

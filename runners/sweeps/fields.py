@@ -70,6 +70,10 @@ DECLARATIONS: tuple[Field, ...] = (
     Field("ego_start_offset_m", "float", "a number (shift of the EV's start along its lane)",
           "shift of the EV's start along its lane [m] (default 0)",
           "the route file's departPos (raqmdp.cosim.variants)"),
+    Field("traffic_density", "float>=0", "a number >= 0 (vehicles per km per lane)",
+          "generated traffic: vehicles per km per lane on the scenario's [traffic] lanes "
+          "(0: none; default: the scenario's; docs/scenarios.md)",
+          "Scenario.traffic.density_per_km (with_overrides)"),
     Field("cost_profile", "choice", "one of " + ", ".join(profile_names()),
           f"named cost weights and UCT constant (default {DEFAULT_PROFILE}; "
           "raqmdp/data/cost_profiles.toml)", "raqmdp.profiles.cost_profile"),

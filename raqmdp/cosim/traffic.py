@@ -1,0 +1,148 @@
+"""Generated traffic: a scenario's [traffic] table turned into vehicles in its route file.
+
+`with_traffic(scenario, sumo_seed)` places vehicles on the lanes `traffic.lanes` of the
+stretch `from_m .. to_m` at `density_per_km` vehicles per km per lane, all departing at 0
+with `departPos` along the road, `departSpeed="max"` (the fastest speed SUMO finds safe,
+at most the vType's desired speed) and the vType / route of the table. The vehicles go
+into a copy of the route file that defines the route, sorted by depart (they depart at
+0, after the file's own vehicles departing at 0), written to the raqmdp cache keyed by
+its content; the user's folder is never written. A scenario without [traffic], or with
+density 0 and no `alongside_lanes`, is returned unchanged.
+
+Placement, per lane: n = round(density x length / 1000) cells of equal length
+L / n >= MIN_SPACING_M; a vehicle's front in each cell, uniformly in the cell's first
+L / n - MIN_SPACING_M metres, so neighbours' fronts are at least MIN_SPACING_M apart.
+Cells whose vehicle would lie within `ego_clear_m` (bumper to bumper) of the EV's start
+in the EV's lane are left empty, so is the cell of each `alongside_lanes` lane at the
+EV; a vehicle starts there next to the EV instead (same departPos and departSpeed).
+With `inflow_speed_mps` > 0 a flow per lane enters at the road's start (departPos 0,
+departSpeed "max") with period 1000 / (density x inflow_speed_mps) s until the episode's
+max_time_s, so the density holds behind the vehicles placed at 0 (put from_m at least
+MIN_SPACING_M after the start).
+Random: `numpy.random.default_rng(traffic.seed if given else the episode's SUMO seed)`,
+so the same episode seed gives the same traffic.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import SCENARIO_FILE, Scenario, ScenarioError, _cache_root, parse_xml
+from .variants import _ego_element, _sumocfg, _write_atomic
+
+MIN_SPACING_M = 10.0  # front to front: 5 m vehicle + 2 m minGap + 3 m [m]
+ID_PREFIX = "traffic"  # generated ids: traffic.<lane>.<k>, alongside.<lane>
+
+
+@dataclass(frozen=True)
+class Placed:
+    id: str
+    lane: int
+    pos_m: float  # departPos: front bumper along the route's first edge [m]
+    speed: str  # departSpeed
+
+
+def _ego_start(scenario: Scenario) -> tuple[int, float, str]:
+    path, _, element = _ego_element(scenario)
+    try:
+        lane = int(element.get("departLane", "0"))
+        pos = float(element.get("departPos", "0"))
+    except ValueError:
+        raise ScenarioError(path, f"vehicle {scenario.ego_id!r}",
+                            "generated traffic needs the ego's departLane and departPos as "
+                            "numbers") from None
+    return lane, pos, element.get("departSpeed", "0")
+
+
+def place(scenario: Scenario, seed: int) -> list[Placed]:
+    """The generated vehicles of the scenario's [traffic] (module docstring)."""
+    spec = scenario.traffic
+    if spec is None:
+        return []
+    where = scenario.folder / SCENARIO_FILE
+    ego_lane, ego_pos, ego_speed = _ego_start(scenario)
+    rng = np.random.default_rng(spec.seed if spec.seed is not None else seed)
+    length = spec.to_m - spec.from_m
+    n = int(math.floor(spec.density_per_km * length / 1000.0 + 0.5))
+    cell = length / n if n else math.inf
+    if n and cell < MIN_SPACING_M:
+        most = 1000.0 / MIN_SPACING_M
+        raise ScenarioError(where, "traffic_density",
+                            f"{spec.density_per_km:g} vehicles per km per lane leaves "
+                            f"{cell:.1f} m per vehicle, less than {MIN_SPACING_M:g} m: "
+                            f"allowed at most {most:g}")
+    out: list[Placed] = []
+    for lane in spec.lanes:
+        fronts = spec.from_m + np.arange(n) * cell + rng.random(n) * (cell - MIN_SPACING_M) \
+            + MIN_SPACING_M / 2 if n else np.zeros(0)
+        for k, front in enumerate(fronts):
+            front = float(round(front, 2))
+            if lane == ego_lane and -spec.ego_clear_m - 5.0 <= front - ego_pos \
+                    <= spec.ego_clear_m + 5.0:
+                continue
+            if lane in spec.alongside_lanes and abs(front - ego_pos) < MIN_SPACING_M:
+                continue
+            out.append(Placed(f"{ID_PREFIX}.{lane}.{k}", lane, front, "max"))
+    for lane in spec.alongside_lanes:
+        out.append(Placed(f"alongside.{lane}", lane, ego_pos, ego_speed))
+    return out
+
+
+def with_traffic(scenario: Scenario, sumo_seed: int) -> Scenario:
+    """The scenario with its generated traffic in a cached copy of its route file."""
+    spec = scenario.traffic
+    if spec is None or (spec.density_per_km == 0.0 and not spec.alongside_lanes):
+        return scenario
+    placed = place(scenario, sumo_seed)
+    path, tree = _route_file(scenario, spec.route)
+    root = tree.getroot()
+    children = list(root)
+    at = len(children)  # before the first element departing after 0
+    for i, element in enumerate(children):
+        depart = element.get("depart", element.get("begin"))
+        try:
+            late = depart is not None and float(depart) > 0.0
+        except ValueError:
+            late = False
+        if late:
+            at = i
+            break
+    elements = [ET.Element("vehicle", {
+        "id": p.id, "type": spec.vtype, "route": spec.route, "depart": "0",
+        "departLane": str(p.lane), "departPos": repr(p.pos_m), "departSpeed": p.speed})
+        for p in placed]
+    if spec.inflow_speed_mps > 0 and spec.density_per_km > 0:
+        period = 1000.0 / (spec.density_per_km * spec.inflow_speed_mps)
+        elements += [ET.Element("flow", {
+            "id": f"inflow.{lane}", "type": spec.vtype, "route": spec.route, "begin": "0",
+            "end": repr(float(scenario.episode.max_time_s)), "period": repr(round(period, 6)),
+            "departLane": str(lane), "departPos": "0", "departSpeed": "max"})
+            for lane in spec.lanes]
+    for offset, element in enumerate(elements):
+        element.tail = "\n    "
+        root.insert(at + offset, element)
+    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode")
+    digest = hashlib.sha256((str(path) + text).encode()).hexdigest()[:16]
+    folder = _cache_root() / "traffic" / digest
+    folder.mkdir(parents=True, exist_ok=True)
+    routes = tuple(folder / p.name if p == path else p for p in scenario.routes)
+    _write_atomic(folder / path.name, text)
+    cfg = folder / scenario.sumocfg.name
+    _write_atomic(cfg, _sumocfg(scenario.net, routes))
+    return dataclasses.replace(scenario, sumocfg=cfg, routes=routes)
+
+
+def _route_file(scenario: Scenario, route_id: str) -> tuple[Path, ET.ElementTree]:
+    for path in scenario.routes:
+        root = parse_xml(path)
+        if any(e.tag == "route" and e.get("id") == route_id for e in root):
+            return path, ET.ElementTree(root)
+    raise ScenarioError(scenario.folder / SCENARIO_FILE, "traffic.route",
+                        f"no route {route_id!r} in {[p.name for p in scenario.routes]}")

@@ -1,0 +1,35 @@
+<?xml version="1.0" encoding="UTF-8"?>
+
+<!-- generated on 2026-12-12T07:24:59.597638+00:00 by Eclipse SUMO netconvert 1.28.0
+<netconvertConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/netconvertConfiguration.xsd">
+
+    <input>
+        <node-files value="stationary-object-lanes.nod.xml"/>
+        <edge-files value="stationary-object-lanes.edg.xml"/>
+    </input>
+
+    <output>
+        <output-file value="stationary-object-lanes.net.xml"/>
+    </output>
+
+    <processing>
+        <offset.disable-normalization value="true"/>
+    </processing>
+
+</netconvertConfiguration>
+-->
+
+<net version="1.20" junctionCornerDetail="5" limitTurnSpeed="5.50" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/net_file.xsd">
+
+    <location netOffset="0.00,0.00" convBoundary="0.00,0.00,1200.00,0.00" origBoundary="0.00,0.00,1200.00,0.00" projParameter="!"/>
+
+    <edge id="main" from="start" to="end" priority="2">
+        <lane id="main_0" index="0" speed="33.33" length="1200.00" shape="0.00,-8.00 1200.00,-8.00"/>
+        <lane id="main_1" index="1" speed="33.33" length="1200.00" shape="0.00,-4.80 1200.00,-4.80"/>
+        <lane id="main_2" index="2" speed="33.33" length="1200.00" shape="0.00,-1.60 1200.00,-1.60"/>
+    </edge>
+
+    <junction id="end" type="dead_end" x="1200.00" y="0.00" incLanes="main_0 main_1 main_2" intLanes="" shape="1200.00,-9.60 1200.00,0.00"/>
+    <junction id="start" type="dead_end" x="0.00" y="0.00" incLanes="" intLanes="" shape="0.00,0.00 0.00,-9.60"/>
+
+</net>
