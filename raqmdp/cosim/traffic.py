@@ -92,6 +92,10 @@ def place(scenario: Scenario, seed: int) -> list[Placed]:
             out.append(Placed(f"{ID_PREFIX}.{lane}.{k}", lane, front, "max"))
     for lane in spec.alongside_lanes:
         out.append(Placed(f"alongside.{lane}", lane, ego_pos, ego_speed))
+    # front to back: SUMO checks a new vehicle against its leader and its follower, and
+    # stops inserting on an edge for the step after one failure; inserted from the front,
+    # a vehicle has no follower yet, so every one of them departs at 0.
+    out.sort(key=lambda p: -p.pos_m)
     return out
 
 
