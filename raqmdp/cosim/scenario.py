@@ -4,7 +4,9 @@ A scenario folder holds either a .sumocfg (with its net and route files) or plai
 .nod.xml / .edg.xml (/ .con.xml) sources and .rou.xml files; for the latter the loader runs
 the eclipse-sumo wheel's netconvert into a cache directory and writes a .sumocfg there.
 `scenario.toml` names the ego, the objects of interest, the merge (ramp scenarios), the
-sensor model and the episode limits (docs/scenarios.md). Every problem found raises
+sensor model, the episode limits, the default action space ([planner] actions) and the
+generated traffic ([traffic], raqmdp.cosim.traffic) (docs/scenarios.md). What a kind
+allows and needs is its registered object's (raqmdp.cosim.kinds). Every problem found raises
 `ScenarioError` naming the file, the field and what is allowed; nothing here starts SUMO.
 """
 
