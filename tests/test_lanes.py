@@ -373,3 +373,31 @@ def test_generated_traffic_is_all_inserted_at_once_and_sumo_ego_has_table_1_limi
     assert placed > 200
     assert present == placed + 3  # and the first vehicle of each lane's inflow
     assert limits == (ego_type, 2.0, 4.0, 8.0, 29.17)
+
+
+def _lanes_of_others(name, density, seconds):
+    from raqmdp.cosim.session import SumoSession
+
+    scenario = with_traffic(with_overrides(load_scenario(name), traffic_density=density), 2)
+    lanes: dict[str, set[int]] = {}
+    with SumoSession(scenario, seed=2) as sim:
+        sim.step()
+        first = {v.id for v in sim.snapshot().others}
+        sim.take_control_of_ego()
+        while sim.time_s < seconds:
+            sim.apply_ego_acceleration(-1.0)  # the ego slows: the traffic passes it
+            sim.step()
+            for v in sim.snapshot().others:
+                lanes.setdefault(v.id, set()).add(v.road_lane)
+    return first, lanes
+
+
+@pytest.mark.parametrize("name", ["stationary-object-lanes", "stationary-object-lanes-blocked"])
+def test_stationary_lanes_traffic_keeps_its_lane(name):
+    first, lanes = _in_own_process(_lanes_of_others, name, 20.0, 15.0)
+    assert all(len(seen) == 1 for seen in lanes.values()), \
+        {v: s for v, s in lanes.items() if len(s) > 1}
+    assert all(seen <= {0, 2} for v, seen in lanes.items() if v != "obstacle")
+    queue = {v for v in first if v.startswith("queue.")}
+    assert len(queue) == (42 if name.endswith("blocked") else 0)  # all standing at once
+    assert any(v.startswith("traffic.") for v in first)
