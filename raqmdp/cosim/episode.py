@@ -23,18 +23,18 @@ from ..planner import RAQMDPPlanner
 from ..planners import PlannerContext, planner_spec
 from ..road import LEAD_SWITCH
 from ..unscented import SamplingConfig
+from .kinds import STOPPED_HOLD_S, STOPPED_MPS, scenario_kind  # noqa: F401 (API)
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
 from .session import SumoBackend, SumoSession
+from .traffic import with_traffic
 from .trace import EpisodeTrace
 
 logger = logging.getLogger(__name__)
 
 SUMO_STREAM = 2
 DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
-STOPPED_MPS = 0.05
-STOPPED_HOLD_S = 1.0
 IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
 
 
@@ -159,9 +159,9 @@ def _warm_up(config: EpisodeConfig, actions: ActionSpace = LANE_KEEP_FIVE) -> No
 
 
 def run_episode(config: EpisodeConfig) -> EpisodeResult:
-    scenario = config.scenario
-    sensor = SensorParams(**scenario.sensor)
     planner_seed, sumo_seed = stream_seeds(config.seed)
+    scenario = with_traffic(config.scenario, sumo_seed)  # [traffic]: generated vehicles
+    sensor = SensorParams(**scenario.sensor)
     interest = {o.id for o in scenario.objects}
     stationary = {o.id for o in scenario.objects if o.role == "stationary-object"}
     merging = scenario.object_with_role("merging-vehicle")
@@ -183,9 +183,11 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                                            actions, config.idm, config.cost,
                                            config.sampling, config.stop))
         _warm_up(config, actions)
-    metrics = EpisodeMetrics(step_s=0.05,
+    kind = scenario_kind(scenario.kind)
+    metrics = EpisodeMetrics(step_s=0.05, kind=kind,
                              merge_x_m=scenario.merge.x_m if scenario.merge else None,
                              merging_id=merging.id if merging else None)
+    ending = kind.end_condition(scenario)  # the kind's end rule and its state
     result = EpisodeResult("ok", {}, planner_seed=planner_seed, sumo_seed=sumo_seed)
 
     with SumoSession(scenario, seed=sumo_seed, extra_args=sumo_args,
@@ -195,7 +197,10 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             if sim.ego_present():
                 break
             sim.step()
-        sim.take_control_of_ego()
+        if spec.sumo_drives:
+            sim.let_sumo_drive_ego(config.idm)
+        else:
+            sim.take_control_of_ego()
         metrics.step_s = sim.step_s
         perception = Perception(sensor, perception_rng(config.seed), interest)
         road = sim.road()
@@ -204,7 +209,6 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
         accel = 0.0  # effective EV acceleration of the last step
         action = IDM_ACTION
         decision = None
-        stopped_since = None
         step = 0
         while True:
             world = sim.snapshot()
@@ -242,9 +246,8 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                         sim.change_ego_lane(target, 2.0 * actions.lane_change_s)
                         change = _LaneChange(ego_state.lane, target,
                                              world.time_s + actions.lane_change_s)
-                        if hasattr(metrics, "on_lane_change_command"):
-                            metrics.on_lane_change_command(world.time_s, ego_state.lane,
-                                                           target)
+                        metrics.on_lane_change_command(world.time_s, ego_state.lane, target,
+                                                       duration_s=actions.lane_change_s)
                     if config.keep_trace:
                         result.trace.add_decision(
                             world.time_s, decision, actions.labels,
@@ -255,15 +258,18 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                 change.lead_lanes(world.time_s, actions.lane_change_s)
             gap, lead_speed = _lead_from_tracks(ego.position_m, tracks, occupied,
                                                 include_merging=planner is None)
-            command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)
-            v_next = sim.apply_ego_acceleration(command)
-            accel = (v_next - ego.speed_mps) / sim.step_s
+            if not spec.sumo_drives:
+                command = motion.command(action, ego.speed_mps, accel, gap, lead_speed)
+                v_next = sim.apply_ego_acceleration(command)
+                accel = (v_next - ego.speed_mps) / sim.step_s
             sim.step()
             step += 1
             if not sim.ego_present():
                 result.end_reason = "ego left the network"
                 break
             after = sim.snapshot()
+            if spec.sumo_drives:  # SUMO drove: the acceleration it applied
+                accel = (after.ego.speed_mps - ego.speed_mps) / sim.step_s
             true_gap = metrics.on_step(after, accel)
             if config.keep_trace:
                 result.trace.add_step(after, accel, action, gap, lead_speed, true_gap,
@@ -280,19 +286,10 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             if elapsed >= scenario.episode.max_time_s:
                 result.end_reason = "time limit"
                 break
-            if stationary and all(perception.detected(i) for i in stationary):
-                if after.ego.speed_mps < STOPPED_MPS:
-                    stopped_since = stopped_since if stopped_since is not None else after.time_s
-                    if after.time_s - stopped_since >= STOPPED_HOLD_S:
-                        result.end_reason = "stopped behind the object"
-                        break
-                else:
-                    stopped_since = None
-            if metrics.merged and scenario.episode.end_after_merge_s is not None:
-                last = max(metrics.ev_merge_s, metrics.mv_merge_s)
-                if after.time_s - last >= scenario.episode.end_after_merge_s:
-                    result.end_reason = "after the merge"
-                    break
+            reason = ending.check(after, metrics, perception.detected)
+            if reason is not None:
+                result.end_reason = reason
+                break
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
     return result
