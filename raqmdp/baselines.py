@@ -68,6 +68,11 @@ class BeliefContext:
     phantom_lanes: lanes in which a stationary object may stand just beyond R (the
         phantom), unless a tracked vehicle is ahead of the EV in that lane.
     lanes: lanes whose vehicles the belief holds (None: every lane).
+    nearest_per_lane: of each lane's vehicles, the belief holds the this many nearest ahead
+        of the EV and as many behind (0: all). A vehicle behind a nearer one in its lane
+        meets the EV only after that one in the constant-velocity model, unless it is
+        faster than it and drives through it: the approximation this bounds the tree's
+        work with (docs/lanes.md). The experiments' lanes have one vehicle each.
     road: the lanes the planner may use (map knowledge, `raqmdp.road.Road`).
     phantom_length_m: the length assumed for it.
     phantom: where it is placed, one of PHANTOM_MODELS.
@@ -78,6 +83,7 @@ class BeliefContext:
     detection_at_range: float = 0.1
     phantom_lanes: tuple[int, ...] = (0,)
     lanes: tuple[int, ...] | None = None
+    nearest_per_lane: int = 2
     road: Road = SINGLE_LANE
     phantom_length_m: float = 5.0
     phantom: str = "at-range"
@@ -124,6 +130,20 @@ def phantom_lanes_free(ego: EgoState, tracks: list, lanes: Iterable[int]) -> lis
     return [lane for lane in lanes if lane not in taken]
 
 
+def nearest_in_lane(items: list, ego_x: float, n: int, lane_of) -> list:
+    """items (tracks or truths) with, per lane, only the n nearest ahead of ego_x and the n
+    nearest behind it; the order of `items` kept. n = 0 keeps all."""
+    if n <= 0:
+        return list(items)
+    ranked: dict[tuple[int, bool], list] = {}
+    for k, item in enumerate(items):
+        ahead = item.position_m > ego_x
+        ranked.setdefault((lane_of(item), ahead), []).append(
+            (abs(item.position_m - ego_x), k))
+    keep = {k for group in ranked.values() for _, k in sorted(group)[:n]}
+    return [item for k, item in enumerate(items) if k in keep]
+
+
 def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
                  context: BeliefContext, truth: WorldSnapshot | None = None,
                  objects_of_interest: Iterable[str] = ()) -> Belief:
@@ -132,16 +152,23 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
         raise ValueError(f"belief {planner!r}: must be one of {', '.join(BELIEFS)}")
     wanted = None if context.lanes is None else set(context.lanes)
     tracks = [t for t in tracks if wanted is None or _lane_of(t)[0] in wanted]
+    tracks = nearest_in_lane(tracks, ego.position_m, context.nearest_per_lane,
+                             lambda t: _lane_of(t)[0])
     objects: list[ObjectEstimate] = []
     variances: list[float] = []
     if planner == "mcts-genie":
         if truth is None:
             raise ValueError("mcts-genie needs the true world state")
         interest = set(objects_of_interest)
+        track_ids = {t.id for t in tracks}
+        seen = [v for v in truth.others
+                if (v.road_lane in wanted if wanted is not None
+                    else v.id in interest or v.id in track_ids)]
+        seen = set(id(v) for v in nearest_in_lane(seen, ego.position_m,
+                                                  context.nearest_per_lane,
+                                                  lambda v: v.road_lane))
         for v in sorted(truth.others, key=lambda v: v.id):
-            if wanted is not None and v.road_lane not in wanted:
-                continue
-            if wanted is None and v.id not in interest and v.id not in {t.id for t in tracks}:
+            if id(v) not in seen:
                 continue
             objects.append(ObjectEstimate(v.id, v.position_m, v.speed_mps, v.length_m,
                                           v.road_from_m, lane=v.road_lane))

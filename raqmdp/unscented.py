@@ -66,22 +66,33 @@ class SamplingConfig:
         in the belief's units: m and m/s) is dropped and n shrinks by one.
     max_speed_mps: speeds above this, or below 0, are physically infeasible.
     ego_length_m: the EV's length, to reject points where an object overlaps the EV.
+    max_directions: at most this many sigma directions are kept, those whose points lie
+        farthest from x_0 (ties: the first), so a belief of many noisy tracks gives at
+        most 2 max_directions + 1 points per discrete realization; the other directions
+        are taken at their mean. 0: no limit. The experiments' beliefs have at most one
+        direction, so the limit of 6 only acts in traffic (docs/lanes.md).
     """
 
     w0: float = 0.5
     min_offset: float = 0.1
     max_speed_mps: float = 70.0
     ego_length_m: float = 5.0
+    max_directions: int = 6
 
     def __post_init__(self) -> None:
+        if not isinstance(self.max_directions, int) or self.max_directions < 0:
+            raise ValueError(f"SamplingConfig.max_directions = {self.max_directions!r}: must "
+                             "be an integer >= 0")
         if not (math.isfinite(self.w0) and self.w0 < 1.0):
             raise ValueError(f"SamplingConfig.w0 = {self.w0!r}: must be a finite number < 1")
         if not (math.isfinite(self.min_offset) and self.min_offset >= 0):
             raise ValueError("SamplingConfig.min_offset must be a finite number >= 0")
 
 
-def reduced_sigma_points(mean: np.ndarray, cov: np.ndarray, w0: float, min_offset: float):
-    """Sigma points after dropping directions too close to x_0, with n recomputed.
+def reduced_sigma_points(mean: np.ndarray, cov: np.ndarray, w0: float, min_offset: float,
+                         max_directions: int = 0):
+    """Sigma points after dropping directions too close to x_0 (and beyond the
+    max_directions farthest ones, if > 0), with n recomputed.
 
     Returns (points, weights, n_used, n_dropped).
     """
@@ -89,7 +100,10 @@ def reduced_sigma_points(mean: np.ndarray, cov: np.ndarray, w0: float, min_offse
     if n == 0:
         return mean.reshape(1, 0), np.ones(1), 0, 0
     root = matrix_sqrt(n / (1.0 - w0) * cov)
-    keep = [i for i in range(n) if np.linalg.norm(root[:, i]) >= max(min_offset, 1e-12)]
+    norms = np.linalg.norm(root, axis=0)
+    keep = [i for i in range(n) if norms[i] >= max(min_offset, 1e-12)]
+    if max_directions and len(keep) > max_directions:
+        keep = sorted(sorted(keep, key=lambda i: -norms[i])[:max_directions])
     if not keep:
         return mean.reshape(1, n), np.ones(1), 0, n
     n_used = len(keep)
@@ -174,7 +188,8 @@ def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) ->
         if obj.existence_prob < 1.0 and np.any(cov[2 * j:2 * j + 2] != 0.0):
             raise ValueError(f"object {obj.id!r} has existence_prob < 1 and a non-zero "
                              "variance: uncertain objects are modelled as exactly placed")
-    points, weights, n_used, _ = reduced_sigma_points(mean, cov, config.w0, config.min_offset)
+    points, weights, n_used, _ = reduced_sigma_points(mean, cov, config.w0, config.min_offset,
+                                                      config.max_directions)
 
     realizations = _realizations(belief)
 

@@ -110,6 +110,7 @@ SENSOR_DEFAULTS: dict[str, float] = {  # as raqmdp.perception (docs/sensor_model
     "speed_noise_decay_s": math.inf,
     "speed_bias_corr_s": 2.0,
     "speed_white_std_mps": 0.0,
+    "tracking_range_m": math.inf,
 }
 _SENSOR_RULES = {  # field -> (check, what is allowed)
     "range_m": (lambda v: v > 0, 'a number > 0 or "inf"'),
@@ -122,6 +123,7 @@ _SENSOR_RULES = {  # field -> (check, what is allowed)
     "speed_noise_decay_s": (lambda v: v > 0, 'a number > 0 or "inf"'),
     "speed_bias_corr_s": (lambda v: math.isfinite(v) and v > 0, "a finite number > 0"),
     "speed_white_std_mps": (lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0"),
+    "tracking_range_m": (lambda v: v > 0, 'a number > 0 or "inf"'),
 }
 
 

@@ -45,7 +45,7 @@ class Perception:
     def observe(self, world: WorldSnapshot) -> tuple[Track, ...]:
         """One frame: detect, measure, track. Tracks sorted by id."""
         detections = self.sensor.measure(world)
-        present = frozenset(v.id for v in world.others)
+        present = frozenset(v.id for v in world.others if self.sensor.tracking(v.id))
         return self.tracker.update(world.time_s, detections, present)
 
     def detected(self, vehicle_id: str) -> bool:

@@ -72,6 +72,11 @@ class SensorParams:
     T = inf (default) keeps it at sigma_0 (sigma_inf then plays no role).
     speed_bias_corr_s: tau, correlation time of the standardized bias.
     speed_white_std_mps: sigma_w of the white speed noise (does not decay).
+    tracking_range_m: a detected vehicle is measured while its bumper gap to the EV
+        (ahead or behind) is at most this; beyond it the track is lost and the vehicle
+        must be detected again. inf (default): once detected, always measured (the
+        paper's experiments). The lane scenarios use 150 m: traffic that drove out of
+        sight leaves the belief.
     """
 
     range_m: float  # R, > 0, may be inf (always detected) [m]
@@ -84,6 +89,7 @@ class SensorParams:
     speed_bias_corr_s: float = 2.0  # tau, correlation time of the speed bias [s]
     speed_white_std_mps: float = 0.0  # sigma_w, std of the white speed noise [m/s]
     frame_s: float = 0.05  # sensor frame (the 20 Hz simulation step) [s]
+    tracking_range_m: float = math.inf  # measured while the |gap| is at most this [m]
 
     def __post_init__(self) -> None:
         if not (_is_number(self.range_m) and self.range_m > 0):
@@ -99,6 +105,8 @@ class SensorParams:
                 _fail(name, value, "a finite number >= 0")
         if not (_is_number(self.speed_noise_decay_s) and self.speed_noise_decay_s > 0):
             _fail("speed_noise_decay_s", self.speed_noise_decay_s, "a number > 0 (inf allowed)")
+        if not (_is_number(self.tracking_range_m) and self.tracking_range_m > 0):
+            _fail("tracking_range_m", self.tracking_range_m, "a number > 0 (inf allowed)")
         if not (_is_number(self.visible_from_m) and self.visible_from_m < math.inf):
             _fail("visible_from_m", self.visible_from_m, "a number < inf (-inf allowed)")
 
@@ -304,10 +312,31 @@ class Sensor:
                 continue
             if not self.visible(vehicle):
                 continue
+            if self.detected(vehicle.id) and not self._in_tracking_range(world.ego, vehicle):
+                self._lose(vehicle.id)
+                continue
             if not self.detected(vehicle.id) and not self._detect(world.ego, vehicle):
                 continue
             out.append(self._noisy(world.time_s, vehicle))
         return tuple(out)
+
+    def tracking(self, vehicle_id: str) -> bool:
+        """Whether the vehicle is tracked now: measured exactly, or detected and not lost."""
+        return not self.is_modelled(vehicle_id) or vehicle_id in self._noise
+
+    def _in_tracking_range(self, ego: VehicleTruth, vehicle: VehicleTruth) -> bool:
+        limit = self.params.tracking_range_m
+        if math.isinf(limit):
+            return True
+        d = vehicle.position_m - ego.position_m
+        gap = d - vehicle.length_m if d > 0 else -d - ego.length_m
+        return gap <= limit
+
+    def _lose(self, vehicle_id: str) -> None:
+        """Out of tracking range: the track ends; a new detection starts a new one."""
+        self._noise.pop(vehicle_id, None)
+        self._first_measured_s.pop(vehicle_id, None)
+        self._last_measured_s.pop(vehicle_id, None)
 
     def _detect(self, ego: VehicleTruth, vehicle: VehicleTruth) -> bool:
         gap_m = vehicle.position_m - vehicle.length_m - ego.position_m
