@@ -131,7 +131,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     toml_path = folder / SCENARIO_FILE
     config = _read_toml(toml_path)
     _reject_unknown(toml_path, "", config, {"scenario", "ego", "objects", "merge", "sensor",
-                                            "episode"})
+                                            "episode", "intention"})  # raqmdp.cosim.intention
     head = _table(toml_path, config, "scenario")
     _reject_unknown(toml_path, "scenario", head, {"name", "description", "sumocfg", "kind"})
     name = _string(toml_path, head, "scenario", "name", default=folder.name)
