@@ -4,7 +4,10 @@
 points of the continuous variables, with the points too close to x0 or physically
 infeasible removed (paper section 3: the final n_s can be smaller than the dimension),
 crossed with every non-zero-probability realization of the discrete variables (object
-present or absent), weights multiplied.
+present or absent; categorical groups of alternatives, e.g. the merger's intention in
+`raqmdp.intention`), weights multiplied. An uncertain object may have a variance: in a
+realization without it, the sigma points along its variables are the same sample and are
+merged (weights summed).
 """
 
 from __future__ import annotations
@@ -158,6 +161,22 @@ def _realizations(belief: Belief) -> list[tuple[tuple[bool, ...], float]]:
     return out
 
 
+def _merge_same(kept: list, present: tuple[bool, ...]) -> list:
+    """Points that differ only in the variables of objects absent from this realization
+    are one sample: the first of them, with their weights summed. (Only an uncertain
+    object with a variance, e.g. the merger's intention alternatives, makes such points.)"""
+    columns = [c for j, here in enumerate(present) if here for c in (2 * j, 2 * j + 1)]
+    out: list = []
+    for i, pt, w in kept:
+        for k, (i0, pt0, w0) in enumerate(out):
+            if np.allclose(pt[columns], pt0[columns], rtol=0.0, atol=1e-9):
+                out[k] = (i0, pt0, w0 + w)
+                break
+        else:
+            out.append((i, pt, w))
+    return out
+
+
 def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) -> SampleSet:
     """Samples of the belief: pruned sigma points x discrete realizations.
 
@@ -166,10 +185,6 @@ def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) ->
     """
     mean = belief.mean_vector()
     cov = belief.covariance_matrix()
-    for j, obj in enumerate(belief.objects):
-        if obj.existence_prob < 1.0 and np.any(cov[2 * j:2 * j + 2] != 0.0):
-            raise ValueError(f"object {obj.id!r} has existence_prob < 1 and a non-zero "
-                             "variance: uncertain objects are modelled as exactly placed")
     points, weights, n_used, _ = reduced_sigma_points(mean, cov, config.w0, config.min_offset)
 
     realizations = _realizations(belief)
@@ -183,6 +198,7 @@ def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) ->
         total = sum(w for _, _, w in kept)
         if not kept or total <= 0.0:
             kept, total = [(0, points[0], 1.0)], 1.0  # fall back to the mean point
+        kept = _merge_same(kept, present)
         for i, pt, w in kept:
             rows = [[pt[2 * j], pt[2 * j + 1], obj.length_m, obj.lane_from_m]
                     for j, obj in enumerate(belief.objects) if present[j]]

@@ -22,6 +22,7 @@ from ..perception.sensor import PLANNER_STREAM
 from ..planner import RAQMDPPlanner
 from ..planners import PlannerContext, planner_spec
 from ..unscented import SamplingConfig
+from .intention import IntentionConfig, IntentionRuntime
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
@@ -54,6 +55,7 @@ class EpisodeConfig:
     cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
     sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
     backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
+    intention: IntentionConfig = IntentionConfig()  # the merger's (raqmdp.cosim.intention)
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed
@@ -113,7 +115,8 @@ def _warm_up(config: EpisodeConfig) -> None:
 
 
 def run_episode(config: EpisodeConfig) -> EpisodeResult:
-    scenario = config.scenario
+    scenario, intention = IntentionRuntime.setup(config.scenario, config.seed,
+                                                 config.intention)
     sensor = SensorParams(**scenario.sensor)
     planner_seed, sumo_seed = stream_seeds(config.seed)
     interest = {o.id for o in scenario.objects}
@@ -158,6 +161,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             world = sim.snapshot()
             ego = world.ego
             tracks = perception.observe(world)
+            intention.observe(world.time_s, ego.position_m, ego.speed_mps, tracks)
             if config.keep_trace:
                 result.trace.add_vehicles(world, tracks)
             for obj_id in stationary:
@@ -179,6 +183,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                                           EgoState(ego.position_m, ego.speed_mps, accel),
                                           tracks, context, truth=world,
                                           objects_of_interest=interest)
+                    belief = intention.cross(belief, spec.belief)
                     decision = planner.decide(belief)
                     action = decision.action
                     result.decisions_ms.append(decision.planning_ms)
@@ -197,6 +202,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                 break
             after = sim.snapshot()
             true_gap = metrics.on_step(after, accel)
+            intention.on_step(after)
             if config.keep_trace:
                 result.trace.add_step(after, accel, action, gap, lead_speed, true_gap,
                                       decision if step % DECISION_EVERY == 1 else None,
@@ -227,6 +233,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                     break
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
+    result.metrics.update(intention.columns())
     return result
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from raqmdp import __version__
+from raqmdp.intention import INTENTION_COLUMNS
 from raqmdp.planners import planner_spec
 from raqmdp.params import PlannerConfig
 
@@ -38,6 +39,7 @@ COLUMNS = (
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
     "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "sumo_outputs", "sumo_output_dir", "sumo_args",
     "sumo_seed", "min_ttc_s", "sumo_output_files",
+    "intention", "yield_share", "intention_prior", *INTENTION_COLUMNS,
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
@@ -70,10 +72,12 @@ def build_config(config: dict, given: dict | None = None):
     profile's), or the episode's own fields.
     """
     from raqmdp.cosim.episode import EpisodeConfig
+    from raqmdp.cosim.intention import IntentionConfig
     from raqmdp.cosim.scenario import load_scenario, with_overrides
 
     given = checked_config(config) if given is None else given
-    groups: dict[str, dict] = {"PlannerConfig": {}, "SensorParams": {}, "CostWeights": {}}
+    groups: dict[str, dict] = {"PlannerConfig": {}, "SensorParams": {}, "CostWeights": {},
+                               "IntentionConfig": {}}
     for name, value in given.items():
         owner, _, attr = BY_NAME[name].target.partition(".")
         if owner in groups:
@@ -90,7 +94,8 @@ def build_config(config: dict, given: dict | None = None):
     planner_fields = {"uct_c": profile.uct_c, **groups["PlannerConfig"]}
     planner_config = replace(PlannerConfig(), **planner_fields)  # PlannerConfig validates
     return EpisodeConfig(scenario, given["planner"], planner_config, given["seed"], cost=cost,
-                         phantom=given.get("phantom", "at-range"), cost_profile=profile_name)
+                         phantom=given.get("phantom", "at-range"), cost_profile=profile_name,
+                         intention=IntentionConfig(**groups["IntentionConfig"]))
 
 
 def sumo_output_dir(table: str | Path | None) -> Path:
@@ -134,7 +139,24 @@ def config_columns(episode) -> dict:
         "split": pc.split if tree else None,
         "rounds": pc.rounds if tree and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
         else None,
+        **intention_config_columns(episode, tree),
     }
+
+
+def intention_config_columns(episode, tree: bool) -> dict:
+    """intention, yield_share and intention_prior where they apply: a scenario with a
+    merging vehicle (the estimate runs and is recorded), yield_share one with [intention]."""
+    from raqmdp.cosim.intention import read_intention
+
+    scenario = episode.scenario
+    if scenario.object_with_role("merging-vehicle") is None or scenario.merge is None:
+        return {"intention": None, "yield_share": None, "intention_prior": None}
+    spec = read_intention(scenario)
+    share = episode.intention.yield_share
+    return {"intention": episode.intention.mode if tree else None,
+            "yield_share": None if spec is None else
+            (spec.yield_share if share is None else share),
+            "intention_prior": episode.intention.prior}
 
 
 def row_from_result(episode, result, git_sha: str = "") -> dict:

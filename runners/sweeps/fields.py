@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from raqmdp.allocation import ROOT_RULES, SPLITS
 from raqmdp.baselines import PHANTOM_MODELS
+from raqmdp.intention import INTENTION_MODES
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.planners import BUILT_IN
 from raqmdp.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
@@ -98,6 +99,15 @@ DECLARATIONS: tuple[Field, ...] = (
           "adaptive", "PlannerConfig.split"),
     Field("rounds", "int>=1", "an integer in [1, 64]",
           "search rounds of racing / the adaptive split (default 8)", "PlannerConfig.rounds"),
+    Field("intention", "choice", "one of " + ", ".join(INTENTION_MODES),
+          "the merging vehicle's intention in the belief: none (it always goes) or "
+          "estimate (p(yield) from perception; docs/intention.md; default none)",
+          "IntentionConfig.mode"),
+    Field("yield_share", "float01", "a number in [0, 1] (share of seeds the merger yields)",
+          "share of seeds in which the merging vehicle yields, seed-matched across shares "
+          "(default: the scenario's [intention] yield_share)", "IntentionConfig.yield_share"),
+    Field("intention_prior", "float01", "a number in (0, 1)",
+          "the intention estimate's prior p(yield) (default 0.5)", "IntentionConfig.prior"),
     Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
           "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "
           "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sweeps.sumo_outputs)"),
@@ -111,4 +121,5 @@ DECLARATIONS: tuple[Field, ...] = (
 BY_NAME = {f.name: f for f in DECLARATIONS}
 FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}
 CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
-           "risk": RISK_MEASURES, "root_rule": ROOT_RULES, "split": SPLITS}
+           "risk": RISK_MEASURES, "root_rule": ROOT_RULES, "split": SPLITS,
+           "intention": INTENTION_MODES}
