@@ -326,10 +326,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out-dir", default="results", help="output folder (default results/)")
     rep.add_argument("--workers", type=int, default=None, help="episode processes")
     rep.add_argument("--only", choices=("exp1", "exp2", "calibration", "sensitivity", "risk",
-                                        "allocation"),
+                                        "intention", "allocation"),
                      default=None, help="one part only (calibration: the cost weights' "
                      "search; sensitivity: experiment 1's open choices; risk: CVaR and "
-                     "lcb beside mean-variance)")
+                     "lcb beside mean-variance; intention: the merger that may yield)")
     rep.add_argument("--resume", choices=("revision", "any"), default="revision",
                      help="which finished rows of the tables count as done: rows of this "
                      "revision only (default; a fresh clone simulates every episode), or "

@@ -291,6 +291,20 @@ def risk_lines(out: Path) -> list[str]:
             "experiments 1 and 2). The rule and the answer:", "", verdicts, ""]
 
 
+def intention_lines(out: Path) -> list[str]:
+    path = out / "intention.md"
+    if not path.exists():
+        return []
+    text = path.read_text()
+    findings = text.split("## Findings", 1)[-1].strip()
+    ece = [line for line in text.splitlines() if line.startswith("Expected calibration error")]
+    return ["## The merging vehicle's intention (highway-ramp-yield)", "",
+            "Files: `intention.md/.csv/.png` (RA-QMDP with and without the intention "
+            "variable, MCTS-Genie with the true and MCTS-Noisy with the most likely intention, "
+            "at yield shares 0, 0.3, 0.7; the reliability of p(yield); docs/intention.md).",
+            "", findings, "", *[f"- reliability of p(yield): {line}" for line in ece], ""]
+
+
 def write_readme(out: Path, info: dict) -> None:
     e1 = info.get("exp1", {})
     e2 = info.get("exp2", {})
@@ -337,6 +351,7 @@ def write_readme(out: Path, info: dict) -> None:
         *calibration_lines(out, info),
         "",
         *risk_lines(out),
+        *intention_lines(out),
         *allocation_lines(out),
         "## Experiment 2: highway ramp with limited field of view",
         "",

@@ -17,7 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import allocation_study, calibrate, exp1, exp2, risk_study, sensitivity
+from . import allocation_study, calibrate, exp1, exp2, intention_study, risk_study, sensitivity
 from .claims import write_readme
 from ..sweeps.episodes import run_episode
 from ..sweeps.scenarios import identify
@@ -121,6 +121,12 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
             _run(risk_study.configs(e1, seeds), path, workers, "risk", info)
             risk_study.write(risk_study.load(path), out_dir)
             info["risk"].update({"quick": quick, "exp1_seeds": e1, "exp2_seeds": len(seeds)})
+        if only in (None, "intention"):
+            seeds = intention_study.SEEDS_QUICK if quick else intention_study.SEEDS
+            path = out_dir / "intention_episodes.csv"
+            _run(intention_study.configs(seeds), path, workers, "intention", info, resume)
+            intention_study.write(intention_study.load(path), out_dir)
+            info["intention"].update({"quick": quick, "seeds": seeds})
         if only in (None, "allocation"):
             start_s = time.time()
             allocation_study.write(allocation_study.run(allocation_study.load_beliefs()),
