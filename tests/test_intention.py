@@ -10,6 +10,7 @@ import pytest
 
 from raqmdp.belief import Belief, EgoState, ObjectEstimate
 from raqmdp.intention import YIELD_SUFFIX, intention_of, intention_probability, with_intention
+from raqmdp.perception import SensorParams
 from raqmdp.perception.intention import IntentionEstimator, IntentionModel, hypothesis_accels
 from raqmdp.unscented import SamplingConfig, belief_samples
 from raqmdp.world import NEVER_IN_LANE
@@ -89,28 +90,30 @@ def test_baselines_take_the_true_or_most_likely_intention():
 # ------------------------------------------------------------------ the estimate
 
 class _Track:
-    def __init__(self, x, v, a, speed_var=0.01, accel_var=0.01):
-        self.position_m, self.speed_mps, self.accel_mps2 = x, v, a
-        self.speed_var_mps2, self.accel_var_mps4 = speed_var, accel_var
+    def __init__(self, time_s, x, z):
+        self.position_m, self.measured_speed_mps, self.last_seen_s = x, z, time_s
 
 
-def _drive(yielding: bool, prior=0.5) -> float:
+def _drive(yielding: bool, prior=0.5, seed=0) -> float:
+    """3 s of a merger that behaves as one hypothesis, measured with white noise."""
     model = IntentionModel()
-    est = IntentionEstimator(MERGE_X, prior, model)
+    sensor = SensorParams(range_m=math.inf, speed_white_std_mps=0.5)
+    rng = np.random.default_rng(seed)
+    est = IntentionEstimator(MERGE_X, prior, model, sensor)
     x, v, ego = 195.0, 20.0, 192.0
-    for k in range(60):  # 3 s at 20 Hz, the EV beside it at 20 m/s
+    for k in range(60):  # 20 Hz, the EV beside it at 20 m/s
+        est.update(0.05 * k, _Track(0.05 * k, x, v + rng.normal(0.0, 0.5)), ego, 20.0)
         a_go, a_yield = hypothesis_accels(model, x, v, MERGE_X, ego, 20.0)
         a = a_yield if yielding else a_go
-        est.update(0.05 * k, _Track(x, v, a), ego, 20.0)
         x, v, ego = x + v * 0.05, max(v + a * 0.05, 0.0), ego + 1.0
     return est.p_yield
 
 
 def test_the_estimate_follows_the_behaviour():
-    assert _drive(True) > 0.9
-    assert _drive(False) < 0.1
+    assert all(_drive(True, seed=s) > 0.9 for s in range(5))
+    assert all(_drive(False, seed=s) < 0.1 for s in range(5))
     est = IntentionEstimator(MERGE_X, 0.3)
-    assert est.p_yield == 0.3  # the prior before any evidence
+    assert est.p_yield == pytest.approx(0.3)  # the prior before any evidence
 
 
 def test_the_estimate_rejects_a_bad_prior():
@@ -121,14 +124,18 @@ def test_the_estimate_rejects_a_bad_prior():
 
 def test_the_estimate_is_calibrated_over_seeds():
     """Reliability table of p(yield) at 1, 2, 3 s vs the true intention, over 60 recorded
-    seeds (100-159) that the calibration map was not fitted on (seeds 0-59)."""
+    SUMO episodes (seeds 100-159; the model's sigma_m was chosen on seeds 0-59): the
+    expected calibration error is at most 0.08, and in every bin the observed frequency
+    lies within 2.5 binomial standard deviations (at least 0.1) of the mean prediction."""
     records = json.loads(DATA.read_text())["records"]
     assert len(records) >= 50
     table = reliability(records)
-    assert expected_calibration_error(table) <= 0.10, table
+    assert expected_calibration_error(table) <= 0.08, table
     for row in table:
-        if row["n"] >= 20:
-            assert abs(row["mean_p"] - row["observed"]) <= 0.15, row
+        if row["n"]:
+            p, n = row["mean_p"], row["n"]
+            tolerance = max(0.1, 2.5 * math.sqrt(p * (1 - p) / n))
+            assert abs(p - row["observed"]) <= tolerance, row
 
 
 def test_the_recorded_calibration_data_is_this_code_s():

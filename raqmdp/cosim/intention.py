@@ -31,6 +31,7 @@ import numpy as np
 
 from ..belief import Belief
 from ..intention import INTENTION_COLUMNS, INTENTION_MODES, intention_probability, with_intention
+from ..perception import SensorParams
 from ..perception.intention import IntentionEstimator, IntentionModel
 from .scenario import SCENARIO_FILE, Scenario, ScenarioError, _cache_root, parse_xml
 from .variants import _sumocfg, _write_atomic
@@ -169,12 +170,12 @@ class IntentionRuntime:
 
     def __init__(self, config: IntentionConfig, merging_id: str | None,
                  merge_x_m: float | None, yields: bool | None,
-                 model: IntentionModel = IntentionModel()):
+                 sensor: SensorParams | None = None, model: IntentionModel = IntentionModel()):
         self.config = config
         self.merging_id = merging_id
         self.merge_x_m = merge_x_m
         self.yields = yields  # the truth (the merger's vType); None: no merger
-        self.estimator = (IntentionEstimator(merge_x_m, config.prior, model)
+        self.estimator = (IntentionEstimator(merge_x_m, config.prior, model, sensor)
                           if merging_id is not None and merge_x_m is not None else None)
         self.probes: dict[float, float] = {}
         self._start_s: float | None = None
@@ -188,19 +189,20 @@ class IntentionRuntime:
         spec = read_intention(scenario)
         merging = scenario.object_with_role("merging-vehicle")
         merge_x = scenario.merge.x_m if scenario.merge else None
+        sensor = SensorParams(**scenario.sensor)
         if spec is None:
             if config.yield_share is not None:
                 raise ValueError(f"yield_share = {config.yield_share!r}: scenario "
                                  f"{scenario.name!r} has no [intention] table in its "
                                  f"{SCENARIO_FILE}; leave yield_share out")
             return scenario, cls(config, merging.id if merging else None, merge_x,
-                                 None if merging is None else False)
+                                 None if merging is None else False, sensor)
         share = spec.yield_share if config.yield_share is None else config.yield_share
         yields = merger_yields(seed, share)
         scenario = with_vehicle_type(scenario, spec.vehicle,
                                      spec.yield_type if yields else spec.go_type)
         return scenario, cls(dataclasses.replace(config, yield_share=share), spec.vehicle,
-                             merge_x, yields)
+                             merge_x, yields, sensor)
 
     def observe(self, time_s: float, ego_position_m: float, ego_speed_mps: float,
                 tracks) -> None:

@@ -14,24 +14,25 @@ IDM in SUMO's form (the MV is a SUMO vehicle of the scenario's IDM type; `Intent
 holds that type's values): a = a_max [1 - (v / v0)^delta - (s* / s)^2],
 s* = s0 + max(0, v T + v (v - v_lead) / (2 sqrt(a_max b))).
 
-The observation is the tracker's acceleration estimate a_hat with variance P_aa; its
-likelihood under hypothesis h is N(a_hat; a_h, P_aa + sigma_m^2 + g^2 P_vv), sigma_m the
-models' own error and g = max_h |d a_h / d v| (finite difference): the predictions are
-made from the tracked speed, whose variance P_vv is large at first. The filter keeps the log-odds l = ln p / (1 - p) of yield:
+The estimate is a multiple-model filter: one Kalman filter per hypothesis over [v, b]
+(the MV's speed and the sensor's speed bias, modelled as the sensor makes it, as in the
+tracker), each predicting the speed with its own acceleration, and both fed the raw speed
+measurements z = v + b + w of the MV:
 
-    l <- l_prior + (1 - dt / tau_f) (l - l_prior) + (dt / tau_c) ln(N_yield / N_go)
+    v_k = v_{k-1} + a_h(x_k, v_{k-1}) dt + n_k,   Var n_k = sigma_m^2 tau_m dt,
+    b_k = phi (s_k / s_{k-1}) b_{k-1} + e_k       (the tracker's bias model),
 
-- the likelihood is tempered by dt / tau_c: the tracker's a_hat is strongly correlated
-  from frame to frame (it is a filtered state), so one frame is worth dt / tau_c of an
-  independent observation, tau_c its correlation time (without it the 20 Hz filter would
-  count the same evidence 10 times per 0.5 s and be overconfident);
-- the log-odds relax toward the prior with time constant tau_f: a driver's intention can
-  change, and a stale certainty must not survive a changed situation.
+n the hypothesis' model error (an acceleration error of std sigma_m and correlation time
+tau_m, integrated). The innovations nu_h of one filter are white under its hypothesis, so
+the likelihood ratio of the measurements is the product of the per-frame ratios
+N(nu_yield; 0, S_yield) / N(nu_go; 0, S_go) (exact for linear-Gaussian models; here the
+models are linearised at each filter's own speed). The log-odds l = ln p / (1 - p):
 
-The reported p(yield) passes l through a calibration map (Platt scaling),
-p = sigma(l_prior + s (l - l_prior) + c), fitted by logistic regression of the true
-intention on l over recorded episodes (docs/intention.md: seeds 0-59 at yield_share 0.5;
-the test checks the reliability on other seeds).
+    l <- l_prior + (1 - dt / tau_f) (l - l_prior)
+         + ln N(nu_yield; 0, S_yield) - ln N(nu_go; 0, S_go)
+
+relaxing toward the prior with time constant tau_f (a driver's intention can change, and
+a stale certainty must not survive a changed situation); |l| <= clip_log_odds.
 
 The estimate stops changing when the MV reaches the stop line or the EV's rear passes the
 merge point (the intention is then acted out or moot); before the first observation it
@@ -44,6 +45,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from .sensor import SensorParams
+
 
 @dataclass(frozen=True)
 class IntentionModel:
@@ -52,9 +57,9 @@ class IntentionModel:
     accel_mps2 (a_max), decel_mps2 (b), min_gap_m (s0), headway_s (T: SUMO's tau default),
     delta, max_speed_mps (v0); ego_length_m: the EV's length (its rear is the MV's lead);
     stop_before_merge_m: the stop line's distance before the merge point x_m (the ramp's
-    end: 4 m before x_m in highway-ramp-yield); model_std_mps2: sigma_m;
-    correlation_s: tau_c; forget_s: tau_f; clip_log_odds: |l| is kept below this;
-    evidence_scale, evidence_offset: s and c of the calibration map (Platt scaling).
+    end: 4 m before x_m in highway-ramp-yield); model_std_mps2: sigma_m and
+    correlation_s: tau_m, the hypotheses' acceleration error; forget_s: tau_f;
+    clip_log_odds: |l| is kept below this.
     """
 
     accel_mps2: float = 2.0
@@ -69,8 +74,6 @@ class IntentionModel:
     correlation_s: float = 1.0
     forget_s: float = 10.0
     clip_log_odds: float = 9.0  # p in [1.2e-4, 1 - 1.2e-4]
-    evidence_scale: float = 0.79  # s of the calibration map (docs/intention.md)
-    evidence_offset: float = 0.84  # c of the calibration map
 
     def __post_init__(self) -> None:
         for name in ("accel_mps2", "decel_mps2", "headway_s", "delta", "max_speed_mps",
@@ -119,72 +122,101 @@ def hypothesis_accels(model: IntentionModel, mv_position_m: float, mv_speed_mps:
     return (min(max(a_go, low), model.accel_mps2), min(max(a_yield, low), model.accel_mps2))
 
 
-def _log_normal_ratio(x: float, mean_a: float, mean_b: float, var: float) -> float:
-    """ln N(x; mean_a, var) - ln N(x; mean_b, var)."""
-    return ((x - mean_b) ** 2 - (x - mean_a) ** 2) / (2.0 * var)
+class _HypothesisFilter:
+    """Kalman filter over [v, b] (speed, sensor bias) driven by one hypothesis' a_h:
+    v_k = v_{k-1} + a_h dt + n, b as the sensor makes it (the tracker's bias model),
+    z = v + b + w. `step` returns ln N(innovation; 0, S) of a measurement."""
+
+    def __init__(self, z0_mps: float, sensor: SensorParams, model_var_rate: float):
+        self.sensor = sensor
+        self.q = model_var_rate  # variance added to v per second [(m/s)^2/s]
+        self.r = max(sensor.speed_white_std_mps ** 2, 1e-6)
+        s0 = sensor.speed_bias_std_at(0.0)
+        self.mean = np.array([z0_mps, 0.0])
+        self.cov = np.array([[s0 * s0 + self.r, -s0 * s0], [-s0 * s0, s0 * s0]])
+        self.age_s = 0.0
+
+    def step(self, dt_s: float, accel_mps2: float, z_mps: float | None) -> float:
+        phi = math.exp(-dt_s / self.sensor.speed_bias_corr_s)
+        s_prev = self.sensor.speed_bias_std_at(self.age_s)
+        s_next = self.sensor.speed_bias_std_at(self.age_s + dt_s)
+        f_bb, q_bb = ((phi * s_next / s_prev, s_next * s_next * (1.0 - phi * phi))
+                      if s_prev > 0 else (0.0, s_next * s_next))
+        f = np.array([[1.0, 0.0], [0.0, f_bb]])
+        self.mean = f @ self.mean + np.array([accel_mps2 * dt_s, 0.0])
+        self.cov = f @ self.cov @ f.T + np.diag([self.q * dt_s, q_bb])
+        self.age_s += dt_s
+        if z_mps is None:
+            return 0.0
+        innovation = z_mps - self.mean[0] - self.mean[1]
+        s = self.cov[0, 0] + 2.0 * self.cov[0, 1] + self.cov[1, 1] + self.r
+        gain = (self.cov @ np.array([1.0, 1.0])) / s
+        self.mean = self.mean + gain * innovation
+        h = np.array([[1.0, 1.0]])
+        i_kh = np.eye(2) - np.outer(gain, h)
+        self.cov = i_kh @ self.cov @ i_kh.T + self.r * np.outer(gain, gain)
+        return -0.5 * (math.log(2.0 * math.pi * s) + innovation * innovation / s)
 
 
 class IntentionEstimator:
     """p(yield) of one merging vehicle, updated every frame from its track.
 
     merge_x_m: the merge point x_m. prior: p(yield) before any observation, in (0, 1).
+    sensor: the sensor model (its speed-noise model, as the tracker uses it).
     """
 
     def __init__(self, merge_x_m: float, prior: float = 0.5,
-                 model: IntentionModel = IntentionModel()):
+                 model: IntentionModel = IntentionModel(),
+                 sensor: SensorParams | None = None):
         if not (isinstance(prior, (int, float)) and 0.0 < prior < 1.0):
             raise ValueError(f"intention prior = {prior!r}: must be a number in (0, 1)")
         if not math.isfinite(merge_x_m):
             raise ValueError(f"merge_x_m = {merge_x_m!r}: must be finite")
         self.merge_x_m = float(merge_x_m)
         self.model = model
+        self.sensor = sensor if sensor is not None else SensorParams(range_m=math.inf)
         self.prior = float(prior)
         self._prior_log_odds = math.log(prior / (1.0 - prior))
         self.log_odds = self._prior_log_odds
+        self._filters: tuple[_HypothesisFilter, _HypothesisFilter] | None = None
         self._last_s: float | None = None
         self.settled = False
-        self.observed = False  # True once evidence has been fused
 
     @property
     def p_yield(self) -> float:
-        """p(yield): the prior until the first evidence, then the calibrated posterior
-        sigma(l_prior + s (l - l_prior) + c)."""
-        if not self.observed:
-            return self.prior
-        m = self.model
-        z = self._prior_log_odds + m.evidence_scale * (self.log_odds - self._prior_log_odds) \
-            + m.evidence_offset
-        return 1.0 / (1.0 + math.exp(-z))
+        return 1.0 / (1.0 + math.exp(-self.log_odds))
 
     def update(self, time_s: float, track, ego_position_m: float,
                ego_speed_mps: float) -> float:
-        """Fuse one frame of the MV's track (position_m, speed_mps, speed_var_mps2,
-        accel_mps2, accel_var_mps4); returns p(yield)."""
+        """Fuse one frame of the MV's track (position_m, measured_speed_mps, last_seen_s);
+        returns p(yield)."""
         m = self.model
         if self.settled or track.position_m >= self.merge_x_m - m.stop_before_merge_m \
                 or ego_position_m - m.ego_length_m >= self.merge_x_m:
             self.settled = True
             return self.p_yield
-        if self._last_s is None:
+        fresh = abs(track.last_seen_s - time_s) < 1e-9 and math.isfinite(
+            track.measured_speed_mps)
+        if self._filters is None:
+            if not fresh:
+                return self.p_yield
+            rate = m.model_std_mps2 ** 2 * m.correlation_s
+            self._filters = (_HypothesisFilter(track.measured_speed_mps, self.sensor, rate),
+                             _HypothesisFilter(track.measured_speed_mps, self.sensor, rate))
             self._last_s = time_s
             return self.p_yield
         dt = time_s - self._last_s
-        self._last_s = time_s
         if dt <= 0:
             return self.p_yield
-        a_go, a_yield = hypothesis_accels(m, track.position_m, track.speed_mps,
-                                          self.merge_x_m, ego_position_m, ego_speed_mps)
-        # the predictions' own uncertainty through the speed estimate's: (da/dv)^2 P_vv
-        dv = 0.1
-        go_up, yield_up = hypothesis_accels(m, track.position_m, track.speed_mps + dv,
-                                            self.merge_x_m, ego_position_m, ego_speed_mps)
-        slope = max(abs(go_up - a_go), abs(yield_up - a_yield)) / dv
-        var = max(float(track.accel_var_mps4), 0.0) + m.model_std_mps2 ** 2 \
-            + slope ** 2 * max(float(track.speed_var_mps2), 0.0)
-        evidence = _log_normal_ratio(float(track.accel_mps2), a_yield, a_go, var)
+        self._last_s = time_s
+        z = track.measured_speed_mps if fresh else None
+        go, stay = self._filters
+        a_go, _ = hypothesis_accels(m, track.position_m, float(go.mean[0]), self.merge_x_m,
+                                    ego_position_m, ego_speed_mps)
+        _, a_yield = hypothesis_accels(m, track.position_m, float(stay.mean[0]),
+                                       self.merge_x_m, ego_position_m, ego_speed_mps)
+        evidence = stay.step(dt, a_yield, z) - go.step(dt, a_go, z)
         relax = max(0.0, 1.0 - dt / m.forget_s)
-        l = self._prior_log_odds + relax * (self.log_odds - self._prior_log_odds) \
-            + (dt / m.correlation_s) * evidence
+        l = self._prior_log_odds + relax * (self.log_odds - self._prior_log_odds) + evidence
         self.log_odds = min(max(l, -m.clip_log_odds), m.clip_log_odds)
-        self.observed = True
         return self.p_yield

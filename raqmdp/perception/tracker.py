@@ -77,8 +77,6 @@ class Track:
     age_s: float  # time since first detection [s]
     last_seen_s: float  # time of the latest measurement [s]
     measured_speed_mps: float = math.nan  # latest raw speed measurement, for traces [m/s]
-    accel_mps2: float = 0.0  # the speed filter's acceleration estimate (0: exact) [m/s^2]
-    accel_var_mps4: float = 0.0  # its variance [(m/s^2)^2]
 
 
 class SpeedFilter:
@@ -179,15 +177,12 @@ class Tracker:
             state = self._tracks[vehicle_id]
             if state.speed_filter is None:
                 speed, var = state.measured_speed_mps, 0.0
-                accel, accel_var = 0.0, 0.0
             else:
                 speed = float(state.speed_filter.mean[0])
                 var = float(state.speed_filter.cov[0, 0])
-                accel = float(state.speed_filter.mean[1])
-                accel_var = float(state.speed_filter.cov[1, 1])
             out.append(Track(vehicle_id, state.position_m, speed, var, state.length_m,
                              state.lane_from_m, state.first_seen_s, time_s - state.first_seen_s,
-                             state.last_seen_s, state.measured_speed_mps, accel, accel_var))
+                             state.last_seen_s, state.measured_speed_mps))
         return tuple(out)
 
     def _coast(self, state: _TrackState, time_s: float) -> None:

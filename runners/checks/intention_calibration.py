@@ -1,14 +1,11 @@
 """Record the intention estimate over seeds, for its reliability table (docs/intention.md).
 
     python -m runners.checks.intention_calibration --seeds 100:160 --out tests/data/intention_calibration.json
-    python -m runners.checks.intention_calibration --seeds 0:60 --fit   # the calibration map
 
 Runs highway-ramp-yield at yield_share 0.5 with RA-QMDP not modelling the intention
 (intention none: the EV's driving does not depend on the estimate) and 2,000 queries, and
 stores per seed the true intention (mv_yields), whether the merger passed the merge point
-behind the EV, and p(yield) 1, 2 and 3 s after the start. `reliability` bins such records;
-`fit_map` fits the estimate's calibration map (IntentionModel.evidence_scale and
-evidence_offset, docs/intention.md) to them by logistic regression.
+behind the EV, and p(yield) 1, 2 and 3 s after the start. `reliability` bins such records.
 """
 
 from __future__ import annotations
@@ -57,42 +54,16 @@ def expected_calibration_error(table: list[dict]) -> float:
                if row["n"]) / n
 
 
-def fit_map(records: list[dict], prior: float = 0.5) -> tuple[float, float]:
-    """(s, c) of p = sigma(l_prior + s (l - l_prior) + c), by Newton's method on the
-    log-likelihood of the true intention; l is recovered from the recorded p through the
-    map the records were made with."""
-    from raqmdp.perception.intention import IntentionModel
-
-    model = IntentionModel()
-    l_prior = np.log(prior / (1 - prior))
-    p = np.clip(np.array([r[k] for r in records for k in PROBES], dtype=float), 1e-9, 1 - 1e-9)
-    y = np.array([bool(r["mv_yields"]) for r in records for _ in PROBES], dtype=float)
-    raw = (np.log(p / (1 - p)) - l_prior - model.evidence_offset) / model.evidence_scale
-    w = np.array([1.0, 0.0])
-    for _ in range(50):
-        q = 1.0 / (1.0 + np.exp(-(l_prior + w[0] * raw + w[1])))
-        grad = np.array([np.sum((q - y) * raw), np.sum(q - y)])
-        h = q * (1 - q)
-        hess = np.array([[np.sum(h * raw * raw), np.sum(h * raw)],
-                         [np.sum(h * raw), np.sum(h)]]) + 1e-9 * np.eye(2)
-        w -= np.linalg.solve(hess, grad)
-    return float(w[0]), float(w[1])
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="100:160", help="FIRST:END (END excluded)")
     parser.add_argument("--out", help="write the records here (JSON)")
-    parser.add_argument("--fit", action="store_true", help="print the fitted map (s, c)")
     args = parser.parse_args(argv)
     first, _, end = args.seeds.partition(":")
     records = record(range(int(first), int(end)))
     if args.out:
         with open(args.out, "w") as f:
             json.dump({"config": CONFIG, "records": records}, f, indent=1)
-    if args.fit:
-        scale, offset = fit_map(records)
-        print(f"evidence_scale {scale:.3f}, evidence_offset {offset:.3f}")
     table = reliability(records)
     for row in table:
         print(row)

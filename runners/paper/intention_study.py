@@ -147,6 +147,18 @@ def findings(table: pd.DataFrame) -> list[str]:
             f"{cell(NAMES[('mcts-noisy', 'estimate')], share, 'v_mean_mps'):.2f} m/s, "
             f"{cell(NAMES[('mcts-noisy', 'estimate')], share, 'headway_at_merge_s'):.2f} s, "
             f"{cell(NAMES[('mcts-noisy', 'estimate')], share, 'crashes'):.0f} crashes.")
+    genie = NAMES[("mcts-genie", "estimate")]
+    for share in shares():
+        if share == 0.0:
+            continue
+        lines.append(
+            f"- share {share:g}, by the merger's intention: behind a merger that goes the "
+            f"headway is {cell(with_i, share, 'headway_goers_s'):.2f} s with the intention "
+            f"variable, {cell(without, share, 'headway_goers_s'):.2f} s without, "
+            f"{cell(genie, share, 'headway_goers_s'):.2f} s for MCTS-Genie; before a merger "
+            f"that yields the mean speed is {cell(with_i, share, 'v_mean_yielders_mps'):.2f}, "
+            f"{cell(without, share, 'v_mean_yielders_mps'):.2f} and "
+            f"{cell(genie, share, 'v_mean_yielders_mps'):.2f} m/s.")
     crashes = {n: int(table.loc[table["planner"] == n, "crashes"].sum()) for n in NAMES.values()}
     lines.append("- crashes over all shares: " + ", ".join(f"{n} {c}"
                                                            for n, c in crashes.items()) + ".")
