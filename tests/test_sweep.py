@@ -67,7 +67,8 @@ def test_example_grids_load():
     sizes = {p.name: len(load_grid(p)) for p in GRIDS.glob("*.toml")}
     assert sizes == {"example.toml": 12, "exp1_range.toml": 300, "exp1_alpha.toml": 20,
                      "exp1_epsilon.toml": 30, "exp1_width.toml": 60, "exp2_mc.toml": 150,
-                     "exp2_offset.toml": 180}
+                     "exp2_offset.toml": 180,
+                     "exp2_intention.toml": 900}
 
 
 def test_the_experiments_come_from_the_grid_files():
