@@ -28,7 +28,8 @@ def test_tables_come_from_the_rows(tmp_path):
                              "gap_at_merge_m": 20.0, "min_time_headway_s": 0.8,
                              "mv_yields": yields, "mv_merged_behind": yields,
                              "p_yield_1s": rng.random(), "p_yield_2s": rng.random(),
-                             "p_yield_3s": rng.random(), "episode_key": f"{planner}{intention}{share}{seed}"})
+                             "p_yield_3s": rng.random(),
+                             "episode_key": f"{planner}{intention}{share}{seed}"})
     df = pd.DataFrame(rows)
     df["variant"] = [intention_study.NAMES[(p, i)] for p, i in zip(df.planner, df.intention)]
     table = intention_study.write(df, tmp_path)

@@ -1,6 +1,7 @@
 """Record the intention estimate over seeds, for its reliability table (docs/intention.md).
 
-    python -m runners.checks.intention_calibration --seeds 100:160 --out tests/data/intention_calibration.json
+    python -m runners.checks.intention_calibration --seeds 100:160 \
+        --out tests/data/intention_calibration.json
 
 Runs highway-ramp-yield at yield_share 0.5 with RA-QMDP not modelling the intention
 (intention none: the EV's driving does not depend on the estimate) and 2,000 queries, and

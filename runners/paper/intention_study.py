@@ -132,22 +132,18 @@ def findings(table: pd.DataFrame) -> list[str]:
         return float(row[col].iloc[0]) if len(row) else float("nan")
 
     with_i, without = NAMES[("ra-qmdp", "estimate")], NAMES[("ra-qmdp", "none")]
+    genie, noisy = NAMES[("mcts-genie", "estimate")], NAMES[("mcts-noisy", "estimate")]
+
+    def summary(name, share):
+        return (f"{cell(name, share, 'v_mean_mps'):.2f} m/s, headway "
+                f"{cell(name, share, 'headway_at_merge_s'):.2f} s, "
+                f"{cell(name, share, 'crashes'):.0f} crashes")
+
     for share in shares():
-        lines.append(
-            f"- share {share:g}: RA-QMDP with the intention variable {cell(with_i, share, 'v_mean_mps'):.2f} "
-            f"m/s, headway {cell(with_i, share, 'headway_at_merge_s'):.2f} s, "
-            f"{cell(with_i, share, 'crashes'):.0f} crashes; without it "
-            f"{cell(without, share, 'v_mean_mps'):.2f} m/s, "
-            f"{cell(without, share, 'headway_at_merge_s'):.2f} s, "
-            f"{cell(without, share, 'crashes'):.0f} crashes; MCTS-Genie (true intention) "
-            f"{cell(NAMES[('mcts-genie', 'estimate')], share, 'v_mean_mps'):.2f} m/s, "
-            f"{cell(NAMES[('mcts-genie', 'estimate')], share, 'headway_at_merge_s'):.2f} s, "
-            f"{cell(NAMES[('mcts-genie', 'estimate')], share, 'crashes'):.0f} crashes; "
-            f"MCTS-Noisy (most likely) "
-            f"{cell(NAMES[('mcts-noisy', 'estimate')], share, 'v_mean_mps'):.2f} m/s, "
-            f"{cell(NAMES[('mcts-noisy', 'estimate')], share, 'headway_at_merge_s'):.2f} s, "
-            f"{cell(NAMES[('mcts-noisy', 'estimate')], share, 'crashes'):.0f} crashes.")
-    genie = NAMES[("mcts-genie", "estimate")]
+        lines.append(f"- share {share:g}: RA-QMDP with the intention variable "
+                     f"{summary(with_i, share)}; without it {summary(without, share)}; "
+                     f"MCTS-Genie (true intention) {summary(genie, share)}; MCTS-Noisy (most "
+                     f"likely) {summary(noisy, share)}.")
     for share in shares():
         if share == 0.0:
             continue
