@@ -173,10 +173,12 @@ def figure(table: pd.DataFrame, out_dir: Path) -> None:
         a2.errorbar(g["yield_share"], g["v_mean_mps"],
                     yerr=[g["v_mean_mps"] - g["v_lo"], g["v_hi"] - g["v_mean_mps"]],
                     fmt=style, capsize=3)
-        a3.plot(g["yield_share"], g["crashes"], style)
+        a3.plot(g["yield_share"], g["headway_goers_s"], style)
     a1.set_ylabel("headway at the merge [s] (mean, 95% CI)")
     a2.set_ylabel("mean EV speed to the merge [m/s]")
-    a3.set_ylabel("crashes")
+    a3.set_ylabel("headway at the merge, mergers that go [s]")
+    a3.set_title(f"crashes, all planners and shares: {int(table['crashes'].sum())}",
+                 fontsize=9)
     for ax in (a1, a2, a3):
         ax.set_xlabel("yield share")
         ax.grid(alpha=0.3)
