@@ -23,6 +23,7 @@ from ..planner import RAQMDPPlanner
 from ..planners import PlannerContext, planner_spec
 from ..road import LEAD_SWITCH
 from ..unscented import SamplingConfig
+from .intention import IntentionConfig, IntentionRuntime
 from .kinds import STOPPED_HOLD_S, STOPPED_MPS, scenario_kind  # noqa: F401 (API)
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
@@ -56,6 +57,7 @@ class EpisodeConfig:
     sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
     backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
     actions: str = ""  # the action space, one of ACTION_SPACES; "": the scenario's default
+    intention: IntentionConfig = IntentionConfig()  # the merger's (raqmdp.cosim.intention)
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed
@@ -161,6 +163,7 @@ def _warm_up(config: EpisodeConfig, actions: ActionSpace = LANE_KEEP_FIVE) -> No
 def run_episode(config: EpisodeConfig) -> EpisodeResult:
     planner_seed, sumo_seed = stream_seeds(config.seed)
     scenario = with_traffic(config.scenario, sumo_seed)  # [traffic]: generated vehicles
+    scenario, intention = IntentionRuntime.setup(scenario, config.seed, config.intention)
     sensor = SensorParams(**scenario.sensor)
     interest = {o.id for o in scenario.objects}
     stationary = {o.id for o in scenario.objects if o.role == "stationary-object"}
@@ -214,6 +217,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             world = sim.snapshot()
             ego = world.ego
             tracks = perception.observe(world)
+            intention.observe(world.time_s, ego.position_m, ego.speed_mps, tracks)
             if config.keep_trace:
                 result.trace.add_vehicles(world, tracks)
             for obj_id in stationary:
@@ -238,6 +242,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                         road=road)
                     belief = build_belief(spec.belief, ego_state, tracks, context, truth=world,
                                           objects_of_interest=interest)
+                    belief = intention.cross(belief, spec.belief)
                     decision = planner.decide(belief)
                     action = decision.action
                     result.decisions_ms.append(decision.planning_ms)
@@ -271,6 +276,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
             if spec.sumo_drives:  # SUMO drove: the acceleration it applied
                 accel = (after.ego.speed_mps - ego.speed_mps) / sim.step_s
             true_gap = metrics.on_step(after, accel)
+            intention.on_step(after)
             if config.keep_trace:
                 result.trace.add_step(after, accel, action, gap, lead_speed, true_gap,
                                       decision if step % DECISION_EVERY == 1 else None,
@@ -292,6 +298,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                 break
     result.metrics = metrics.summary()
     result.metrics["end_reason"] = result.end_reason
+    result.metrics.update(intention.columns())
     return result
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from raqmdp import __version__
+from raqmdp.intention import INTENTION_COLUMNS
 from raqmdp.planners import planner_spec
 from raqmdp.params import PlannerConfig
 
@@ -42,6 +43,7 @@ COLUMNS = (
     "traffic_density", "v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes",
     "unsafe_lane_changes", "aborted_lane_changes", "time_lane0_s", "time_lane1_s",
     "time_lane2_s",
+    "intention", "yield_share", "intention_prior", *INTENTION_COLUMNS,
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
@@ -74,10 +76,12 @@ def build_config(config: dict, given: dict | None = None):
     profile's), or the episode's own fields.
     """
     from raqmdp.cosim.episode import EpisodeConfig
+    from raqmdp.cosim.intention import IntentionConfig
     from raqmdp.cosim.scenario import load_scenario, with_overrides
 
     given = checked_config(config) if given is None else given
-    groups: dict[str, dict] = {"PlannerConfig": {}, "SensorParams": {}, "CostWeights": {}}
+    groups: dict[str, dict] = {"PlannerConfig": {}, "SensorParams": {}, "CostWeights": {},
+                               "IntentionConfig": {}}
     for name, value in given.items():
         owner, _, attr = BY_NAME[name].target.partition(".")
         if owner in groups:
@@ -97,7 +101,8 @@ def build_config(config: dict, given: dict | None = None):
     planner_config = replace(PlannerConfig(), **planner_fields)  # PlannerConfig validates
     return EpisodeConfig(scenario, given["planner"], planner_config, given["seed"], cost=cost,
                          phantom=given.get("phantom", "at-range"), cost_profile=profile_name,
-                         actions=given.get("actions", ""))
+                         actions=given.get("actions", ""),
+                         intention=IntentionConfig(**groups["IntentionConfig"]))
 
 
 def sumo_output_dir(table: str | Path | None) -> Path:
@@ -144,7 +149,24 @@ def config_columns(episode) -> dict:
         else None,
         "actions": (episode.actions or getattr(scenario, "actions", "") or "lane-keep")
         if tree else None,
+        **intention_config_columns(episode, tree),
     }
+
+
+def intention_config_columns(episode, tree: bool) -> dict:
+    """intention, yield_share and intention_prior where they apply: a scenario with a
+    merging vehicle (the estimate runs and is recorded), yield_share one with [intention]."""
+    from raqmdp.cosim.intention import read_intention
+
+    scenario = episode.scenario
+    if scenario.object_with_role("merging-vehicle") is None or scenario.merge is None:
+        return {"intention": None, "yield_share": None, "intention_prior": None}
+    spec = read_intention(scenario)
+    share = episode.intention.yield_share
+    return {"intention": episode.intention.mode if tree else None,
+            "yield_share": None if spec is None else
+            (spec.yield_share if share is None else share),
+            "intention_prior": episode.intention.prior}
 
 
 def row_from_result(episode, result, git_sha: str = "") -> dict:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from raqmdp.actions import ACTION_SPACES
 from raqmdp.allocation import ROOT_RULES, SPLITS
 from raqmdp.baselines import PHANTOM_MODELS
+from raqmdp.intention import INTENTION_MODES
 from raqmdp.params import MAX_DEPTH, MAX_QUERIES
 from raqmdp.planners import BUILT_IN
 from raqmdp.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
@@ -107,6 +108,15 @@ DECLARATIONS: tuple[Field, ...] = (
           "the planner's action space: lane-keep (the paper's five intervals), lane-change "
           "(+ LaneChange_L/R), lane-change-yield (+ Yield) (default: the scenario's; "
           "docs/lanes.md)", "EpisodeConfig.actions"),
+    Field("intention", "choice", "one of " + ", ".join(INTENTION_MODES),
+          "the merging vehicle's intention in the belief: none (it always goes) or "
+          "estimate (p(yield) from perception; docs/intention.md; default none)",
+          "IntentionConfig.mode"),
+    Field("yield_share", "float01", "a number in [0, 1] (share of seeds the merger yields)",
+          "share of seeds in which the merging vehicle yields, seed-matched across shares "
+          "(default: the scenario's [intention] yield_share)", "IntentionConfig.yield_share"),
+    Field("intention_prior", "float01", "a number in (0, 1)",
+          "the intention estimate's prior p(yield) (default 0.5)", "IntentionConfig.prior"),
     Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
           "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "
           "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sweeps.sumo_outputs)"),
@@ -121,4 +131,5 @@ BY_NAME = {f.name: f for f in DECLARATIONS}
 FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}
 CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
            "risk": RISK_MEASURES, "root_rule": ROOT_RULES, "split": SPLITS,
-           "actions": tuple(ACTION_SPACES)}
+           "actions": tuple(ACTION_SPACES),
+           "intention": INTENTION_MODES}
