@@ -183,6 +183,8 @@ def _merge_same(kept: list, present: tuple[bool, ...]) -> list:
     """Points that differ only in the variables of objects absent from this realization
     are one sample: the first of them, with their weights summed. (Only an uncertain
     object with a variance, e.g. the merger's intention alternatives, makes such points.)"""
+    if all(present):
+        return kept  # nothing absent: every point differs somewhere that counts
     columns = [c for j, here in enumerate(present) if here for c in (2 * j, 2 * j + 1)]
     out: list = []
     for i, pt, w in kept:

@@ -37,6 +37,7 @@ logger = logging.getLogger(__name__)
 SUMO_STREAM = 2
 DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
 IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
+TRUTH_RANGE_FACTOR = 2.0  # snapshots hold vehicles within 2 x the tracking range (in x)
 
 
 @dataclass(frozen=True)
@@ -212,9 +213,12 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
         accel = 0.0  # effective EV acceleration of the last step
         action = IDM_ACTION
         decision = None
+        after = None
         step = 0
+        if math.isfinite(sensor.tracking_range_m):
+            sim.truth_range_m = TRUTH_RANGE_FACTOR * sensor.tracking_range_m
         while True:
-            world = sim.snapshot()
+            world = after if after is not None else sim.snapshot()  # no step in between
             ego = world.ego
             tracks = perception.observe(world)
             intention.observe(world.time_s, ego.position_m, ego.speed_mps, tracks)

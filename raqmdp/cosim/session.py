@@ -135,6 +135,7 @@ class SumoSession:
         self._frame: RoadFrame | None = None
         self._lengths: dict[str, float] = {}
         self._controlled = False
+        self.truth_range_m = math.inf  # snapshots hold the vehicles this near the ego in x
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -338,7 +339,9 @@ class SumoSession:
     # ------------------------------------------------------------------ world
 
     def snapshot(self) -> WorldSnapshot:
-        """Ground truth of the current step in the road frame (raqmdp.world)."""
+        """Ground truth of the current step in the road frame (raqmdp.world): the ego and
+        every other vehicle within `truth_range_m` of it along x (inf: all; a long road
+        full of traffic sets it, since reading every vehicle each step dominated)."""
         sim = self._sim()
         vehicle = sim.vehicle
         frame = self._frame
@@ -353,7 +356,12 @@ class SumoSession:
                                 and ego_road_lane == frame.target_lane)
         ego = None
         others = []
+        near = self.truth_range_m
+        ego_x = vehicle.getPosition(ego_id)[0] if math.isfinite(near) else 0.0
         for vid in ids:
+            xy = vehicle.getPosition(vid)
+            if vid != ego_id and abs(xy[0] - ego_x) > near:
+                continue  # beyond truth_range_m: not in the snapshot
             lane = vehicle.getLaneID(vid)
             road_lane = frame.road_lane(lane)
             if vid == ego_id:
@@ -373,8 +381,7 @@ class SumoSession:
                 length = self._lengths[vid] = vehicle.getLength(vid)
             truth = VehicleTruth(
                 id=vid,
-                position_m=frame.position_m(lane, vehicle.getLanePosition(vid),
-                                            vehicle.getPosition(vid)[0]),
+                position_m=frame.position_m(lane, vehicle.getLanePosition(vid), xy[0]),
                 speed_mps=vehicle.getSpeed(vid),
                 accel_mps2=vehicle.getAcceleration(vid),
                 length_m=length,

@@ -229,6 +229,9 @@ class Detection:
     road_from_m: float | None = None  # from where it is on that lane (None: lane_from_m) [m]
 
 
+NEGLIGIBLE_WIDTHS = 21.0  # expit(-21) < 1e-9: a vehicle this many k beyond d50 is not drawn
+
+
 class Sensor:
     """Detection, field of view and noise for one episode (state: who is detected, noise).
 
@@ -340,6 +343,12 @@ class Sensor:
 
     def _detect(self, ego: VehicleTruth, vehicle: VehicleTruth) -> bool:
         gap_m = vehicle.position_m - vehicle.length_m - ego.position_m
+        if not self._in_tracking_range(ego, vehicle):
+            return False  # beyond the tracking range nothing is detected (no draw)
+        declared = self.is_of_interest(vehicle.id)
+        if not declared and gap_m > self.params.d50_m + NEGLIGIBLE_WIDTHS * \
+                self.params.detection_width_m:
+            return False  # p < 1e-9: no draw from the vehicle's own stream
         detection_rng, noise_rng = self._streams(vehicle.id)
         if gap_m < 0 or math.isinf(self.params.range_m):
             hit = True  # overlapping or behind the EV, or unlimited range: no draw
