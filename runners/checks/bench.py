@@ -3,7 +3,8 @@
 Times `decisions` decisions (after warm-up) of 20K queries at depth 15 for the Experiment 1
 belief (2 samples: object at R with weight 0.1, road clear), the Experiment 2 belief
 (3 sigma points of the merging vehicle's speed) and two lane beliefs (`lanes_belief`: 20
-vehicles in 3 lanes, 7 actions; with a phantom in the EV's lane, 2 samples), on one thread; the JIT compile time in a
+vehicles in 3 lanes, 7 actions; with a phantom in the EV's lane, 2 samples) and the dense
+traffic of `following_belief` (11 vehicles, every lane as slow as the EV), on one thread; the JIT compile time in a
 cold process (empty numba cache) and the load time with a warm cache (both in fresh
 subprocesses); and how the time grows with queries, depth and the number of vehicles. Two
 fixed reference loops, timed before and after the decisions, show how fast the shared
@@ -74,6 +75,24 @@ def lanes_belief(n_vehicles: int = 20, n_lanes: int = 3, phantoms: bool = False)
         objects.append(ObjectEstimate("phantom", 1000.0 + 65.0, 0.0, 5.0, existence_prob=0.1,
                                       lane=1))
     return Belief(ego, tuple(objects), road=Road.straight(n_lanes))
+
+
+def following_belief() -> Belief:
+    """Dense traffic as the lane scenarios' belief holds it, copied from a decision of
+    dense-highway at 20 vehicles/km/lane (seed 1, t = 60 s): the EV at 20.95 m/s in the
+    middle of 3 lanes, every lane as slow as it (20.5-21.1 m/s), the two nearest vehicles
+    ahead and behind per lane, 11 vehicles. With every speed this close, the rollouts
+    never reach the exact steady state that ends them early (a lead 0.02 m/s slower, a
+    follower 0.1 m/s faster), so every query runs its rollout to the horizon: the
+    expensive case of dense traffic."""
+    ego = EgoState(1263.24, 20.95, -0.10, lane=1)
+    rows = (("0.3", -44.1, 20.55, 0), ("0.4", -9.5, 20.83, 0), ("0.5", 44.7, 20.72, 0),
+            ("1.1", -132.4, 20.84, 1), ("1.2", -78.7, 21.04, 1), ("1.5", 46.3, 20.93, 1),
+            ("1.6", 80.0, 21.02, 0), ("2.2", -68.1, 21.07, 2), ("2.3", -33.2, 21.10, 2),
+            ("2.4", 22.6, 20.97, 2), ("2.5", 56.8, 21.13, 2))
+    objects = tuple(ObjectEstimate(f"traffic.{name}", 1263.24 + dx, v, 5.0, lane=lane)
+                    for name, dx, v, lane in rows)
+    return Belief(ego, objects, road=Road.straight(3))
 
 
 def time_decisions(belief: Belief, config: PlannerConfig, n: int, warmup: int = 3,
@@ -169,11 +188,13 @@ def run_bench(decisions: int = 30, quick: bool = False) -> dict:
                         "max_ms": round(float(ms.max()), 3),
                         "mean_ms": round(float(ms.mean()), 3)}
     for name, belief in (("lanes", lanes_belief(20, 3)),
-                         ("lanes_phantom", lanes_belief(20, 3, phantoms=True))):
+                         ("lanes_phantom", lanes_belief(20, 3, phantoms=True)),
+                         ("lanes_following", following_belief())):
         ms = time_decisions(belief, config, decisions, actions=LANE_CHANGE_SEVEN)
         report[name] = {"samples": len(RAQMDPPlanner(config, LANE_CHANGE_SEVEN)
                                        .decide(belief).samples),
-                        "actions": len(LANE_CHANGE_SEVEN), "vehicles": 20, "lanes": 3,
+                        "actions": len(LANE_CHANGE_SEVEN), "vehicles": len(belief.objects)
+                        - sum(o.existence_prob < 1.0 for o in belief.objects), "lanes": 3,
                         "p50_ms": round(float(np.median(ms)), 3),
                         "max_ms": round(float(ms.max()), 3),
                         "mean_ms": round(float(ms.mean()), 3)}
@@ -209,7 +230,7 @@ def main_bench(json_output: bool = False, decisions: int = 30, quick: bool = Fal
         r = report[name]
         print(f"  {name} belief ({r['samples']} samples): median {r['p50_ms']:.2f} ms, "
               f"max {r['max_ms']:.2f} ms")
-    for name in ("lanes", "lanes_phantom"):
+    for name in ("lanes", "lanes_phantom", "lanes_following"):
         r = report[name]
         print(f"  {name} belief ({r['vehicles']} vehicles in {r['lanes']} lanes, "
               f"{r['actions']} actions, {r['samples']} samples): median {r['p50_ms']:.2f} ms, "
