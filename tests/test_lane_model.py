@@ -183,3 +183,54 @@ def test_phantoms_in_three_lanes_cross_to_eight_realizations():
     assert len(samples) == 8
     assert sum(s.weight for s in samples) == pytest.approx(1.0)
     assert max(s.weight for s in samples) == pytest.approx(0.9 ** 3)
+
+
+def test_beliefs_keep_the_two_nearest_per_lane_ahead_and_behind():
+    ego = EgoState(100.0, 25.0, lane=0)
+    tracks = [Track(f"a{k}", 100.0 + 20.0 * (k + 1), 25.0, 0.0, 5.0, -math.inf, 0.0, 1.0,
+                    1.0, lane=0) for k in range(4)]
+    tracks += [Track(f"b{k}", 100.0 - 20.0 * (k + 1), 25.0, 0.0, 5.0, -math.inf, 0.0, 1.0,
+                     1.0, lane=1) for k in range(3)]
+    belief = build_belief("ra-qmdp", ego, tracks, BeliefContext())
+    assert sorted(o.id for o in belief.objects) == ["a0", "a1", "b0", "b1"]
+    every = build_belief("ra-qmdp", ego, tracks, BeliefContext(nearest_per_lane=0))
+    assert len(every.objects) == 7
+
+
+def test_sigma_directions_are_capped_at_the_largest_offsets():
+    from raqmdp.unscented import SamplingConfig, reduced_sigma_points
+    cov = np.diag([0.0, 4.0, 0.0, 1.0, 0.0, 0.25, 0.0, 9.0])
+    points, weights, n_used, dropped = reduced_sigma_points(np.zeros(8), cov, 0.5, 0.1, 2)
+    assert n_used == 2 and len(points) == 5 and weights.sum() == pytest.approx(1.0)
+    moved = {int(np.flatnonzero(p)[0]) for p in points[1:]}
+    assert moved == {1, 7}  # the two largest variances: speeds of objects 0 and 3
+    with pytest.raises(ValueError, match="max_directions"):
+        SamplingConfig(max_directions=-1)
+
+
+def test_a_track_is_lost_beyond_the_tracking_range_and_found_again():
+    from raqmdp.perception import Perception, SensorParams, perception_rng
+    from raqmdp.world import VehicleTruth, WorldSnapshot
+
+    params = SensorParams(range_m=math.inf, tracking_range_m=50.0)
+    perception = Perception(params, perception_rng(0), {"obj"})
+
+    def seen(car_x):
+        world = WorldSnapshot(0.0, VehicleTruth("ego", 100.0, 20.0, 0.0, 5.0, 0, "e"),
+                              (VehicleTruth("car", car_x, 20.0, 0.0, 5.0, 1, "e", road_lane=1),))
+        return [t.id for t in perception.observe(world)]
+
+    assert seen(130.0) == ["car"]  # 25 m ahead
+    assert seen(170.0) == []  # 65 m: lost
+    assert seen(140.0) == ["car"]  # back within range: detected again
+    assert seen(40.0) == []  # 65 m behind: lost too
+
+
+def test_the_kernel_cache_follows_every_module_of_the_package(tmp_path):
+    from raqmdp.jit import source_key
+    a, b = tmp_path / "mcts.py", tmp_path / "road.py"
+    a.write_text("x = 1\n")
+    b.write_text("y = 1\n")
+    before = source_key([a, b])
+    b.write_text("y = 2\n")  # an edit to a module whose kernels mcts.py inlines
+    assert source_key([a, b]) != before

@@ -85,8 +85,8 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
                 "lane_changes": float(ok["lane_changes"].mean()),
                 "unsafe_lane_changes": int(ok["unsafe_lane_changes"].sum()),
                 "aborted_lane_changes": int(ok["aborted_lane_changes"].sum()),
-                **{f"time_lane{i}_share": float((ok[f"time_lane{i}_s"]
-                                                 / ok["sim_time_s"]).mean())
+                **{f"time_lane{i}_share": float((ok[f"time_lane{i}_s"] / ok[
+                    [f"time_lane{k}_s" for k in range(3)]].sum(axis=1)).mean())
                    for i in range(3)},
             })
     return pd.DataFrame(rows)
