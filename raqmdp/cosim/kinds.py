@@ -67,6 +67,13 @@ class Kind:
         """The kind's own metric columns."""
         return {}
 
+    def config_columns(self, sensor: Mapping[str, float], phantom: str, tree: bool
+                       ) -> dict[str, Any]:
+        """The sensor and belief columns that describe this kind's episodes: the
+        merging vehicle's speed noise (the default: experiment 2's knob)."""
+        return {"detection_width_m": None, "speed_noise_mps": sensor["speed_bias_std_mps"],
+                "phantom": None}
+
 
 def _finite(x) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
@@ -121,6 +128,11 @@ class StationaryObjectKind(Kind):
             "final_speed_mps": float(v[-1]) if v.size else None,
         }
 
+    def config_columns(self, sensor, phantom, tree):
+        """Experiment 1's knobs: the detection curve's width and the phantom's placement."""
+        return {"detection_width_m": sensor["detection_width_m"], "speed_noise_mps": None,
+                "phantom": phantom if tree else None}
+
 
 # ---------------------------------------------------------------------------- experiment 2
 
@@ -174,6 +186,11 @@ class _StretchEnd(EndCondition):
 class HighwayKind(Kind):
     def end_condition(self, scenario) -> EndCondition:
         return _StretchEnd(scenario.episode.end_x_m)
+
+    def config_columns(self, sensor, phantom, tree):
+        """Traffic under the range-limited sensor: the phantom applies to every lane."""
+        return {"detection_width_m": sensor["detection_width_m"], "speed_noise_mps": None,
+                "phantom": phantom if tree else None}
 
 
 KINDS: dict[str, Kind] = {}

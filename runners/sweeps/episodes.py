@@ -19,6 +19,7 @@ import numpy as np
 
 from raqmdp import __version__
 from raqmdp.intention import INTENTION_COLUMNS
+from raqmdp.cosim.kinds import scenario_kind
 from raqmdp.planners import planner_spec
 from raqmdp.params import PlannerConfig
 
@@ -119,9 +120,9 @@ def config_columns(episode) -> dict:
     spec = planner_spec(episode.planner)
     tree = spec.make is not None
     sensor = scenario.sensor
-    stationary = scenario.kind == "stationary-object"
     pc = episode.planner_config
     ra = spec.risk_averse  # the baselines are risk-neutral
+    kind_columns = scenario_kind(scenario.kind).config_columns(sensor, episode.phantom, tree)
     return {
         "scenario": scenario.name,
         "planner": episode.planner,
@@ -132,14 +133,13 @@ def config_columns(episode) -> dict:
         "depth": pc.depth if tree else None,
         "seed": episode.seed,
         "traffic_density": scenario.traffic.density_per_km if scenario.traffic else None,
-        "detection_width_m": sensor["detection_width_m"] if stationary else None,
-        "speed_noise_mps": sensor["speed_bias_std_mps"] if not stationary else None,
+        **{k: v for k, v in kind_columns.items() if k != "phantom"},
         "cost_profile": episode.cost_profile if tree else None,
         **{key: (getattr(episode.cost, key.removeprefix("cost_")) if tree else None)
            for key in COST_KEYS},
         "uct_c": pc.uct_c if tree else None,
         "backup": pc.backup if tree else None,
-        "phantom": episode.phantom if tree and stationary else None,
+        "phantom": kind_columns["phantom"],
         "risk": pc.risk if ra else None,
         "risk_beta": pc.risk_beta if ra and pc.risk == "cvar" else None,
         "risk_kappa": pc.risk_kappa if ra and pc.risk == "lcb" else None,
