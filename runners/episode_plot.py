@@ -73,21 +73,26 @@ def read_trace(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFra
     return tuple(frames)
 
 
+MAX_LABELLED = 12  # vehicles named in the legend; with more (traffic) none are
+
+
 def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
     steps, decisions, vehicles = read_trace(path)
     fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
     ax_x, ax_v, ax_g, ax_q = axes
     ax_x.plot(steps.time_s, steps.ev_position_m, "k-", lw=2, label="EV")
     ax_v.plot(steps.time_s, steps.ev_speed_mps, "k-", lw=2, label="EV")
+    many = len(vehicles) and vehicles["id"].nunique() > MAX_LABELLED
     for vid, g in vehicles.groupby("id") if len(vehicles) else ():
-        line, = ax_x.plot(g.time_s, g.position_m, lw=1, label=str(vid))
-        ax_v.plot(g.time_s, g.speed_mps, lw=1, color=line.get_color(), label=f"{vid} (true)")
+        line, = ax_x.plot(g.time_s, g.position_m, lw=1, label=None if many else str(vid))
+        ax_v.plot(g.time_s, g.speed_mps, lw=1, color=line.get_color(),
+                  label=None if many else f"{vid} (true)")
         tr = g[g["tracked"].astype(str).str.lower() == "true"]
         if len(tr):
             est = pd.to_numeric(tr.est_speed_mps, errors="coerce")
             std = pd.to_numeric(tr.est_speed_std_mps, errors="coerce").fillna(0.0)
             ax_v.plot(tr.time_s, est, "--", lw=1, color=line.get_color(),
-                      label=f"{vid} (tracked)")
+                      label=None if many else f"{vid} (tracked)")
             ax_v.fill_between(tr.time_s, est - std, est + std, color=line.get_color(),
                               alpha=0.2)
     ax_x.set_ylabel("position [m]")
@@ -98,6 +103,11 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
             ax_g.plot(steps.time_s, pd.to_numeric(steps[col], errors="coerce"), style,
                       label=name)
     ax_g.set_ylabel("gap to the lead [m]")
+    if "ev_lane" in steps and steps["ev_lane"].nunique() > 1:  # lane changes: the EV's lane
+        ax_lane = ax_g.twinx()
+        ax_lane.step(steps.time_s, steps.ev_lane, "g-", where="post", lw=1)
+        ax_lane.set_ylabel("EV lane (green)")
+        ax_lane.set_yticks(sorted(steps["ev_lane"].unique()))
     if len(decisions):
         per = decisions.drop_duplicates(["decision", "action"])
         for i, (label, g) in enumerate(per.groupby("action", sort=False)):

@@ -43,6 +43,7 @@ class EpisodeTrace:
             "ev_position_m": ego.position_m,
             "ev_speed_mps": ego.speed_mps,
             "ev_accel_mps2": accel,
+            "ev_lane": ego.road_lane,
             "action": action.label,
             "known_gap_m": _finite(gap),
             "known_lead_speed_mps": lead_speed if math.isfinite(gap) else None,
