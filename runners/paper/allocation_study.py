@@ -1,6 +1,7 @@
 """Spending the queries where the risk is: agreement and regret vs budget (issue 14, part 1).
 
-A fixed set of beliefs recorded from real episodes of both scenarios
+A fixed set of beliefs recorded from real episodes of both experiments' scenarios and of
+the lane scenarios (each decided with its episode's action space)
 (tests/data/recorded_beliefs.json, made by `python -m runners.paper.allocation_study
 --record`) is decided by RA-QMDP(0.01) with each query-spending rule at budgets of 2K, 5K,
 10K and 20K queries, and by a reference with 10x the paper's budget (200K queries,
@@ -26,7 +27,9 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner  # noqa: E402
+from raqmdp.actions import ACTION_SPACES  # noqa: E402
 from raqmdp.planners import PlannerContext  # noqa: E402
+from raqmdp.road import Road  # noqa: E402
 
 from .stats import markdown_table  # noqa: E402
 
@@ -41,35 +44,58 @@ RULES = {  # name -> PlannerConfig fields
     "adaptive split": {"split": "adaptive"},
     "racing + adaptive split": {"root_rule": "racing", "split": "adaptive"},
 }
-EPISODES = (  # (scenario, extra config): RA-QMDP's own episodes, seed 0
-    ("stationary-object", {"sensor_range_m": 40.0}),
-    ("stationary-object", {"sensor_range_m": 60.0}),
-    ("stationary-object", {"sensor_range_m": 80.0}),
-    ("stationary-object", {"sensor_range_m": 120.0}),
-    ("highway-ramp", {"seed": 0}),
-    ("highway-ramp", {"seed": 1}),
-    ("highway-ramp", {"seed": 2}),
-    ("highway-ramp", {"seed": 3}),
+EPISODES = (  # (scenario, extra config, record every n-th decision): RA-QMDP's own episodes
+    ("stationary-object", {"sensor_range_m": 40.0}, 1),
+    ("stationary-object", {"sensor_range_m": 60.0}, 1),
+    ("stationary-object", {"sensor_range_m": 80.0}, 1),
+    ("stationary-object", {"sensor_range_m": 120.0}, 1),
+    ("highway-ramp", {"seed": 0}, 1),
+    ("highway-ramp", {"seed": 1}, 1),
+    ("highway-ramp", {"seed": 2}, 1),
+    ("highway-ramp", {"seed": 3}, 1),
+    # the lane scenarios (issue 12): 7 or 8 actions, several lanes, more samples
+    ("stationary-object-lanes", {"traffic_density": 10.0}, 1),
+    ("stationary-object-lanes", {"traffic_density": 10.0, "sensor_range_m": 100.0}, 1),
+    ("highway-ramp-lanes", {"seed": 0}, 1),
+    ("dense-highway", {"traffic_density": 10.0}, 10),
 )
 
 
 # ------------------------------------------------------------------ beliefs as data
 
-def belief_to_dict(belief: Belief, source: str) -> dict:
+def belief_to_dict(belief: Belief, source: str, actions: str = "lane-keep") -> dict:
     cov = belief.covariance
-    return {"source": source,
-            "ego": [belief.ego.position_m, belief.ego.speed_mps, belief.ego.accel_mps2],
+    ego = belief.ego
+    road = belief.road
+    return {"source": source, "actions": actions,
+            "ego": [ego.position_m, ego.speed_mps, ego.accel_mps2],
+            "ego_lane": [ego.lane, ego.target_lane, ego.lane_change_steps],
+            "road": {"lanes": [[_json_x(a), _json_x(b)] for a, b in road.lanes],
+                     "merge_x_m": road.merge_x_m, "merge_lane": road.merge_lane},
             "objects": [{"id": o.id, "position_m": o.position_m, "speed_mps": o.speed_mps,
                          "length_m": o.length_m, "lane_from_m": o.lane_from_m,
-                         "existence_prob": o.existence_prob, "group": o.group}
+                         "existence_prob": o.existence_prob, "group": o.group,
+                         "lane": o.lane}
                         for o in belief.objects],
             "covariance": None if cov is None else np.asarray(cov).tolist()}
 
 
-def belief_from_dict(d: dict) -> Belief:
+def _json_x(x: float):
+    return x if math.isfinite(x) else ("inf" if x > 0 else "-inf")
+
+
+def belief_from_dict(d: dict) -> tuple[Belief, str]:
+    """(the belief, the name of its action space) of a record; older records (one lane,
+    LaneKeep) lack the lane fields."""
     objects = tuple(ObjectEstimate(**o) for o in d["objects"])
     cov = None if d["covariance"] is None else np.array(d["covariance"], dtype=np.float64)
-    return Belief(EgoState(*d["ego"]), objects, cov)
+    lane, target, steps = d.get("ego_lane", [0, None, 0])
+    road = d.get("road")
+    road = Road() if road is None else Road(
+        tuple((float(a), float(b)) for a, b in road["lanes"]), road["merge_x_m"],
+        road["merge_lane"])
+    ego = EgoState(*d["ego"], lane=lane, target_lane=target, lane_change_steps=steps)
+    return Belief(ego, objects, cov, road=road), d.get("actions", "lane-keep")
 
 
 _RECORDED: list[dict] = []
@@ -84,21 +110,26 @@ class Recorder:
     def __init__(self, context: PlannerContext):
         self.planner = RAQMDPPlanner(context.config, context.actions, context.idm,
                                      context.cost, context.sampling, context.stop)
-        self.source = ""
+        self.actions = next(name for name, space in ACTION_SPACES.items()
+                            if space == context.actions)
+        self.seen = 0
 
     def decide(self, belief: Belief):
-        _RECORDED.append(belief_to_dict(belief, f"{_SOURCE[0]} t={len(_RECORDED)}"))
+        if self.seen % _SOURCE[1] == 0:
+            _RECORDED.append(belief_to_dict(belief, f"{_SOURCE[0]} t={len(_RECORDED)}",
+                                            self.actions))
+        self.seen += 1
         return self.planner.decide(belief)
 
 
-_SOURCE = [""]
+_SOURCE: list = ["", 1]  # the episode being recorded, its stride
 
 
 def record(path: Path = BELIEFS_PATH) -> int:
     from ..sweeps.episodes import run_episode
     _RECORDED.clear()
-    for scenario, extra in EPISODES:
-        _SOURCE[0] = f"{scenario} {extra}"
+    for scenario, extra, stride in EPISODES:
+        _SOURCE[:] = [f"{scenario} {extra}", stride]
         run_episode({"scenario": scenario, "planner": f"{__name__}:Recorder", "seed": 0,
                      **extra})
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -106,23 +137,25 @@ def record(path: Path = BELIEFS_PATH) -> int:
     return len(_RECORDED)
 
 
-def load_beliefs(path: Path = BELIEFS_PATH) -> list[tuple[str, Belief]]:
-    return [(d["source"], belief_from_dict(d)) for d in json.loads(path.read_text())]
+def load_beliefs(path: Path = BELIEFS_PATH) -> list[tuple[str, Belief, str]]:
+    """(source, belief, action space name) of every recorded belief."""
+    return [(d["source"], *belief_from_dict(d)) for d in json.loads(path.read_text())]
 
 
 # ------------------------------------------------------------------ the study
 
-def _decide(belief: Belief, queries: int, seed: int, **fields):
-    return RAQMDPPlanner(PlannerConfig(queries=queries, seed=seed, **fields)).decide(belief)
+def _decide(belief: Belief, queries: int, seed: int, actions: str = "lane-keep", **fields):
+    return RAQMDPPlanner(PlannerConfig(queries=queries, seed=seed, **fields),
+                         ACTION_SPACES[actions]).decide(belief)
 
 
-def run(beliefs: list[tuple[str, Belief]]) -> pd.DataFrame:
+def run(beliefs: list[tuple[str, Belief, str]]) -> pd.DataFrame:
     rows = []
-    for k, (source, belief) in enumerate(beliefs):
-        ref = _decide(belief, REFERENCE_QUERIES, 10_000 + k)
+    for k, (source, belief, actions) in enumerate(beliefs):
+        ref = _decide(belief, REFERENCE_QUERIES, 10_000 + k, actions)
         for name, fields in RULES.items():
             for budget in BUDGETS:
-                d = _decide(belief, budget, k, **fields)
+                d = _decide(belief, budget, k, actions, **fields)
                 regret = float(ref.score[ref.action_index] - ref.score[d.action_index])
                 rows.append({"belief": k, "source": source.split(" t=")[0], "rule": name,
                              "queries": budget, "agree": d.action_index == ref.action_index,

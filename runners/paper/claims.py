@@ -276,7 +276,7 @@ def allocation_lines(out: Path) -> list[str]:
     target = [line for line in path.read_text().splitlines() if line.startswith("Target")]
     return ["## Spending the queries: racing and an adaptive split", "",
             "Files: `allocation.md/.csv/.png` (agreement with a 10x-budget reference and "
-            "regret vs the budget, per rule, on 322 recorded beliefs; docs/allocation.md).",
+            "regret vs the budget, per rule, on the recorded beliefs; docs/allocation.md).",
             "", *target, ""]
 
 
