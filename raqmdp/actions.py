@@ -126,6 +126,9 @@ LANE_CHANGE_YIELD = ActionSpace(LANE_CHANGE_SEVEN.actions + (
     Action(HighLevel.YIELD, *YIELD_INTERVAL),))
 """LANE_CHANGE_SEVEN and Yield (8 actions): for merges."""
 
-ACTION_SPACES = {"lane-keep": LANE_KEEP_FIVE, "lane-change": LANE_CHANGE_SEVEN,
-                 "lane-change-yield": LANE_CHANGE_YIELD}
+LANE_KEEP_YIELD = ActionSpace(_FIVE + (Action(HighLevel.YIELD, *YIELD_INTERVAL),))
+"""The five LaneKeep intervals and Yield (6 actions): a merge without a lane to move to."""
+
+ACTION_SPACES = {"lane-keep": LANE_KEEP_FIVE, "lane-keep-yield": LANE_KEEP_YIELD,
+                 "lane-change": LANE_CHANGE_SEVEN, "lane-change-yield": LANE_CHANGE_YIELD}
 """The `actions` config key's values."""

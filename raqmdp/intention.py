@@ -80,7 +80,7 @@ def with_intention(belief: Belief, merger_id: str, p_yield: float) -> Belief:
         cov = cov.copy()
         cov[2 * index:2 * index + 2, :] = 0.0
         cov[:, 2 * index:2 * index + 2] = 0.0
-        return Belief(belief.ego, objects, cov)
+        return Belief(belief.ego, objects, cov, road=belief.road)
     group = f"intention:{merger_id}"
     alternatives = (replace(goes, existence_prob=1.0 - p_yield, group=group),
                     replace(yields, existence_prob=p_yield, group=group))
@@ -90,7 +90,7 @@ def with_intention(belief: Belief, merger_id: str, p_yield: float) -> Belief:
     order = list(range(2 * index + 2)) + [2 * k, 2 * k + 1] + list(range(2 * index + 2, 2 * k))
     wide = np.zeros((2 * k + 2, 2 * k + 2))
     wide[:2 * k, :2 * k] = cov
-    return Belief(belief.ego, objects, wide[np.ix_(order, order)])
+    return Belief(belief.ego, objects, wide[np.ix_(order, order)], road=belief.road)
 
 
 def intention_of(belief: Belief, merger_id: str) -> float:

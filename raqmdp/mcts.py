@@ -114,6 +114,8 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
 
     forced: int64 [n_queries], the root action of each query, or -1 for the kernel's own
     rule (epsilon-greedy / UCT): a root rule of the planner's can drive the root this way.
+    A forced action the road does not offer at the root is ignored (the kernel's rule
+    instead): expanding it would start a lane change into a lane that does not exist.
     start_nodes: 0 builds a new tree; n > 0 continues the tree of n nodes already in the
     records (the same root state), so a planner can search in rounds.
 
@@ -168,7 +170,7 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
         # ---- selection: epsilon-greedy at the root, the stored UCT choice below
         a_sel = np.uint64(irec[c_best])
         nxt = np.uint64(irec[c_best_child])
-        if forced[q] >= 0:
+        if forced[q] >= 0 and frec[np.uint64(forced[q])] > -UNTRIED:  # offered only
             a_sel = np.uint64(forced[q])
             nxt = np.uint64(irec[a_sel])
         elif uniforms[q] < p.epsilon:

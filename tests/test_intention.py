@@ -211,3 +211,15 @@ def test_sumo_merger_types_behave_as_documented():
     assert go["mv_speed_at_merge_mps"] == pytest.approx(25.5, abs=0.3)
     assert stay["mv_merged_behind"] is True
     assert stay["mv_speed_at_merge_mps"] < 24.0
+
+
+def test_the_crossed_belief_keeps_its_road():
+    from raqmdp.belief import Belief, EgoState, ObjectEstimate
+    from raqmdp.intention import with_intention
+    from raqmdp.road import Road
+
+    road = Road(((0.0, 1300.0), (0.0, 1300.0)), merge_x_m=300.0, merge_lane=0)
+    belief = Belief(EgoState(192.0, 20.0), (ObjectEstimate("mv", 195.0, 20.0, 5.0, 300.0),),
+                    road=road)
+    for p in (0.3, 1.0):
+        assert with_intention(belief, "mv", p).road == road

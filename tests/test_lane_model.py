@@ -234,3 +234,16 @@ def test_the_kernel_cache_follows_every_module_of_the_package(tmp_path):
     before = source_key([a, b])
     b.write_text("y = 2\n")  # an edit to a module whose kernels mcts.py inlines
     assert source_key([a, b]) != before
+
+
+def test_the_racing_root_never_expands_an_action_the_road_does_not_offer():
+    """Racing forces every root action in its first round; one the road does not offer
+    (a lane change mid-change or off the road) must stay untried, with no stray Q."""
+    ego = EgoState(100.0, 25.0, lane=1, target_lane=0, lane_change_steps=2)
+    belief = Belief(ego, (ObjectEstimate("car", 160.0, 20.0, 5.0, lane=1),), road=TWO)
+    for rule in ({"root_rule": "racing"}, {"split": "adaptive"},
+                 {"root_rule": "racing", "split": "adaptive"}):
+        d = decide(belief, **rule)
+        assert np.isnan(d.q_samples[:, [LEFT, RIGHT]]).all()
+        assert (d.visits[:, [LEFT, RIGHT]] == 0).all()
+        assert np.isfinite(d.q_mean[:5]).all() and np.abs(d.q_mean[:5]).max() < 1e6

@@ -1,39 +1,107 @@
-"""Re-run a sample of the committed result rows at this revision and compare the metrics.
+"""Do experiments 1 and 2 give the same rows as before a change? Two ways to check.
 
-    python -m runners.checks.row_check [N per table]
+    python -m runners.checks.row_check [--rows N]
+        re-run N sampled rows of each committed table (results/exp1_episodes.csv,
+        results/exp2_episodes.csv) at this revision and compare their metrics;
+    python -m runners.checks.row_check --against REV TABLE.csv [TABLE.csv ...]
+        compare every episode of each table (its last row) with the same episode in the
+        table as committed at git revision REV, without simulating.
 
-A change that must not change experiments 1 and 2 (the multi-lane road model, the sensor
-model on every vehicle) is checked this way: it prints SAME or the differing metrics per
-row, and "k/n rows identical".
+A change that must not change the experiments (the multi-lane road model, the sensor model
+on every vehicle) is checked this way. Prints the differing metrics per row, and
+"k/n rows identical"; exit status 1 if any differs.
 """
+
+from __future__ import annotations
+
+import argparse
+import io
 import math
+import subprocess
 import sys
 
 import pandas as pd
 
-from runners.sweeps.episodes import run_episode
-KEYS=["scenario","planner","alpha","epsilon","sensor_range_m","seed","speed_noise_mps","ego_start_offset_m"]
-METRICS=["crashed","v_mean_mps","max_abs_jerk_mps3","min_gap_m","min_time_headway_s","headway_at_merge_s","decisions","end_reason","final_gap_m"]
-def pick(path, n, q=None):
-    df=pd.read_csv(path)
-    if q: df=df.query(q)
-    return df.sample(n, random_state=1) if len(df)>n else df
-n_rows = int(sys.argv[1]) if len(sys.argv) > 1 else 6
-bad=0; total=0
-for path,n,q in [("results/exp1_episodes.csv",n_rows,None),("results/exp2_episodes.csv",n_rows,None)]:
-    for _,row in pick(path,n,q).iterrows():
-        cfg={k:row[k] for k in KEYS if k in row and not (isinstance(row[k],float) and math.isnan(row[k]))}
-        for k in ("seed",): cfg[k]=int(cfg[k])
-        got=run_episode(cfg)
-        diffs=[]
-        for m in METRICS:
-            a=row.get(m); b=got.get(m)
-            fa=isinstance(a,float) and math.isnan(a); fb=b is None or (isinstance(b,float) and math.isnan(b))
-            if fa and fb: continue
-            try:
-                if abs(float(a)-float(b))>1e-6: diffs.append((m,a,b))
-            except (TypeError,ValueError):
-                if str(a)!=str(b): diffs.append((m,a,b))
-        total+=1; bad+=bool(diffs)
-        print(cfg["planner"], cfg.get("sensor_range_m"), cfg["seed"], "SAME" if not diffs else diffs, flush=True)
-print(f"{total-bad}/{total} rows identical")
+KEYS = ("scenario", "planner", "alpha", "epsilon", "sensor_range_m", "seed",
+        "speed_noise_mps", "ego_start_offset_m")
+METRICS = ("crashed", "v_mean_mps", "max_abs_jerk_mps3", "min_gap_m", "min_time_headway_s",
+           "headway_at_merge_s", "decisions", "end_reason", "final_gap_m")
+TABLES = ("results/exp1_episodes.csv", "results/exp2_episodes.csv")
+TOLERANCE = 1e-6  # the CSV's rounding
+
+
+def _missing(x) -> bool:
+    return x is None or (isinstance(x, float) and math.isnan(x))
+
+
+def differences(want: dict, got: dict, metrics=METRICS) -> list[tuple]:
+    out = []
+    for m in metrics:
+        a, b = want.get(m), got.get(m)
+        if _missing(a) and _missing(b):
+            continue
+        try:
+            if abs(float(a) - float(b)) > TOLERANCE:
+                out.append((m, a, b))
+        except (TypeError, ValueError):
+            if str(a) != str(b):
+                out.append((m, a, b))
+    return out
+
+
+def rerun(n_rows: int) -> int:
+    from runners.sweeps.episodes import run_episode
+
+    bad = total = 0
+    for path in TABLES:
+        df = pd.read_csv(path)
+        for _, row in (df.sample(n_rows, random_state=1) if len(df) > n_rows else df).iterrows():
+            cfg = {k: row[k] for k in KEYS if k in row and not _missing(row[k])}
+            cfg["seed"] = int(cfg["seed"])
+            diffs = differences(row.to_dict(), run_episode(cfg))
+            total += 1
+            bad += bool(diffs)
+            print(cfg["planner"], cfg.get("sensor_range_m"), cfg["seed"], diffs or "SAME",
+                  flush=True)
+    print(f"{total - bad}/{total} rows identical")
+    return 1 if bad else 0
+
+
+def _last(df: pd.DataFrame) -> pd.DataFrame:
+    return df.drop_duplicates("episode_key", keep="last").set_index("episode_key")
+
+
+def against(rev: str, tables: list[str]) -> int:
+    bad = total = 0
+    for table in tables:
+        old_text = subprocess.run(["git", "show", f"{rev}:{table}"], capture_output=True,
+                                  text=True, check=True).stdout
+        old, new = _last(pd.read_csv(io.StringIO(old_text))), _last(pd.read_csv(table))
+        shared = old.index.intersection(new.index)
+        for key in shared:
+            diffs = differences(old.loc[key].to_dict(), new.loc[key].to_dict())
+            total += 1
+            if diffs:
+                bad += 1
+                print(table, key, diffs)
+        print(f"{table}: {len(shared)} episodes in both ({len(old)} at {rev}, "
+              f"{len(new)} now)")
+    print(f"{total - bad}/{total} rows identical")
+    return 1 if bad else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m runners.checks.row_check",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--rows", type=int, default=6, help="rows re-run per table")
+    parser.add_argument("--against", metavar="REV", help="compare tables with revision REV")
+    parser.add_argument("tables", nargs="*", help="tables for --against")
+    args = parser.parse_args(argv)
+    if args.against:
+        return against(args.against, args.tables or list(TABLES))
+    return rerun(args.rows)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

@@ -10,7 +10,9 @@ buy) and `sumo` (SUMO's IDM + LC2013 drive the EV, seeing the truth), seed-match
 Outputs (results/): exp3_episodes.csv, exp3_lanes.csv/.md (per scenario, traffic
 density, sensor range and planner: crashes, mean speed over the stretch, min time to
 collision in the EV's lane, lane changes, unsafe and aborted ones, time per lane) and
-exp3_speed_ttc.png (speed vs min TTC, crashes marked); `raqmdp reproduce --only exp3`.
+exp3_speed_ttc.png (speed vs min TTC, crashes marked); and Yield on experiment 2's ramp
+(runners/grids/exp3_ramp_yield.toml, 50 seeds with and without Yield: exp3_yield.csv and
+its section of exp3_lanes.md); `raqmdp reproduce --only exp3`.
 """
 
 from __future__ import annotations
@@ -29,11 +31,15 @@ from .stats import markdown_table, mean_ci  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
 
 GRIDS = ("exp3_object.toml", "exp3_highway.toml", "exp3_ramp.toml")
+YIELD_GRID = "exp3_ramp_yield.toml"  # experiment 2's ramp with Yield, and without (paired)
+YIELD_SCENARIO = "highway-ramp"
 SEEDS, SEEDS_QUICK = 10, 3
+YIELD_SEEDS_QUICK = 10
 LANE_KEEP = "ra-qmdp (lane-keep)"
 METRICS = ("v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes", "unsafe_lane_changes",
            "aborted_lane_changes", "time_lane0_s", "time_lane1_s", "time_lane2_s",
-           "min_gap_m", "sim_time_s", "traffic_density", "sensor_range_m")
+           "min_gap_m", "sim_time_s", "traffic_density", "sensor_range_m",
+           "headway_at_merge_s", "v_mean_mps", "min_time_headway_s", "seed")
 ORDER = ("ra-qmdp", LANE_KEEP, "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "sumo")
 
 
@@ -44,7 +50,34 @@ def configs(quick: bool = False) -> list[dict]:
     for name in GRIDS:
         out += grid_configs(name, seeds=seeds)
         out += grid_configs(name, seeds=seeds, planner=("ra-qmdp",), actions=("lane-keep",))
+    yield_seeds = {"seeds": tuple(range(YIELD_SEEDS_QUICK))} if quick else {}
+    out += grid_configs(YIELD_GRID, **yield_seeds)
+    out += grid_configs(YIELD_GRID, actions=("lane-keep",), **yield_seeds)
     return out
+
+
+def yield_table(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """Experiment 2's ramp with and without Yield: per planner and action space the
+    headway and speed at the merge; and the paired headway RA-QMDP - MCTS-Noisy per seed
+    (the paper's central claim of experiment 2) with each action space."""
+    g = df[(df["scenario"] == YIELD_SCENARIO) & (df["status"] == OK)]
+    rows, lines = [], []
+    for actions in ("lane-keep", "lane-keep-yield"):
+        h = g[g["actions"] == actions]
+        for planner in ("mcts-genie", "mcts-noisy", "ra-qmdp"):
+            k = h[h["planner"] == planner]
+            hw, v = mean_ci(k["headway_at_merge_s"]), mean_ci(k["v_mean_mps"])
+            rows.append({"actions": actions, "planner": planner, "n": len(k),
+                         "crashes": int(k["crashed"].sum()), "headway_s": hw[0],
+                         "headway_lo": hw[1], "headway_hi": hw[2], "v_mean": v[0],
+                         "min_time_headway_s": float(k["min_time_headway_s"].mean())})
+        pivot = h.pivot_table(index="seed", columns="planner", values="headway_at_merge_s")
+        if {"ra-qmdp", "mcts-noisy"} <= set(pivot.columns):
+            diff = mean_ci((pivot["ra-qmdp"] - pivot["mcts-noisy"]).dropna())
+            lines.append(f"- {actions}: paired headway at the merge RA-QMDP - MCTS-Noisy "
+                         f"{diff[0]:+.2f} s [{diff[1]:+.2f}, {diff[2]:+.2f}] over {diff[3]} "
+                         "seeds.")
+    return pd.DataFrame(rows), lines
 
 
 def variant(row: pd.Series) -> str:
@@ -147,7 +180,8 @@ def figure(df: pd.DataFrame, out_dir: Path) -> Path:
 
 
 def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
-    table = summarise(df)
+    lanes = df[df["scenario"] != YIELD_SCENARIO]  # the Yield study has its own table
+    table = summarise(lanes)
     table.to_csv(out_dir / "exp3_lanes.csv", index=False)
     shown = table.copy()
     shown["v_mean"] = [f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
@@ -167,8 +201,22 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
             "## What lane changes buy", "",
             "Rule: RA-QMDP (lane changes) against the LaneKeep-only RA-QMDP, the same "
             "planner, belief and cost, seed-matched.", "", *verdicts(table), ""]
+    ytable, ylines = yield_table(df)
+    if len(ytable):
+        ytable.to_csv(out_dir / "exp3_yield.csv", index=False)
+        shown = ytable.copy()
+        shown["headway_s"] = [f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
+                              zip(ytable["headway_s"], ytable["headway_lo"],
+                                  ytable["headway_hi"])]
+        text += ["## Yield on experiment 2's ramp", "",
+                 "Experiment 2's scenario (no lane to move to) with the five LaneKeep "
+                 "intervals (lane-keep: experiment 2's own rows) and with Yield added "
+                 "(lane-keep-yield; docs/lanes.md), the same seeds; headway at the merge "
+                 "with its 95% CI, mean speed to the merge.", "",
+                 markdown_table(shown[["actions", "planner", "n", "crashes", "headway_s",
+                                       "v_mean", "min_time_headway_s"]]), "", *ylines, ""]
     (out_dir / "exp3_lanes.md").write_text("\n".join(text))
-    figure(df, out_dir)
+    figure(lanes, out_dir)
     return table
 
 
@@ -177,6 +225,7 @@ def readme_lines(out: Path) -> list[str]:
     if not path.exists():
         return []
     verdict = path.read_text().split("## What lane changes buy", 1)[-1].strip()
+    verdict = verdict.replace("## Yield on experiment 2's ramp", "### Yield on experiment 2's ramp")
     return ["## Experiment 3: lane changes (beyond the paper)", "",
             "Files: `exp3_episodes.csv`, `exp3_lanes.md/.csv` (per scenario, density, range "
             "and planner), `exp3_speed_ttc.png` (speed vs min TTC). Scenarios: "
