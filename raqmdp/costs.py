@@ -69,12 +69,34 @@ def object_cost_k(x, x1, v1, t0, t1, objs, j, ego_len, p):
 @kernel(inline="always")
 def object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p):
     """(cost plus the closeness and crash terms of objects j0:j1, crashed), added object
-    by object in row order (`object_cost_k`)."""
+    by object in row order: `object_cost_k`'s terms, written out in the loop (calling it
+    per object made the tree's search 2-3 times slower, measured)."""
     crashed = False
     for j in range(j0, j1):
-        c, hit = object_cost_k(x, x1, v1, t0, t1, objs, j, ego_len, p)
-        cost += c
-        crashed = crashed or hit
+        lane_from = objs[j, LANE_FROM]
+        if lane_from >= BIG:
+            continue
+        vj = objs[j, SPEED]
+        xj1 = objs[j, POS] + vj * t1
+        if xj1 < lane_from:
+            continue  # not (yet) in its lane
+        lj = objs[j, LENGTH]
+        d1 = xj1 - x1
+        hit = -ego_len < d1 < lj
+        if not hit:
+            xj0 = objs[j, POS] + vj * t0
+            if xj0 >= lane_from:
+                d0 = xj0 - x
+                hit = (d0 >= lj and d1 <= -ego_len) or (d0 <= -ego_len and d1 >= lj)
+        if hit:
+            crashed = True
+            cost += p.w_crash + p.w_crash_dv * abs(v1 - vj)
+            continue
+        ahead = d1 > 0.0  # the follower's s* toward the leader; selects, not branches
+        g = (d1 - lj) if ahead else (-d1 - ego_len)
+        s_star = safe_distance_k(v1 if ahead else vj, vj if ahead else v1, p)
+        close = max(1.0 - g / s_star, 0.0)
+        cost += p.w_close * close * close
     return cost, crashed
 
 

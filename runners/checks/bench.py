@@ -130,7 +130,10 @@ def compile_and_load_s() -> tuple[float, float]:
     return cold, warm
 
 
-@numba.njit(cache=True)
+# Not cached: this module is imported as runners.checks.bench from a checkout and as
+# raqmdp.runners.checks.bench when installed, and numba's cache of one is unreadable by
+# the other (it names the module); these two loops compile in well under a second.
+@numba.njit(cache=False)
 def _dependent_chain(n, a, b):
     x = 1.0
     for _ in range(n):
@@ -138,7 +141,7 @@ def _dependent_chain(n, a, b):
     return x
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=False)
 def _pointer_chase(nxt, steps):
     i = 0
     for _ in range(steps):
