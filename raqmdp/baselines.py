@@ -112,7 +112,7 @@ def phantom_placements(context: BeliefContext, p: float) -> list[tuple[str, floa
     return [(f"phantom@R+{i}w", r + i * w, p / 3.0) for i in range(3)]
 
 
-def _lane_of(track) -> tuple[int, float]:
+def track_lane(track) -> tuple[int, float]:
     """(lane, from where it is on it) of a track; a track without a lane (a 1-D caller's)
     is on lane 0 from its lane_from_m."""
     road_from = getattr(track, "road_from_m", None)
@@ -124,7 +124,7 @@ def phantom_lanes_free(ego: EgoState, tracks: list, lanes: Iterable[int]) -> lis
     """The lanes of `lanes` with no tracked vehicle ahead of the EV (on the lane now)."""
     taken = set()
     for t in tracks:
-        lane, lane_from = _lane_of(t)
+        lane, lane_from = track_lane(t)
         if t.position_m > ego.position_m and t.position_m >= lane_from:
             taken.add(lane)
     return [lane for lane in lanes if lane not in taken]
@@ -151,9 +151,9 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
     if planner not in BELIEFS:
         raise ValueError(f"belief {planner!r}: must be one of {', '.join(BELIEFS)}")
     wanted = None if context.lanes is None else set(context.lanes)
-    tracks = [t for t in tracks if wanted is None or _lane_of(t)[0] in wanted]
+    tracks = [t for t in tracks if wanted is None or track_lane(t)[0] in wanted]
     tracks = nearest_in_lane(tracks, ego.position_m, context.nearest_per_lane,
-                             lambda t: _lane_of(t)[0])
+                             lambda t: track_lane(t)[0])
     objects: list[ObjectEstimate] = []
     variances: list[float] = []
     if planner == "mcts-genie":
@@ -175,7 +175,7 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
             variances += [0.0, 0.0]
     else:
         for t in tracks:
-            lane, lane_from = _lane_of(t)
+            lane, lane_from = track_lane(t)
             objects.append(ObjectEstimate(t.id, t.position_m, t.speed_mps, t.length_m,
                                           lane_from, lane=lane))
             if planner == "ra-qmdp":

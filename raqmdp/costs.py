@@ -38,39 +38,18 @@ def lane_change_cost_k(started, p):
 
 
 @kernel(inline="always")
-def object_cost_k(x, x1, v1, t0, t1, objs, j, ego_len, p):
-    """(cost, crashed) of object j over a step t0 -> t1: the crash cost if it overlaps the
-    EV at t1 or was jumped over within the step (swept interval), else its closeness; 0
-    for an object not (yet) in its lane."""
-    lane_from = objs[j, LANE_FROM]
-    if lane_from >= BIG:
-        return 0.0, False
-    vj = objs[j, SPEED]
-    xj1 = objs[j, POS] + vj * t1
-    if xj1 < lane_from:
-        return 0.0, False  # not (yet) in its lane
-    lj = objs[j, LENGTH]
-    d1 = xj1 - x1
-    hit = -ego_len < d1 < lj
-    if not hit:
-        xj0 = objs[j, POS] + vj * t0
-        if xj0 >= lane_from:
-            d0 = xj0 - x
-            hit = (d0 >= lj and d1 <= -ego_len) or (d0 <= -ego_len and d1 >= lj)
-    if hit:
-        return p.w_crash + p.w_crash_dv * abs(v1 - vj), True
-    ahead = d1 > 0.0  # the follower's s* toward the leader; selects, not branches
-    g = (d1 - lj) if ahead else (-d1 - ego_len)
-    s_star = safe_distance_k(v1 if ahead else vj, vj if ahead else v1, p)
-    close = max(1.0 - g / s_star, 0.0)
-    return p.w_close * close * close, False
-
-
-@kernel(inline="always")
 def object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p):
-    """(cost plus the closeness and crash terms of objects j0:j1, crashed), added object
-    by object in row order: `object_cost_k`'s terms, written out in the loop (calling it
-    per object made the tree's search 2-3 times slower, measured)."""
+    """cost plus the closeness and crash terms of objects j0:j1 over a step t0 -> t1.
+
+    Returns (cost, closeness part, crash part, crashed). A crash is an overlap at t1 or a
+    vehicle jumped over within the step (swept interval); a crashed object adds the crash
+    cost instead of its closeness. Added object by object, in row order. (The loop body
+    stays written out here: moving it into a per-object kernel with early returns made
+    the tree's search 2-3 times slower, measured; the two parts cost nothing in step_k,
+    which drops them.)
+    """
+    close_sum = 0.0
+    crash_sum = 0.0
     crashed = False
     for j in range(j0, j1):
         lane_from = objs[j, LANE_FROM]
@@ -90,25 +69,15 @@ def object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p):
                 hit = (d0 >= lj and d1 <= -ego_len) or (d0 <= -ego_len and d1 >= lj)
         if hit:
             crashed = True
-            cost += p.w_crash + p.w_crash_dv * abs(v1 - vj)
+            c = p.w_crash + p.w_crash_dv * abs(v1 - vj)
+            cost += c
+            crash_sum += c
             continue
         ahead = d1 > 0.0  # the follower's s* toward the leader; selects, not branches
         g = (d1 - lj) if ahead else (-d1 - ego_len)
         s_star = safe_distance_k(v1 if ahead else vj, vj if ahead else v1, p)
         close = max(1.0 - g / s_star, 0.0)
-        cost += p.w_close * close * close
-    return cost, crashed
-
-
-@kernel(inline="always")
-def object_terms_k(x, x1, v1, t0, t1, objs, j0, j1, ego_len, p):
-    """(closeness term, crash term) of objects j0:j1 over the step, apart."""
-    close = 0.0
-    crash = 0.0
-    for j in range(j0, j1):
-        c, hit = object_cost_k(x, x1, v1, t0, t1, objs, j, ego_len, p)
-        if hit:
-            crash += c
-        else:
-            close += c
-    return close, crash
+        c = p.w_close * close * close
+        cost += c
+        close_sum += c
+    return cost, close_sum, crash_sum, crashed

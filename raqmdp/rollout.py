@@ -14,11 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 from .costs import (brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k,
-                    object_terms_k, speed_cost_k)
+                    speed_cost_k)
 from .jit import BIG, kernel
 from .models import advance_k, lane_keep_accel_k, reference_accel_k, safe_distance_k
-from .road import (HI, KIND, KIND_LANE_KEEP, KIND_YIELD, LANE_FROM, LENGTH, LO, OFFSET, POS,
-                   SPEED, lateral_end_k, lateral_k, lead_k, phase_k, span_k)
+from .road import (KIND_LANE_KEEP, KIND_YIELD, LANE_FROM, LENGTH, POS, SPEED, lateral_end_k,
+                   lateral_k, lead_k, phase_k, span_k)
 
 
 @kernel(inline="always")
@@ -53,7 +53,8 @@ def step_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs
     cost = speed_cost_k(v1, p)
     cost += brake_cost_k(ae, p)
     cost += jerk_cost_k(ae, a_prev, p)
-    cost, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1, ego_len, p)
+    cost, _, _, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
+                                         ego_len, p)
     if started:
         cost += lane_change_cost_k(started, p)
     lane, target, remaining = lateral_end_k(lane, target, remaining)
@@ -71,7 +72,8 @@ def step_terms_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset
     out[0] = speed_cost_k(v1, p)
     out[1] = brake_cost_k(ae, p)
     out[2] = jerk_cost_k(ae, a_prev, p)
-    close, crash = object_terms_k(x, x1, v1, t0, t0 + p.dt, objs, j0, j1, ego_len, p)
+    _, close, crash, _ = object_costs_k(0.0, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
+                                        ego_len, p)
     out[3] = close
     out[4] = crash
     out[5] = lane_change_cost_k(started, p)
@@ -88,7 +90,7 @@ def lane_step_k(x, v, a_prev, t0, lo, hi, objs, j0, j1, ego_len, p):
     cost = speed_cost_k(v1, p)
     cost += brake_cost_k(ae, p)
     cost += jerk_cost_k(ae, a_prev, p)
-    cost, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
+    cost, _, _, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
                                          ego_len, p)
     return x1, v1, ae, cost, crashed
 
@@ -189,6 +191,3 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
                 scale *= p.discount
             end = d
     return total
-
-
-__all__ = ["step_k", "steady_k", "rollout_k", "HI", "KIND", "LO", "OFFSET"]

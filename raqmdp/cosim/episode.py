@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 
 from ..actions import ACTION_SPACES, LANE_KEEP_FIVE, Action, ActionSpace, HighLevel
-from ..baselines import PHANTOM_MODELS, BeliefContext, build_belief
+from ..baselines import PHANTOM_MODELS, BeliefContext, build_belief, track_lane
 from ..belief import Belief, EgoState, ObjectEstimate
 from ..params import CostWeights, IDMParams, PlannerConfig, StopParams
 from ..perception import Perception, SensorParams, episode_seed_sequences, perception_rng
@@ -118,7 +118,7 @@ def _lead_from_tracks(ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = 
     """
     gap, speed = math.inf, 0.0
     for t in tracks:
-        lane, lane_from = _track_lane(t)
+        lane, lane_from = track_lane(t)
         if t.position_m <= ego_x or lane not in lanes:
             continue
         if t.position_m < lane_from and not include_merging:
@@ -127,12 +127,6 @@ def _lead_from_tracks(ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = 
         if g < gap:
             gap, speed = g, t.speed_mps
     return gap, speed
-
-
-def _track_lane(track) -> tuple[int, float]:
-    road_from = getattr(track, "road_from_m", None)
-    return int(getattr(track, "lane", 0)), float(track.lane_from_m if road_from is None
-                                                 else road_from)
 
 
 @dataclass

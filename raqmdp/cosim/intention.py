@@ -22,7 +22,6 @@ intention variable at each decision (`raqmdp.intention`).
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -33,8 +32,8 @@ from ..belief import Belief
 from ..intention import INTENTION_COLUMNS, INTENTION_MODES, intention_probability, with_intention
 from ..perception import SensorParams
 from ..perception.intention import IntentionEstimator, IntentionModel
-from .scenario import SCENARIO_FILE, Scenario, ScenarioError, _cache_root, parse_xml
-from .variants import _sumocfg, _write_atomic
+from .scenario import SCENARIO_FILE, Scenario, ScenarioError, parse_xml
+from .variants import with_route_file
 
 INTENTION_STREAM = 3  # SeedSequence(seed) child index: 0 perception, 1 planner, 2 SUMO
 
@@ -144,15 +143,7 @@ def with_vehicle_type(scenario: Scenario, vehicle_id: str, type_id: str) -> Scen
         if element.get("type") == type_id:
             return scenario
         element.set("type", type_id)
-        text = ET.tostring(tree.getroot(), encoding="unicode")
-        digest = hashlib.sha256((str(path) + text).encode()).hexdigest()[:16]
-        folder = _cache_root() / "variants" / digest
-        folder.mkdir(parents=True, exist_ok=True)
-        routes = tuple(folder / p.name if p == path else p for p in scenario.routes)
-        _write_atomic(folder / path.name, '<?xml version="1.0" encoding="UTF-8"?>\n' + text)
-        cfg = folder / scenario.sumocfg.name
-        _write_atomic(cfg, _sumocfg(scenario.net, routes))
-        return dataclasses.replace(scenario, sumocfg=cfg, routes=routes)
+        return with_route_file(scenario, path, tree, "variants")
     raise ScenarioError(scenario.routes[0] if scenario.routes else scenario.sumocfg,
                         "vehicle.id", f"no vehicle {vehicle_id!r} in the route files")
 

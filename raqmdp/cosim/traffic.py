@@ -25,8 +25,6 @@ so the same episode seed gives the same traffic.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -34,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenario import SCENARIO_FILE, Scenario, ScenarioError, _cache_root, parse_xml
-from .variants import _ego_element, _sumocfg, _write_atomic
+from .scenario import SCENARIO_FILE, Scenario, ScenarioError, parse_xml
+from .variants import _ego_element, with_route_file
 
 MIN_SPACING_M = 10.0  # front to front: 5 m vehicle + 2 m minGap + 3 m [m]
 ID_PREFIX = "traffic"  # generated ids: traffic.<lane>.<k>, alongside.<lane>
@@ -132,15 +130,7 @@ def with_traffic(scenario: Scenario, sumo_seed: int) -> Scenario:
     for offset, element in enumerate(elements):
         element.tail = "\n    "
         root.insert(at + offset, element)
-    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode")
-    digest = hashlib.sha256((str(path) + text).encode()).hexdigest()[:16]
-    folder = _cache_root() / "traffic" / digest
-    folder.mkdir(parents=True, exist_ok=True)
-    routes = tuple(folder / p.name if p == path else p for p in scenario.routes)
-    _write_atomic(folder / path.name, text)
-    cfg = folder / scenario.sumocfg.name
-    _write_atomic(cfg, _sumocfg(scenario.net, routes))
-    return dataclasses.replace(scenario, sumocfg=cfg, routes=routes)
+    return with_route_file(scenario, path, tree, "traffic")
 
 
 def _route_file(scenario: Scenario, route_id: str) -> tuple[Path, ET.ElementTree]:

@@ -51,17 +51,26 @@ def with_ego_start_offset(scenario: Scenario, offset_m: float) -> Scenario:
         raise ValueError(f"ego_start_offset_m = {offset_m}: the ego's departPos would be "
                          f"{new_pos:g} m (< 0) in {path}")
     element.set("departPos", repr(round(new_pos, 6)))
-    text = ET.tostring(tree.getroot(), encoding="unicode")
+    return with_route_file(scenario, path, tree, "variants",
+                           description=f"{scenario.description} (ego start "
+                                       f"{offset_m:+g} m)")
+
+
+def with_route_file(scenario: Scenario, path: Path, tree: ET.ElementTree, kind: str,
+                    **changes) -> Scenario:
+    """The scenario with route file `path` replaced by `tree`, written with a .sumocfg of
+    its own into the raqmdp cache (<cache>/<kind>/<hash of path and text>/), never into
+    the user's folder; `changes` are further Scenario fields to replace."""
+    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(tree.getroot(),
+                                                                   encoding="unicode")
     digest = hashlib.sha256((str(path) + text).encode()).hexdigest()[:16]
-    folder = _cache_root() / "variants" / digest
+    folder = _cache_root() / kind / digest
     folder.mkdir(parents=True, exist_ok=True)
     routes = tuple(folder / p.name if p == path else p for p in scenario.routes)
-    _write_atomic(folder / path.name, '<?xml version="1.0" encoding="UTF-8"?>\n' + text)
+    _write_atomic(folder / path.name, text)
     cfg = folder / scenario.sumocfg.name
     _write_atomic(cfg, _sumocfg(scenario.net, routes))
-    return dataclasses.replace(scenario, sumocfg=cfg, routes=routes,
-                               description=f"{scenario.description} (ego start "
-                                           f"{offset_m:+g} m)")
+    return dataclasses.replace(scenario, sumocfg=cfg, routes=routes, **changes)
 
 
 def _sumocfg(net: Path, routes: tuple[Path, ...]) -> str:
