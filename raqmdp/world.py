@@ -37,6 +37,13 @@ class VehicleTruth:
     lane_from_m: float = IN_LANE  # see module docstring
     road_lane: int = 0  # main-road lane it is on or merges into (module docstring)
     road_from_m: float = IN_LANE  # road coordinate from which it is on road_lane [m]
+    # The sensor's world frame (SUMO's 2D coordinates), where geometry lives (line of
+    # sight): the front bumper's centre, SUMO's heading (degrees clockwise from north,
+    # vehicle.getAngle) and the outline's width. NaN where the source has no geometry.
+    x_m: float = math.nan  # [m]
+    y_m: float = math.nan  # [m]
+    angle_deg: float = math.nan  # [deg], 0 = north (+y), 90 = east (+x)
+    width_m: float = 1.8  # [m]
 
 
 @dataclass(frozen=True)
