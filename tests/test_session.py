@@ -181,11 +181,25 @@ def test_sumo_load_failure_names_the_config(tmp_path):
     folder = tmp_path / "highway-ramp"
     shutil.copytree(LIBRARY / "highway-ramp", folder)
     routes = folder / "highway-ramp.rou.xml"
-    routes.write_text(routes.read_text().replace('edges="main_in main_out"',
-                                                 'edges="main_in no_such_edge"'))
+    # the merger's route has an edge the net lacks: the loader only reads the ego's and
+    # the merger's route up to where they join, so SUMO is the one that refuses it
+    routes.write_text(routes.read_text().replace('edges="ramp main_out"',
+                                                 'edges="ramp main_out no_such_edge"'))
     message, released = _in_own_process(_bad_start_worker, str(folder))
     assert "highway-ramp.sumocfg" in message and "no_such_edge" in message
     assert released
+
+
+def test_an_ego_route_the_net_lacks_is_refused_before_sumo(tmp_path):
+    folder = tmp_path / "highway-ramp"
+    shutil.copytree(LIBRARY / "highway-ramp", folder)
+    routes = folder / "highway-ramp.rou.xml"
+    routes.write_text(routes.read_text().replace('edges="main_in main_out"',
+                                                 'edges="main_in no_such_edge"'))
+    from raqmdp.cosim.scenario import ScenarioError, load_scenario
+
+    with pytest.raises(ScenarioError, match="ego.route.*no_such_edge"):
+        load_scenario(folder)
 
 
 def test_session_module_does_not_import_libsumo():

@@ -24,7 +24,7 @@ from ..planners import PlannerContext, planner_spec
 from ..road import LEAD_SWITCH
 from ..unscented import SamplingConfig
 from .intention import IntentionConfig, IntentionRuntime
-from .kinds import STOPPED_HOLD_S, STOPPED_MPS, scenario_kind  # noqa: F401 (API)
+from .kinds import STOPPED_HOLD_S, STOPPED_MPS  # noqa: F401 (API)
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
 from .scenario import Scenario
@@ -181,7 +181,7 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                                            actions, config.idm, config.cost,
                                            config.sampling, config.stop))
         _warm_up(config, actions)
-    kind = scenario_kind(scenario.kind)
+    kind = scenario.kind_rules
     metrics = EpisodeMetrics(step_s=0.05, kind=kind,
                              merge_x_m=scenario.merge.x_m if scenario.merge else None,
                              merging_id=merging.id if merging else None)
@@ -313,10 +313,13 @@ def _ego_state(ego, accel: float, change: _LaneChange | None, now_s: float,
 
 
 def _planner_lanes(ego: EgoState, road, actions: ActionSpace) -> tuple[int, ...]:
-    """The lanes the planner can occupy: its own (and target) for LaneKeep only, every
-    lane of the road with lane changes."""
+    """The lanes the planner can occupy: its own (and target) for LaneKeep only, with
+    lane changes every lane of the road that exists where the EV is (a lane added
+    further on, or dropped behind, holds no prior object)."""
     if actions.changes_lanes:
-        return tuple(range(road.n_lanes))
+        own = set(ego.lateral[:2])
+        return tuple(i for i, (lo, hi) in enumerate(road.lanes)
+                     if i in own or lo <= ego.position_m < hi)
     return tuple(sorted(set(ego.lateral[:2])))
 
 

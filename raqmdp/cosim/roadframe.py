@@ -1,246 +1,370 @@
-"""The road frame of a SUMO network: lane + lane position -> road coordinate [m].
+"""The planner's road frame, from SUMO's own geometry: distance along the ego's route.
 
-The main road is straight along +x, so a vehicle on a main-road lane (or on an internal
-lane of a main-road junction) has the x of its front bumper as road coordinate. A vehicle
-on an on-ramp has the coordinate it will have at the merge point minus its remaining
-driving distance to it: the merge point is where the ramp's path into the target lane first
-reaches x = x_m (inside the merge junction); from there on the ramp vehicle's x is used,
-so the coordinate is continuous along the whole path. Built once per network from the
-.net.xml with xml.etree (no libsumo, no sumolib); lookups are dict reads.
+`RouteFrame.from_net(net, route_edges)` lays the road coordinate s [m] along the ego's
+route: s = 0 at the start of its first edge, each edge's lanes over [offset, offset +
+length], each junction between two route edges over its internal lanes' length (the
+median of the straight-through connections'; every internal lane's positions scaled to
+it, so s is continuous on every lane). A vehicle on a route lane has as s the projection
+of its front bumper (SUMO's x, y) onto its own lane's shape, mapped to that lane's s; on
+a straight lane this is offset + lane position, and on a road laid along +x from x = 0 it
+is x itself, to the last bit (so the old straight-road episodes are unchanged).
+
+Lanes are indexed across the route (`road lane`, right to left as SUMO counts): edge k's
+lane i is road lane i + shift_k, the shifts chosen so that the connections between route
+edges keep their road lane (a lane added on the right shifts the others up), the
+smallest shift 0. `Road.lanes` gives each road lane the s range over which it exists
+(lanes added and dropped come from the lane counts along the route).
+
+A vehicle off the route (on a ramp, or on a road that joins it) has the s it will have
+where its path joins the route, minus its remaining driving distance to that point: the
+merge point s_m of the junction where it joins (the projection of SUMO's junction centre
+onto the road lane it joins), reached where its path's projection first passes s_m; from
+there on its own projection onto that road lane is its s. Its road lane is the one it
+joins, from s_m on. A vehicle whose path never joins the route (within MAX_PATH_LANES)
+has its projection onto the nearest route lane as s and no road lane (-1).
 """
 
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from statistics import median_high
+
+import numpy as np
 
 from ..road import Road
+from .net import Lane, Net, NetGeometryError, net_of, read_net  # noqa: F401 (net_of: API)
 
-_NO_SWITCH = math.inf  # switch_pos_m of a lane that is before the merge point all along
+NO_LANE = -1  # road lane of a vehicle that never joins the ego's route
+MAX_PATH_LANES = 64  # how far (in lanes) an off-route vehicle's path is followed
+_NEVER = math.inf  # switch position of an off-route lane whose whole length lies before s_m
 
 
 @dataclass(frozen=True)
-class _LaneFrame:
-    """How one lane maps to the road frame.
-
-    position = offset_m + lane_pos while lane_pos < switch_pos_m, else the x coordinate
-    (switch_pos_m = 0: always x). road_lane: the main-road lane index the lane is or
-    leads into; None for a lane on the ramp's path before the MV is on the target lane.
-    """
+class LaneFrame:
+    """How one lane maps to the road frame. Route lane: s = offset_m + scale x (lane
+    position of the projection). Off-route lane: s = offset_m + lane position while it is
+    below switch_pos_m, else the projection onto road lane `road_lane` (join_s_m: the
+    merge point from which it is on that lane; None for route lanes)."""
 
     offset_m: float
-    switch_pos_m: float
-    road_lane: int | None
-
-
-class NetGeometryError(ValueError):
-    """The network does not fit the road frame (raised with a message for the user)."""
+    scale: float
+    road_lane: int
+    on_route: bool
+    switch_pos_m: float = 0.0
+    join_s_m: float | None = None
 
 
 @dataclass(frozen=True)
-class _Lane:
-    id: str
-    edge: str
-    index: int
-    length_m: float
-    shape: tuple[tuple[float, float], ...]
-    internal: bool
+class Merge:
+    """Where an off-route path joins the route: the junction, its merge point s_m [m],
+    the road lane it joins and the s range the junction spans on the route."""
+
+    junction: str
+    s_m: float
+    road_lane: int
+    from_edges: tuple[str, ...]
+    junction_s: tuple[float, float]
 
 
-def _parse_shape(text: str) -> tuple[tuple[float, float], ...]:
-    points = []
-    for pair in text.split():
-        x, y = pair.split(",")[:2]
-        points.append((float(x), float(y)))
-    return tuple(points)
+class RouteFrame:
+    """Maps (lane id, lane position, x, y) to (s, road lane); see module docstring."""
 
+    def __init__(self, net: Net, route: tuple[str, ...]):
+        self.net = net
+        self.route = route
+        self._frames: dict[str, LaneFrame] = {}
+        self._lane_chain: dict[int, list[tuple[Lane, float, float]]] = {}
+        self.edge_offsets: dict[str, float] = {}
+        self.edge_shifts: dict[str, int] = {}  # route edge -> road lane of its lane 0
+        self.junction_spans: dict[str, tuple[float, float]] = {}  # node -> s range
+        self.merge: Merge | None = None
+        self._build()
 
-def read_net(net_path: Path) -> tuple[dict[str, _Lane], dict[str, list[str]], set[str]]:
-    """Lanes, lane successors (via internal lanes) and junction ids of a .net.xml."""
-    root = ET.parse(net_path).getroot()
-    lanes: dict[str, _Lane] = {}
-    edge_lanes: dict[str, list[str]] = {}
-    for edge in root.iter("edge"):
-        internal = edge.get("function") == "internal"
-        for lane in edge.iter("lane"):
-            item = _Lane(lane.get("id"), edge.get("id"), int(lane.get("index")),
-                         float(lane.get("length")), _parse_shape(lane.get("shape", "")),
-                         internal)
-            lanes[item.id] = item
-            edge_lanes.setdefault(item.edge, []).append(item.id)
-    successors: dict[str, list[str]] = {lane_id: [] for lane_id in lanes}
-    for conn in root.iter("connection"):
-        from_lane = f"{conn.get('from')}_{conn.get('fromLane')}"
-        to_lane = conn.get("via") or f"{conn.get('to')}_{conn.get('toLane')}"
-        if from_lane in successors and to_lane in lanes:
-            successors[from_lane].append(to_lane)
-    junctions = {j.get("id") for j in root.iter("junction")}
-    return lanes, successors, junctions
-
-
-def _crossing_pos(lane: _Lane, x_m: float) -> float | None:
-    """Lane position where the lane's shape first reaches x >= x_m, or None."""
-    if not lane.shape:
-        return None
-    if lane.shape[0][0] >= x_m:
-        return 0.0
-    arc = 0.0
-    total = sum(math.dist(a, b) for a, b in zip(lane.shape, lane.shape[1:]))
-    scale = lane.length_m / total if total > 0 else 1.0
-    for (x0, y0), (x1, y1) in zip(lane.shape, lane.shape[1:]):
-        seg = math.hypot(x1 - x0, y1 - y0)
-        if x1 >= x_m > x0:
-            return (arc + seg * (x_m - x0) / (x1 - x0)) * scale
-        arc += seg
-    return None
-
-
-class RoadFrame:
-    """Maps (lane id, lane position, x) to the road coordinate; see module docstring."""
-
-    def __init__(self, lanes: dict[str, _LaneFrame], merge_x_m: float | None,
-                 target_lane: int | None,
-                 lane_extents: dict[int, tuple[float, float]] | None = None):
-        self._lanes = lanes
-        self.merge_x_m = merge_x_m
-        self.target_lane = target_lane
-        self.lane_extents = dict(lane_extents or {})  # road lane -> (from x, to x) [m]
-
-    def road(self) -> Road:
-        """The planner's `Road`: every main-road lane over the x it spans (its edges'
-        lanes of that index, merged), and the merge, if any."""
-        if not self.lane_extents:
-            return Road()
-        n = max(self.lane_extents) + 1
-        lanes = tuple(self.lane_extents.get(i, (0.0, 1e-3)) for i in range(n))
-        return Road(lanes, self.merge_x_m, self.target_lane or 0)
+    # ------------------------------------------------------------------ construction
 
     @classmethod
-    def from_net(cls, net_path: str | Path, merge_x_m: float | None = None,
-                 ramp_edges: tuple[str, ...] = (), target_lane: int = 0) -> RoadFrame:
-        lanes, successors, _ = read_net(Path(net_path))
-        frames: dict[str, _LaneFrame] = {}
-        ramp_set = set(ramp_edges)
-        if merge_x_m is not None:
-            frames.update(_ramp_frames(lanes, successors, ramp_set, merge_x_m, target_lane))
-        for lane_id, lane in lanes.items():
-            if lane_id in frames:
-                continue
-            road_lane = lane.index
-            if lane.internal:
-                road_lane = _leads_into(lane_id, lanes, successors)
-            frames[lane_id] = _LaneFrame(0.0, 0.0, road_lane)
-        extents: dict[int, tuple[float, float]] = {}
-        for lane_id, lane in lanes.items():
-            frame = frames[lane_id]
-            if lane.internal or frame.road_lane is None or frame.switch_pos_m != 0.0 \
-                    or not lane.shape:
-                continue
-            xs = [x for x, _ in lane.shape]
-            lo, hi = extents.get(frame.road_lane, (math.inf, -math.inf))
-            extents[frame.road_lane] = (min(lo, min(xs)), max(hi, max(xs)))
-        return cls(frames, merge_x_m, target_lane if merge_x_m is not None else None, extents)
+    def from_net(cls, net_path: str | Path | Net, route_edges: tuple[str, ...]
+                 ) -> RouteFrame:
+        net = net_path if isinstance(net_path, Net) else read_net(net_path)
+        return cls(net, tuple(route_edges))
 
-    def position_m(self, lane_id: str, lane_pos_m: float, x_m: float) -> float:
-        frame = self._lanes[lane_id]
-        if lane_pos_m < frame.switch_pos_m:
-            return frame.offset_m + lane_pos_m
-        return x_m
-
-    def road_lane(self, lane_id: str) -> int | None:
-        """Main-road lane index of the lane (None on the ramp before the target lane)."""
-        return self._lanes[lane_id].road_lane
-
-
-def _leads_into(lane_id: str, lanes: dict[str, _Lane],
-                successors: dict[str, list[str]]) -> int:
-    """Index of the first normal lane reached from an internal lane (its own if none)."""
-    current = lane_id
-    for _ in range(16):
-        nexts = successors.get(current, [])
-        if not nexts:
-            break
-        current = nexts[0]
-        if not lanes[current].internal:
-            return lanes[current].index
-    return lanes[lane_id].index
-
-
-def _ramp_frames(lanes: dict[str, _Lane], successors: dict[str, list[str]],
-                 ramp_edges: set[str], merge_x_m: float,
-                 target_lane: int) -> dict[str, _LaneFrame]:
-    """Frames of the ramp lanes and of the internal lanes on their path into the target."""
-    frames: dict[str, _LaneFrame] = {}
-    starts = [lane_id for lane_id, lane in lanes.items() if lane.edge in ramp_edges]
-    if not starts:
-        raise NetGeometryError(f"none of the ramp edges {sorted(ramp_edges)} is in the net")
-    for start in starts:
-        path = _path_to_target(start, lanes, successors, ramp_edges, target_lane)
-        if path is None:
-            raise NetGeometryError(
-                f"lane {start!r} of the ramp has no connection into lane {target_lane} of "
-                f"a main-road edge")
-        # remaining distance from the end of path[i] to the merge point, found backwards
-        crossing = None
-        for i, lane_id in enumerate(path):
-            pos = _crossing_pos(lanes[lane_id], merge_x_m)
-            if pos is not None:
-                crossing = (i, pos)
-                break
-        if crossing is None:
-            raise NetGeometryError(
-                f"the ramp's path from {start!r} never reaches x = {merge_x_m} before it "
-                f"joins the target lane")
-        index, pos = crossing
-        rest = pos
-        for i in range(index, -1, -1):
-            lane_id = path[i]
-            if i < index:
-                rest += lanes[lane_id].length_m
-            if lane_id in frames:
-                continue
-            if i == index:
-                frames[lane_id] = _LaneFrame(merge_x_m - pos, pos, None)
+    def _build(self) -> None:
+        net, route = self.net, self.route
+        if not route:
+            raise NetGeometryError("the ego's route has no edges")
+        for edge in route:
+            if edge not in net.edge_nodes:
+                raise NetGeometryError(f"the ego's route edge {edge!r} is not a normal edge "
+                                       f"of {net.path.name}")
+        shifts = self._shifts()
+        offset = 0.0
+        for k, edge in enumerate(route):
+            self.edge_offsets[edge] = offset
+            self.edge_shifts[edge] = shifts[k]
+            length = 0.0
+            for lane_id in net.edges[edge]:
+                lane = net.lanes[lane_id]
+                self._add_route_lane(lane, offset, 1.0, lane.index + shifts[k])
+                length = max(length, lane.length_m)
+            end = offset + length
+            if k + 1 < len(route):
+                span = self._junction(edge, route[k + 1], end, shifts[k], shifts[k + 1])
+                self.junction_spans[net.edge_nodes[edge][1]] = (end, end + span)
+                offset = end + span
             else:
-                frames[lane_id] = _LaneFrame(merge_x_m - rest, _NO_SWITCH, None)
-        for lane_id in path[index + 1:]:
-            frames.setdefault(lane_id, _LaneFrame(0.0, 0.0, None))
-    return frames
+                offset = end
+        self.length_m = offset
 
+    def _shifts(self) -> list[int]:
+        """Road lane of lane 0 of each route edge (module docstring): between two route
+        edges, the offset d (edge b's lane j continues edge a's lane j + d) that puts
+        the lanes' ends and starts closest together (lanes added or dropped on either
+        side keep the others' indices), among the offsets the connections use."""
+        net, route = self.net, self.route
+        shifts = [0]
+        for a, b in zip(route, route[1:]):
+            diffs = {c.from_lane - c.to_lane for c in net.connections
+                     if c.from_edge == a and c.to_edge == b}
+            if not diffs:
+                raise NetGeometryError(f"the ego's route goes from edge {a!r} to {b!r}, but "
+                                       f"{net.path.name} has no connection between them")
+            shifts.append(shifts[-1] + min(sorted(diffs), key=lambda d: (
+                self._misalignment(a, b, d), abs(d))))
+        low = min(shifts)
+        return [s - low for s in shifts]
 
-def _path_to_target(start: str, lanes: dict[str, _Lane], successors: dict[str, list[str]],
-                    ramp_edges: set[str], target_lane: int) -> list[str] | None:
-    """Lanes from `start` up to (excluding) the first main-road lane, if it is the target."""
-    stack = [[start]]
-    while stack:
-        path = stack.pop()
-        if len(path) > 32:
-            continue
-        for nxt in successors.get(path[-1], []):
-            lane = lanes[nxt]
-            if lane.internal or lane.edge in ramp_edges:
-                if nxt not in path:
-                    stack.append(path + [nxt])
-            elif lane.index == target_lane:
-                return path
-    return None
+    def _misalignment(self, a: str, b: str, d: int) -> float:
+        """Mean distance from the end of a's lane j + d to the start of b's lane j."""
+        ends = [self.net.lanes[i].shape[-1] for i in self.net.edges[a]]
+        starts = [self.net.lanes[i].shape[0] for i in self.net.edges[b]]
+        pairs = [(ends[j + d], starts[j]) for j in range(len(starts)) if 0 <= j + d < len(ends)]
+        if not pairs:
+            return math.inf
+        return sum(math.dist(e, s) for e, s in pairs) / len(pairs)
 
+    def _junction(self, a: str, b: str, start: float, shift_a: int, shift_b: int) -> float:
+        """Lay the internal lanes between route edges a and b from s = start; their span."""
+        net = self.net
+        conns = [c for c in net.connections if c.from_edge == a and c.to_edge == b]
+        chains = [(c, net.via_chain(c)) for c in conns]
+        lengths = [sum(net.lanes[i].length_m for i in chain) for _, chain in chains]
+        straight = [n for (c, _), n in zip(chains, lengths)
+                    if c.from_lane + shift_a == c.to_lane + shift_b]
+        span = median_high(straight or lengths) if lengths else 0.0
+        for (c, chain), total in zip(chains, lengths):
+            scale = span / total if total > 0 else 1.0
+            at = start
+            for lane_id in chain:
+                lane = net.lanes[lane_id]
+                if lane_id not in self._frames:
+                    self._add_route_lane(lane, at, scale, c.to_lane + shift_b)
+                at += lane.length_m * scale
+        return span
 
-def merge_junction_extent(net_path: str | Path, ramp_edges: tuple[str, ...],
-                          target_lane: int) -> tuple[float, float] | None:
-    """x of the end of the last ramp lane and of the start of the target lane, or None."""
-    lanes, successors, _ = read_net(Path(net_path))
-    ramp_set = set(ramp_edges)
-    for lane_id, lane in lanes.items():
-        if lane.edge not in ramp_set:
-            continue
-        path = _path_to_target(lane_id, lanes, successors, ramp_set, target_lane)
+    def _add_route_lane(self, lane: Lane, offset: float, scale: float, road_lane: int) -> None:
+        self._frames[lane.id] = LaneFrame(offset, scale, road_lane, True)
+        self._lane_chain.setdefault(road_lane, []).append((lane, offset, scale))
+
+    # ------------------------------------------------------------------ lookups
+
+    @property
+    def n_lanes(self) -> int:
+        return max(self._lane_chain) + 1
+
+    def frame(self, lane_id: str) -> LaneFrame:
+        frame = self._frames.get(lane_id)
+        if frame is None:
+            frame = self._frames[lane_id] = self._off_route(lane_id)
+        return frame
+
+    def position_m(self, lane_id: str, lane_pos_m: float, x_m: float, y_m: float) -> float:
+        """The road coordinate s of a vehicle's front bumper [m]."""
+        frame = self.frame(lane_id)
+        if frame.on_route:
+            lane = self.net.lanes[lane_id]
+            return float(frame.offset_m + frame.scale * _pos_on(lane, lane_pos_m, x_m, y_m))
+        if lane_pos_m < frame.switch_pos_m:
+            return float(frame.offset_m + lane_pos_m)
+        return self.project(x_m, y_m, frame.road_lane)
+
+    def edge_lane_index(self, edge: str, road_lane: int) -> int:
+        """SUMO's lane index on `edge` of road lane `road_lane` (an internal edge: that of
+        the route edge after its junction)."""
+        if edge not in self.edge_shifts:
+            lane = self.net.edges.get(edge, [None])[0]
+            later = [e for e in self.route if self.edge_offsets[e] >=
+                     self.frame(lane).offset_m] if lane in self._frames else []
+            edge = later[0] if later else self.route[-1]
+        return road_lane - self.edge_shifts[edge]
+
+    def road_lane(self, lane_id: str) -> int:
+        """The road lane a lane is, or joins; NO_LANE for one that never joins the route."""
+        return self.frame(lane_id).road_lane
+
+    def join_s_m(self, lane_id: str) -> float | None:
+        """Off-route lane: the merge point from which its vehicles are on their road lane."""
+        return self.frame(lane_id).join_s_m
+
+    def project(self, x_m: float, y_m: float, road_lane: int | None = None) -> float:
+        """s of a world point: its projection onto the nearest route lane of `road_lane`
+        (any road lane if None or NO_LANE)."""
+        lanes = [road_lane] if road_lane is not None and road_lane in self._lane_chain \
+            else list(self._lane_chain)
+        best_s, best_d2 = math.nan, math.inf
+        for r in lanes:
+            for lane, offset, scale in self._lane_chain[r]:
+                pos, d2 = lane.project(x_m, y_m)
+                if d2 < best_d2:
+                    best_s, best_d2 = offset + scale * pos, d2
+        return best_s
+
+    def lane_point(self, road_lane: int, s_m: float) -> tuple[float, float] | None:
+        """World x, y of road coordinate s on road lane `road_lane` (None off the lane)."""
+        for lane, offset, scale in self._lane_chain.get(road_lane, []):
+            pos = (s_m - offset) / scale
+            if 0.0 <= pos <= lane.length_m:
+                return lane.point_at(pos)
+        return None
+
+    def road(self) -> Road:
+        """The planner's Road: each road lane over the s it spans on the route's normal
+        edges (first to last; a gap between is not modelled), and the merge, if any."""
+        extents = []
+        for r in range(self.n_lanes):
+            spans = [(o, o + s * lane.length_m) for lane, o, s in self._lane_chain.get(r, [])
+                     if not lane.internal]
+            extents.append((min(a for a, _ in spans), max(b for _, b in spans))
+                           if spans else (0.0, 1e-3))
+        merge = self.merge
+        return Road(tuple(extents), merge.s_m if merge else None,
+                    merge.road_lane if merge else 0)
+
+    # ------------------------------------------------------------------ off the route
+
+    def _off_route(self, lane_id: str) -> LaneFrame:
+        """Frame of a lane not on the route: follow its path to where it joins."""
+        net = self.net
+        if lane_id not in net.lanes:
+            raise NetGeometryError(f"lane {lane_id!r} is not in {net.path.name}")
+        path = self._path_to_route(lane_id)
         if path is None:
-            continue
-        last_ramp = [lid for lid in path if not lanes[lid].internal][-1]
-        target = next(n for n in successors[path[-1]] if not lanes[n].internal)
-        if lanes[last_ramp].shape and lanes[target].shape:
-            return lanes[last_ramp].shape[-1][0], lanes[target].shape[0][0]
-    return None
+            return LaneFrame(0.0, 1.0, NO_LANE, False, 0.0, None)
+        join_lane = path[-1]
+        join = self.frame(join_lane)
+        merge = self.merge_of(path)
+        s_m = float(merge.s_m)
+        # the first point of the path (before the route lane) whose projection passes s_m
+        switch = None
+        for i, step in enumerate(path[:-1]):
+            lane = net.lanes[step]
+            cross = self._crossing(lane, s_m, join.road_lane)
+            if cross is not None:
+                switch = (i, cross)
+                break
+        if switch is None:
+            # never passes s_m before the route lane: join where it enters it
+            remaining = sum(net.lanes[p].length_m for p in path[:-1])
+            start = self.position_m(join_lane, 0.0, *net.lanes[join_lane].point_at(0.0))
+            return LaneFrame(start - remaining, 1.0, join.road_lane, False, _NEVER, s_m)
+        index, cross = switch
+        if index == 0:  # the lane itself passes s_m
+            return LaneFrame(s_m - cross, 1.0, join.road_lane, False, cross, s_m)
+        rest = cross + sum(net.lanes[p].length_m for p in path[:index])
+        return LaneFrame(s_m - rest, 1.0, join.road_lane, False, _NEVER, s_m)
+
+    def _path_to_route(self, start: str) -> list[str] | None:
+        """Lanes from `start` up to and including the first route lane (breadth first)."""
+        frontier = [[start]]
+        seen = {start}
+        while frontier:
+            nxt_frontier = []
+            for path in frontier:
+                if len(path) > MAX_PATH_LANES:
+                    continue
+                for nxt in self.net.successors.get(path[-1], []):
+                    if nxt in self._frames and self._frames[nxt].on_route:
+                        return path + [nxt]
+                    if nxt not in seen:
+                        seen.add(nxt)
+                        nxt_frontier.append(path + [nxt])
+            frontier = nxt_frontier
+        return None
+
+    def merge_of(self, path: list[str]) -> Merge:
+        """The merge of a path that joins the route (its last lane a route lane): the
+        junction the path passes last before the route lane."""
+        net = self.net
+        join = self._frames[path[-1]]
+        node = None
+        for step in reversed(path[:-1]):
+            lane = net.lanes[step]
+            node = net.junction_of.get(step) if lane.internal else \
+                net.edge_nodes.get(lane.edge, (None, None))[1]
+            if node is not None:
+                break
+        junction = net.junctions.get(node) if node is not None else None
+        edges = tuple(dict.fromkeys(net.lanes[p].edge for p in path[:-1]
+                                    if not net.lanes[p].internal))
+        if junction is None or not math.isfinite(junction.x_m):
+            start = self.position_m(path[-1], 0.0, *net.lanes[path[-1]].point_at(0.0))
+            return Merge(node or "", float(start), join.road_lane, edges, (start, start))
+        s_m = float(self.project(junction.x_m, junction.y_m, join.road_lane))
+        span = self.junction_spans.get(node, (s_m, s_m))
+        return Merge(node, s_m, join.road_lane, edges, span)
+
+    def merge_from(self, edges: tuple[str, ...]) -> Merge | None:
+        """The merge of a vehicle driving `edges` (its route): where its route first
+        reaches an edge of the ego's route, from the lane of the edge before; None if its
+        route starts on the ego's route or never reaches it."""
+        on = [i for i, e in enumerate(edges) if e in self.edge_offsets]
+        if not on or on[0] == 0:
+            return None
+        return self.merge_after(edges[on[0] - 1], edges[on[0]])
+
+    def merge_after(self, feeder: str, join_edge: str | None = None) -> Merge:
+        """The merge of the paths from edge `feeder` into the ego's route (into
+        `join_edge`, if given)."""
+        for lane_id in self.net.edges.get(feeder, []):
+            path = self._path_to_route(lane_id)
+            if path is not None and join_edge in (None, self.net.lanes[path[-1]].edge):
+                return self.merge_of(path)
+        raise NetGeometryError(f"edge {feeder!r} has no connection into the ego's route "
+                               f"{'edge ' + repr(join_edge) if join_edge else ''} in "
+                               f"{self.net.path.name}")
+
+    def _crossing(self, lane: Lane, s_m: float, road_lane: int) -> float | None:
+        """Lane position where the lane's shape, projected onto the road lane, first
+        reaches s_m (None if it never does)."""
+        prev_pos, prev_s = None, None
+        for k, (x, y) in enumerate(lane.shape):
+            s = self.project(float(x), float(y), road_lane)
+            if s >= s_m:
+                if prev_pos is None:
+                    return 0.0
+                frac = (s_m - prev_s) / (s - prev_s) if s > prev_s else 1.0
+                if frac >= 1.0:
+                    return float(lane.cum_m[k])
+                return prev_pos + frac * (float(lane.cum_m[k]) - prev_pos)
+            prev_pos, prev_s = float(lane.cum_m[k]), s
+        return None
+
+    def set_merge(self, merge: Merge | None) -> None:
+        self.merge = merge
+
+
+def _pos_on(lane: Lane, lane_pos_m: float, x_m: float, y_m: float) -> float:
+    """Lane position of the point's projection onto the segment that holds lane_pos_m
+    (SUMO's position is on the shape; the projection keeps x exact on a road along x)."""
+    if not (math.isfinite(x_m) and math.isfinite(y_m)):
+        return lane_pos_m
+    i = lane.segment_at(lane_pos_m)
+    (ax, ay), (bx, by) = lane.shape[i], lane.shape[i + 1]
+    dx, dy = bx - ax, by - ay
+    seg = math.hypot(dx, dy)
+    if seg <= 0.0:
+        return lane_pos_m
+    along = ((x_m - ax) * (dx / seg) + (y_m - ay) * (dy / seg))
+    span = lane.cum_m[i + 1] - lane.cum_m[i]
+    return lane.cum_m[i] + along * (span / seg)

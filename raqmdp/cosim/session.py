@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import ClassVar
 
 from ..world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
-from .roadframe import RoadFrame
+from .roadframe import NO_LANE, RouteFrame
 from .scenario import Scenario, ScenarioError
 
 logger = logging.getLogger(__name__)
@@ -132,10 +132,10 @@ class SumoSession:
         self._extra_args = tuple(extra_args)
         self.backend = backend
         self._lib = None
-        self._frame: RoadFrame | None = None
-        self._lengths: dict[str, float] = {}
+        self._frame: RouteFrame | None = None
+        self._sizes: dict[str, tuple[float, float]] = {}  # id -> (length, width) [m]
         self._controlled = False
-        self.truth_range_m = math.inf  # snapshots hold the vehicles this near the ego in x
+        self.truth_range_m = math.inf  # snapshots hold the vehicles this near the ego [m]
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -161,10 +161,7 @@ class SumoSession:
                 f"a SUMO session ({SumoSession._active.scenario.name}) is already running "
                 f"in this process; libsumo allows one simulation per process: close it "
                 f"first or run this one in another process")
-        self._frame = RoadFrame.from_net(
-            self.scenario.net,
-            *((self.scenario.merge.x_m, self.scenario.merge.ramp_edges,
-               self.scenario.merge.target_lane) if self.scenario.merge else ()))
+        self._frame = self.scenario.frame()
         fd, error_log = tempfile.mkstemp(prefix="raqmdp-sumo-", suffix=".log")
         os.close(fd)
         if in_process:
@@ -323,11 +320,14 @@ class SumoSession:
             raise RuntimeError("call take_control_of_ego() before commanding the ego")
         ego = self._require_ego()
         vehicle = self._sim().vehicle
-        lanes = self._sim().edge.getLaneNumber(vehicle.getRoadID(ego)) \
-            if not vehicle.getRoadID(ego).startswith(":") else None
-        if lanes is not None and not 0 <= road_lane < lanes:
-            raise ValueError(f"lane {road_lane}: the ego's edge has lanes 0..{lanes - 1}")
-        vehicle.changeLane(ego, int(road_lane), float(hold_s))
+        edge = vehicle.getRoadID(ego)
+        index = self._frame.edge_lane_index(edge, int(road_lane))
+        if not edge.startswith(":"):
+            lanes = self._sim().edge.getLaneNumber(edge)
+            if not 0 <= index < lanes:
+                raise ValueError(f"road lane {road_lane}: the ego's edge {edge!r} has road "
+                                 f"lanes {road_lane - index}..{road_lane - index + lanes - 1}")
+        vehicle.changeLane(ego, index, float(hold_s))
 
     def _require_ego(self) -> str:
         ego = self.scenario.ego_id
@@ -340,56 +340,54 @@ class SumoSession:
 
     def snapshot(self) -> WorldSnapshot:
         """Ground truth of the current step in the road frame (raqmdp.world): the ego and
-        every other vehicle within `truth_range_m` of it along x (inf: all; a long road
-        full of traffic sets it, since reading every vehicle each step dominated)."""
+        every other vehicle within `truth_range_m` of it (straight-line distance; inf:
+        all; a long road full of traffic sets it, since reading every vehicle each step
+        dominated). Positions are distances along the ego's route (raqmdp.cosim.roadframe);
+        x_m, y_m, angle_deg and width_m keep SUMO's world geometry for the sensor."""
         sim = self._sim()
         vehicle = sim.vehicle
         frame = self._frame
+        lanes = frame.net.lanes
         ego_id = self.scenario.ego_id
         ids = vehicle.getIDList()
         if ego_id not in ids:
             raise EgoNotPresent(f"the ego {ego_id!r} is not in the simulation at t = "
                                 f"{self.time_s:.2f} s")
-        ego_lane = vehicle.getLaneID(ego_id)
-        ego_road_lane = frame.road_lane(ego_lane)
-        merges_into_ego_lane = (frame.merge_x_m is not None
-                                and ego_road_lane == frame.target_lane)
+        ego_road_lane = frame.road_lane(vehicle.getLaneID(ego_id))
         ego = None
         others = []
         near = self.truth_range_m
-        ego_x = vehicle.getPosition(ego_id)[0] if math.isfinite(near) else 0.0
+        ego_x, ego_y = vehicle.getPosition(ego_id) if math.isfinite(near) else (0.0, 0.0)
         for vid in ids:
-            xy = vehicle.getPosition(vid)
-            if vid != ego_id and abs(xy[0] - ego_x) > near:
+            x, y = vehicle.getPosition(vid)
+            if vid != ego_id and math.hypot(x - ego_x, y - ego_y) > near:
                 continue  # beyond truth_range_m: not in the snapshot
             lane = vehicle.getLaneID(vid)
             road_lane = frame.road_lane(lane)
+            join = frame.join_s_m(lane)  # off the route: where it joins road_lane
             if vid == ego_id:
                 lane_from = IN_LANE
-            elif road_lane is None:  # on the ramp, before the target lane
-                lane_from = frame.merge_x_m if merges_into_ego_lane else NEVER_IN_LANE
-            elif ego_road_lane is None:  # the ego itself on the ramp
-                lane_from = IN_LANE if lane == ego_lane else NEVER_IN_LANE
+            elif road_lane != ego_road_lane or road_lane == NO_LANE:
+                lane_from = NEVER_IN_LANE
             else:
-                lane_from = IN_LANE if road_lane == ego_road_lane else NEVER_IN_LANE
-            if road_lane is None:  # on the ramp: the lane it merges into, from x_m
-                lane_on, lane_on_from = frame.target_lane, frame.merge_x_m
-            else:
-                lane_on, lane_on_from = road_lane, IN_LANE
-            length = self._lengths.get(vid)
-            if length is None:
-                length = self._lengths[vid] = vehicle.getLength(vid)
+                lane_from = IN_LANE if join is None else join
+            size = self._sizes.get(vid)
+            if size is None:
+                size = self._sizes[vid] = (vehicle.getLength(vid), vehicle.getWidth(vid))
+            net_lane = lanes[lane]
             truth = VehicleTruth(
                 id=vid,
-                position_m=frame.position_m(lane, vehicle.getLanePosition(vid), xy[0]),
+                position_m=frame.position_m(lane, vehicle.getLanePosition(vid), x, y),
                 speed_mps=vehicle.getSpeed(vid),
                 accel_mps2=vehicle.getAcceleration(vid),
-                length_m=length,
-                lane_index=vehicle.getLaneIndex(vid),
-                edge_id=vehicle.getRoadID(vid),
+                length_m=size[0],
+                lane_index=net_lane.index,
+                edge_id=net_lane.edge,
                 lane_from_m=lane_from,
-                road_lane=int(lane_on) if lane_on is not None else 0,
-                road_from_m=lane_on_from if lane_on_from is not None else IN_LANE)
+                road_lane=int(road_lane),
+                road_from_m=(join if join is not None else
+                             IN_LANE if road_lane != NO_LANE else NEVER_IN_LANE),
+                x_m=x, y_m=y, angle_deg=vehicle.getAngle(vid), width_m=size[1])
             if vid == ego_id:
                 ego = truth
             else:

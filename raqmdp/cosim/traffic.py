@@ -43,11 +43,12 @@ ID_PREFIX = "traffic"  # generated ids: traffic.<lane>.<k>, alongside.<lane>
 class Placed:
     id: str
     lane: int
-    pos_m: float  # departPos: front bumper along the route's first edge [m]
+    pos_m: float  # the front bumper's road coordinate s [m] (on the ego's route)
     speed: str  # departSpeed
 
 
 def _ego_start(scenario: Scenario) -> tuple[int, float, str]:
+    """(road lane, road coordinate, departSpeed) of the ego's start."""
     path, _, element = _ego_element(scenario)
     try:
         lane = int(element.get("departLane", "0"))
@@ -56,6 +57,11 @@ def _ego_start(scenario: Scenario) -> tuple[int, float, str]:
         raise ScenarioError(path, f"vehicle {scenario.ego_id!r}",
                             "generated traffic needs the ego's departLane and departPos as "
                             "numbers") from None
+    if scenario.route:  # departLane / departPos are on the ego's first edge
+        frame = scenario.frame()
+        first = scenario.route[0]
+        lane += frame.edge_shifts[first]
+        pos += frame.edge_offsets[first]
     return lane, pos, element.get("departSpeed", "0")
 
 
@@ -116,21 +122,59 @@ def with_traffic(scenario: Scenario, sumo_seed: int) -> Scenario:
         if late:
             at = i
             break
-    elements = [ET.Element("vehicle", {
-        "id": p.id, "type": spec.vtype, "route": spec.route, "depart": "0",
-        "departLane": str(p.lane), "departPos": repr(p.pos_m), "departSpeed": p.speed})
-        for p in placed]
+    frame = scenario.frame()
+    edges = _route_edges(root, spec.route)
+    elements, routes = [], {}
+    for p in placed:
+        route, lane, pos = _depart(frame, spec.route, edges, p)
+        if route != spec.route and route not in routes:
+            start = edges.index(route.rsplit("@", 1)[1])
+            routes[route] = ET.Element("route", {"id": route, "edges": " ".join(edges[start:])})
+        elements.append(ET.Element("vehicle", {
+            "id": p.id, "type": spec.vtype, "route": route, "depart": "0",
+            "departLane": str(lane), "departPos": repr(pos), "departSpeed": p.speed}))
     if spec.inflow_speed_mps > 0 and spec.density_per_km > 0:
         period = 1000.0 / (spec.density_per_km * spec.inflow_speed_mps)
         elements += [ET.Element("flow", {
             "id": f"inflow.{lane}", "type": spec.vtype, "route": spec.route, "begin": "0",
             "end": repr(float(scenario.episode.max_time_s)), "period": repr(round(period, 6)),
-            "departLane": str(lane), "departPos": "0", "departSpeed": "max"})
+            "departLane": str(frame.edge_lane_index(edges[0], lane)
+                              if edges[0] in frame.edge_shifts else lane),
+            "departPos": "0", "departSpeed": "max"})
             for lane in spec.lanes]
     for offset, element in enumerate(elements):
         element.tail = "\n    "
         root.insert(at + offset, element)
+    first_vehicle = next((i for i, e in enumerate(root) if e.tag in ("vehicle", "flow",
+                                                                     "trip")), len(root))
+    for offset, element in enumerate(routes.values()):  # defined before any vehicle
+        element.tail = "\n    "
+        root.insert(first_vehicle + offset, element)
     return with_route_file(scenario, path, tree, "traffic")
+
+
+def _route_edges(root: ET.Element, route_id: str) -> list[str]:
+    element = next(e for e in root if e.tag == "route" and e.get("id") == route_id)
+    return (element.get("edges") or "").split()
+
+
+def _depart(frame, route_id: str, edges: list[str], p: Placed) -> tuple[str, int, float]:
+    """(route id, departLane, departPos) of a vehicle placed at road coordinate p.pos_m
+    on road lane p.lane: on the first edge of the traffic route its own route and
+    position as given (the one-edge roads of the shipped scenarios: unchanged); further
+    on, a route `<route>@<edge>` starting at the edge that holds the position."""
+    on = [e for e in edges if e in frame.edge_offsets]
+    edge = edges[0]
+    for e in on:
+        if frame.edge_offsets[e] <= p.pos_m:
+            edge = e
+    if edge == edges[0]:
+        offset = frame.edge_offsets.get(edge, 0.0)
+        pos = p.pos_m - offset if offset else p.pos_m
+        return route_id, frame.edge_lane_index(edge, p.lane) if edge in frame.edge_shifts \
+            else p.lane, pos
+    return (f"{route_id}@{edge}", frame.edge_lane_index(edge, p.lane),
+            float(round(p.pos_m - frame.edge_offsets[edge], 2)))
 
 
 def _route_file(scenario: Scenario, route_id: str) -> tuple[Path, ET.ElementTree]:
