@@ -15,7 +15,7 @@ import pytest
 
 from raqmdp.cosim.kinds import KINDS, PASSED_OBJECT_M, scenario_kind
 from raqmdp.cosim.metrics import UNSAFE_TTC_S, EpisodeMetrics
-from raqmdp.cosim.scenario import ScenarioError, _check_route_order, load_scenario, \
+from raqmdp.cosim.scenario import ScenarioError, check_route_order, load_scenario, \
     with_overrides
 from raqmdp.cosim.traffic import MIN_SPACING_M, place, with_traffic
 from raqmdp.models import safe_distance
@@ -79,8 +79,9 @@ def test_new_scenarios_load_with_lanes_kinds_and_actions():
      "episode.end_x_m"),
     ("stationary-object-lanes", 'role = "stationary-object"', 'role = "merging-vehicle"',
      "objects[0].role"),
-    ("dense-highway", "end_x_m = 3900.0", "", "episode.end_x_m"),
-    ("dense-highway", "end_x_m = 3900.0", "end_x_m = -1.0", "episode.end_x_m"),
+    ("dense-highway", "end_s_m = 3900.0", "", "episode.end_s_m"),
+    ("dense-highway", "end_s_m = 3900.0", "end_s_m = -1.0", "episode.end_s_m"),
+    ("dense-highway", "end_s_m = 3900.0", "end_x_m = -1.0", "episode.end_x_m"),
     ("dense-highway", "max_time_s = 240.0", "max_time_s = 240.0\nend_after_merge_s = 5.0",
      "episode.end_after_merge_s"),
 ])
@@ -135,7 +136,7 @@ def test_traffic_route_file_is_a_sorted_copy(tmp_path):
     scenario = _dense(10.0)
     got = with_traffic(scenario, 3)
     assert got.routes != scenario.routes and got.routes[0].parent != LIBRARY / "dense-highway"
-    _check_route_order(got.routes[0])  # sorted by depart, as SUMO needs
+    check_route_order(got.routes[0])  # sorted by depart, as SUMO needs
     root = ET.parse(got.routes[0]).getroot()
     ids = [e.get("id") for e in root if e.tag in ("vehicle", "flow")]
     assert ids[0] == "ego" and sum(i.startswith("traffic.") for i in ids) == len(
@@ -221,7 +222,7 @@ def test_stationary_kind_ends_stopped_for_a_second_or_passed():
 
 
 def test_highway_kind_ends_at_the_end_of_the_stretch_and_ramp_after_the_merge():
-    end = KINDS["highway"].end_condition(_S(end_x_m=900.0))
+    end = KINDS["highway"].end_condition(_S(end_s_m=900.0))
     m = EpisodeMetrics(0.05, kind=KINDS["highway"])
     assert end.check(WorldSnapshot(1.0, vt("ego", 899.9, 25.0), ()), m, None) is None
     assert end.check(WorldSnapshot(1.05, vt("ego", 900.0, 25.0), ()), m, None) == \

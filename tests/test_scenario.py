@@ -11,7 +11,6 @@ from pathlib import Path
 
 import pytest
 
-from raqmdp.cosim.roadframe import RoadFrame
 from raqmdp.cosim.scenario import (ScenarioError, load_scenario, scenarios_dir,
                                    with_overrides)
 
@@ -72,17 +71,21 @@ def test_unknown_scenario_name_lists_known():
 def test_ramp_geometry_in_road_frame():
     """MV 105 m of driving before the merge point, EV 3 m behind it (the dilemma)."""
     scenario = load_scenario("highway-ramp")
-    frame = RoadFrame.from_net(scenario.net, 300.0, ("ramp",), 0)
+    frame = scenario.frame()
     routes = ET.parse(scenario.routes[0]).getroot()
     depart = {v.get("id"): float(v.get("departPos")) for v in routes.iter("vehicle")}
-    mv_start = frame.position_m("ramp_0", depart["merger"], math.nan)
+    mv_start = frame.position_m("ramp_0", depart["merger"], math.nan, math.nan)
     assert mv_start == pytest.approx(300.0 - 105.0, abs=0.01)
-    assert depart["ego"] == pytest.approx(mv_start - 3.0, abs=0.01)  # main lane: x = pos
+    assert depart["ego"] == pytest.approx(mv_start - 3.0, abs=0.01)  # main lane: s = pos
     # continuous from the ramp into the junction and from there into main lane 0
-    ramp_end = frame.position_m("ramp_0", 113.12, math.nan)
-    assert frame.position_m(":M_0_0", 0.0, 296.0) == pytest.approx(ramp_end, abs=1e-9)
-    assert frame.road_lane("ramp_0") is None and frame.road_lane(":M_0_0") is None
+    ramp_end = frame.position_m("ramp_0", 113.12, math.nan, math.nan)
+    assert frame.position_m(":M_0_0", 0.0, 296.0, -8.04) == pytest.approx(ramp_end, abs=1e-9)
+    assert frame.road_lane("ramp_0") == 0 and frame.join_s_m("ramp_0") == 300.0
     assert frame.road_lane("main_out_0") == 0 and frame.road_lane(":M_1_1") == 1
+    assert frame.join_s_m("main_out_0") is None
+    # the merge comes from the net: junction M's centre, the ramp's edge, lane 0
+    assert scenario.merge.node == "M" and scenario.merge.x_m == 300.0
+    assert scenario.merge.ramp_edges == ("ramp",) and scenario.merge.target_lane == 0
 
 
 def test_plain_sources_are_built_like_the_readme_says(tmp_path, monkeypatch):
@@ -161,19 +164,37 @@ def test_bad_value_names_the_field(tmp_path, old, new, field):
     assert re.search("must be|allowed|not one of", str(info.value))
 
 
-@pytest.mark.parametrize("old, new, field", [
-    ('node = "M"', 'node = "N"', "merge.node"),
-    ("x_m = 300.0", "x_m = 250.0", "merge.x_m"),
-    ('ramp_edges = ["ramp"]', 'ramp_edges = ["slip"]', "merge.ramp_edges"),
-    ("target_lane = 0", "target_lane = 1", "merge.target_lane"),
-    ("end_after_merge_s = 10.0", "end_after_merge_s = -1.0", "episode.end_after_merge_s"),
+@pytest.mark.parametrize("merge, field", [
+    ('node = "N"', "merge.node"),
+    ("x_m = 250.0", "merge.x_m"),
+    ('ramp_edges = ["slip"]', "merge.ramp_edges"),
+    ("target_lane = 1", "merge.target_lane"),
+    ("turn = 1", "merge.turn"),
 ])
-def test_bad_merge_names_the_field(tmp_path, old, new, field):
+def test_a_merge_table_must_agree_with_the_net(tmp_path, merge, field):
+    """[merge] is optional (the merge comes from the net and the merger's route); what
+    it gives is checked against the net."""
     folder = _copy("highway-ramp", tmp_path)
-    _edit(folder / "scenario.toml", old, new)
+    with (folder / "scenario.toml").open("a") as f:
+        f.write(f"\n[merge]\n{merge}\n")
     with pytest.raises(ScenarioError) as info:
         load_scenario(folder)
     assert info.value.field == field
+
+
+def test_a_merge_table_that_agrees_is_accepted(tmp_path):
+    folder = _copy("highway-ramp", tmp_path)
+    with (folder / "scenario.toml").open("a") as f:
+        f.write('\n[merge]\nnode = "M"\nx_m = 300.2\nramp_edges = ["ramp"]\ntarget_lane = 0\n')
+    assert load_scenario(folder).merge.x_m == 300.0  # the net's, within the tolerance
+
+
+def test_bad_end_after_merge_names_the_field(tmp_path):
+    folder = _copy("highway-ramp", tmp_path)
+    _edit(folder / "scenario.toml", "end_after_merge_s = 10.0", "end_after_merge_s = -1.0")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(folder)
+    assert info.value.field == "episode.end_after_merge_s"
 
 
 def test_error_is_a_picklable_value_error():

@@ -1,20 +1,26 @@
-"""Scenario kinds: one registered object per kind of experiment (docs/scenarios.md).
+"""Scenario kinds, declared: roles, end rules and the metric window (docs/scenarios.md).
 
-A kind says which object roles a scenario of it may declare, whether it needs a [merge]
-table and which [episode] fields, when an episode of it ends (besides a collision and the
-time limit, which every kind has, checked first by the episode loop), over which window
-`v_mean_mps` is taken and which kind-specific metric columns it adds. The episode loop
-(raqmdp.cosim.episode) and the metrics (raqmdp.cosim.metrics) call these hooks instead of
-checking the kind's name.
+A scenario says in its scenario.toml which vehicles play which role (`[[objects]] role`),
+when an episode ends (`[episode] end`, a list of END_RULES; a collision and the time limit
+end every episode, checked first by the episode loop) and over which window `v_mean_mps`
+is taken (`[episode] metric_window`, one of WINDOWS). `Kind` holds these declarations and
+the hooks the episode loop (raqmdp.cosim.episode) and the metrics (raqmdp.cosim.metrics)
+call; nothing checks a kind's name. The three kinds of the paper's experiments are
+presets (`KINDS`, `[scenario] kind = ...`): a scenario naming one gets its rules unless it
+declares its own; a scenario naming none is "custom" and declares what it needs.
 
-- `stationary-object` (experiment 1): ends when the EV has stood still (< 0.05 m/s) for
-  1 s with every stationary object detected ("stopped behind the object"), or, on a road
-  with lanes to pass it, when the EV's rear bumper is `PASSED_OBJECT_M` beyond the front
-  of every stationary object ("passed the object").
-- `highway-ramp` (experiment 2): ends `episode.end_after_merge_s` after the merge instant
-  (both the EV and the merging vehicle passed `merge.x_m`; "after the merge").
-- `highway` (a stretch of road with traffic): ends when the EV's front reaches
-  `episode.end_x_m` ("reached the end of the stretch").
+End rules:
+- `stopped-behind-object`: the EV has stood still (< 0.05 m/s) for 1 s with every
+  stationary object detected;
+- `passed-object`: the EV's rear bumper is `PASSED_OBJECT_M` beyond the front of every
+  stationary object (on a road with lanes to pass it);
+- `after-merge`: `episode.end_after_merge_s` after the merge instant (both the EV and the
+  merging vehicle passed the merge point);
+- `ego-reaches`: the EV's front reaches road coordinate `episode.end_s_m`.
+Windows: `before-detection` (the APPROACH_WINDOW_S before a stationary object is first
+detected), `until-merge` (from the start to the merge instant), `whole-episode`.
+The metric columns follow the roles: a stationary object adds first_detection_gap_m,
+speed_at_detection_mps, final_gap_m, final_speed_mps; a merging vehicle the merge columns.
 
 Nothing here imports libsumo, the scenario loader or the metrics class: the hooks read
 the snapshot (raqmdp.world) and the metrics object's attributes.
@@ -23,7 +29,7 @@ the snapshot (raqmdp.world) and the metrics object's attributes.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -31,164 +37,157 @@ import numpy as np
 STOPPED_MPS = 0.05  # the EV counts as standing still below this speed [m/s]
 STOPPED_HOLD_S = 1.0  # ... for this long, with the object detected, to end the episode [s]
 PASSED_OBJECT_M = 50.0  # EV rear this far beyond a stationary object's front: passed [m]
-APPROACH_WINDOW_S = 10.0  # stationary-object: v_mean over this long before detection [s]
+APPROACH_WINDOW_S = 10.0  # before-detection: v_mean over this long before detection [s]
+
+STATIONARY, MERGING = "stationary-object", "merging-vehicle"
+ROLES = (STATIONARY, MERGING)
+# rule -> (the role it needs, or None; the [episode] field it needs, or None)
+END_RULES: dict[str, tuple[str | None, str | None]] = {
+    "stopped-behind-object": (STATIONARY, None),
+    "passed-object": (STATIONARY, None),
+    "after-merge": (MERGING, "end_after_merge_s"),
+    "ego-reaches": (None, "end_s_m"),
+}
+WINDOWS: dict[str, str | None] = {  # window -> the role it needs
+    "before-detection": STATIONARY, "until-merge": MERGING, "whole-episode": None}
+CUSTOM = "custom"  # the kind of a scenario that names no preset
 
 
 class EndCondition:
-    """The per-episode state of a kind's end rule; `check` returns the reason or None."""
+    """The per-episode state of the end rules; `check` returns the reason or None."""
 
-    def check(self, world, metrics, detected: Callable[[str], bool]) -> str | None:
-        return None
-
-
-@dataclass(frozen=True)
-class Kind:
-    """name: `scenario.kind`; roles: the `[[objects]] role`s allowed; needs_merge: the
-    kind has (and needs) a [merge] table; episode_fields: [episode] fields beyond
-    max_time_s, name -> required."""
-
-    name: str
-    roles: tuple[str, ...]
-    needs_merge: bool = False
-    episode_fields: Mapping[str, bool] = field(default_factory=dict)
-    description: str = ""
-
-    def end_condition(self, scenario) -> EndCondition:
-        return EndCondition()
-
-    def on_step(self, metrics, world) -> None:
-        """Kind-specific bookkeeping of one step's truth (after the common metrics)."""
-
-    def approach_mask(self, metrics, t: np.ndarray) -> np.ndarray:
-        """The steps over which v_mean_mps and speed_std_mps are taken."""
-        return np.ones_like(t, dtype=bool)
-
-    def columns(self, metrics, t: np.ndarray, v: np.ndarray) -> dict[str, Any]:
-        """The kind's own metric columns."""
-        return {}
-
-    def config_columns(self, sensor: Mapping[str, float], phantom: str, tree: bool
-                       ) -> dict[str, Any]:
-        """The sensor and belief columns that describe this kind's episodes: the
-        merging vehicle's speed noise (the default: experiment 2's knob)."""
-        return {"detection_width_m": None, "speed_noise_mps": sensor["speed_bias_std_mps"],
-                "phantom": None}
-
-
-def _finite(x) -> float | None:
-    return None if x is None or not math.isfinite(x) else float(x)
-
-
-# ---------------------------------------------------------------------------- experiment 1
-
-class _StationaryEnd(EndCondition):
-    def __init__(self, objects: tuple[str, ...]):
-        self.objects = objects
+    def __init__(self, rules: tuple[str, ...], scenario):
+        self.rules = rules
+        self.stationary = tuple(o.id for o in scenario.objects if o.role == STATIONARY)
+        self.after_merge_s = scenario.episode.end_after_merge_s
+        self.end_s_m = scenario.episode.end_s_m
         self.stopped_since: float | None = None
 
-    def check(self, world, metrics, detected) -> str | None:
-        if not self.objects:
+    def check(self, world, metrics, detected: Callable[[str], bool]) -> str | None:
+        for rule in self.rules:
+            reason = getattr(self, "_" + rule.replace("-", "_"))(world, metrics, detected)
+            if reason is not None:
+                return reason
+        return None
+
+    def _stopped_behind_object(self, world, metrics, detected) -> str | None:
+        if not self.stationary or not all(detected(i) for i in self.stationary):
+            return None
+        if world.ego.speed_mps >= STOPPED_MPS:
+            self.stopped_since = None
+            return None
+        if self.stopped_since is None:
+            self.stopped_since = world.time_s
+        if world.time_s - self.stopped_since >= STOPPED_HOLD_S:
+            return "stopped behind the object"
+        return None
+
+    def _passed_object(self, world, metrics, detected) -> str | None:
+        if not self.stationary:
             return None
         ego = world.ego
-        if all(detected(i) for i in self.objects):
-            if ego.speed_mps < STOPPED_MPS:
-                if self.stopped_since is None:
-                    self.stopped_since = world.time_s
-                if world.time_s - self.stopped_since >= STOPPED_HOLD_S:
-                    return "stopped behind the object"
-            else:
-                self.stopped_since = None
-        fronts = [world.other(i) for i in self.objects]
+        fronts = [world.other(i) for i in self.stationary]
         if all(o is not None for o in fronts) and all(
                 ego.position_m - ego.length_m >= o.position_m + PASSED_OBJECT_M
                 for o in fronts):
             return "passed the object"
         return None
 
-
-@dataclass(frozen=True)
-class StationaryObjectKind(Kind):
-    def end_condition(self, scenario) -> EndCondition:
-        return _StationaryEnd(tuple(o.id for o in scenario.objects
-                                    if o.role == "stationary-object"))
-
-    def approach_mask(self, metrics, t):
-        end = metrics.first_detection_s
-        if end is None:
-            return np.ones_like(t, dtype=bool)
-        return (t <= end) & (t >= end - APPROACH_WINDOW_S)
-
-    def columns(self, metrics, t, v):
-        first = metrics.first_detection_s
-        return {
-            "first_detection_gap_m": _finite(metrics.first_detection_gap_m),
-            "speed_at_detection_mps": (float(v[t <= first][-1])
-                                       if first is not None and (t <= first).any() else None),
-            "final_gap_m": _finite(metrics.final_gap_m),
-            "final_speed_mps": float(v[-1]) if v.size else None,
-        }
-
-    def config_columns(self, sensor, phantom, tree):
-        """Experiment 1's knobs: the detection curve's width and the phantom's placement."""
-        return {"detection_width_m": sensor["detection_width_m"], "speed_noise_mps": None,
-                "phantom": phantom if tree else None}
-
-
-# ---------------------------------------------------------------------------- experiment 2
-
-class _MergeEnd(EndCondition):
-    def __init__(self, after_s: float):
-        self.after_s = after_s
-
-    def check(self, world, metrics, detected) -> str | None:
+    def _after_merge(self, world, metrics, detected) -> str | None:
         if metrics.merged:
             last = max(metrics.ev_merge_s, metrics.mv_merge_s)
-            if world.time_s - last >= self.after_s:
+            if world.time_s - last >= self.after_merge_s:
                 return "after the merge"
         return None
 
-
-@dataclass(frozen=True)
-class HighwayRampKind(Kind):
-    def end_condition(self, scenario) -> EndCondition:
-        return _MergeEnd(scenario.episode.end_after_merge_s)
-
-    def on_step(self, metrics, world) -> None:
-        if metrics.merge_x_m is not None and metrics.merging_id is not None:
-            metrics.track_merge(world)
-
-    def approach_mask(self, metrics, t):
-        end = metrics.merge_instant_s
-        return t <= end if end is not None else np.ones_like(t, dtype=bool)
-
-    def columns(self, metrics, t, v):
-        return {
-            "gap_at_merge_m": _finite(metrics.gap_at_merge_m),
-            "headway_at_merge_s": _finite(metrics.headway_at_merge_s),
-            "ev_speed_at_merge_mps": _finite(metrics.ev_speed_at_merge_mps),
-            "mv_speed_at_merge_mps": _finite(metrics.mv_speed_at_merge_mps),
-        }
-
-
-# ---------------------------------------------------------------------------- stretch
-
-class _StretchEnd(EndCondition):
-    def __init__(self, end_x_m: float):
-        self.end_x_m = end_x_m
-
-    def check(self, world, metrics, detected) -> str | None:
-        if world.ego.position_m >= self.end_x_m:
+    def _ego_reaches(self, world, metrics, detected) -> str | None:
+        if world.ego.position_m >= self.end_s_m:
             return "reached the end of the stretch"
         return None
 
 
-@dataclass(frozen=True)
-class HighwayKind(Kind):
-    def end_condition(self, scenario) -> EndCondition:
-        return _StretchEnd(scenario.episode.end_x_m)
+def _finite(x) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
 
-    def config_columns(self, sensor, phantom, tree):
-        """Traffic under the range-limited sensor: the phantom applies to every lane."""
+
+@dataclass(frozen=True)
+class Kind:
+    """name: the preset's name (or "custom"); roles: the `[[objects]] role`s allowed;
+    end: the end rules (END_RULES) in the order they are checked; window: the metric
+    window (WINDOWS); description: one line for `docs/scenarios.md` and listings."""
+
+    name: str
+    roles: tuple[str, ...]
+    end: tuple[str, ...] = ()
+    window: str = "whole-episode"
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        for rule in self.end:
+            if rule not in END_RULES:
+                raise ValueError(f"end rule {rule!r}: must be one of {tuple(END_RULES)}")
+        if self.window not in WINDOWS:
+            raise ValueError(f"metric window {self.window!r}: must be one of "
+                             f"{tuple(WINDOWS)}")
+
+    @property
+    def needs_merge(self) -> bool:
+        return MERGING in self.roles
+
+    def episode_fields(self) -> dict[str, bool]:
+        """[episode] fields beyond max_time_s that the end rules need (name -> True)."""
+        return {END_RULES[r][1]: True for r in self.end if END_RULES[r][1] is not None}
+
+    def end_condition(self, scenario) -> EndCondition:
+        return EndCondition(self.end, scenario)
+
+    def on_step(self, metrics, world) -> None:
+        """Role-specific bookkeeping of one step's truth (after the common metrics)."""
+        if MERGING in self.roles and metrics.merge_x_m is not None \
+                and metrics.merging_id is not None:
+            metrics.track_merge(world)
+
+    def approach_mask(self, metrics, t: np.ndarray) -> np.ndarray:
+        """The steps over which v_mean_mps and speed_std_mps are taken."""
+        if self.window == "before-detection":
+            end = metrics.first_detection_s
+            if end is None:
+                return np.ones_like(t, dtype=bool)
+            return (t <= end) & (t >= end - APPROACH_WINDOW_S)
+        if self.window == "until-merge":
+            end = metrics.merge_instant_s
+            return t <= end if end is not None else np.ones_like(t, dtype=bool)
+        return np.ones_like(t, dtype=bool)
+
+    def columns(self, metrics, t: np.ndarray, v: np.ndarray) -> dict[str, Any]:
+        """The metric columns of the kind's roles."""
+        out: dict[str, Any] = {}
+        if STATIONARY in self.roles:
+            first = metrics.first_detection_s
+            out.update({
+                "first_detection_gap_m": _finite(metrics.first_detection_gap_m),
+                "speed_at_detection_mps": (float(v[t <= first][-1]) if first is not None
+                                           and (t <= first).any() else None),
+                "final_gap_m": _finite(metrics.final_gap_m),
+                "final_speed_mps": float(v[-1]) if v.size else None,
+            })
+        if MERGING in self.roles:
+            out.update({
+                "gap_at_merge_m": _finite(metrics.gap_at_merge_m),
+                "headway_at_merge_s": _finite(metrics.headway_at_merge_s),
+                "ev_speed_at_merge_mps": _finite(metrics.ev_speed_at_merge_mps),
+                "mv_speed_at_merge_mps": _finite(metrics.mv_speed_at_merge_mps),
+            })
+        return out
+
+    def config_columns(self, sensor: Mapping[str, float], phantom: str, tree: bool
+                       ) -> dict[str, Any]:
+        """The sensor and belief columns that describe the episodes: with a merging
+        vehicle its speed noise (experiment 2's knob), else the detection curve's width
+        and the phantom's placement (experiment 1's)."""
+        if MERGING in self.roles:
+            return {"detection_width_m": None,
+                    "speed_noise_mps": sensor["speed_bias_std_mps"], "phantom": None}
         return {"detection_width_m": sensor["detection_width_m"], "speed_noise_mps": None,
                 "phantom": phantom if tree else None}
 
@@ -197,26 +196,23 @@ KINDS: dict[str, Kind] = {}
 
 
 def register(kind: Kind) -> Kind:
-    if kind.name in KINDS:
+    if kind.name in KINDS or kind.name == CUSTOM:
         raise ValueError(f"scenario kind {kind.name!r} is registered already")
     KINDS[kind.name] = kind
     return kind
 
 
-register(StationaryObjectKind(
-    "stationary-object", ("stationary-object",),
-    description="a stopped vehicle in the EV's lane beyond sensor range (experiment 1)"))
-register(HighwayRampKind(
-    "highway-ramp", ("merging-vehicle",), needs_merge=True,
-    episode_fields={"end_after_merge_s": True},
-    description="a vehicle merging from an on-ramp into the EV's lane (experiment 2)"))
-register(HighwayKind(
-    "highway", (), episode_fields={"end_x_m": True},
-    description="a stretch of multi-lane highway with traffic, driven to its end"))
+register(Kind("stationary-object", (STATIONARY,), ("stopped-behind-object", "passed-object"),
+              "before-detection",
+              "a stopped vehicle in the EV's lane beyond sensor range (experiment 1)"))
+register(Kind("highway-ramp", (MERGING,), ("after-merge",), "until-merge",
+              "a vehicle merging from an on-ramp into the EV's lane (experiment 2)"))
+register(Kind("highway", (), ("ego-reaches",), "whole-episode",
+              "a stretch of multi-lane highway with traffic, driven to its end"))
 
 
 def scenario_kind(name: str) -> Kind:
-    """The registered kind; ValueError naming the allowed ones."""
+    """The registered preset; ValueError naming the allowed ones."""
     try:
         return KINDS[name]
     except (KeyError, TypeError):

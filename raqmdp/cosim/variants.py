@@ -16,7 +16,8 @@ import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from .scenario import Scenario, ScenarioError, _cache_root, parse_xml
+from .scenario import Scenario, ScenarioError, parse_xml
+from .scenario_files import cache_root as _cache_root
 
 
 def _ego_element(scenario: Scenario) -> tuple[Path, ET.ElementTree, ET.Element]:

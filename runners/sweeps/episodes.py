@@ -19,7 +19,6 @@ import numpy as np
 
 from raqmdp import __version__
 from raqmdp.intention import INTENTION_COLUMNS
-from raqmdp.cosim.kinds import scenario_kind
 from raqmdp.planners import planner_spec
 from raqmdp.params import PlannerConfig
 
@@ -122,7 +121,7 @@ def config_columns(episode) -> dict:
     sensor = scenario.sensor
     pc = episode.planner_config
     ra = spec.risk_averse  # the baselines are risk-neutral
-    kind_columns = scenario_kind(scenario.kind).config_columns(sensor, episode.phantom, tree)
+    kind_columns = scenario.kind_rules.config_columns(sensor, episode.phantom, tree)
     return {
         "scenario": scenario.name,
         "planner": episode.planner,
