@@ -23,6 +23,10 @@ class UsageError(Exception):
     """Bad input the user can fix: printed as one line, exit status 2."""
 
 
+# the parts of `raqmdp reproduce`, in order (runners.paper.reproduce.PARTS; a test checks)
+REPRODUCE_PARTS = ("exp1", "exp2", "calibration", "sensitivity", "risk", "exp3",
+                   "intention", "network", "allocation")
+
 def _fail(message: str) -> int:
     print(f"raqmdp: {message}", file=sys.stderr)
     return EXIT_BAD_INPUT
@@ -325,12 +329,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="fewer seeds and values (minutes)")
     rep.add_argument("--out-dir", default="results", help="output folder (default results/)")
     rep.add_argument("--workers", type=int, default=None, help="episode processes")
-    rep.add_argument("--only", choices=("exp1", "exp2", "calibration", "sensitivity", "risk",
-                                        "intention", "allocation", "exp3"),
+    rep.add_argument("--only", choices=REPRODUCE_PARTS,
                      default=None, help="one part only (calibration: the cost weights' "
                      "search; sensitivity: experiment 1's open choices; risk: CVaR and "
                      "lcb beside mean-variance; intention: the merger that may yield; "
-                     "exp3: the lane scenarios, docs/lanes.md)")
+                     "exp3: the lane scenarios, docs/lanes.md; network: experiment 2 on "
+                     "the real-world-shaped curved-ramp)")
     rep.add_argument("--resume", choices=("revision", "any"), default="revision",
                      help="which finished rows of the tables count as done: rows of this "
                      "revision only (default; a fresh clone simulates every episode), or "

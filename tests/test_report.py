@@ -90,3 +90,10 @@ def test_readme_counts_failures_apart(tmp_path):
     _write(tmp_path / "exp2_episodes.csv", rows)
     assert "exp2_episodes.csv 2 (1 timeout, 1 killed)" in _failures(tmp_path) \
         or "exp2_episodes.csv 2 (1 killed, 1 timeout)" in _failures(tmp_path)
+
+
+def test_reproduce_parts_are_the_cli_choices():
+    from runners.cli import REPRODUCE_PARTS
+    from runners.paper.reproduce import PARTS
+
+    assert tuple(PARTS) == REPRODUCE_PARTS

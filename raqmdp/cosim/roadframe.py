@@ -80,6 +80,7 @@ class RouteFrame:
         self.edge_shifts: dict[str, int] = {}  # route edge -> road lane of its lane 0
         self.junction_spans: dict[str, tuple[float, float]] = {}  # node -> s range
         self.merge: Merge | None = None
+        self._segments: dict[int | None, tuple[np.ndarray, ...]] = {}  # project()'s arrays
         self._build()
 
     # ------------------------------------------------------------------ construction
@@ -210,15 +211,17 @@ class RouteFrame:
     def project(self, x_m: float, y_m: float, road_lane: int | None = None) -> float:
         """s of a world point: its projection onto the nearest route lane of `road_lane`
         (any road lane if None or NO_LANE)."""
-        lanes = [road_lane] if road_lane is not None and road_lane in self._lane_chain \
-            else list(self._lane_chain)
-        best_s, best_d2 = math.nan, math.inf
-        for r in lanes:
-            for lane, offset, scale in self._lane_chain[r]:
-                pos, d2 = lane.project(x_m, y_m)
-                if d2 < best_d2:
-                    best_s, best_d2 = offset + scale * pos, d2
-        return best_s
+        key = road_lane if road_lane is not None and road_lane in self._lane_chain else None
+        chain = self._segments.get(key)
+        if chain is None:
+            chain = self._segments[key] = _segments(
+                self._lane_chain[key] if key is not None
+                else [x for r in sorted(self._lane_chain) for x in self._lane_chain[r]])
+        ax, ay, ux, uy, seg, s0, per_m = chain
+        along = np.minimum(seg, np.maximum(0.0, (x_m - ax) * ux + (y_m - ay) * uy))
+        d2 = (x_m - (ax + along * ux)) ** 2 + (y_m - (ay + along * uy)) ** 2
+        i = int(np.argmin(d2))
+        return float(s0[i] + per_m[i] * along[i])
 
     def lane_point(self, road_lane: int, s_m: float) -> tuple[float, float] | None:
         """World x, y of road coordinate s on road lane `road_lane` (None off the lane)."""
@@ -352,6 +355,24 @@ class RouteFrame:
 
     def set_merge(self, merge: Merge | None) -> None:
         self.merge = merge
+
+
+def _segments(lanes: list[tuple[Lane, float, float]]) -> tuple[np.ndarray, ...]:
+    """The shape segments of route lanes as arrays, for a vectorised projection: start
+    (ax, ay), unit direction (ux, uy), length seg, s at the start (s0 = offset + scale x
+    lane position) and s per metre along the segment."""
+    parts = []
+    for lane, offset, scale in lanes:
+        pts, cum = lane.shape, lane.cum_m
+        d = np.diff(pts, axis=0)
+        seg = np.hypot(d[:, 0], d[:, 1])
+        keep = seg > 0.0
+        seg_k = np.where(keep, seg, 1.0)
+        parts.append(np.column_stack((
+            pts[:-1, 0], pts[:-1, 1], d[:, 0] / seg_k, d[:, 1] / seg_k, seg,
+            offset + scale * cum[:-1], scale * (np.diff(cum) / seg_k)))[keep])
+    table = np.concatenate(parts) if parts else np.zeros((0, 7))
+    return tuple(np.ascontiguousarray(table[:, k]) for k in range(7))
 
 
 def _pos_on(lane: Lane, lane_pos_m: float, x_m: float, y_m: float) -> float:

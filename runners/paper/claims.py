@@ -311,6 +311,17 @@ def intention_lines(out: Path) -> list[str]:
             "", findings, "", *[f"- reliability of p(yield): {line}" for line in ece], ""]
 
 
+def network_lines(out: Path) -> list[str]:
+    path = out / "exp2_curved_ramp.md"
+    if not path.exists():
+        return []
+    findings = [line for line in path.read_text().splitlines() if line.startswith("- ")]
+    return ["## Experiment 2 on a real-world-shaped network (curved-ramp)", "",
+            "Files: `exp2_curved_ramp.md/.csv`, `exp2_curved_ramp_episodes.csv` (the same "
+            "planners and seeds as experiment 2 on curves, several edges and a slip road "
+            "through a junction; docs/scenarios.md).", "", *findings, ""]
+
+
 def write_readme(out: Path, info: dict) -> None:
     e1 = info.get("exp1", {})
     e2 = info.get("exp2", {})
@@ -367,6 +378,7 @@ def write_readme(out: Path, info: dict) -> None:
         "",
         *exp2_claims(out, info),
         "",
+        *network_lines(out),
         *exp3_lines(out),
     ]
     notes = out.parent / "docs" / "results_notes.md"
