@@ -57,6 +57,7 @@ def compare(curved: pd.DataFrame, straight: pd.DataFrame) -> tuple[pd.DataFrame,
             "headway_curved_s": round(d["headway_at_merge_s_curved"].mean(), 3),
             "headway_straight_s": round(d["headway_at_merge_s_straight"].mean(), 3),
             "max_seed_difference_s": round(diff.max(), 4),
+            "seeds_within_tolerance": int((diff < HEADWAY_TOLERANCE_S).sum()),
             "crashes_curved": int(d["crashed_curved"].sum()),
             "crashes_straight": int(d["crashed_straight"].sum()),
         })
