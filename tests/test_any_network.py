@@ -94,6 +94,23 @@ def test_variant_gives_the_original_row(variants, originals, name, variant, plan
     want = originals[(name, planner)]
     got = run_episode({"scenario": str(variants[(name, variant)]), "planner": planner,
                        "seed": 1})
+    _same_row(want, got, name, variant)
+
+
+@pytest.mark.parametrize("variant", ("rotated", "curved", "split", "lane-added"))
+def test_generated_traffic_over_several_edges_gives_the_original_row(variants, variant):
+    """[traffic] placed along the route in road lanes: on a split road the vehicles
+    beyond the first edge depart on the edge that holds them."""
+    keys = {"planner": "ra-qmdp", "seed": 2, "traffic_density": 10}
+    want = run_episode({"scenario": "stationary-object-lanes", **keys})
+    got = run_episode({"scenario": str(variants[("stationary-object-lanes", variant)]),
+                       **keys})
+    _same_row(want, got, "stationary-object-lanes", variant)
+    for lane in range(3):
+        assert abs(want[f"time_lane{lane}_s"] - got[f"time_lane{lane}_s"]) <= 0.05
+
+
+def _same_row(want: dict, got: dict, name: str, variant: str) -> None:
     assert got["status"] == "ok", got.get("error")
     for key in EXACT:
         assert got.get(key) == want.get(key), key

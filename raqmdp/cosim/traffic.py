@@ -162,7 +162,7 @@ def _depart(frame, route_id: str, edges: list[str], p: Placed) -> tuple[str, int
     """(route id, departLane, departPos) of a vehicle placed at road coordinate p.pos_m
     on road lane p.lane: on the first edge of the traffic route its own route and
     position as given (the one-edge roads of the shipped scenarios: unchanged); further
-    on, a route `<route>@<edge>` starting at the edge that holds the position."""
+    on, a route `traffic.<route>@<edge>` starting at the edge that holds the position."""
     on = [e for e in edges if e in frame.edge_offsets]
     edge = edges[0]
     for e in on:
@@ -173,7 +173,7 @@ def _depart(frame, route_id: str, edges: list[str], p: Placed) -> tuple[str, int
         pos = p.pos_m - offset if offset else p.pos_m
         return route_id, frame.edge_lane_index(edge, p.lane) if edge in frame.edge_shifts \
             else p.lane, pos
-    return (f"{route_id}@{edge}", frame.edge_lane_index(edge, p.lane),
+    return (f"{ID_PREFIX}.{route_id}@{edge}", frame.edge_lane_index(edge, p.lane),
             float(round(p.pos_m - frame.edge_offsets[edge], 2)))
 
 
