@@ -16,6 +16,7 @@ from ..world import WorldSnapshot
 from .sensor import (EPISODE_STREAMS, PERCEPTION_STREAM, PLANNER_STREAM, Detection, Sensor,
                      SensorParams, SpeedNoise, detection_probability, episode_seed_sequences,
                      paper_realization_seed, perception_rng)
+from .occlusion import known_blockers, lane_hidden_from_m
 from .tracker import SpeedFilter, Track, Tracker, TrackerParams
 
 __all__ = [
@@ -33,13 +34,16 @@ class Perception:
     objects_of_interest: the scenario's declared objects; None means every other vehicle.
     tracker_params: speed-filter tuning (default TrackerParams()).
     exact_others: measure the vehicles that are not declared exactly (`Sensor`).
+    occluders: the scenario's occluder segments [m, 4] (x0, y0, x1, y1) in SUMO's world
+        frame (raqmdp.cosim.occluders), for `SensorParams.line_of_sight`.
     """
 
     def __init__(self, params: SensorParams, rng: np.random.Generator,
                  objects_of_interest: set[str] | frozenset[str] | None = None,
-                 tracker_params: TrackerParams | None = None, exact_others: bool = False):
+                 tracker_params: TrackerParams | None = None, exact_others: bool = False,
+                 occluders: np.ndarray | None = None):
         self.params = params
-        self.sensor = Sensor(params, rng, objects_of_interest, exact_others)
+        self.sensor = Sensor(params, rng, objects_of_interest, exact_others, occluders)
         self.tracker = Tracker(params, tracker_params or TrackerParams())
 
     def observe(self, world: WorldSnapshot) -> tuple[Track, ...]:
@@ -47,6 +51,18 @@ class Perception:
         detections = self.sensor.measure(world)
         present = frozenset(v.id for v in world.others if self.sensor.tracking(v.id))
         return self.tracker.update(world.time_s, detections, present)
+
+    def lane_hidden_from_m(self, lane_xy: np.ndarray, lane_s: np.ndarray) -> np.ndarray:
+        """Per lane, the first road coordinate s of its centre line that the sensor could
+        not see in the last frame (inf: all seen), `occlusion.lane_hidden_from_m` against
+        the occluders and the outlines of the vehicles it saw (a hidden vehicle's truth
+        never enters). lane_xy: [L, P, 2] world x, y ahead of the EV; lane_s: [L, P].
+        Needs `SensorParams.line_of_sight` and one observed frame."""
+        sight = self.sensor.sight
+        if sight is None:
+            raise ValueError("lane_hidden_from_m needs line_of_sight on and an observed frame")
+        blockers = known_blockers(sight, self.sensor.occluders, self.params.min_visible_share)
+        return lane_hidden_from_m(sight.sensor_xy, blockers, lane_xy, lane_s)
 
     def detected(self, vehicle_id: str) -> bool:
         """True once the object has been detected (pass-through vehicles: while present)."""

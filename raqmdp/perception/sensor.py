@@ -9,6 +9,10 @@ which it is in the field of view.
 
 Field of view (paper section 4.2): an object whose road coordinate (front bumper) is below
 `visible_from_m` is hidden (trees or elevation along a ramp): neither detected nor measured.
+Line of sight (`line_of_sight`, off by default): in the world frame, an object is also hidden
+in a frame in which less than `min_visible_share` of its outline's angular width is seen
+from the sensor's mount point past the other vehicles' outlines and the scenario's
+occluders (raqmdp.perception.occlusion). Off, no geometry is read and nothing changes.
 
 Measurement: position z_x = x + N(0, position_noise_m^2); speed z_v = v + b + w with
 w ~ N(0, sigma_w^2) white and b_t = sigma_b(age_t) u_t a bias whose std depends on the
@@ -45,6 +49,7 @@ import numpy as np
 from scipy.special import expit
 
 from ..world import VehicleTruth, WorldSnapshot
+from .occlusion import DEFAULT_MIN_VISIBLE_SHARE, Sight, snapshot_sight
 
 EPISODE_STREAMS = 3  # numpy.random.SeedSequence(seed).spawn(EPISODE_STREAMS)
 PERCEPTION_STREAM = 0  # index of the perception stream (detection + sensor noise)
@@ -77,6 +82,11 @@ class SensorParams:
         must be detected again. inf (default): once detected, always measured (the
         paper's experiments). The lane scenarios use 150 m: traffic that drove out of
         sight leaves the belief.
+    line_of_sight: hide what the sensor cannot see in the world frame (module docstring).
+    mount_x_m, mount_y_m: the sensor's mount point, forward and left of the EV's
+        front-bumper centre in the EV's frame (line of sight only).
+    min_visible_share: a vehicle is visible iff at least this share of its outline's
+        angular width is unobstructed (raqmdp.perception.occlusion: why 0.4).
     """
 
     range_m: float  # R, > 0, may be inf (always detected) [m]
@@ -90,6 +100,10 @@ class SensorParams:
     speed_white_std_mps: float = 0.0  # sigma_w, std of the white speed noise [m/s]
     frame_s: float = 0.05  # sensor frame (the 20 Hz simulation step) [s]
     tracking_range_m: float = math.inf  # measured while the |gap| is at most this [m]
+    line_of_sight: bool = False  # occlusion by outlines and occluders (world frame)
+    mount_x_m: float = 0.0  # sensor mount point, forward of the front-bumper centre [m]
+    mount_y_m: float = 0.0  # sensor mount point, left of the front-bumper centre [m]
+    min_visible_share: float = DEFAULT_MIN_VISIBLE_SHARE  # visible iff share >= this [-]
 
     def __post_init__(self) -> None:
         if not (_is_number(self.range_m) and self.range_m > 0):
@@ -109,6 +123,15 @@ class SensorParams:
             _fail("tracking_range_m", self.tracking_range_m, "a number > 0 (inf allowed)")
         if not (_is_number(self.visible_from_m) and self.visible_from_m < math.inf):
             _fail("visible_from_m", self.visible_from_m, "a number < inf (-inf allowed)")
+        if not isinstance(self.line_of_sight, bool):
+            _fail("line_of_sight", self.line_of_sight, "true or false")
+        for name in ("mount_x_m", "mount_y_m"):
+            value = getattr(self, name)
+            if not (_is_number(value) and math.isfinite(value)):
+                _fail(name, value, "a finite number")
+        share = self.min_visible_share
+        if not (_is_number(share) and 0.0 < share <= 1.0):
+            _fail("min_visible_share", share, "a number in (0, 1]")
 
     @property
     def speed_noise_decays(self) -> bool:
@@ -242,12 +265,19 @@ class Sensor:
         its own (the episode's seed and the vehicle id: its draws do not depend on who
         else is on the road). True: the other vehicles are measured exactly at any range
         (the behaviour before the sensor model covered all traffic).
+    occluders: the scenario's occluder segments [m, 4] (x0, y0, x1, y1), world frame;
+        used with `SensorParams.line_of_sight` only.
     """
 
     def __init__(self, params: SensorParams, rng: np.random.Generator,
                  objects_of_interest: set[str] | frozenset[str] | None = None,
-                 exact_others: bool = False):
+                 exact_others: bool = False, occluders: np.ndarray | None = None):
         self.params = params
+        self.occluders = (np.empty((0, 4)) if occluders is None else
+                          np.ascontiguousarray(np.asarray(occluders, dtype=np.float64)
+                                               .reshape(-1, 4)))
+        self.sight: Sight | None = None  # the last frame's line of sight (if on)
+        self.visible_shares: dict[str, float] = {}  # id -> share, from `sight`
         self._detection_rng, self._noise_rng = rng.spawn(2)
         (self._others_seed,) = rng.spawn(1)  # spawned after: the first two are unchanged
         self._others_rngs: dict[str, tuple[np.random.Generator, np.random.Generator]] = {}
@@ -298,12 +328,21 @@ class Sensor:
         return np.array([] if stream is None else stream.standardized_bias)
 
     def visible(self, vehicle: VehicleTruth) -> bool:
-        return vehicle.position_m >= self.params.visible_from_m
+        """In the field of view and, with line of sight, seen in the last measured frame."""
+        if vehicle.position_m < self.params.visible_from_m:
+            return False
+        return (not self.params.line_of_sight
+                or self.visible_shares.get(vehicle.id, 0.0) >= self.params.min_visible_share)
 
     def measure(self, world: WorldSnapshot) -> tuple[Detection, ...]:
         """Detections of this frame, sorted by id: the modelled vehicles that are detected
-        and visible (noisy), and the exactly measured ones (`exact_others`)."""
+        and visible (noisy), and the exactly measured ones (`exact_others`). A detected
+        vehicle beyond the tracking range is lost whether it is visible or not."""
         self._last_ids = tuple(v.id for v in world.others)
+        if self.params.line_of_sight:
+            self.sight = snapshot_sight(world, self.occluders, self.params.mount_x_m,
+                                        self.params.mount_y_m)
+            self.visible_shares = dict(zip(self.sight.ids, self.sight.shares.tolist()))
         out = []
         for vehicle in sorted(world.others, key=lambda v: v.id):
             if not self.is_modelled(vehicle.id):
@@ -313,10 +352,10 @@ class Sensor:
                                      lane=vehicle.road_lane,
                                      road_from_m=vehicle.road_from_m))
                 continue
-            if not self.visible(vehicle):
-                continue
             if self.detected(vehicle.id) and not self._in_tracking_range(world.ego, vehicle):
                 self._lose(vehicle.id)
+                continue
+            if not self.visible(vehicle):
                 continue
             if not self.detected(vehicle.id) and not self._detect(world.ego, vehicle):
                 continue
