@@ -77,6 +77,12 @@ class BeliefContext:
     phantom_length_m: the length assumed for it.
     phantom: where it is placed, one of PHANTOM_MODELS.
     detection_width_m: k of the detection curve (the spread model's spacing).
+    hidden_from_m: per lane of `road` (index = lane), the first road coordinate s ahead of
+        the EV at which the sensor's line of sight to the lane's centre line is blocked
+        (raqmdp.perception.occlusion.lane_hidden_from_m; inf: seen up to the range), or
+        None. Where it is nearer than R, that lane's phantom stands there instead of at R
+        (its rear at s; at the EV's front if s is behind it), with the same probability:
+        a prior over what the blocked view may hide, never the truth.
     """
 
     sensor_range_m: float = math.inf
@@ -88,11 +94,25 @@ class BeliefContext:
     phantom_length_m: float = 5.0
     phantom: str = "at-range"
     detection_width_m: float = 3.0
+    hidden_from_m: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.phantom not in PHANTOM_MODELS:
             raise ValueError(f"phantom = {self.phantom!r}: must be one of "
                              f"{', '.join(PHANTOM_MODELS)}")
+        hidden = self.hidden_from_m
+        if hidden is not None and (len(hidden) != self.road.n_lanes
+                                   or any(math.isnan(s) for s in hidden)):
+            raise ValueError(f"hidden_from_m = {hidden!r}: must hold one number (inf "
+                             f"allowed) per lane of the road ({self.road.n_lanes})")
+
+    def phantom_gap_m(self, lane: int, ego_position_m: float) -> float:
+        """Gap from the EV's front to the rear of lane's phantom: R, or the lane's first
+        hidden point if that is nearer (never below 0) [m]; inf: no phantom."""
+        gap = self.sensor_range_m
+        if self.hidden_from_m is not None:
+            gap = min(gap, max(self.hidden_from_m[lane] - ego_position_m, 0.0))
+        return gap
 
 
 def phantom_probability(planner: str, context: BeliefContext) -> float:
@@ -103,9 +123,11 @@ def phantom_probability(planner: str, context: BeliefContext) -> float:
     return 0.0
 
 
-def phantom_placements(context: BeliefContext, p: float) -> list[tuple[str, float, float]]:
-    """(name, gap from the EV front to its rear [m], probability) of each alternative."""
-    r = context.sensor_range_m
+def phantom_placements(context: BeliefContext, p: float, gap_m: float | None = None
+                       ) -> list[tuple[str, float, float]]:
+    """(name, gap from the EV front to its rear [m], probability) of each alternative;
+    the first stands at gap_m (default: the sensor range R)."""
+    r = context.sensor_range_m if gap_m is None else gap_m
     if context.phantom == "at-range":
         return [("phantom", r, p)]
     w = 2.0 * context.detection_width_m * math.log(9.0)
@@ -184,15 +206,17 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
             else:
                 variances += [0.0, 0.0]
         p = phantom_probability(planner, context)
-        if p > 0.0 and math.isfinite(context.sensor_range_m):
-            for lane in phantom_lanes_free(ego, tracks, context.phantom_lanes):
-                stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"
-                for name, gap, prob in phantom_placements(context, p):
-                    front = ego.position_m + gap + context.phantom_length_m
-                    objects.append(ObjectEstimate(
-                        name.replace("phantom", stem, 1), front, 0.0,
-                        context.phantom_length_m, IN_LANE, existence_prob=prob,
-                        group=stem if prob < 1.0 else "", lane=lane))
-                    variances += [0.0, 0.0]
+        for lane in phantom_lanes_free(ego, tracks, context.phantom_lanes) if p > 0 else ():
+            lane_gap = context.phantom_gap_m(lane, ego.position_m)
+            if math.isinf(lane_gap):
+                continue
+            stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"
+            for name, gap, prob in phantom_placements(context, p, lane_gap):
+                front = ego.position_m + gap + context.phantom_length_m
+                objects.append(ObjectEstimate(
+                    name.replace("phantom", stem, 1), front, 0.0,
+                    context.phantom_length_m, IN_LANE, existence_prob=prob,
+                    group=stem if prob < 1.0 else "", lane=lane))
+                variances += [0.0, 0.0]
     cov = np.diag(variances) if variances else None
     return Belief(ego, tuple(objects), cov, road=context.road)
