@@ -18,7 +18,9 @@ and the query budget are the same for all. The belief is built from what percept
 except for mcts-genie, which is defined by seeing the truth: what lies beyond the sensor's
 range enters the other beliefs only as the phantom, a prior (docs/lanes.md), never from
 the scenario's truth. A lane with a tracked vehicle ahead of the EV gets no phantom: the
-EV meets that vehicle first (the simplification is documented there).
+EV meets that vehicle first (the simplification is documented there). Where the sensor's
+line of sight to a lane is blocked nearer than R (`BeliefContext.hidden_from_m`), that
+lane's phantom stands at the first hidden point instead (docs/sensor_model.md).
 
 Lanes: a belief holds the vehicles of `BeliefContext.lanes` (the lanes the planner can
 occupy: its own for LaneKeep only, every lane of the road with lane changes); a vehicle of

@@ -16,6 +16,9 @@ def test_bench_json_has_the_contract_keys():
         assert report[name]["samples"] == samples
         assert 0 < report[name]["p50_ms"] <= report[name]["max_ms"]
     assert (report["lanes"]["actions"], report["lanes"]["vehicles"]) == (7, 20)
+    sight = report["line_of_sight"]
+    assert (sight["vehicles"], sight["occluder_edges"]) == (30, 20) and sight["hidden"] > 0
+    assert 0 < sight["frame_p50_ms"] <= sight["frame_max_ms"]
     for key in ("jit_compile_cold_s", "cache_load_warm_s"):
         assert math.isfinite(report[key]) and report[key] > 0
     for key in ("reference_before", "reference_after"):

@@ -8,7 +8,8 @@ traffic of `following_belief` (11 vehicles, every lane as slow as the EV), on on
 cold process (empty numba cache) and the load time with a warm cache (both in fresh
 subprocesses); and how the time grows with queries, depth and the number of vehicles. Two
 fixed reference loops, timed before and after the decisions, show how fast the shared
-machine was meanwhile (`machine_reference`).
+machine was meanwhile (`machine_reference`). One perception row: a frame's line of sight
+(`line_of_sight_frame`: 30 vehicles, 20 occluder edges), target 0.2 ms.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ import numpy as np
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
 from raqmdp.actions import LANE_CHANGE_SEVEN, LANE_KEEP_FIVE, ActionSpace
+from raqmdp.perception.occlusion import snapshot_sight, vehicle_outlines, visible_shares
 from raqmdp.road import Road
-from raqmdp.world import IN_LANE, NEVER_IN_LANE
+from raqmdp.world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
 
 
 def exp1_belief(range_m: float = 60.0, speed_mps: float = 20.0) -> Belief:
@@ -106,6 +108,59 @@ def time_decisions(belief: Belief, config: PlannerConfig, n: int, warmup: int = 
         planner.decide(belief)
         out[i] = (time.perf_counter() - start) * 1e3
     return out
+
+
+def line_of_sight_frame(n_vehicles: int = 30, n_edges: int = 20
+                        ) -> tuple[WorldSnapshot, np.ndarray]:
+    """A 3-lane highway frame in the world frame: the EV at the origin heading north in
+    the middle lane (x = 0), n_vehicles - 1 others over the lanes x = -3.5, 0, 3.5 from
+    100 m behind to 200 m ahead (a third of them trucks, headings within 3 degrees), and
+    n_edges occluder edges: squares of trees and walls 8-20 m beside the road."""
+    rng = np.random.default_rng(19)
+    others = []
+    for i in range(n_vehicles - 1):
+        lane = i % 3
+        truck = i % 3 == 1
+        y = -100.0 + 300.0 * (i + rng.uniform(0.1, 0.9)) / (n_vehicles - 1)
+        if lane == 1 and abs(y) < 15.0:
+            y += 30.0
+        length, width = (12.0, 2.5) if truck else (4.5, 1.8)
+        others.append(VehicleTruth(f"v{i}", 1000.0 + y, 25.0, 0.0, length, lane, "e",
+                                   road_lane=lane, x_m=3.5 * (lane - 1) + rng.uniform(-0.3, 0.3),
+                                   y_m=y, angle_deg=rng.uniform(-3.0, 3.0), width_m=width))
+    ego = VehicleTruth("ego", 1000.0, 25.0, 0.0, 5.0, 1, "e", road_lane=1, x_m=0.0, y_m=0.0,
+                       angle_deg=0.0, width_m=1.8)
+    squares = []
+    for k in range(n_edges // 4):
+        side = -1.0 if k % 2 else 1.0
+        x0, y0 = side * rng.uniform(8.0, 20.0), rng.uniform(-50.0, 200.0)
+        size = rng.uniform(3.0, 12.0)
+        corners = [(x0, y0), (x0 + side * size, y0), (x0 + side * size, y0 + size),
+                   (x0, y0 + size)]
+        squares += [(*corners[j], *corners[(j + 1) % 4]) for j in range(4)]
+    return WorldSnapshot(0.0, ego, tuple(others)), np.array(squares[:n_edges])
+
+
+def time_line_of_sight(frames: int = 2000) -> dict:
+    """Median and max ms of one frame's line of sight (snapshot -> outlines -> shares, as
+    the sensor pays it) and of the kernel alone (visible_shares from outlines)."""
+    world, occluders = line_of_sight_frame()
+    vehicles = (world.ego,) + world.others
+    outlines = vehicle_outlines(*(np.array([getattr(v, a) for v in vehicles]) for a in
+                                  ("x_m", "y_m", "angle_deg", "length_m", "width_m")))
+    report = {"vehicles": len(vehicles), "occluder_edges": len(occluders),
+              "hidden": int(np.sum(snapshot_sight(world, occluders).shares < 0.4))}
+    for key, run in (("frame", lambda: snapshot_sight(world, occluders)),
+                     ("kernel", lambda: visible_shares((0.0, 0.0), outlines, occluders, 0))):
+        run()
+        ms = np.empty(frames)
+        for i in range(frames):
+            start = time.perf_counter()
+            run()
+            ms[i] = (time.perf_counter() - start) * 1e3
+        report[f"{key}_p50_ms"] = round(float(np.median(ms)), 4)
+        report[f"{key}_max_ms"] = round(float(ms.max()), 4)
+    return report
 
 
 _FIRST_DECISION = (
@@ -201,6 +256,7 @@ def run_bench(decisions: int = 30, quick: bool = False) -> dict:
                         "p50_ms": round(float(np.median(ms)), 3),
                         "max_ms": round(float(ms.max()), 3),
                         "mean_ms": round(float(ms.mean()), 3)}
+    report["line_of_sight"] = time_line_of_sight()
     report["reference_after"] = machine_reference()
     cold, warm = compile_and_load_s()
     report["jit_compile_cold_s"] = round(cold, 3)
@@ -238,6 +294,10 @@ def main_bench(json_output: bool = False, decisions: int = 30, quick: bool = Fal
         print(f"  {name} belief ({r['vehicles']} vehicles in {r['lanes']} lanes, "
               f"{r['actions']} actions, {r['samples']} samples): median {r['p50_ms']:.2f} ms, "
               f"max {r['max_ms']:.2f} ms")
+    r = report["line_of_sight"]
+    print(f"  line of sight, one frame ({r['vehicles']} vehicles, {r['occluder_edges']} "
+          f"occluder edges, {r['hidden']} hidden): median {r['frame_p50_ms']:.3f} ms, max "
+          f"{r['frame_max_ms']:.3f} ms (kernel alone: median {r['kernel_p50_ms']:.3f} ms)")
     before, after = report["reference_before"], report["reference_after"]
     print(f"  machine reference, before / after the timed decisions: 10M dependent "
           f"multiply-adds {before['chain_ms']:.1f} / {after['chain_ms']:.1f} ms, 5M dependent "
