@@ -84,7 +84,9 @@ class BeliefContext:
         (raqmdp.perception.occlusion.lane_hidden_from_m; inf: seen up to the range), or
         None. Where it is nearer than R, that lane's phantom stands there instead of at R
         (its rear at s; at the EV's front if s is behind it), with the same probability:
-        a prior over what the blocked view may hide, never the truth.
+        a prior over what the blocked view may hide, never the truth. A lane with a
+        tracked vehicle ahead gets that prior too, at its first hidden point (what the
+        vehicle itself may hide: a stopped car behind a truck).
     """
 
     sensor_range_m: float = math.inf
@@ -107,6 +109,14 @@ class BeliefContext:
                                    or any(math.isnan(s) for s in hidden)):
             raise ValueError(f"hidden_from_m = {hidden!r}: must hold one number (inf "
                              f"allowed) per lane of the road ({self.road.n_lanes})")
+
+    def hidden_gap_m(self, lane: int, ego_position_m: float) -> float:
+        """Gap from the EV's front to the lane's first hidden point if that lies within R
+        (a lane with a tracked vehicle ahead: what that vehicle may hide) [m]; inf: none."""
+        if self.hidden_from_m is None:
+            return math.inf
+        gap = max(self.hidden_from_m[lane] - ego_position_m, 0.0)
+        return gap if gap <= self.sensor_range_m else math.inf
 
     def phantom_gap_m(self, lane: int, ego_position_m: float) -> float:
         """Gap from the EV's front to the rear of lane's phantom: R, or the lane's first
@@ -208,8 +218,12 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
             else:
                 variances += [0.0, 0.0]
         p = phantom_probability(planner, context)
-        for lane in phantom_lanes_free(ego, tracks, context.phantom_lanes) if p > 0 else ():
-            lane_gap = context.phantom_gap_m(lane, ego.position_m)
+        free = set(phantom_lanes_free(ego, tracks, context.phantom_lanes)) if p > 0 else set()
+        for lane in context.phantom_lanes if p > 0 else ():
+            if lane in free:
+                lane_gap = context.phantom_gap_m(lane, ego.position_m)
+            else:  # a tracked vehicle ahead: a prior only where the view past it is blocked
+                lane_gap = context.hidden_gap_m(lane, ego.position_m)
             if math.isinf(lane_gap):
                 continue
             stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"

@@ -135,10 +135,8 @@ def test_bias_std_decays_with_the_track_age():
 
 def test_scenario_sensor_defaults_are_the_sensor_params_defaults():
     from raqmdp.cosim.scenario import SENSOR_DEFAULTS, load_scenario
-    # The line-of-sight fields are library-level until the scenario file takes them.
-    line_of_sight = ("line_of_sight", "mount_x_m", "mount_y_m", "min_visible_share")
     defaults = {f.name: f.default for f in dataclasses.fields(SensorParams)
-                if f.name not in ("range_m", "frame_s") + line_of_sight}
+                if f.name not in ("range_m", "frame_s")}
     assert {k: v for k, v in SENSOR_DEFAULTS.items() if k != "range_m"} == defaults
     ramp = SensorParams(**load_scenario("highway-ramp").sensor)
     assert (ramp.speed_bias_std_mps, ramp.speed_bias_final_std_mps,

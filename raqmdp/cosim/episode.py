@@ -12,6 +12,8 @@ import logging
 import math
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 
 from ..actions import ACTION_SPACES, LANE_KEEP_FIVE, Action, ActionSpace, HighLevel
 from ..baselines import PHANTOM_MODELS, BeliefContext, build_belief, track_lane
@@ -27,6 +29,7 @@ from .intention import IntentionConfig, IntentionRuntime
 from .kinds import STOPPED_HOLD_S, STOPPED_MPS  # noqa: F401 (API)
 from .metrics import EpisodeMetrics
 from .motion import MotionConfig, MotionPlanner
+from .occluders import read_occluders
 from .scenario import Scenario
 from .session import SumoBackend, SumoSession
 from .traffic import with_traffic
@@ -200,7 +203,9 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
         else:
             sim.take_control_of_ego()
         metrics.step_s = sim.step_s
-        perception = Perception(sensor, perception_rng(config.seed), interest)
+        occluders = read_occluders(scenario.additional) if sensor.line_of_sight else None
+        perception = Perception(sensor, perception_rng(config.seed), interest,
+                                occluders=occluders)
         road = sim.road()
         change: _LaneChange | None = None  # the lane change under way
         start_s = sim.time_s
@@ -229,15 +234,18 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
                 if planner is not None:
                     ego_state = _ego_state(ego, accel, change, world.time_s,
                                            config.planner_config.step_s)
+                    lanes = _planner_lanes(ego_state, road, actions)
                     context = BeliefContext(
                         sensor_range_m=sensor.range_m,
                         detection_at_range=config.detection_at_range,
                         phantom=config.phantom,
                         detection_width_m=sensor.detection_width_m,
-                        phantom_lanes=_planner_lanes(ego_state, road, actions),
+                        phantom_lanes=lanes,
                         lanes=None if actions.changes_lanes else
                         tuple(sorted(set(ego_state.lateral[:2]))),
-                        road=road)
+                        road=road,
+                        hidden_from_m=_hidden_from(perception, sim.frame, ego, lanes,
+                                                   sensor) if sensor.line_of_sight else None)
                     belief = build_belief(spec.belief, ego_state, tracks, context, truth=world,
                                           objects_of_interest=interest)
                     belief = intention.cross(belief, spec.belief)
@@ -321,6 +329,29 @@ def _planner_lanes(ego: EgoState, road, actions: ActionSpace) -> tuple[int, ...]
         return tuple(i for i, (lo, hi) in enumerate(road.lanes)
                      if i in own or lo <= ego.position_m < hi)
     return tuple(sorted(set(ego.lateral[:2])))
+
+
+LANE_SAMPLE_M = 2.0  # spacing of the lane centre-line points the line of sight checks [m]
+HIDDEN_LOOKAHEAD_M = 150.0  # how far ahead they go when the sensor range is unlimited [m]
+
+
+def _hidden_from(perception, frame, ego, lanes: tuple[int, ...], sensor) -> tuple[float, ...]:
+    """Per road lane, the first s ahead of the EV (up to the sensor range) at which the
+    sensor cannot see the lane's centre line (inf: seen; lanes the planner does not use:
+    inf), for the belief's prior over what a blocked view may hide."""
+    reach = sensor.range_m if math.isfinite(sensor.range_m) else HIDDEN_LOOKAHEAD_M
+    s = ego.position_m + np.arange(LANE_SAMPLE_M, reach + LANE_SAMPLE_M, LANE_SAMPLE_M)
+    xy = np.full((len(lanes), len(s), 2), np.nan)
+    for i, lane in enumerate(lanes):
+        for k, sk in enumerate(s):
+            point = frame.lane_point(lane, float(sk))
+            if point is not None:
+                xy[i, k] = point
+    out = [math.inf] * frame.n_lanes
+    hidden = perception.lane_hidden_from_m(xy, np.broadcast_to(s, xy.shape[:2]))
+    for lane, first in zip(lanes, hidden):
+        out[lane] = float(first)
+    return tuple(out)
 
 
 def _merging_columns(world, merging_id: str, tracks) -> dict:

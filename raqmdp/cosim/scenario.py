@@ -109,6 +109,10 @@ SENSOR_DEFAULTS: dict[str, float] = {  # as raqmdp.perception (docs/sensor_model
     "speed_bias_corr_s": 2.0,
     "speed_white_std_mps": 0.0,
     "tracking_range_m": math.inf,
+    "line_of_sight": False,  # a boolean: hide what the EV's sensor cannot see
+    "mount_x_m": 0.0,
+    "mount_y_m": 0.0,
+    "min_visible_share": 0.4,
 }
 _SENSOR_RULES = {  # field -> (check, what is allowed)
     "range_m": (lambda v: v > 0, 'a number > 0 or "inf"'),
@@ -121,6 +125,9 @@ _SENSOR_RULES = {  # field -> (check, what is allowed)
     "speed_bias_corr_s": (finite_positive, "a finite number > 0"),
     "speed_white_std_mps": (finite_nonnegative, "a finite number >= 0"),
     "tracking_range_m": (lambda v: v > 0, 'a number > 0 or "inf"'),
+    "mount_x_m": (math.isfinite, "a finite number [m]"),
+    "mount_y_m": (math.isfinite, "a finite number [m]"),
+    "min_visible_share": (lambda v: 0.0 < v <= 1.0, "a number in (0, 1]"),
 }
 
 
@@ -135,7 +142,7 @@ class Scenario:
     ego_id: str
     objects: tuple[ObjectOfInterest, ...]
     merge: MergeSpec | None
-    sensor: Mapping[str, float]  # the [sensor] fields, floats (+-inf allowed)
+    sensor: Mapping[str, float]  # the [sensor] fields: floats (+-inf allowed), one boolean
     episode: EpisodeSpec
     description: str = ""
     actions: str = "lane-keep"  # [planner] actions: one of ACTION_SPACES
@@ -143,6 +150,7 @@ class Scenario:
     lanes: int = 1  # road lanes along the ego's route
     route: tuple[str, ...] = ()  # the ego's route: the edges the road frame is laid on
     rules: Kind | None = None  # roles, end rules, metric window (None: the preset's)
+    additional: tuple[Path, ...] = ()  # the .sumocfg's additional files (polygons, ...)
 
     def object_with_role(self, role: str) -> ObjectOfInterest | None:
         return next((obj for obj in self.objects if obj.role == role), None)
@@ -242,6 +250,12 @@ def validate_sensor(path: str | Path, table: Mapping[str, Any],
     problems = Problems(path) if own else problems
     problems.unknown("sensor", table, set(SENSOR_DEFAULTS))
     out = dict(SENSOR_DEFAULTS)
+    if "line_of_sight" in table:
+        if isinstance(table["line_of_sight"], bool):
+            out["line_of_sight"] = table["line_of_sight"]
+        else:
+            problems.add("sensor.line_of_sight", f"{table['line_of_sight']!r}: must be true "
+                                                 f"or false")
     for key, (check, allowed) in _SENSOR_RULES.items():
         if key != "range_m" and key not in table:
             continue

@@ -64,6 +64,19 @@ def parse_xml(path: Path) -> ET.Element:
                             f"malformed XML ({exc}): fix the file") from None
 
 
+def additional_files(cfg_path: Path) -> tuple[Path, ...]:
+    """The .sumocfg's additional-files (resolved), each parsed (a ScenarioError names a
+    malformed one)."""
+    root = parse_xml(cfg_path)
+    element = root.find(".//additional-files")
+    value = "" if element is None else element.get("value") or ""
+    out = tuple((cfg_path.parent / item.strip()).resolve()
+                for item in value.split(",") if item.strip())
+    for path in out:
+        parse_xml(path)
+    return out
+
+
 def read_sumocfg(cfg_path: Path) -> tuple[Path, tuple[Path, ...]]:
     root = parse_xml(cfg_path)
 
@@ -80,10 +93,6 @@ def read_sumocfg(cfg_path: Path) -> tuple[Path, tuple[Path, ...]]:
     net = (cfg_path.parent / net_value).resolve()
     routes = tuple((cfg_path.parent / item.strip()).resolve()
                    for item in route_value.split(",") if item.strip())
-    additional = option("additional-files") or ""
-    for item in additional.split(","):
-        if item.strip():
-            parse_xml((cfg_path.parent / item.strip()).resolve())
     parse_xml(net)
     for route in routes:
         check_route_order(route)
@@ -92,7 +101,7 @@ def read_sumocfg(cfg_path: Path) -> tuple[Path, tuple[Path, ...]]:
 
 def _sources(folder: Path) -> dict[str, list[Path]]:
     return {suffix: sorted(folder.glob(f"*{suffix}"))
-            for suffix in (".nod.xml", ".edg.xml", ".con.xml", ".rou.xml")}
+            for suffix in (".nod.xml", ".edg.xml", ".con.xml", ".rou.xml", ".add.xml")}
 
 
 def warn_if_stale(folder: Path, net: Path) -> None:
@@ -166,8 +175,11 @@ def build_from_sources(folder: Path, toml_path: Path) -> tuple[Path, Path, tuple
         os.replace(partial, net)  # atomic: concurrent loaders never see half a net
     cfg = build / f"{folder.name}.sumocfg"
     route_list = ",".join(str(p) for p in found[".rou.xml"])
+    additional = ",".join(str(p.resolve()) for p in sorted(folder.glob("*.add.xml")))
+    extra = f'        <additional-files value="{additional}"/>\n' if additional else ""
     text = (f'<configuration>\n    <input>\n        <net-file value="{net}"/>\n'
-            f'        <route-files value="{route_list}"/>\n    </input>\n</configuration>\n')
+            f'        <route-files value="{route_list}"/>\n{extra}    </input>\n'
+            f'</configuration>\n')
     if not cfg.is_file() or cfg.read_text() != text:
         partial_cfg = build / f"{folder.name}.{os.getpid()}.sumocfg"
         partial_cfg.write_text(text)

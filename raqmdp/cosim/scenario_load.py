@@ -19,7 +19,7 @@ from .roadframe import RouteFrame, net_of
 from .scenario import (ACTION_SPACES, MERGE_TOLERANCE_M, TOP_TABLES, EpisodeSpec, MergeSpec,
                        ObjectOfInterest, Scenario, TrafficSpec, check_roles, declared_kind,
                        validate_sensor)
-from .scenario_files import (ScenarioError, build_from_sources, read_sumocfg,
+from .scenario_files import (ScenarioError, additional_files, build_from_sources, read_sumocfg,
                              route_definitions, route_ids, vehicle_routes, warn_if_stale)
 from .scenario_tables import Problems, as_float, finite_nonnegative, finite_positive
 
@@ -50,6 +50,11 @@ def read_scenario(folder: Path, toml_path: Path, config: Mapping) -> Scenario:
         p.raise_any()
         raise AssertionError("unreachable: no files without a problem")
     cfg, net, routes = files
+    try:
+        additional = additional_files(cfg)
+    except ScenarioError as exc:
+        p.absorb(exc)
+        additional = ()
     frame, merge = _road(p, net, routes, ego_id, objects, config.get("merge"))
     traffic = _traffic(p, config.get("traffic"), routes, frame)
     p.raise_any()
@@ -58,7 +63,7 @@ def read_scenario(folder: Path, toml_path: Path, config: Mapping) -> Scenario:
                     sensor=sensor, episode=episode,
                     description=str(head.get("description", "")), actions=actions,
                     traffic=traffic, lanes=frame.n_lanes if frame else 1,
-                    route=frame.route if frame else (), rules=kind)
+                    route=frame.route if frame else (), rules=kind, additional=additional)
 
 
 def _objects(p: Problems, config: Mapping) -> tuple[ObjectOfInterest, ...]:

@@ -303,6 +303,13 @@ class SumoSession:
         vehicle.setSpeed(ego, speed)
         return speed
 
+    @property
+    def frame(self) -> RouteFrame:
+        """The road frame of the ego's route (raqmdp.cosim.roadframe)."""
+        if self._frame is None:
+            raise RuntimeError("the SUMO session is not running (start it or use `with`)")
+        return self._frame
+
     def road(self):
         """The planner's `raqmdp.road.Road` of this network (lanes, their extents, merge)."""
         if self._frame is None:

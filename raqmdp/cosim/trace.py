@@ -92,7 +92,7 @@ class EpisodeTrace:
             self.vehicles.append({
                 "time_s": round(world.time_s, 3), "id": v.id,
                 "position_m": v.position_m, "speed_mps": v.speed_mps,
-                "tracked": t is not None,
+                "road_lane": v.road_lane, "tracked": t is not None,
                 "est_position_m": t.position_m if t is not None else None,
                 "est_speed_mps": t.speed_mps if t is not None else None,
                 "est_speed_std_mps": math.sqrt(max(var, 0.0)) if var is not None else None})

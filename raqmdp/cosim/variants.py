@@ -70,15 +70,17 @@ def with_route_file(scenario: Scenario, path: Path, tree: ET.ElementTree, kind: 
     routes = tuple(folder / p.name if p == path else p for p in scenario.routes)
     _write_atomic(folder / path.name, text)
     cfg = folder / scenario.sumocfg.name
-    _write_atomic(cfg, _sumocfg(scenario.net, routes))
+    _write_atomic(cfg, _sumocfg(scenario.net, routes, scenario.additional))
     return dataclasses.replace(scenario, sumocfg=cfg, routes=routes, **changes)
 
 
-def _sumocfg(net: Path, routes: tuple[Path, ...]) -> str:
+def _sumocfg(net: Path, routes: tuple[Path, ...], additional: tuple[Path, ...] = ()) -> str:
+    extra = (f'    <additional-files value="{",".join(str(a) for a in additional)}"/>\n'
+             if additional else "")
     return ('<?xml version="1.0" encoding="UTF-8"?>\n<configuration>\n  <input>\n'
             f'    <net-file value="{net.resolve()}"/>\n'
             f'    <route-files value="{",".join(str(r.resolve()) for r in routes)}"/>\n'
-            '  </input>\n</configuration>\n')
+            f'{extra}  </input>\n</configuration>\n')
 
 
 def _write_atomic(path: Path, text: str) -> None:
