@@ -110,12 +110,14 @@ class BeliefContext:
             raise ValueError(f"hidden_from_m = {hidden!r}: must hold one number (inf "
                              f"allowed) per lane of the road ({self.road.n_lanes})")
 
-    def hidden_gap_m(self, lane: int, ego_position_m: float) -> float:
-        """Gap from the EV's front to the lane's first hidden point if that lies within R
-        (a lane with a tracked vehicle ahead: what that vehicle may hide) [m]; inf: none."""
-        if self.hidden_from_m is None:
+    def hidden_gap_m(self, lane: int, ego_position_m: float, beyond_m: float = -math.inf
+                     ) -> float:
+        """Gap from the EV's front to the lane's first hidden point, moved to beyond_m if
+        it lies before that (the front of the tracked vehicle that hides it), if it lies
+        within R [m]; inf: none."""
+        if self.hidden_from_m is None or math.isinf(self.hidden_from_m[lane]):
             return math.inf
-        gap = max(self.hidden_from_m[lane] - ego_position_m, 0.0)
+        gap = max(max(self.hidden_from_m[lane], beyond_m) - ego_position_m, 0.0)
         return gap if gap <= self.sensor_range_m else math.inf
 
     def phantom_gap_m(self, lane: int, ego_position_m: float) -> float:
@@ -152,6 +154,13 @@ def track_lane(track) -> tuple[int, float]:
     road_from = getattr(track, "road_from_m", None)
     return int(getattr(track, "lane", 0)), float(track.lane_from_m if road_from is None
                                                  else road_from)
+
+
+def _nearest_front_m(ego: EgoState, tracks, lane: int) -> float:
+    """Front of the nearest tracked vehicle ahead of the EV on `lane` (now)."""
+    fronts = [t.position_m for t in tracks if track_lane(t)[0] == lane
+              and t.position_m > ego.position_m and t.position_m >= track_lane(t)[1]]
+    return min(fronts, default=-math.inf)
 
 
 def phantom_lanes_free(ego: EgoState, tracks: list, lanes: Iterable[int]) -> list[int]:
@@ -222,8 +231,10 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
         for lane in context.phantom_lanes if p > 0 else ():
             if lane in free:
                 lane_gap = context.phantom_gap_m(lane, ego.position_m)
-            else:  # a tracked vehicle ahead: a prior only where the view past it is blocked
-                lane_gap = context.hidden_gap_m(lane, ego.position_m)
+            else:  # a tracked vehicle ahead: a prior only where the view past it is
+                # blocked, and not inside it (beyond its front)
+                lane_gap = context.hidden_gap_m(lane, ego.position_m,
+                                                _nearest_front_m(ego, tracks, lane))
             if math.isinf(lane_gap):
                 continue
             stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"

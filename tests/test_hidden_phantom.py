@@ -62,9 +62,15 @@ def test_each_lane_gets_its_own_hidden_phantom():
     assert phantoms(build_belief("ra-qmdp", ego, [], context)) == [
         ("phantom@lane0", 205.0, 0.1, 0), ("phantom", 155.0, 0.1, 1),
         ("phantom@lane2", 125.0, 0.1, 2)]
-    # a tracked vehicle ahead in a lane: the EV meets it first, no phantom there
+    # a tracked vehicle ahead in a lane whose view is blocked: the prior stands beyond
+    # its front (what it may hide), not inside it
     truck = Track("truck", 130.0, 20.0, 0.0, 12.0, -math.inf, 0.0, 1.0, 1.0, lane=2)
-    assert [p[0] for p in phantoms(build_belief("ra-qmdp", ego, [truck], context))] == [
+    assert phantoms(build_belief("ra-qmdp", ego, [truck], context))[2] == (
+        "phantom@lane2", 135.0, 0.1, 2)
+    # ... and none where nothing hides the view past it
+    seen = BeliefContext(sensor_range_m=100.0, phantom_lanes=(0, 1, 2),
+                         road=Road.straight(3), hidden_from_m=(math.inf, 150.0, math.inf))
+    assert [p[0] for p in phantoms(build_belief("ra-qmdp", ego, [truck], seen))] == [
         "phantom@lane0", "phantom"]
 
 
