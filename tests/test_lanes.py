@@ -402,3 +402,29 @@ def test_stationary_lanes_traffic_keeps_its_lane(name):
     queue = {v for v in first if v.startswith("queue.")}
     assert len(queue) == (42 if name.endswith("blocked") else 0)  # all standing at once
     assert any(v.startswith("traffic.") for v in first)
+
+
+def test_the_new_followers_braking_after_a_lane_change():
+    """max_follower_brake_mps2: the hardest braking of the vehicle behind the EV in its
+    new lane within FOLLOWER_WATCH_S of the change; empty without a change."""
+    from dataclasses import replace
+
+    from raqmdp.cosim.metrics import FOLLOWER_WATCH_S
+
+    m = EpisodeMetrics(0.05, kind=KINDS["highway"])
+    m.on_step(WorldSnapshot(0.0, vt("ego", 100.0, 25.0, lane=1), ()), 0.0)
+    assert m.summary()["max_follower_brake_mps2"] is None
+    behind = vt("behind", 80.0, 27.0, lane=2)
+    far_behind = vt("far", 40.0, 27.0, lane=2)  # not the new follower: never counted
+    for k, (a_near, a_far) in enumerate([(0.0, -6.0), (-2.5, -6.0), (-4.0, -6.0)]):
+        t = 0.05 * (k + 1)
+        m.on_step(WorldSnapshot(t, vt("ego", 101.0 + k, 25.0, lane=2),
+                                (replace(behind, accel_mps2=a_near),
+                                 replace(far_behind, accel_mps2=a_far))), 0.0)
+    assert m.summary()["max_follower_brake_mps2"] == 4.0
+    late = FOLLOWER_WATCH_S + 1.0  # after the watch: its braking no longer counts
+    m.on_step(WorldSnapshot(late, vt("ego", 120.0, 25.0, lane=2),
+                            (replace(behind, accel_mps2=-7.0),)), 0.0)
+    m.on_step(WorldSnapshot(late + 0.05, vt("ego", 121.0, 25.0, lane=2),
+                            (replace(behind, accel_mps2=-7.0),)), 0.0)
+    assert m.summary()["max_follower_brake_mps2"] == 4.0

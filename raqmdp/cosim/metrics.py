@@ -17,7 +17,9 @@
 - lanes: lane_changes (the EV's road_lane changed between two steps), unsafe_lane_changes
   (at that step the gap to the new lane's leader or follower is below the RSS s*, or
   their TTC is below UNSAFE_TTC_S), aborted_lane_changes (commanded through
-  `on_lane_change_command` and not completed within its duration + 1 s), time_laneN_s.
+  `on_lane_change_command` and not completed within its duration + 1 s), time_laneN_s,
+  max_follower_brake_mps2 (the hardest braking of the new follower within 3 s of any
+  lane change; empty without a lane change).
 - merge instant (highway-ramp): when the second of EV and merging vehicle passes the
   merge point; gap/headway/EV speed at that instant (gap and headway only if the EV is
   then on the MV's lane); the MV's speed when it passed it.
@@ -39,6 +41,7 @@ UNSAFE_TTC_S = 2.0  # a completed lane change with a TTC below this is unsafe [s
 LANE_CHANGE_S = 3.0  # duration of a commanded lane change unless the command says [s]
 ABORT_MARGIN_S = 1.0  # not completed within duration + this: aborted [s]
 LANE_COLUMNS = 3  # time_lane0_s .. time_lane2_s
+FOLLOWER_WATCH_S = 3.0  # after a lane change, the new follower's braking is watched this long [s]
 
 
 def shares_lane(ego: VehicleTruth, other: VehicleTruth) -> bool:
@@ -95,6 +98,8 @@ class EpisodeMetrics:
     unsafe_lane_changes: int = 0
     lane_change_log: list = field(default_factory=list)  # (time_s, from, to, unsafe why)
     commands: list = field(default_factory=list)
+    follower_watch: tuple | None = None  # (new follower's id, until time_s) after a change
+    max_follower_brake_mps2: float | None = None  # None: no lane change; 0: no braking
 
     def __post_init__(self) -> None:
         if self.kind is None:
@@ -147,8 +152,23 @@ class EpisodeMetrics:
             if closing > 0:
                 self.min_ttc_lane_s = min(self.min_ttc_lane_s, max(gap, 0.0) / closing)
         self.kind.on_step(self, world)
+        self._watch_follower(world)
         self.final_gap_m = gap_ahead if math.isfinite(gap_ahead) else None
         return gap_ahead
+
+    def _watch_follower(self, world: WorldSnapshot) -> None:
+        """The new follower's hardest braking within FOLLOWER_WATCH_S of a lane change
+        (SUMO's acceleration of that vehicle; a conflict measure of the change)."""
+        if self.follower_watch is None:
+            return
+        vid, until = self.follower_watch
+        if world.time_s > until + 1e-9:
+            self.follower_watch = None
+            return
+        other = world.other(vid) if vid is not None else None
+        if other is not None:
+            self.max_follower_brake_mps2 = max(self.max_follower_brake_mps2 or 0.0,
+                                               -other.accel_mps2)
 
     def _lanes(self, world: WorldSnapshot) -> None:
         ego = world.ego
@@ -158,6 +178,12 @@ class EpisodeMetrics:
             self.lane_changes += 1
             why = self._unsafe(world)
             self.unsafe_lane_changes += why is not None
+            behind = [o for o in world.others if shares_lane(ego, o)
+                      and o.position_m <= ego.position_m]
+            follower = max(behind, key=lambda o: o.position_m, default=None)
+            self.follower_watch = (follower.id if follower else None,
+                                   world.time_s + FOLLOWER_WATCH_S)
+            self.max_follower_brake_mps2 = self.max_follower_brake_mps2 or 0.0
             self.lane_change_log.append((world.time_s, self.lane, lane, why))
             for c in self.commands:
                 if not c.done and c.to_lane == lane and world.time_s <= c.deadline_s:
@@ -255,6 +281,8 @@ class EpisodeMetrics:
             "lane_changes": self.lane_changes,
             "unsafe_lane_changes": self.unsafe_lane_changes,
             "aborted_lane_changes": self.aborted_lane_changes,
+            "max_follower_brake_mps2": (None if self.max_follower_brake_mps2 is None
+                                        else round(self.max_follower_brake_mps2, 6)),
             **{f"time_lane{i}_s": round(self.lane_steps.get(i, 0) * self.step_s, 6)
                for i in range(LANE_COLUMNS)},
         })

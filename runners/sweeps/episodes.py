@@ -42,7 +42,7 @@ COLUMNS = (
     # lanes (issue 12; docs/metrics.md)
     "traffic_density", "v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes",
     "unsafe_lane_changes", "aborted_lane_changes", "time_lane0_s", "time_lane1_s",
-    "time_lane2_s",
+    "time_lane2_s", "max_follower_brake_mps2",
     "intention", "yield_share", "intention_prior", *INTENTION_COLUMNS,
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
