@@ -25,7 +25,7 @@ class UsageError(Exception):
 
 # the parts of `raqmdp reproduce`, in order (runners.paper.reproduce.PARTS; a test checks)
 REPRODUCE_PARTS = ("exp1", "exp2", "calibration", "sensitivity", "risk", "exp3",
-                   "intention", "network", "allocation")
+                   "intention", "network", "exp4", "allocation")
 
 def _fail(message: str) -> int:
     print(f"raqmdp: {message}", file=sys.stderr)
@@ -334,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
                      "search; sensitivity: experiment 1's open choices; risk: CVaR and "
                      "lcb beside mean-variance; intention: the merger that may yield; "
                      "exp3: the lane scenarios, docs/lanes.md; network: experiment 2 on "
-                     "the real-world-shaped curved-ramp)")
+                     "the real-world-shaped curved-ramp; exp4: the hazard library)")
     rep.add_argument("--resume", choices=("revision", "any"), default="revision",
                      help="which finished rows of the tables count as done: rows of this "
                      "revision only (default; a fresh clone simulates every episode), or "

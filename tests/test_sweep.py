@@ -69,7 +69,8 @@ def test_example_grids_load():
                      "exp1_epsilon.toml": 30, "exp1_width.toml": 60, "exp2_mc.toml": 150,
                      "exp2_offset.toml": 180, "exp3_object.toml": 240, "exp3_highway.toml": 80,
                      "exp3_ramp.toml": 40, "exp2_intention.toml": 900,
-                     "exp3_ramp_yield.toml": 150, "exp2_curved_ramp.toml": 150}
+                     "exp3_ramp_yield.toml": 150, "exp2_curved_ramp.toml": 150,
+                     "exp4_cut_out.toml": 500, "exp4_cut_out_near.toml": 500}
 
 
 def test_the_experiments_come_from_the_grid_files():

@@ -311,6 +311,12 @@ def intention_lines(out: Path) -> list[str]:
             "", findings, "", *[f"- reliability of p(yield): {line}" for line in ece], ""]
 
 
+def exp4_lines(out: Path) -> list[str]:
+    from .exp4 import readme_lines
+
+    return readme_lines(out)
+
+
 def network_lines(out: Path) -> list[str]:
     path = out / "exp2_curved_ramp.md"
     if not path.exists():
@@ -380,6 +386,7 @@ def write_readme(out: Path, info: dict) -> None:
         "",
         *network_lines(out),
         *exp3_lines(out),
+        *exp4_lines(out),
     ]
     notes = out.parent / "docs" / "results_notes.md"
     if notes.exists():

@@ -17,7 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import (allocation_study, calibrate, exp1, exp2, exp3, intention_study,
+from . import (allocation_study, calibrate, exp1, exp2, exp3, exp4, intention_study,
                network_study, risk_study, sensitivity)
 from .claims import write_readme
 from ..sweeps.episodes import run_episode
@@ -151,6 +151,15 @@ def _network(out_dir: Path, quick: bool, workers, resume: str, info: dict) -> No
     info["network"].update({"quick": quick, "seeds": len(seeds)})
 
 
+def _exp4(out_dir: Path, quick: bool, workers, resume: str, info: dict) -> None:
+    """The hazard library (issue 19): its own wall time beside the others'."""
+    seeds = exp4.SEEDS_QUICK if quick else exp4.SEEDS
+    path = out_dir / "exp4_episodes.csv"
+    _run(exp4.configs(seeds), path, workers, "exp4", info, resume)
+    exp4.write(exp4.load(path), out_dir)
+    info["exp4"].update({"quick": quick, "seeds": seeds, "hazards": list(exp4.hazards())})
+
+
 def _allocation(out_dir: Path, quick: bool, workers, resume: str, info: dict) -> None:
     start_s = time.time()
     beliefs = allocation_study.load_beliefs()
@@ -162,7 +171,8 @@ def _allocation(out_dir: Path, quick: bool, workers, resume: str, info: dict) ->
 
 PARTS = {"exp1": _exp1, "exp2": _exp2, "calibration": _calibration,
          "sensitivity": _sensitivity, "risk": _risk, "exp3": _exp3,
-         "intention": _intention, "network": _network, "allocation": _allocation}
+         "intention": _intention, "network": _network, "exp4": _exp4,
+         "allocation": _allocation}
 
 
 def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
