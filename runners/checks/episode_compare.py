@@ -4,10 +4,11 @@ time the road frame's lookups (issue 18: the frame's cost per step).
     python -m runners.checks.episode_compare REV [--rounds 3]
     python -m runners.checks.episode_compare --frame   # the road frame alone
 
-Episodes: one per scenario of EPISODES (RA-QMDP, seed 1), run in a fresh process per side
-and round, alternating REV (a temporary worktree, its own numba cache, compiled before the
-clock starts) and the working tree; printed per scenario: the median wall time of each
-side and the ratio. The frame: `RouteFrame.position_m` and `road_lane` for every lane of a
+Episodes: per scenario of EPISODES (RA-QMDP, seed 1), a fresh process per side, round and
+scenario that runs the episode once untimed (kernels compiled or loaded, the net read) and
+then 5 times timed (dense-highway once), alternating REV (a temporary worktree, its own
+numba cache) and the working tree; printed per scenario: the median over rounds of each
+side's median and the ratio. The frame: `RouteFrame.position_m` and `road_lane` for every lane of a
 net, the median microseconds per vehicle, and per step for a snapshot of 30 vehicles.
 A benchmark, not a test.
 """
@@ -28,27 +29,36 @@ from .bench_compare import REPO, CompareError, _git
 
 EPISODES = ("stationary-object", "highway-ramp", "stationary-object-lanes", "dense-highway")
 _RUN = """
-import json, sys, time
+import json, statistics, sys, time
 from runners.sweeps.episodes import run_episode
-run_episode({"scenario": "highway-ramp", "planner": "ra-qmdp", "seed": 1})  # compile, load
+repeats = int(sys.argv[1])
+for name in sys.argv[2:]:  # compile and load every kernel and net first
+    run_episode({"scenario": name, "planner": "ra-qmdp", "seed": 1})
 out = {}
-for name in sys.argv[1:]:
-    start = time.perf_counter()
-    row = run_episode({"scenario": name, "planner": "ra-qmdp", "seed": 1})
-    out[name] = {"wall_s": time.perf_counter() - start, "status": row["status"],
+for name in sys.argv[2:]:
+    walls = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        row = run_episode({"scenario": name, "planner": "ra-qmdp", "seed": 1})
+        walls.append(time.perf_counter() - start)
+    out[name] = {"wall_s": statistics.median(walls), "status": row["status"],
                  "search_s": row["decisions"] * row["decision_ms_median"] / 1000.0}
 print(json.dumps(out))
 """
+REPEATS = {"dense-highway": 1}  # episodes per round in one process (median); others 5
 
 
 def episodes_once(tree: Path, cache: Path) -> dict:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1",
                PYTHONPATH=str(tree))
-    done = subprocess.run([sys.executable, "-c", _RUN, *EPISODES], cwd=tree, env=env,
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        raise CompareError(f"episodes in {tree} failed: {done.stderr.strip()[-400:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    out = {}
+    for name in EPISODES:
+        done = subprocess.run([sys.executable, "-c", _RUN, str(REPEATS.get(name, 5)), name],
+                              cwd=tree, env=env, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise CompareError(f"episodes in {tree} failed: {done.stderr.strip()[-400:]}")
+        out.update(json.loads(done.stdout.strip().splitlines()[-1]))
+    return out
 
 
 def compare(rev: str, rounds: int) -> dict:
