@@ -153,6 +153,7 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
     max_backup = p.max_backup > 0.5
     u32_one = np.uint32(1)
     always, others = always_offered_k(acts)
+    horizon = depth + int(p.terminal_steps)  # the rollout's end: the terminal value past depth
 
     if start_nodes == 0:
         init_node_k(irec, frec, xrec, zero, slots,
@@ -206,13 +207,16 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
                             offered_k(acts, always, others, x1, v1, l1, r1, road, p),
                             crashed, -cost, x1, v1, a1, l1, g1, r1)
                 irec[node + a_sel] = nxt
-                if not crashed and d + 1 < depth:
-                    leaf = rollout_k(x1, v1, a1, l1, g1, r1, d + 1, depth, objs, lane_start,
+                if not crashed and d + 1 < horizon:
+                    leaf = rollout_k(x1, v1, a1, l1, g1, r1, d + 1, horizon, objs, lane_start,
                                      ego_len, p)
                 frec[(nxt >> one) + c_val] = leaf
                 break
             d += 1
             if d >= depth or irec[nxt + c_term] != 0:
+                # A node at the horizon keeps the terminal value its expansion stored (0
+                # without one, and for a crash): the path's value is that, not 0.
+                leaf = frec[(nxt >> one) + c_val]
                 break
             node = nxt
             a_sel = np.uint64(irec[node + c_best])

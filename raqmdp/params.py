@@ -117,6 +117,7 @@ class StopParams:
 
 MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.mcts.TreeBuffers)
 MAX_DEPTH = 64
+MAX_TERMINAL_STEPS = 600  # 5 minutes of rollout at 0.5 s
 
 
 @dataclass(frozen=True)
@@ -143,6 +144,10 @@ class PlannerConfig:
     root_rule / split / rounds: how the queries are spent (`raqmdp.allocation`): the
         paper's "epsilon-greedy" root and "even" split (defaults, one round), or "racing"
         at the root and/or an "adaptive" split over the samples, in `rounds` rounds.
+    terminal_steps: the terminal value at the horizon, in planner steps: a state at depth
+        `depth` is worth the rollout policy continued for this many more steps (IDM
+        clipped to [rollout_a_min, rollout_a_max], the same cost, the objects driving on);
+        0 (default, the paper's): the horizon ends the sum (docs/planner.md).
     """
 
     depth: int = 15
@@ -162,6 +167,7 @@ class PlannerConfig:
     root_rule: str = "epsilon-greedy"
     split: str = "even"
     rounds: int = 8
+    terminal_steps: int = 0
 
     def __post_init__(self) -> None:
         name = "PlannerConfig"
@@ -192,6 +198,9 @@ class PlannerConfig:
                '"even" or "adaptive"')
         _check(isinstance(self.rounds, int) and not isinstance(self.rounds, bool)
                and 1 <= self.rounds <= 64, name, "rounds", self.rounds, "an integer in [1, 64]")
+        _check(isinstance(self.terminal_steps, int) and not isinstance(self.terminal_steps, bool)
+               and 0 <= self.terminal_steps <= MAX_TERMINAL_STEPS, name, "terminal_steps",
+               self.terminal_steps, f"an integer in [0, {MAX_TERMINAL_STEPS}]")
         _check(self.rollout_a_min_mps2 <= self.rollout_a_max_mps2, name,
                "rollout_a_min_mps2", self.rollout_a_min_mps2, "<= rollout_a_max_mps2")
 
@@ -224,6 +233,7 @@ class KernelParams(NamedTuple):
     stop_taper: float
     w_lane_change: float
     lc_steps: float  # planner steps of a lane change (ActionSpace.lane_change_s / step_s)
+    terminal_steps: float  # rollout steps past the horizon (PlannerConfig.terminal_steps)
 
 
 def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(),
@@ -250,4 +260,5 @@ def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(
         stop_gap=float(stop.gap_m), stop_lead_v=float(stop.stationary_lead_mps),
         stop_taper=float(stop.taper_s),
         w_lane_change=float(cost.lane_change), lc_steps=float(lc_steps),
+        terminal_steps=float(planner.terminal_steps),
     )

@@ -104,6 +104,9 @@ DECLARATIONS: tuple[Field, ...] = (
           "adaptive", "PlannerConfig.split"),
     Field("rounds", "int>=1", "an integer in [1, 64]",
           "search rounds of racing / the adaptive split (default 8)", "PlannerConfig.rounds"),
+    Field("terminal_steps", "int>=0", "an integer in [0, 600] (planner steps past the horizon)",
+          "terminal value at the horizon: the rollout policy continued this many 0.5 s steps "
+          "past depth (0: none, the paper's; docs/planner.md)", "PlannerConfig.terminal_steps"),
     Field("actions", "choice", "one of " + ", ".join(ACTION_SPACES),
           "the planner's action space: lane-keep (the paper's five intervals), lane-change "
           "(+ LaneChange_L/R), lane-change-yield (+ Yield) (default: the scenario's; "
