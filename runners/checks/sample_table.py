@@ -2,7 +2,7 @@
 
     raqmdp run highway-ramp --planner ra-qmdp --seed 1000 --trace T.csv
     python -m runners.checks.sample_table T.csv [--decisions 0-10]
-    python -m runners.checks.sample_table --summary T1.csv T2.csv ...
+    python -m runners.checks.sample_table --summary [--before-m 300] T1.csv T2.csv ...
 
 Reads T.decisions.csv (one row per decision x action x sample, written by `--trace`) and,
 when it is there, T.csv (the merger's speed estimate and std at each decision), and prints
@@ -32,11 +32,18 @@ import pandas as pd
 SPREAD = math.sqrt(2.0)  # sigma points at +-sqrt(n / (1 - W0)) sd, n = 1, W0 = 0.5
 
 
-def load(trace: str) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+def trace_stem(trace: str) -> Path:
+    """T of T.csv, T.decisions.csv or T.vehicles.csv (the files of one `--trace T.csv`)."""
     path = Path(trace)
     stem = path.with_suffix("") if path.suffix == ".csv" else path
-    if stem.name.endswith(".decisions"):
-        stem = stem.with_name(stem.name.removesuffix(".decisions"))
+    for part in (".decisions", ".vehicles"):
+        if stem.name.endswith(part):
+            stem = stem.with_name(stem.name.removesuffix(part))
+    return stem
+
+
+def load(trace: str) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    stem = trace_stem(trace)
     decisions = pd.read_csv(f"{stem}.decisions.csv")
     main = Path(f"{stem}.csv")
     states = pd.read_csv(main) if main.exists() else None
@@ -67,12 +74,15 @@ def decision_table(group: pd.DataFrame, state: pd.Series | None) -> dict:
     chosen = int(np.flatnonzero(per_action["chosen"].to_numpy())[0])
     mean_only = int(np.nanargmax(np.where(np.isfinite(q[0]), q[0], -np.inf)))
     speeds = [np.nan] * len(samples)
+    ev_x = float(state["ev_position_m"]) if state is not None and "ev_position_m" in state \
+        else np.nan
     if state is not None and "mv_speed_estimate_mps" in state and len(samples) == 3:
         est, sd = state["mv_speed_estimate_mps"], state["mv_speed_std_mps"]
         speeds = [est, est + SPREAD * sd, est - SPREAD * sd]
     return dict(actions=actions, samples=samples, q=q, weights=weights.to_numpy(),
                 speeds=speeds, q_mean=q_mean, q_var=q_var, score=score, alpha=alpha,
-                chosen=chosen, mean_only=mean_only, time_s=float(group["time_s"].iloc[0]))
+                chosen=chosen, mean_only=mean_only, time_s=float(group["time_s"].iloc[0]),
+                ev_x=ev_x)
 
 
 def tables(trace: str) -> list[dict]:
@@ -112,30 +122,34 @@ def decompose(d: dict) -> dict:
     return parts
 
 
-def summary(traces: list[str], file=sys.stdout) -> pd.DataFrame:
-    rows = []
+def summary(traces: list[str], before_m: float = math.inf, file=sys.stdout) -> pd.DataFrame:
+    """The decisions (with the EV before `before_m`) where RA-QMDP's choice differs from
+    the mean sample's argmax, each split by `decompose`; printed per direction."""
+    rows, n_all = [], 0
     for trace in traces:
         for k, d in enumerate(tables(trace)):
+            if not d["ev_x"] < before_m:
+                continue
+            n_all += 1
             if d["chosen"] != d["mean_only"]:
                 rows.append(dict(trace=Path(trace).name, decision=k, time_s=d["time_s"],
                                  ra=d["actions"][d["chosen"]],
                                  mean_only=d["actions"][d["mean_only"]], **decompose(d)))
-    n_all = sum(len(tables(t)) for t in traces)
     df = pd.DataFrame(rows)
-    print(f"{len(traces)} traces, {n_all} decisions, {len(df)} where RA-QMDP's choice "
-          f"differs from the mean sample's argmax", file=file)
+    where = "" if math.isinf(before_m) else f" with the EV before {before_m:g} m"
+    print(f"{len(traces)} traces, {n_all} decisions{where}, {len(df)} where RA-QMDP's "
+          "choice differs from the mean sample's argmax", file=file)
     if df.empty:
         return df
     parts = [c for c in df.columns if c.startswith("W*dQ") or c == "-alpha*dvar"]
+    df["moved_by"] = df[parts].idxmax(axis=1)  # the largest part in RA's favour
     for slower, sub in df.groupby("slower"):
         print(f"\nRA-QMDP chose a {'slower' if slower else 'faster'} action: {len(sub)} "
-              "decisions; mean [min, max] of each part of the score difference:", file=file)
+              "decisions; median [min, max] of each part of the score difference "
+              "(RA's choice - the mean-only one), and how often it is the largest:", file=file)
         for c in parts:
-            print(f"  {c:<16} {sub[c].mean():+8.3f} [{sub[c].min():+.3f}, {sub[c].max():+.3f}]",
-                  file=file)
-        decisive = (sub["-alpha*dvar"] > sub[parts[:-1]].sum(axis=1).abs()).sum()
-        print(f"  decisions where the variance term alone outweighs the mean gap: {decisive}",
-              file=file)
+            print(f"  {c:<16} {sub[c].median():+8.3f} [{sub[c].min():+.3f}, "
+                  f"{sub[c].max():+.3f}]  largest in {(sub['moved_by'] == c).sum()}", file=file)
     return df
 
 
@@ -152,9 +166,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--decisions", help="a range such as 0-10 (default: all)")
     ap.add_argument("--summary", action="store_true",
                     help="count and split the decisions where RA-QMDP and the mean differ")
+    ap.add_argument("--before-m", type=float, default=math.inf,
+                    help="--summary: only decisions with the EV before this position [m] "
+                    "(highway-ramp's merge point is 300)")
     args = ap.parse_args(argv)
+    args.traces = [str(t) for t in dict.fromkeys(trace_stem(t) for t in args.traces)]
     if args.summary:
-        summary(args.traces)
+        summary(args.traces, args.before_m)
         return 0
     for trace in args.traces:
         ds = tables(trace)
