@@ -117,6 +117,7 @@ class StopParams:
 
 MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.mcts.TreeBuffers)
 MAX_DEPTH = 64
+DOMINATED = ("allowed", "excluded")  # PlannerConfig.dominated
 MAX_TERMINAL_STEPS = 600  # 5 minutes of rollout at 0.5 s
 
 
@@ -144,6 +145,8 @@ class PlannerConfig:
     root_rule / split / rounds: how the queries are spent (`raqmdp.allocation`): the
         paper's "epsilon-greedy" root and "even" split (defaults, one round), or "racing"
         at the root and/or an "adaptive" split over the samples, in `rounds` rounds.
+    dominated: "allowed" (eq. 1's argmax over every action, the paper's) or "excluded"
+        (over the actions no other action beats in every sample; `planner.combine`).
     terminal_steps: the terminal value at the horizon, in planner steps: a state at depth
         `depth` is worth the rollout policy continued for this many more steps (IDM
         clipped to [rollout_a_min, rollout_a_max], the same cost, the objects driving on);
@@ -168,6 +171,7 @@ class PlannerConfig:
     split: str = "even"
     rounds: int = 8
     terminal_steps: int = 0
+    dominated: str = "allowed"
 
     def __post_init__(self) -> None:
         name = "PlannerConfig"
@@ -198,6 +202,8 @@ class PlannerConfig:
                '"even" or "adaptive"')
         _check(isinstance(self.rounds, int) and not isinstance(self.rounds, bool)
                and 1 <= self.rounds <= 64, name, "rounds", self.rounds, "an integer in [1, 64]")
+        _check(self.dominated in DOMINATED, name, "dominated", self.dominated,
+               " or ".join(f'"{d}"' for d in DOMINATED))
         _check(isinstance(self.terminal_steps, int) and not isinstance(self.terminal_steps, bool)
                and 0 <= self.terminal_steps <= MAX_TERMINAL_STEPS, name, "terminal_steps",
                self.terminal_steps, f"an integer in [0, {MAX_TERMINAL_STEPS}]")

@@ -57,13 +57,33 @@ class Decision:
                    float(planning_ms))
 
 
+def dominated_actions(q_samples: np.ndarray) -> np.ndarray:
+    """bool [A]: actions that another action beats in every sample (>= in each, > in one).
+
+    q_samples [S, A]; an action with a NaN Q (not tried) neither dominates nor is
+    dominated. Mean-variance can choose such an action: when one sample's every action
+    crashes, its variance shrinks as the other samples' Q fall toward the crash.
+    """
+    q = np.asarray(q_samples, dtype=np.float64)
+    tried = np.isfinite(q).all(axis=0)
+    out = np.zeros(q.shape[1], dtype=bool)
+    for a in np.flatnonzero(tried):
+        for b in np.flatnonzero(tried):
+            if b != a and np.all(q[:, b] >= q[:, a]) and np.any(q[:, b] > q[:, a]):
+                out[a] = True
+                break
+    return out
+
+
 def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float,
             risk: str = "mean-variance", beta: float = 1.0, kappa: float = 0.0,
-            allow_none: bool = False):
+            allow_none: bool = False, dominated: str = "allowed"):
     """Eq. 3, 4 and 1: (q_mean, q_var, score, best index) from per-sample Q values.
 
     risk, beta, kappa: the risk measure of the score (`raqmdp.risk`); the default is the
-    paper's eq. 1, Q_hat - alpha var_hat.
+    paper's eq. 1, Q_hat - alpha var_hat. dominated: "allowed" (the paper's argmax over
+    every action) or "excluded" (the argmax over the actions `dominated_actions` does not
+    flag; the scores are reported unchanged).
     """
     q_samples = np.asarray(q_samples, dtype=np.float64)
     weights = np.asarray(weights, dtype=np.float64)
@@ -71,6 +91,8 @@ def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float,
     q_var = weights @ (q_samples - q_mean) ** 2
     score = risk_scores(q_samples, weights, q_mean, q_var, risk, alpha, beta, kappa)
     valid = np.isfinite(score)
+    if dominated == "excluded":
+        valid &= ~dominated_actions(q_samples)
     if not valid.any():
         if allow_none:
             return q_mean, q_var, score, -1
@@ -144,7 +166,8 @@ class RAQMDPPlanner:
                 keep = np.ones(n_act, dtype=bool)
             else:
                 _, _, score, _ = combine(q_samples, weights, c.alpha, c.risk, c.risk_beta,
-                                         c.risk_kappa, allow_none=True)
+                                         c.risk_kappa, allow_none=True,
+                                         dominated=c.dominated)
                 keep = candidates(score, visits, c.uct_c) if c.root_rule == "racing" \
                     else np.ones(n_act, dtype=bool)
             budgets = split_round(total, weights, q_samples, keep) \
@@ -212,7 +235,8 @@ class RAQMDPPlanner:
         # An action a tree never tried (fewer queries than actions) has no Q: unusable.
         c = self.config
         q_mean, q_var, score, best = combine(q_samples, weights, c.alpha, c.risk,
-                                             c.risk_beta, c.risk_kappa)
+                                             c.risk_beta, c.risk_kappa,
+                                             dominated=c.dominated)
         elapsed_ms = (time.perf_counter() - start) * 1e3
         return Decision(best, self.actions[best], score, q_mean, q_var, q_samples, visits,
                         weights, samples, sample_set.n_used, tuple(budgets), elapsed_ms)

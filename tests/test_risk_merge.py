@@ -82,3 +82,38 @@ def test_in_the_scenario_start_geometry_no_sample_asks_for_braking():
     assert int(np.argmax(q[2])) in ACCELERATING
     noisy = RAQMDPPlanner(PlannerConfig(alpha=0.0)).decide(mean_only(belief))
     assert decision.action_index >= noisy.action_index
+
+
+# Decision 5 of `raqmdp run highway-ramp --planner ra-qmdp --seed 1024 --trace T.csv`
+# (python -m runners.checks.sample_table T.csv --decisions 5-5): in the slow sample every
+# action crashes; LaneKeep[-1,0] is worse than [-8,-2] in all three samples, yet its
+# variance is smaller (the other samples' Q lie nearer the crash), so eq. 1 at
+# alpha = 0.01 picks it.
+TRACE_1024_5 = np.array([
+    [-21.63, -29.02, -47.38, -1007.46, -1007.35],  # sigma0, MV 21.75 m/s, W 0.5
+    [-10.38, -12.92, -16.99, -23.16, -25.74],  # sigma1, 23.27 m/s, W 0.25
+    [-1005.88, -1005.48, -1006.28, -1015.44, -1007.01],  # sigma2, 20.22 m/s, W 0.25
+])
+
+
+def test_mean_variance_can_pick_an_action_worse_in_every_sample():
+    from raqmdp.planner import combine, dominated_actions
+
+    w = np.array([0.5, 0.25, 0.25])
+    # By hand for actions 0 and 2: Q_hat = 0.5 (-21.63) + 0.25 (-10.38) + 0.25 (-1005.88)
+    # = -264.88 and -279.5075; var = sum W (Q - Q_hat)^2 = 183,048.09 and 176,220.01;
+    # score = -2095.36 and -2041.71: action 2 wins by 53.7 although it is worse in each
+    # sample (by 25.75, 6.61 and 0.40).
+    q_mean, q_var, score, best = combine(TRACE_1024_5, w, 0.01)
+    np.testing.assert_allclose(q_mean[[0, 2]], [-264.88, -279.5075], rtol=1e-12)
+    np.testing.assert_allclose(q_var[[0, 2]], [183048.09375, 176220.01426875], rtol=1e-12)
+    assert best == 2
+    assert dominated_actions(TRACE_1024_5).tolist() == [False, False, True, True, True]
+    # Excluded, the choice is among [-8,-2] and [-2,-1] (better than [-8,-2] in the slow
+    # sample by 0.40): the variance still picks [-2,-1] (score -2077.01 vs -2095.36).
+    assert combine(TRACE_1024_5, w, 0.01, dominated="excluded")[3] == 1
+    # Excluding changes nothing where nothing is dominated (exp. 1's alpha = 0.1 at 19.7 m/s)
+    q = np.array([[-82.4, -93.1, -86.9, -88.5, -99.2], [-5.7, -4.5, -3.6, -3.1, -3.0]])
+    w2 = np.array([0.1, 0.9])
+    assert not dominated_actions(q).any()
+    assert combine(q, w2, 0.1, dominated="excluded")[3] == combine(q, w2, 0.1)[3] == 0

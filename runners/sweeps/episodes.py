@@ -38,7 +38,7 @@ COLUMNS = (
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
-    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "terminal_steps", "actions", "sumo_outputs", "sumo_output_dir", "sumo_args",
+    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "terminal_steps", "dominated", "actions", "sumo_outputs", "sumo_output_dir", "sumo_args",
     "sumo_seed", "min_ttc_s", "sumo_output_files",
     # lanes (issue 12; docs/metrics.md)
     "traffic_density", "v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes",
@@ -148,6 +148,7 @@ def config_columns(episode) -> dict:
         "rounds": pc.rounds if tree and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
         else None,
         "terminal_steps": pc.terminal_steps if tree else None,
+        "dominated": pc.dominated if ra else None,
         "actions": (episode.actions or getattr(scenario, "actions", "") or "lane-keep")
         if tree else None,
         **intention_config_columns(episode, tree),

@@ -17,7 +17,7 @@ from raqmdp.actions import ACTION_SPACES
 from raqmdp.allocation import ROOT_RULES, SPLITS
 from raqmdp.baselines import PHANTOM_MODELS
 from raqmdp.intention import INTENTION_MODES
-from raqmdp.params import MAX_DEPTH, MAX_QUERIES
+from raqmdp.params import DOMINATED, MAX_DEPTH, MAX_QUERIES
 from raqmdp.planners import BUILT_IN
 from raqmdp.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
 from raqmdp.risk import RISK_MEASURES
@@ -107,6 +107,10 @@ DECLARATIONS: tuple[Field, ...] = (
     Field("terminal_steps", "int>=0", "an integer in [0, 600] (planner steps past the horizon)",
           "terminal value at the horizon: the rollout policy continued this many 0.5 s steps "
           "past depth (0: none, the paper's; docs/planner.md)", "PlannerConfig.terminal_steps"),
+    Field("dominated", "choice", "one of " + ", ".join(DOMINATED),
+          "eq. 1's argmax over every action (allowed, the paper's) or only over those no "
+          "other action beats in every belief sample (excluded); default allowed",
+          "PlannerConfig.dominated"),
     Field("actions", "choice", "one of " + ", ".join(ACTION_SPACES),
           "the planner's action space: lane-keep (the paper's five intervals), lane-change "
           "(+ LaneChange_L/R), lane-change-yield (+ Yield) (default: the scenario's; "
@@ -134,5 +138,5 @@ BY_NAME = {f.name: f for f in DECLARATIONS}
 FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}
 CHOICES = {"cost_profile": profile_names(), "backup": BACKUPS, "phantom": PHANTOM_MODELS,
            "risk": RISK_MEASURES, "root_rule": ROOT_RULES, "split": SPLITS,
-           "actions": tuple(ACTION_SPACES),
+           "actions": tuple(ACTION_SPACES), "dominated": DOMINATED,
            "intention": INTENTION_MODES}
