@@ -112,8 +112,9 @@ def test_mean_variance_can_pick_an_action_worse_in_every_sample():
     # Excluded, the choice is among [-8,-2] and [-2,-1] (better than [-8,-2] in the slow
     # sample by 0.40): the variance still picks [-2,-1] (score -2077.01 vs -2095.36).
     assert combine(TRACE_1024_5, w, 0.01, dominated="excluded")[3] == 1
-    # Excluding changes nothing where nothing is dominated (exp. 1's alpha = 0.1 at 19.7 m/s)
+    # Exp. 1's belief at 19.7 m/s (object 0.1, clear 0.9): only [-2,-1] is dominated (by
+    # [-1,0]); alpha = 0.1 picks [-8,-2] either way.
     q = np.array([[-82.4, -93.1, -86.9, -88.5, -99.2], [-5.7, -4.5, -3.6, -3.1, -3.0]])
     w2 = np.array([0.1, 0.9])
-    assert not dominated_actions(q).any()
+    assert dominated_actions(q).tolist() == [False, True, False, False, False]
     assert combine(q, w2, 0.1, dominated="excluded")[3] == combine(q, w2, 0.1)[3] == 0
