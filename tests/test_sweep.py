@@ -69,7 +69,14 @@ def test_example_grids_load():
                      "exp1_epsilon.toml": 30, "exp1_width.toml": 60, "exp2_mc.toml": 150,
                      "exp2_offset.toml": 180, "exp3_object.toml": 240, "exp3_highway.toml": 80,
                      "exp3_ramp.toml": 40, "exp2_intention.toml": 900,
-                     "exp3_ramp_yield.toml": 150}
+                     "exp3_ramp_yield.toml": 150,
+                     # issue 20 (docs/results_notes.md)
+                     "issue20_exp2.toml": 900, "issue20_exp2_terminal.toml": 450,
+                     "issue20_exp2_dominated.toml": 300, "issue20_exp2_geometry.toml": 180,
+                     "issue20_exp2_geometry_dominated.toml": 90,
+                     "issue20_exp1_terminal.toml": 300, "issue20_table1_terminal.toml": 240,
+                     "issue20_table1_dominated.toml": 30, "issue20_table1_mean.toml": 120,
+                     "issue20_epsilon.toml": 60, "issue20_dense_terminal.toml": 10}
 
 
 def test_the_experiments_come_from_the_grid_files():
