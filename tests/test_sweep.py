@@ -76,7 +76,8 @@ def test_example_grids_load():
                      "issue20_exp2_geometry_dominated.toml": 90,
                      "issue20_exp1_terminal.toml": 300, "issue20_table1_terminal.toml": 240,
                      "issue20_table1_dominated.toml": 30, "issue20_table1_mean.toml": 120,
-                     "issue20_epsilon.toml": 60, "issue20_dense_terminal.toml": 10}
+                     "issue20_epsilon.toml": 60, "issue20_dense_terminal.toml": 10,
+                     "issue20_exp2_geometry_risk.toml": 180}
 
 
 def test_the_experiments_come_from_the_grid_files():
