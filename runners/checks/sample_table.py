@@ -94,7 +94,8 @@ def tables(trace: str) -> list[dict]:
     return out
 
 
-def print_table(d: dict, index: int, file=sys.stdout) -> None:
+def print_table(d: dict, index: int, file=None) -> None:
+    file = file or sys.stdout
     width = max(len(a) for a in d["actions"]) + 1
     head = f"{'sample':<8}{'W':>6}{'MV m/s':>8} " + "".join(f"{a:>{width}}" for a in d["actions"])
     flag = "" if d["chosen"] == d["mean_only"] else "   <- differs"
@@ -122,9 +123,10 @@ def decompose(d: dict) -> dict:
     return parts
 
 
-def summary(traces: list[str], before_m: float = math.inf, file=sys.stdout) -> pd.DataFrame:
+def summary(traces: list[str], before_m: float = math.inf, file=None) -> pd.DataFrame:
     """The decisions (with the EV before `before_m`) where RA-QMDP's choice differs from
     the mean sample's argmax, each split by `decompose`; printed per direction."""
+    file = file or sys.stdout
     rows, n_all = [], 0
     for trace in traces:
         for k, d in enumerate(tables(trace)):
