@@ -29,3 +29,18 @@ class HeadwayKeeper:
 
 
 not_a_planner = 42
+
+
+def marked_factory(context: PlannerContext) -> HeadwayKeeper:
+    """A factory that declares itself one (docs/planner_plugins.md)."""
+    return HeadwayKeeper(context)
+
+
+marked_factory.raqmdp_planner_factory = True
+marked_factory.belief = "mcts-noisy"
+marked_factory.risk_averse = False
+
+
+def unmarked_factory(context: PlannerContext) -> HeadwayKeeper:
+    """A callable without the mark: refused, never called."""
+    raise AssertionError("an unmarked factory was called")

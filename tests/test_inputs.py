@@ -148,7 +148,7 @@ def test_run_refuses_values_the_planner_cannot_take(tmp_path, capsys, args, frag
 
 
 def test_a_grid_alpha_beyond_the_bound_is_refused():
-    with pytest.raises(GridError, match=r"'alpha'.*1e\+308.*<= 1e\+06"):
+    with pytest.raises(GridError, match=r"'alpha'.*1e\+308; allowed: a number in \[0, 1e\+06\]$"):
         parse_grid({"scenario": "s", "planner": "ra-qmdp", "alpha": 1e308, "seeds": 1},
                    "g.toml")
 

@@ -117,7 +117,7 @@ def test_episode_key_is_canonical():
 
 @pytest.mark.parametrize("line, key, allowed", [
     ('alpah = 0.1', "alpah", "sensor_range_m"),
-    ('alpha = "high"', "alpha", "a number >= 0"),
+    ('alpha = "high"', "alpha", "a number in [0, 1e+06]"),
     ('epsilon = [0.5, 1.5]', "epsilon", "[0, 1]"),
     ('sensor_range_m = []', "sensor_range_m", "a number > 0"),
     ('sensor_range_m = [0]', "sensor_range_m", "a number > 0"),
@@ -142,7 +142,7 @@ def test_unknown_planner_and_bad_seeds_are_refused(tmp_path):
         parse_grid({"scenario": "s", "planner": ["ra-qmdp", "mcts-p2"], "seeds": 1}, "g.toml")
     with pytest.raises(GridError, match=r"g.toml: key 'seeds'.*count"):
         parse_grid({"scenario": "s", "planner": "idm", "seeds": 0}, "g.toml")
-    with pytest.raises(GridError, match=r"key 'seeds'.*integer >= 0"):
+    with pytest.raises(GridError, match=r"key 'seeds'.*integer in \[0, "):
         parse_grid({"scenario": "s", "planner": "idm", "seeds": [-1]}, "g.toml")
     with pytest.raises(GridError, match=r"key 'scenario' is required"):
         parse_grid({"planner": "idm", "seeds": 1}, "g.toml")

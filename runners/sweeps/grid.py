@@ -30,21 +30,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from raqmdp.params import MAX_DEPTH, MAX_QUERIES
-from raqmdp.planners import planner_spec  # the planner registry
+from raqmdp.planners import REGISTRY, planner_spec  # the planner registry
 
 # The fields are declared once, in runners/sweeps/fields.py; re-exported here for the sweep code.
 from .fields import BACKUPS, CHOICES, COST_KEYS, FIELDS, NOT_IN_KEY, SUMO_OUTPUTS  # noqa: F401
+from .fields import UPPER  # inclusive upper bounds, declared with each field
+from .plugins import WHAT, plugin_problem
+from .sumo_args import refusal
 
-UPPER = {"queries": MAX_QUERIES, "depth": MAX_DEPTH, "rounds": 64}  # inclusive upper bounds of int fields
 CONFIG_COLUMNS = tuple(FIELDS)
 REQUIRED = ("scenario", "planner", "seed")
 GRID_KEYS = tuple(k for k in FIELDS if k != "seed") + ("seeds", "timeout_s")
 DEFAULT_TIMEOUT_S = 600.0
 MAX_TIMEOUT_S = 7 * 24 * 3600.0  # a week: beyond it an alarm or deadline stops being sane [s]
 MAX_EPISODES = 1_000_000  # grid size cap, checked before the cross product is expanded
-# Upper bounds of float fields; alpha * Var(Q) must stay finite (Var(Q) ~ 1e6 at most).
-FLOAT_UPPER = {"alpha": 1e6}
 
 
 class GridError(ValueError):
@@ -102,12 +101,20 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
             words = None
         if not words or not words[0].startswith("-"):
             raise bad("not SUMO options")
-        return shlex.join(words)
+        text = shlex.join(words)
+        why = refusal(text)
+        if why:
+            raise bad(why + ":")
+        return text
     if kind == "planner":
         try:
-            planner_spec(value)
+            spec = planner_spec(value)
         except ValueError as exc:
             raise bad(f"unknown planner ({exc})") from None
+        problem = None if value in REGISTRY else plugin_problem(spec.make)
+        if problem:
+            raise bad(f"not a planner plug-in ({value.partition(':')[2]} {problem}; "
+                      f"a plug-in is {WHAT}):")
         return value
     if kind == "choice":
         if value not in CHOICES[key]:
@@ -129,10 +136,7 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
         raise bad("non-finite value")
     in_range = {"float": True, "float>=0": number >= 0.0, "float>0": number > 0.0,
                 "float01": 0.0 <= number <= 1.0}[kind]
-    if not in_range:
-        raise bad("out-of-range value")
-    if number > FLOAT_UPPER.get(key, math.inf):
-        allowed = f"{allowed} and <= {FLOAT_UPPER[key]:g}"
+    if not in_range or abs(number) > UPPER.get(key, math.inf):
         raise bad("out-of-range value")
     return number
 
@@ -239,4 +243,7 @@ def load_grid(path: str | Path) -> Grid:
         raise GridError(f"{source}: cannot read grid file: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise GridError(f"{source}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise GridError(f"{source}: not UTF-8 text (byte {exc.start}); allowed: a TOML "
+                        "grid file in UTF-8") from None
     return parse_grid(data, source)
