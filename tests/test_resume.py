@@ -112,7 +112,6 @@ def test_reproduce_resumes_by_revision_unless_told(tmp_path, monkeypatch):
 
 
 def test_reproduce_refuses_a_bad_resume_value(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["reproduce", "--resume", "never"])
-    assert exc.value.code == 2
-    assert "--resume" in capsys.readouterr().err
+    assert main(["reproduce", "--resume", "never"]) == 2  # one line, no usage
+    err = capsys.readouterr().err
+    assert "--resume" in err and len(err.strip().splitlines()) == 1

@@ -22,8 +22,10 @@ from typing import Any, Callable, Sequence
 from .executors import DaskExecutor, ExecutorError, LocalExecutor
 from .worker import DEFAULT_MAX_EPISODES
 from .episodes import sumo_output_dir
-from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridError,
-                          check_timeout, episode_key, load_grid, validate_config)
+from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, MAX_TIMEOUT_S, Grid,
+                   GridError, check_timeout, episode_key, load_grid, validate_config)
+from .inputs import InputError, OneLineParser, check_output_dir, number, values_joined
+from .sumo_args import sumo_rejects
 from .scenarios import ScenarioIdentity, identify
 from .progress import Progress
 from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance, revision_of
@@ -106,6 +108,21 @@ def _check_episode_fn(episode_fn: str) -> None:
         raise ValueError(f"episode function {episode_fn!r}: module {module!r} not found")
 
 
+def _check_files_and_options(checked: Sequence[dict], source: str) -> None:
+    """Each distinct sumo_output_dir must be a folder that can be made, and each distinct
+    sumo_args must be taken by SUMO (checked without simulating); `GridError` if not."""
+    for folder in dict.fromkeys(c["sumo_output_dir"] for c in checked
+                                if "sumo_output_dir" in c):
+        try:
+            check_output_dir(folder, "sumo_output_dir")
+        except InputError as exc:
+            raise GridError(f"{source}: key {exc}") from None
+    for text in dict.fromkeys(c["sumo_args"] for c in checked if "sumo_args" in c):
+        why = sumo_rejects(text)
+        if why:
+            raise GridError(f"{source}: key 'sumo_args': {text!r}: {why}")
+
+
 class _StopRequest:
     """Turns SIGINT/SIGTERM into a flag the driver loop checks (main thread only)."""
 
@@ -168,6 +185,7 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     checked = [{**c, "sumo_output_dir": beside} if c.get("sumo_outputs")
                and "sumo_output_dir" not in c else c for c in checked]
     _check_episode_fn(episode_fn)
+    _check_files_and_options(checked, source)
     identities: dict[str, tuple[str, str] | None] = {}
     if check_scenario is not None:
         for scenario in dict.fromkeys(c["scenario"] for c in checked):
@@ -287,16 +305,19 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     """The `raqmdp sweep` options, for the CLI's subparser."""
     parser.add_argument("grid", help="grid file (TOML), e.g. runners/grids/example.toml")
     parser.add_argument("--out", required=True, help="episode table (CSV); resumed if it exists")
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=number("int", "an integer >= 1"), default=None,
                         help="concurrent episode processes (default: number of CPUs)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask scheduler address, e.g. tcp://10.0.0.1:8786")
-    parser.add_argument("--timeout", type=float, default=None, metavar="S",
+    parser.add_argument("--timeout", type=number("float", "a number of seconds > 0 and <= "
+                                                 f"{MAX_TIMEOUT_S:g}"),
+                        default=None, metavar="S",
                         help="per-episode timeout in seconds (default: the grid's timeout_s, "
                              "else 600)")
     parser.add_argument("--episode-fn", default=DEFAULT_EPISODE_FN, metavar="MODULE:FUNC",
                         help=f"episode function (default {DEFAULT_EPISODE_FN})")
-    parser.add_argument("--episodes-per-process", type=int, default=DEFAULT_MAX_EPISODES,
+    parser.add_argument("--episodes-per-process", type=number("int", "an integer >= 1"),
+                        default=DEFAULT_MAX_EPISODES,
                         metavar="N", help="episodes a warm worker process runs before it is "
                         f"replaced (default {DEFAULT_MAX_EPISODES}; 1: a fresh process each)")
     parser.add_argument("--no-progress", action="store_true", help="no progress display")
@@ -316,8 +337,13 @@ def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
     Scenarios are checked with `scenario_checker()` before any episode runs.
     """
     if not isinstance(args, argparse.Namespace):
-        parser = add_sweep_arguments(argparse.ArgumentParser(prog="raqmdp sweep"))
-        args = parser.parse_args(list(args))
+        parser = add_sweep_arguments(OneLineParser(prog="raqmdp sweep"))
+        try:
+            args = parser.parse_args(values_joined(list(args), {"--timeout", "--workers",
+                                                                "--episodes-per-process"}))
+        except InputError as exc:
+            print(f"raqmdp sweep: {exc}", file=sys.stderr)
+            return 2
     workers = getattr(args, "workers", None)
     if workers is not None and workers < 1:
         print(f"raqmdp sweep: --workers must be >= 1, got {workers}", file=sys.stderr)

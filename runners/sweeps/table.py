@@ -195,6 +195,7 @@ class EpisodeTable:
         self._written: list[bytes] = []  # this run's row lines
         self._pending: list[bytes] = []  # lines to write again into a recreated table
         self._recreated = False
+        self._created = (False, False)  # (the table file, its lock) made by this open
 
     @classmethod
     def open(cls, path: str | Path) -> "EpisodeTable":
@@ -213,6 +214,7 @@ class EpisodeTable:
                              f"{exc.strerror or exc}") from None
         lock_path = real.with_name(real.name + ".lock")
         new_lock = not lock_path.exists()
+        new_table = not real.exists()
         lock_fd = _lock(lock_path, os.O_RDWR | os.O_CREAT)
         try:
             fd = _lock(real, os.O_RDWR | os.O_CREAT)
@@ -232,7 +234,9 @@ class EpisodeTable:
         except BaseException:
             os.close(lock_fd)
             raise
-        return cls(real, columns, last, fd, lock_fd, revision)
+        table = cls(real, columns, last, fd, lock_fd, revision)
+        table._created = (new_table, new_lock)
+        return table
 
     @property
     def content_keys(self) -> bool:
@@ -313,7 +317,18 @@ class EpisodeTable:
         raise TableError(f"{self.path}: replaced by another file during the run; left it "
                          f"alone and wrote this run's {len(self._written)} rows to {rescue}")
 
-    def close(self) -> None:
+    def close(self, discard_if_new: bool = False) -> None:
+        """Release the table. discard_if_new: a table this open created and that is still
+        empty goes, with a lock file this open created (a failed run leaves nothing)."""
+        if discard_if_new and self._created[0] and not self._written:
+            try:
+                if os.fstat(self._fd).st_size == 0 and os.path.samestat(
+                        os.fstat(self._fd), os.stat(self.path)):
+                    os.unlink(self.path)
+                    if self._created[1]:
+                        os.unlink(self.path.with_name(self.path.name + ".lock"))
+            except OSError:
+                pass
         for fd in (self._fd, self._lock_fd):
             try:
                 os.close(fd)
