@@ -25,6 +25,7 @@ from runners.sweeps.grid import GridError  # noqa: E402
 from runners.sweeps.statuses import latest  # noqa: E402
 from runners.sweeps.sweep import run_configs  # noqa: E402
 from runners.sweeps.table import EpisodeTable, provenance, revision_of  # noqa: E402
+from runners.sweeps.table_format import encode_row, line  # noqa: E402
 
 FAKE = "tests.sweep_fixtures:ok_episode"
 CONFIGS = [{"scenario": "stationary-object", "planner": "mcts-p1", "sensor_range_m": 60.0,
@@ -43,8 +44,8 @@ def _rewrite(path: Path, column: str, value: str, rows: slice = slice(None)) -> 
     at = header.index(column)
     for record in records[rows]:
         record[at] = value
-    with open(path, "w", newline="") as handle:
-        csv.writer(handle, lineterminator="\n").writerows([header, *records])
+    data = line(header).encode() + b"".join(encode_row(r[:-1], True) for r in records)
+    path.write_bytes(data)  # each row with its new row_crc32, as the writer seals it
 
 
 def test_rows_of_another_revision_run_again_and_history_is_kept(tmp_path):

@@ -30,7 +30,7 @@ from runners.sweeps.table import PROVENANCE_COLUMNS, EpisodeTable, TableError, p
 
 FIX = "tests.sweep_fixtures:"
 GRIDS = REPO / "runners" / "grids"
-VOLATILE = set(PROVENANCE_COLUMNS)  # git_dirty may change while the suite runs
+VOLATILE = set(PROVENANCE_COLUMNS) | {"row_crc32"}  # git_dirty may change while the suite runs
 
 
 def key_of(config):

@@ -16,7 +16,7 @@ from runners.sweeps.table import PROVENANCE_COLUMNS  # noqa: E402
 
 FIX = "tests.sweep_fixtures:"
 # Columns that may differ between runs of one episode: timing and where/when it ran.
-VOLATILE = set(PROVENANCE_COLUMNS) | {"decision_ms_median", "decision_ms_max"}
+VOLATILE = set(PROVENANCE_COLUMNS) | {"decision_ms_median", "decision_ms_max", "row_crc32"}
 
 
 def read_rows(path):

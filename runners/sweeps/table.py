@@ -1,29 +1,25 @@
 """The episode table: a strictly checked, append-only CSV with one line per episode run.
 
-Invariants (docs/sweeps.md, "The table"):
+Invariants (docs/sweeps.md, "The table"; the line format: `runners.sweeps.table_format`):
 - Nothing is written to a file that is not already an episode table: `EpisodeTable.open`
-  reads and checks the whole file (UTF-8, a header naming the key columns, every line one
-  record with the header's field count) before any byte changes. An empty or missing
-  file is a new table. A malformed line raises `TableError` naming the file and line.
-- Rows are only appended, one line per row, flushed and fsynced; the header goes out with
-  the first row in one write. The only repair is of the bytes after the last newline (an
-  interrupted write): a complete record there gets its newline, anything else is removed.
+  reads and checks the whole file before any byte changes; an empty or missing file is
+  a new table; a malformed line raises `TableError` naming the file and line.
+- Rows are only appended, one line per row (with its CRC), fsynced; the header goes out
+  with the first row in one write. Only the bytes after the last newline are repaired.
 - History is kept: a key may have several rows; the last row of a key is its state.
-  `keys` are the keys whose last row is a finished episode (status "ok", or an old
-  collision row: `runners.sweeps.statuses`).
-- One writer: an exclusive lock on a sidecar `<resolved path>.lock` (never deleted, so
-  deleting the table or reaching it through a symlink does not bypass it) and on the
-  table itself (hard links). Before each append the path is checked to still be the open
-  file: a deleted table is recreated with this run's rows (loudly); a replaced one is
-  left alone and this run's rows go to a rescue file.
+  `keys` are the keys whose last row is a finished episode (`runners.sweeps.statuses`).
+- One writer: an exclusive lock on a sidecar `<resolved path>.lock` and on the table
+  itself (hard links). The lock file stays, so deleting the table or reaching it through
+  a symlink does not bypass it; only a run that created both and wrote no row removes
+  them (`close(discard_if_new=True)`). Before each append the path must still be the
+  open file: a deleted table is recreated with this run's rows (loudly); a replaced one
+  is left alone and this run's rows go to a rescue file.
 """
 
 from __future__ import annotations
 
-import csv
 import errno
 import importlib.metadata
-import io
 import logging
 import os
 import subprocess
@@ -32,6 +28,9 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from .grid import CONFIG_COLUMNS
+from .table_format import (BOM, CHECK_COLUMN, TableError, cell, check_lines, decode,
+                           encode_row, header_problem, line, record, tail_is_row,
+                           torn_header)
 from .statuses import OK, normalized
 
 try:
@@ -59,11 +58,6 @@ BASE_COLUMNS = CONFIG_COLUMNS + IDENTITY_COLUMNS + METRIC_COLUMNS + PROVENANCE_C
 # A file is an episode table of this project only if its header has all of these.
 REQUIRED_COLUMNS = ("scenario", "planner", "seed", "episode_key", "status", "error")
 _os_write = os.write  # the one call that writes table bytes (tests simulate a full disk)
-
-
-class TableError(RuntimeError):
-    """The output file cannot be used as an episode table (not one, malformed, locked,
-    not writable); the message names the file and says why."""
 
 
 def _version(dist: str) -> str:
@@ -115,38 +109,16 @@ def revision_of(values: Mapping[str, Any]) -> tuple[str, ...]:
     """The `REVISION_COLUMNS` cells of a row or of `provenance()`, as compared by a
     resume that reuses only this revision's rows ("" for an absent value; SUMO's own
     "SUMO 1.28.0" and the wheel's "1.28.0" are one version)."""
-    cells = {c: _cell(values.get(c)) for c in REVISION_COLUMNS}
+    cells = {c: cell(values.get(c)) for c in REVISION_COLUMNS}
     cells["sumo_version"] = cells["sumo_version"].removeprefix("SUMO ").strip()
     return tuple(cells[c] for c in REVISION_COLUMNS)
 
 
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    text = value if isinstance(value, str) else str(value)  # str(float) round-trips
-    return text.replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
-
-
-def _line(values: Iterable[Any]) -> str:
-    buffer = io.StringIO()
-    csv.writer(buffer, lineterminator="\n").writerow([_cell(v) for v in values])
-    return buffer.getvalue()
-
-
 def header_for(first_row: dict[str, Any]) -> tuple[str, ...]:
     """Table columns: `BASE_COLUMNS`, with the first row's other keys before provenance."""
-    extra = tuple(k for k in first_row if k not in BASE_COLUMNS)
+    extra = tuple(k for k in first_row if k not in BASE_COLUMNS and k != CHECK_COLUMN)
     cut = BASE_COLUMNS.index(PROVENANCE_COLUMNS[0])
     return BASE_COLUMNS[:cut] + extra + BASE_COLUMNS[cut:]
-
-
-def _record(line: str) -> list[str] | None:
-    """The one CSV record of a physical line, or None if the line is not exactly one."""
-    try:
-        records = list(csv.reader([line], strict=True))
-    except csv.Error:
-        return None
-    return records[0] if len(records) == 1 else None
 
 
 def _lock(path: Path, flags: int) -> int:
@@ -247,22 +219,23 @@ class EpisodeTable:
 
     def append(self, row: dict[str, Any]) -> None:
         """Write one row durably (flush + fsync); the first row also fixes the header."""
-        columns = self.columns or header_for(row)
+        columns = self.columns or header_for(row) + (CHECK_COLUMN,)
         extra = [k for k in row if k not in columns and k not in self._warned]
         if extra:
             self._warned.update(extra)
             log.warning("%s: columns %s are not in the table header; their values are "
                         "dropped", self.path, ", ".join(extra))
-        line = _line(row.get(c) for c in columns).encode("utf-8")
-        header = b"" if self.columns else _line(columns).encode("utf-8")
+        checked = columns[-1] == CHECK_COLUMN  # tables written before have no CRC
+        data = encode_row([row.get(c) for c in columns[:-1 if checked else None]], checked)
+        header = b"" if self.columns else line(columns).encode("utf-8")
         self._check_still_here(columns)
         if self._recreated:
-            header, self._recreated = _line(columns).encode("utf-8"), False
-        self._write(header + b"".join(self._pending) + line)
+            header, self._recreated = line(columns).encode("utf-8"), False
+        self._write(header + b"".join(self._pending) + data)
         self.columns = columns
-        self._written.append(line)
+        self._written.append(data)
         key = str(row.get("episode_key", ""))
-        self.last[key] = normalized(_cell(row.get("status")), _cell(row.get("crashed")))
+        self.last[key] = normalized(cell(row.get("status")), cell(row.get("crashed")))
         self.revision[key] = revision_of({c: row.get(c) for c in columns})
         if self.last[key] == OK:
             self.keys.add(key)
@@ -313,7 +286,7 @@ class EpisodeTable:
                 return
         rescue = self.path.with_name(f"{self.path.name}.rescued-{int(time.time())}.csv")
         with open(rescue, "wb") as handle:
-            handle.write(_line(columns).encode("utf-8") + b"".join(self._written))
+            handle.write(line(columns).encode("utf-8") + b"".join(self._written))
         raise TableError(f"{self.path}: replaced by another file during the run; left it "
                          f"alone and wrote this run's {len(self._written)} rows to {rescue}")
 
@@ -342,87 +315,88 @@ class EpisodeTable:
         self.close()
 
 
+def _read_header(handle, path: Path) -> tuple[tuple[str, ...] | None, int, bytes]:
+    """(columns or None for an empty file, offset after the header, a header line that
+    still needs its newline (b"\n") or b""). Refuses a file that is not a table."""
+    first = handle.readline()
+    body = first[len(BOM):] if first.startswith(BOM) else first
+    if not first:
+        return None, 0, b""
+    complete = body.endswith(b"\n")
+    text = decode(body[:-1] if complete else body)
+    header = record(text) if text is not None else None
+    why = header_problem(header, REQUIRED_COLUMNS)
+    if not complete and not why and header[-1] not in (CHECK_COLUMN, BASE_COLUMNS[-1]):
+        why = "its only line is an unfinished header"
+    if not complete and why:
+        standard = line(header_for({}) + (CHECK_COLUMN,))[:-1]
+        cut = BASE_COLUMNS.index(PROVENANCE_COLUMNS[0])
+        if torn_header(body, standard, line(BASE_COLUMNS[:cut])[:-1] + ","):
+            return None, -1, b""  # the first write was cut in its header: empty the file
+    if why:
+        if text is None and complete:
+            why = "not UTF-8 text"
+        raise TableError(f"{path}: {why}; not an episode table of this project, so it is "
+                         "left untouched: choose another file")
+    return tuple(header), len(first), b"" if complete else b"\n"
+
+
+def _repair(fd: int, path: Path, cut: int, fixed: bytes) -> None:
+    """Truncate the file to `cut` bytes and append `fixed`; fsynced."""
+    try:
+        os.ftruncate(fd, cut)
+        if fixed:
+            os.lseek(fd, 0, os.SEEK_END)
+            _os_write(fd, fixed)
+        os.fsync(fd)
+    except OSError as exc:
+        code = errno.errorcode.get(exc.errno or 0, "")
+        raise TableError(f"{path}: cannot repair the last line: "
+                         f"{exc.strerror or code}") from None
+
+
 def _check_and_repair(fd: int, path: Path
                       ) -> tuple[tuple[str, ...] | None, dict[str, str],
                                  dict[str, tuple[str, ...]]]:
-    """Check the whole file, then complete or remove a torn last line (the only change).
-
-    Returns (header or None for an empty file, key -> status of its last row,
-    key -> `REVISION_COLUMNS` values of its last row).
-    """
-    def refuse(why: str) -> TableError:
-        return TableError(f"{path}: {why}; not an episode table of this project, so it "
-                          "is left untouched: choose another file")
-
-    def text(raw: bytes) -> str | None:
-        try:
-            return raw.decode("utf-8")
-        except UnicodeDecodeError:
-            return None
-
+    """Check the whole file (`runners.sweeps.table_format`), then repair what is after
+    the last newline (the only change). Returns (header or None for an empty file,
+    key -> status of its last row, key -> `REVISION_COLUMNS` values of its last row)."""
     # Binary lines split on b"\n" only, as the writer ends lines (str.splitlines would
     # also split on \x1e, \x85, \u2028, ...); read as a stream: tables can be large.
     with os.fdopen(os.dup(fd), "rb") as handle:
         handle.seek(0)
-        first = handle.readline()
-        if not first:
+        columns, start, fix_header = _read_header(handle, path)
+        if columns is None:
+            if start < 0:
+                log.warning("%s: removed a header torn in the first write", path)
+                _repair(fd, path, 0, b"")
             return None, {}, {}
-        decoded = text(first[:-1]) if first.endswith(b"\n") else None
-        header = _record(decoded) if decoded is not None else None
-        if header is None or len(set(header)) != len(header) or \
-                any(c not in header for c in REQUIRED_COLUMNS):
-            why = "not UTF-8 text" if decoded is None and first.endswith(b"\n") else \
-                "no episode-table header (it needs the columns " \
-                + ", ".join(REQUIRED_COLUMNS) + ")"
-            raise refuse(why)
-        columns = tuple(header)
         last: dict[str, str] = {}
         revision: dict[str, tuple[str, ...]] = {}
         at = [columns.index(c) if c in columns else None for c in REVISION_COLUMNS]
-        index = columns.index("episode_key")
-        status_at = columns.index("status")
+        index, status_at = columns.index("episode_key"), columns.index("status")
         crashed_at = columns.index("crashed") if "crashed" in columns else None
 
-        def take(record: list[str] | None) -> bool:
-            if record is None or len(record) != len(columns) or not record[index]:
+        def take(parsed: list[str]) -> bool:
+            if not parsed[index]:
                 return False
-            crashed = record[crashed_at] if crashed_at is not None else ""
-            last[record[index]] = normalized(record[status_at], crashed)
-            revision[record[index]] = revision_of(
-                {c: record[i] for c, i in zip(REVISION_COLUMNS, at) if i is not None})
+            crashed = parsed[crashed_at] if crashed_at is not None else ""
+            last[parsed[index]] = normalized(parsed[status_at], crashed)
+            revision[parsed[index]] = revision_of(
+                {c: parsed[i] for c, i in zip(REVISION_COLUMNS, at) if i is not None})
             return True
 
-        cut, tail, number = len(first), b"", 1
-        for raw in handle:
-            number += 1
-            if not raw.endswith(b"\n"):
-                tail = raw
-                break
-            line = text(raw[:-1])
-            if line is None or not take(_record(line)):
-                raise TableError(
-                    f"{path}: line {number} is malformed (an episode-table row is one "
-                    f"UTF-8 line of {len(columns)} CSV fields with an episode_key); the "
-                    "file is unchanged: fix or delete that line, then run again")
-            cut += len(raw)
+        if fix_header:
+            log.warning("%s: the header had no final newline; added it", path)
+            _repair(fd, path, start, fix_header)
+            return columns, {}, {}
+        cut, tail = check_lines(handle, path, columns, take, start)
     if tail:
-        record = _record(tail.decode("utf-8", errors="replace"))
-        if take(record):
+        if tail_is_row(tail, columns, take):
             log.warning("%s: the last row had no final newline; added it", path)
-            fixed = b"\n"
+            _repair(fd, path, cut + len(tail), b"\n")
         else:
             log.warning("%s: removed a torn last line (%d bytes, an interrupted write): %r",
                         path, len(tail), tail[:200])
-            fixed = b""
-        try:
-            if fixed:
-                os.lseek(fd, 0, os.SEEK_END)
-                _os_write(fd, fixed)
-            else:
-                os.ftruncate(fd, cut)
-            os.fsync(fd)
-        except OSError as exc:
-            code = errno.errorcode.get(exc.errno or 0, "")
-            raise TableError(f"{path}: cannot repair the last line: "
-                             f"{exc.strerror or code}") from None
+            _repair(fd, path, cut, b"")
     return columns, last, revision
