@@ -94,3 +94,15 @@ def read_rows(path) -> list[dict]:
     """The rows of a CSV table, as dicts of strings (for the tests)."""
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
+
+
+def edit_scenario_episode(config: dict) -> dict:
+    """ok_episode that edits its scenario's route file (a comment: new content, same
+    traffic) while it runs, when its seed is $EDIT_AT_SEED."""
+    if config["seed"] == int(os.environ.get("EDIT_AT_SEED", "-1")):
+        routes = next(iter(sorted(os.path.join(config["scenario"], name)
+                                  for name in os.listdir(config["scenario"])
+                                  if name.endswith(".rou.xml"))))
+        with open(routes, "a") as handle:
+            handle.write(f"<!-- edited during seed {config['seed']} -->\n")
+    return ok_episode(config)

@@ -229,7 +229,7 @@ def test_disk_full_stops_cleanly_and_keeps_the_complete_rows(tmp_path, monkeypat
                        "--no-progress", "--episode-fn", FIX + "ok_episode"])
     line = one_error_line(capsys)
     assert code == 2 and "No space left" in line and str(fresh) in line
-    assert fresh.read_bytes() == b""
+    assert not fresh.exists() and not Path(f"{fresh}.lock").exists()  # nothing left behind
     monkeypatch.setattr("runners.sweeps.table._os_write", real_write)
     assert run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode",
                        progress=False).ran == 2

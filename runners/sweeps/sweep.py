@@ -23,12 +23,13 @@ from .executors import DaskExecutor, ExecutorError, LocalExecutor
 from .worker import DEFAULT_MAX_EPISODES
 from .episodes import sumo_output_dir
 from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, MAX_TIMEOUT_S, Grid,
-                   GridError, check_timeout, episode_key, load_grid, validate_config)
+                   GridError, check_timeout, load_grid, validate_config)
 from .inputs import InputError, OneLineParser, check_output_dir, number, values_joined
 from .sumo_args import sumo_rejects
-from .scenarios import ScenarioIdentity, identify
+from .plan import Plan, as_simulated, identities_of, plan_of
+from .scenarios import identify
 from .progress import Progress
-from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance, revision_of
+from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError
 
 log = logging.getLogger(__name__)
 
@@ -171,6 +172,34 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         (its rows stay; the new last row of a key wins).
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
+    checked = _checked_configs(configs, out_path, timeout_s, source, episode_fn,
+                               episodes_per_process, resume)
+    identities = identities_of(checked, check_scenario, source)
+    table = EpisodeTable.open(out_path)
+    try:
+        plan = plan_of(table, checked, identities, resume, out_path, source)
+        if not plan.todo:
+            return SweepSummary(plan.total, plan.skipped, 0, 0)
+        if scheduler:
+            executor = DaskExecutor(scheduler, episodes_per_process)
+        else:
+            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1,
+                                                len(plan.todo))), episodes_per_process)
+        with _StopRequest() as stop:
+            ran, failed = _drive(executor, table, plan, identities, stop, episode_fn,
+                                 timeout_s, progress)
+    finally:  # a sweep that wrote no row leaves no table or lock it created
+        table.close(discard_if_new=True)
+    summary = SweepSummary(plan.total, plan.skipped, ran, failed)
+    if stop.signum:
+        raise SweepInterrupted(summary, stop.signum, str(out_path))
+    return summary
+
+
+def _checked_configs(configs: Sequence[dict], out_path: str | Path, timeout_s: float,
+                     source: str, episode_fn: str, episodes_per_process: int,
+                     resume: str) -> list[dict]:
+    """The configs checked and canonical (`GridError` for anything that cannot run)."""
     if resume not in RESUME_MODES:
         raise GridError(f"resume {resume!r}: allowed: {', '.join(RESUME_MODES)}")
     check_timeout(timeout_s, f"{source}: timeout_s")
@@ -186,101 +215,61 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                and "sumo_output_dir" not in c else c for c in checked]
     _check_episode_fn(episode_fn)
     _check_files_and_options(checked, source)
-    identities: dict[str, tuple[str, str] | None] = {}
-    if check_scenario is not None:
-        for scenario in dict.fromkeys(c["scenario"] for c in checked):
-            try:
-                found = check_scenario(scenario)
-            except ValueError as exc:
-                raise GridError(f"{source}: key 'scenario': {exc}") from None
-            identities[scenario] = (found.folder, found.hash) \
-                if isinstance(found, ScenarioIdentity) else None
+    return checked
+
+
+def _drive(executor, table: EpisodeTable, plan: Plan,
+           identities: dict[str, tuple[str, str] | None], stop: "_StopRequest",
+           episode_fn: str, timeout_s: float, progress: bool) -> tuple[int, int]:
+    """Run the plan's episodes and append each row as it comes; (ran, failed)."""
     ran = failed = 0
-    with EpisodeTable.open(out_path) as table:
-        if not table.content_keys:
-            log.warning("%s: written by an older version (no scenario_hash column): its "
-                        "episodes stay keyed by scenario name; start a new table to key "
-                        "them by scenario content", out_path)
-        unique: dict[str, dict] = {}
-        for config in checked:
-            identity = identities.get(config["scenario"])
-            content = identity[1] if identity and table.content_keys else None
-            unique.setdefault(episode_key(config, content), config)
-        if len(unique) < len(checked):
-            log.warning("%s: %d duplicate configs run once", source,
-                        len(checked) - len(unique))
-        total = len(unique)
-        driver = provenance()
-        done = table.keys
-        if resume == "revision":
-            here = revision_of(driver)
-            done = {k for k in table.keys if table.revision.get(k) == here}
-            older = len(set(unique) & (table.keys - done))
-            if older:
-                log.info("%s: %d finished episodes of another revision run again",
-                         out_path, older)
-        todo = [(k, c) for k, c in unique.items() if k not in done]
-        skipped = total - len(todo)
-        rerun = sum(1 for k, _ in todo if k in table.last and k not in table.keys)
-        if rerun:
-            log.warning("%s: %d episodes whose last row is a failure run again", out_path,
-                        rerun)
-        if not todo:
-            return SweepSummary(total, skipped, 0, 0)
-        if scheduler:
-            executor = DaskExecutor(scheduler, episodes_per_process)
-        else:
-            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1, len(todo))),
-                                     episodes_per_process)
-        bar = Progress(len(todo), skipped, enabled=progress)
-        held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
+    bar = Progress(len(plan.todo), plan.skipped, enabled=progress)
+    held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
 
-        def write(row: dict) -> None:
-            if table.columns is None and row["status"] != "ok":
-                held.append(row)
-                return
+    def write(row: dict) -> None:
+        if table.columns is None and row["status"] != "ok":
+            held.append(row)
+            return
+        table.append(row)
+        while held:
+            table.append(held.pop(0))
+
+    finished = False
+    try:
+        for key, config in plan.todo:
+            executor.submit(key, config, episode_fn, timeout_s)
+        while len(executor) and not stop.signum:
+            for key, record in executor.poll(POLL_S):
+                if record["status"] == "stopped":
+                    continue
+                config = plan.unique[key]
+                key, identity, record = as_simulated(
+                    key, config, identities.get(config["scenario"]), record,
+                    table.content_keys)
+                row = build_row(config, key, record, plan.driver, identity)
+                write(row)
+                ran += 1
+                # A vehicle collision is a finished episode (status "ok", crashed=True);
+                # a failure is an episode that did not return.
+                if record["status"] != "ok":
+                    failed += 1
+                    log.warning("episode %s %s: %s", key, row["status"], row["error"])
+                    if record.get("stderr_tail"):
+                        log.debug("episode %s stderr:\n%s", key, record["stderr_tail"])
+                bar.update("ok" if record["status"] == "ok" else row["status"])
+            bar.tick()
+        finished = not stop.signum
+    except KeyboardInterrupt:
+        stop.signum = signal.SIGINT
+    finally:
+        if finished:
+            executor.close()
+        else:  # interrupted, or the driver failed: kill what still runs
+            executor.stop()
+        bar.close()
+        for row in held:
             table.append(row)
-            while held:
-                table.append(held.pop(0))
-
-        finished = False
-        with _StopRequest() as stop:
-            try:
-                for key, config in todo:
-                    executor.submit(key, config, episode_fn, timeout_s)
-                while len(executor) and not stop.signum:
-                    for key, record in executor.poll(POLL_S):
-                        if record["status"] == "stopped":
-                            continue
-                        config = unique[key]
-                        row = build_row(config, key, record, driver,
-                                        identities.get(config["scenario"]))
-                        write(row)
-                        ran += 1
-                        # A vehicle collision is a finished episode (status "ok",
-                        # crashed=True); a failure is an episode that did not return.
-                        if record["status"] != "ok":
-                            failed += 1
-                            log.warning("episode %s %s: %s", key, row["status"], row["error"])
-                            if record.get("stderr_tail"):
-                                log.debug("episode %s stderr:\n%s", key, record["stderr_tail"])
-                        bar.update("ok" if record["status"] == "ok" else row["status"])
-                    bar.tick()
-                finished = not stop.signum
-            except KeyboardInterrupt:
-                stop.signum = signal.SIGINT
-            finally:
-                if finished:
-                    executor.close()
-                else:  # interrupted, or the driver failed: kill what still runs
-                    executor.stop()
-                bar.close()
-                for row in held:
-                    table.append(row)
-    summary = SweepSummary(total, skipped, ran, failed)
-    if stop.signum:
-        raise SweepInterrupted(summary, stop.signum, str(out_path))
-    return summary
+    return ran, failed
 
 
 def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None = None,

@@ -25,7 +25,7 @@ import os
 import subprocess
 import time
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Mapping
 
 from .grid import CONFIG_COLUMNS
 from .table_format import (BOM, CHECK_COLUMN, TableError, cell, check_lines, decode,

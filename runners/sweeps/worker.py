@@ -106,10 +106,12 @@ def _worker_main(init: dict) -> None:
         job = json.loads(line)
         signal.alarm(int(job["watchdog_s"]))
         try:
+            before = scenario_hash(job["config"])
             row = resolve(job["episode_fn"])(job["config"])
             if not isinstance(row, dict):
                 raise TypeError(f"episode function returned {type(row).__name__}, not a dict")
-            record = {"ok": True, "row": row}
+            record = {"ok": True, "row": row,
+                      "scenario_hashes": [before, scenario_hash(job["config"])]}
         except BaseException as exc:  # the sweep turns any failure into an "error" row
             traceback.print_exc()
             record = {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
@@ -122,6 +124,16 @@ def _worker_main(init: dict) -> None:
 
 
 STARTUP_TIMEOUT_S_INT = int(STARTUP_TIMEOUT_S) + WATCHDOG_GRACE_S
+
+
+def scenario_hash(config: dict) -> str | None:
+    """The content hash of the config's scenario as the episode finds it (before it loads
+    its files, and again after it ran), None if it cannot be identified."""
+    try:
+        from .scenarios import identify
+        return identify(config["scenario"]).hash
+    except Exception:  # noqa: BLE001 - a fake scenario of a test, or one gone
+        return None
 
 
 def _telling_line(stderr: str) -> str:
@@ -244,7 +256,8 @@ class WorkerProcess:
 
         Returns a record: status ("ok", "killed", "error", "timeout" or "stopped"), error
         (message or ""), row (the episode's dict, or None), host, started_at (ISO UTC),
-        wall_s and stderr_tail (for failures). "stopped" means `should_stop()` turned
+        wall_s, stderr_tail (for failures) and, for "ok", scenario_hashes: the scenario's
+        content hash when the episode started and when it ended. "stopped" means `should_stop()` turned
         true and the worker was killed; such a record must not be written.
         """
         started_at = datetime.now(timezone.utc).isoformat(timespec="seconds")
@@ -284,7 +297,8 @@ class WorkerProcess:
             self.kill()
             raise
         if record.get("ok"):
-            return finish("ok", row=record["row"])
+            return finish("ok", row=record["row"],
+                          scenario_hashes=record.get("scenario_hashes"))
         return finish("error", error=str(record.get("error", "")),
                       stderr_tail=self._stderr_tail())
 
