@@ -73,7 +73,7 @@ def run_config(args: argparse.Namespace) -> dict:
     from .sweeps.grid import GridError, normalize_value
 
     config: dict = {}
-    if args.from_table or args.key:
+    if args.from_table is not None or args.key is not None:
         if not (args.from_table and args.key):
             raise UsageError("--from TABLE.csv and --key KEY go together")
         config = _table_config(args.from_table, args.key)
