@@ -267,3 +267,27 @@ def test_huge_values_are_refused_with_their_bound(capfd, no_sumo, args, allowed)
 
 def test_the_largest_seed_is_accepted():
     assert normalize_value("seed", 2**63 - 1) == 2**63 - 1
+
+
+def test_every_option_of_the_refused_sumo_groups_is_refused(tmp_path):
+    """The refusal follows SUMO's own option groups: read them from this SUMO, so that a
+    new SUMO option in a refused group is refused too (or this test says which)."""
+    import subprocess
+    import xml.etree.ElementTree as ET
+
+    from runners.sweeps.sumo_args import _sumo_binary, refused_group
+
+    binary = _sumo_binary()
+    if binary is None:
+        pytest.skip("no SUMO binary")
+    template = tmp_path / "template.xml"
+    subprocess.run([binary, "--save-template", str(template)], check=True,
+                   capture_output=True, timeout=60)
+    groups = {g.tag: [o.tag for o in g] for g in ET.parse(template).getroot()}
+    refused = ("configuration", "input", "output", "time", "random_number", "traci_server",
+               "gui_only", "ssm_device")
+    missed = [(g, o) for g in refused for o in groups[g] if refused_group(o) is None]
+    assert missed == []
+    for allowed in ("lateral-resolution", "default.speeddev", "step-method.ballistic",
+                    "no-step-log", "no-warnings", "xml-validation"):
+        assert refused_group(allowed) is None, allowed

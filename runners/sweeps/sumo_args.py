@@ -13,7 +13,7 @@ the option group SUMO files it under (`sumo --save-template`, SUMO 1.28):
 - processing: --threads, --collision.*, --intermodal-collision.*, --time-to-teleport*,
   --ignore-accidents, --lanechange.duration (the testbed's lane-change setting);
 - mesoscopic: --mesosim (another traffic model under the ego);
-- any other option that names a file (its name ends in file, files, output or log).
+- any other option that names a file (its name ends in file or files, or holds output).
 
 What is left tunes SUMO's models (`--lateral-resolution 0.8`, `--default.speeddev 0`)
 and is then checked by SUMO itself (`sumo ... --save-configuration`, no simulation), so
@@ -92,7 +92,7 @@ def refused_group(name: str) -> str | None:
             return group
     if name in OUTPUT_NAMES or "output" in name:
         return "output"
-    if name.endswith(("file", "files", "-log", "prefix")):
+    if name.endswith(("file", "files", "prefix")):
         return "file-naming"
     return None
 
