@@ -16,7 +16,8 @@ pytestmark = pytest.mark.sumo
 DESIGN_COLUMNS = COLUMNS[:COLUMNS.index("sumo_version") + 1]
 MERGE_COLUMNS = ("gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
                  "mv_speed_at_merge_mps")
-VOLATILE = set(TIMING_COLUMNS) | {"host", "started_at", "wall_s", "git_dirty", "git_sha"}
+VOLATILE = set(TIMING_COLUMNS) | {"host", "started_at", "wall_s", "git_dirty", "git_sha",
+                                  "row_crc32"}
 
 
 def raqmdp(*args, cwd=None):

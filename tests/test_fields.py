@@ -54,7 +54,7 @@ def test_run_from_a_table_row_reruns_it_exactly(tmp_path):
     assert done.returncode == 0, done.stderr
     first, again = _rows(a)[0], _rows(b)[0]
     skip = {"episode_key", "decision_ms_median", "decision_ms_max", "started_at", "wall_s",
-            "host"}
+            "host", "row_crc32"}  # the CRC covers the timing columns
     assert {k: v for k, v in first.items() if k not in skip} == \
         {k: v for k, v in again.items() if k not in skip}
     missing = subprocess.run(cli + ["--from", str(a), "--key", "nope"], capture_output=True,

@@ -95,7 +95,8 @@ def as_simulated(key: str, config: dict, identity: tuple[str, str] | None, recor
         return key, identity, {**record, "status": "error", "row": None, "error": error}
     if before == identity[1]:
         return key, identity, record
-    log.warning("scenario %s was edited after the sweep started: episode %s ran its new "
-                "content (%s) and is keyed by it", config["scenario"], key, before)
+    log.warning("scenario %s: episode %s ran content %s, not the %s the sweep identified "
+                "(edited since, or another copy on host %s); its row is keyed by what it "
+                "ran", config["scenario"], key, before, identity[1], record.get("host", ""))
     new_key = episode_key(config, before) if content_keys else key
     return new_key, (identity[0], before), record

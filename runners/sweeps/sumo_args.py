@@ -109,10 +109,11 @@ def refusal(text: str) -> str | None:
 
 
 def _sumo_binary() -> str | None:
+    """The eclipse-sumo wheel's `sumo` program (the co-simulation layer finds it)."""
     try:
-        import sumo
-        path = Path(sumo.SUMO_HOME) / "bin" / "sumo"
-    except (ImportError, AttributeError, TypeError):
+        from raqmdp.cosim.session import SumoBackend
+        path = Path(SumoBackend("traci").binary())
+    except (ImportError, AttributeError, TypeError, ValueError):
         return None
     return str(path) if path.is_file() else None
 
