@@ -22,6 +22,7 @@ from raqmdp.planners import BUILT_IN
 from raqmdp.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
 from raqmdp.risk import RISK_MEASURES
 
+from .plugins import WHAT as PLUGIN
 from .sumo_args import ALLOWED as SUMO_ARGS_ALLOWED
 
 COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)  # cost_<CostWeights field>
@@ -62,7 +63,7 @@ DECLARATIONS: tuple[Field, ...] = (
     Field("scenario", "str", "a non-empty scenario name or folder path",
           "a folder under sumo_scenarios/ or a path to one", "Scenario (load_scenario)"),
     Field("planner", "planner", "one of " + ", ".join(BUILT_IN)
-          + " or 'package.module:Name' (a plug-in: docs/planner_plugins.md)",
+          + " or 'package.module:Name' (" + PLUGIN + ")",
           "the behavior planner (docs/planner_plugins.md); default ra-qmdp",
           "raqmdp.planners.planner_spec"),
     Field("alpha", "float>=0", f"a number in [0, {ALPHA_MAX:g}]",

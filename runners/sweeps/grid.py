@@ -35,7 +35,7 @@ from raqmdp.planners import REGISTRY, planner_spec  # the planner registry
 # The fields are declared once, in runners/sweeps/fields.py; re-exported here for the sweep code.
 from .fields import BACKUPS, CHOICES, COST_KEYS, FIELDS, NOT_IN_KEY, SUMO_OUTPUTS  # noqa: F401
 from .fields import UPPER  # inclusive upper bounds, declared with each field
-from .plugins import WHAT, plugin_problem
+from .plugins import plugin_problem
 from .sumo_args import refusal
 
 CONFIG_COLUMNS = tuple(FIELDS)
@@ -113,8 +113,7 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
             raise bad(f"unknown planner ({exc})") from None
         problem = None if value in REGISTRY else plugin_problem(spec.make)
         if problem:
-            raise bad(f"not a planner plug-in ({value.partition(':')[2]} {problem}; "
-                      f"a plug-in is {WHAT}):")
+            raise bad(f"not a planner plug-in ({value.partition(':')[2]} {problem}):")
         return value
     if kind == "choice":
         if value not in CHOICES[key]:

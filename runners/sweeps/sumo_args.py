@@ -15,7 +15,7 @@ the option group SUMO files it under (`sumo --save-template`, SUMO 1.28):
 - mesoscopic: --mesosim (another traffic model under the ego);
 - any other option that names a file (its name ends in file or files, or holds output).
 
-What is left tunes SUMO's models (`--lateral-resolution 0.8`, `--default.speeddev 0`)
+What is left tunes SUMO's models (`--default.speeddev 0`, `--lateral-resolution 0.8`)
 and is then checked by SUMO itself (`sumo ... --save-configuration`, no simulation), so
 that an unknown option or a bad value is refused in one line of ours, before the episode.
 """
@@ -29,7 +29,7 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-ALLOWED = ("SUMO options that tune its models, e.g. '--lateral-resolution 0.8' (not those "
+ALLOWED = ("SUMO options that tune its models, e.g. '--default.speeddev 0' (not those "
            "that drive SUMO or place files: docs/sweeps.md)")
 SHORT = {"c": "configuration-file", "C": "save-configuration", "n": "net-file",
          "r": "route-files", "a": "additional-files", "w": "weight-files",
