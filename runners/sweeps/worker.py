@@ -97,6 +97,7 @@ def _worker_main(init: dict) -> None:
     signal.alarm(STARTUP_TIMEOUT_S_INT)
     try:
         resolve(init["episode_fn"])  # imports the episode's modules before the clock runs
+        from . import scenarios  # noqa: F401 - scenario_hash's imports, off the clock too
     except BaseException:
         traceback.print_exc()  # the job that follows reports the failure itself
     signal.alarm(0)
