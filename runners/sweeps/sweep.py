@@ -22,11 +22,14 @@ from typing import Any, Callable, Sequence
 from .executors import DaskExecutor, ExecutorError, LocalExecutor
 from .worker import DEFAULT_MAX_EPISODES
 from .episodes import sumo_output_dir
-from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, Grid, GridError,
-                          check_timeout, episode_key, load_grid, validate_config)
-from .scenarios import ScenarioIdentity, identify
+from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, MAX_TIMEOUT_S, Grid,
+                   GridError, check_timeout, load_grid, validate_config)
+from .inputs import InputError, OneLineParser, check_output_dir, number, values_joined
+from .sumo_args import sumo_rejects
+from .plan import Plan, as_simulated, identities_of, plan_of
+from .scenarios import identify
 from .progress import Progress
-from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError, provenance, revision_of
+from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError
 
 log = logging.getLogger(__name__)
 
@@ -106,6 +109,21 @@ def _check_episode_fn(episode_fn: str) -> None:
         raise ValueError(f"episode function {episode_fn!r}: module {module!r} not found")
 
 
+def _check_files_and_options(checked: Sequence[dict], source: str) -> None:
+    """Each distinct sumo_output_dir must be a folder that can be made, and each distinct
+    sumo_args must be taken by SUMO (checked without simulating); `GridError` if not."""
+    for folder in dict.fromkeys(c["sumo_output_dir"] for c in checked
+                                if "sumo_output_dir" in c):
+        try:
+            check_output_dir(folder, "sumo_output_dir")
+        except InputError as exc:
+            raise GridError(f"{source}: key {exc}") from None
+    for text in dict.fromkeys(c["sumo_args"] for c in checked if "sumo_args" in c):
+        why = sumo_rejects(text)
+        if why:
+            raise GridError(f"{source}: key 'sumo_args': {text!r}: {why}")
+
+
 class _StopRequest:
     """Turns SIGINT/SIGTERM into a flag the driver loop checks (main thread only)."""
 
@@ -154,6 +172,34 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         (its rows stay; the new last row of a key wins).
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
+    checked = _checked_configs(configs, out_path, timeout_s, source, episode_fn,
+                               episodes_per_process, resume)
+    identities = identities_of(checked, check_scenario, source)
+    table = EpisodeTable.open(out_path)
+    try:
+        plan = plan_of(table, checked, identities, resume, out_path, source)
+        if not plan.todo:
+            return SweepSummary(plan.total, plan.skipped, 0, 0)
+        if scheduler:
+            executor = DaskExecutor(scheduler, episodes_per_process)
+        else:
+            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1,
+                                                len(plan.todo))), episodes_per_process)
+        with _StopRequest() as stop:
+            ran, failed = _drive(executor, table, plan, identities, stop, episode_fn,
+                                 timeout_s, progress)
+    finally:  # a sweep that wrote no row leaves no table or lock it created
+        table.close(discard_if_new=True)
+    summary = SweepSummary(plan.total, plan.skipped, ran, failed)
+    if stop.signum:
+        raise SweepInterrupted(summary, stop.signum, str(out_path))
+    return summary
+
+
+def _checked_configs(configs: Sequence[dict], out_path: str | Path, timeout_s: float,
+                     source: str, episode_fn: str, episodes_per_process: int,
+                     resume: str) -> list[dict]:
+    """The configs checked and canonical (`GridError` for anything that cannot run)."""
     if resume not in RESUME_MODES:
         raise GridError(f"resume {resume!r}: allowed: {', '.join(RESUME_MODES)}")
     check_timeout(timeout_s, f"{source}: timeout_s")
@@ -168,101 +214,62 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     checked = [{**c, "sumo_output_dir": beside} if c.get("sumo_outputs")
                and "sumo_output_dir" not in c else c for c in checked]
     _check_episode_fn(episode_fn)
-    identities: dict[str, tuple[str, str] | None] = {}
-    if check_scenario is not None:
-        for scenario in dict.fromkeys(c["scenario"] for c in checked):
-            try:
-                found = check_scenario(scenario)
-            except ValueError as exc:
-                raise GridError(f"{source}: key 'scenario': {exc}") from None
-            identities[scenario] = (found.folder, found.hash) \
-                if isinstance(found, ScenarioIdentity) else None
+    _check_files_and_options(checked, source)
+    return checked
+
+
+def _drive(executor, table: EpisodeTable, plan: Plan,
+           identities: dict[str, tuple[str, str] | None], stop: "_StopRequest",
+           episode_fn: str, timeout_s: float, progress: bool) -> tuple[int, int]:
+    """Run the plan's episodes and append each row as it comes; (ran, failed)."""
     ran = failed = 0
-    with EpisodeTable.open(out_path) as table:
-        if not table.content_keys:
-            log.warning("%s: written by an older version (no scenario_hash column): its "
-                        "episodes stay keyed by scenario name; start a new table to key "
-                        "them by scenario content", out_path)
-        unique: dict[str, dict] = {}
-        for config in checked:
-            identity = identities.get(config["scenario"])
-            content = identity[1] if identity and table.content_keys else None
-            unique.setdefault(episode_key(config, content), config)
-        if len(unique) < len(checked):
-            log.warning("%s: %d duplicate configs run once", source,
-                        len(checked) - len(unique))
-        total = len(unique)
-        driver = provenance()
-        done = table.keys
-        if resume == "revision":
-            here = revision_of(driver)
-            done = {k for k in table.keys if table.revision.get(k) == here}
-            older = len(set(unique) & (table.keys - done))
-            if older:
-                log.info("%s: %d finished episodes of another revision run again",
-                         out_path, older)
-        todo = [(k, c) for k, c in unique.items() if k not in done]
-        skipped = total - len(todo)
-        rerun = sum(1 for k, _ in todo if k in table.last and k not in table.keys)
-        if rerun:
-            log.warning("%s: %d episodes whose last row is a failure run again", out_path,
-                        rerun)
-        if not todo:
-            return SweepSummary(total, skipped, 0, 0)
-        if scheduler:
-            executor = DaskExecutor(scheduler, episodes_per_process)
-        else:
-            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1, len(todo))),
-                                     episodes_per_process)
-        bar = Progress(len(todo), skipped, enabled=progress)
-        held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
+    bar = Progress(len(plan.todo), plan.skipped, enabled=progress)
+    held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
 
-        def write(row: dict) -> None:
-            if table.columns is None and row["status"] != "ok":
-                held.append(row)
-                return
+    def write(row: dict) -> None:
+        if table.columns is None and row["status"] != "ok":
+            held.append(row)
+            return
+        table.append(row)
+        while held:
+            table.append(held.pop(0))
+
+    finished = False
+    try:
+        for key, config in plan.todo:
+            executor.submit(key, config, episode_fn, timeout_s)
+        while len(executor) and not stop.signum:
+            for key, record in executor.poll(POLL_S):
+                if record["status"] == "stopped":
+                    continue
+                config = plan.unique[key]
+                key, identity, record = as_simulated(
+                    key, config, identities.get(config["scenario"]), record,
+                    table.content_keys)
+                row = build_row(config, key, record, plan.driver, identity)
+                write(row)
+                ran += 1
+                # A vehicle collision is a finished episode (status "ok", crashed=True);
+                # a failure is an episode that did not return.
+                if record["status"] != "ok":
+                    failed += 1
+                    log.warning("episode %s %s: %s", key, row["status"], row["error"])
+                    if record.get("stderr_tail"):
+                        log.debug("episode %s stderr:\n%s", key, record["stderr_tail"])
+                bar.update("ok" if record["status"] == "ok" else row["status"])
+            bar.tick()
+        finished = not stop.signum
+    except KeyboardInterrupt:
+        stop.signum = signal.SIGINT
+    finally:
+        if finished:
+            executor.close()
+        else:  # interrupted, or the driver failed: kill what still runs
+            executor.stop()
+        bar.close()
+        for row in held:
             table.append(row)
-            while held:
-                table.append(held.pop(0))
-
-        finished = False
-        with _StopRequest() as stop:
-            try:
-                for key, config in todo:
-                    executor.submit(key, config, episode_fn, timeout_s)
-                while len(executor) and not stop.signum:
-                    for key, record in executor.poll(POLL_S):
-                        if record["status"] == "stopped":
-                            continue
-                        config = unique[key]
-                        row = build_row(config, key, record, driver,
-                                        identities.get(config["scenario"]))
-                        write(row)
-                        ran += 1
-                        # A vehicle collision is a finished episode (status "ok",
-                        # crashed=True); a failure is an episode that did not return.
-                        if record["status"] != "ok":
-                            failed += 1
-                            log.warning("episode %s %s: %s", key, row["status"], row["error"])
-                            if record.get("stderr_tail"):
-                                log.debug("episode %s stderr:\n%s", key, record["stderr_tail"])
-                        bar.update("ok" if record["status"] == "ok" else row["status"])
-                    bar.tick()
-                finished = not stop.signum
-            except KeyboardInterrupt:
-                stop.signum = signal.SIGINT
-            finally:
-                if finished:
-                    executor.close()
-                else:  # interrupted, or the driver failed: kill what still runs
-                    executor.stop()
-                bar.close()
-                for row in held:
-                    table.append(row)
-    summary = SweepSummary(total, skipped, ran, failed)
-    if stop.signum:
-        raise SweepInterrupted(summary, stop.signum, str(out_path))
-    return summary
+    return ran, failed
 
 
 def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None = None,
@@ -287,16 +294,19 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     """The `raqmdp sweep` options, for the CLI's subparser."""
     parser.add_argument("grid", help="grid file (TOML), e.g. runners/grids/example.toml")
     parser.add_argument("--out", required=True, help="episode table (CSV); resumed if it exists")
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=number("int", "an integer >= 1"), default=None,
                         help="concurrent episode processes (default: number of CPUs)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask scheduler address, e.g. tcp://10.0.0.1:8786")
-    parser.add_argument("--timeout", type=float, default=None, metavar="S",
+    parser.add_argument("--timeout", type=number("float", "a number of seconds > 0 and <= "
+                                                 f"{MAX_TIMEOUT_S:g}"),
+                        default=None, metavar="S",
                         help="per-episode timeout in seconds (default: the grid's timeout_s, "
                              "else 600)")
     parser.add_argument("--episode-fn", default=DEFAULT_EPISODE_FN, metavar="MODULE:FUNC",
                         help=f"episode function (default {DEFAULT_EPISODE_FN})")
-    parser.add_argument("--episodes-per-process", type=int, default=DEFAULT_MAX_EPISODES,
+    parser.add_argument("--episodes-per-process", type=number("int", "an integer >= 1"),
+                        default=DEFAULT_MAX_EPISODES,
                         metavar="N", help="episodes a warm worker process runs before it is "
                         f"replaced (default {DEFAULT_MAX_EPISODES}; 1: a fresh process each)")
     parser.add_argument("--no-progress", action="store_true", help="no progress display")
@@ -316,8 +326,13 @@ def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
     Scenarios are checked with `scenario_checker()` before any episode runs.
     """
     if not isinstance(args, argparse.Namespace):
-        parser = add_sweep_arguments(argparse.ArgumentParser(prog="raqmdp sweep"))
-        args = parser.parse_args(list(args))
+        parser = add_sweep_arguments(OneLineParser(prog="raqmdp sweep"))
+        try:
+            args = parser.parse_args(values_joined(list(args), {"--timeout", "--workers",
+                                                                "--episodes-per-process"}))
+        except InputError as exc:
+            print(f"raqmdp sweep: {exc}", file=sys.stderr)
+            return 2
     workers = getattr(args, "workers", None)
     if workers is not None and workers < 1:
         print(f"raqmdp sweep: --workers must be >= 1, got {workers}", file=sys.stderr)
