@@ -28,7 +28,7 @@ from raqmdp.cosim.scenario import SCENARIO_FILE, Scenario, ScenarioError, load_s
 ALLOW_OUTSIDE_ENV = "RAQMDP_ALLOW_OUTSIDE_FILES"
 EGO_WAIT_S = 400 * 0.05  # the episode loop steps at most 400 times of 0.05 s for the ego [s]
 UNSAFE_CHARACTERS = ',&"<>\';'  # file-list separators and XML markup
-PLAIN_SOURCES = (".nod.xml", ".edg.xml", ".con.xml", ".rou.xml")
+PLAIN_SOURCES = (".nod.xml", ".edg.xml", ".con.xml", ".rou.xml", ".add.xml")  # .add.xml: occluders
 
 
 @dataclass(frozen=True)
