@@ -21,7 +21,6 @@ from runners.sweeps.episodes import run_episode
 LIBRARY = Path(__file__).resolve().parents[1] / "sumo_scenarios"
 HAZARDS = ("highway-ramp-occluded", "hazard-curve", "hazard-merge-late",
            "hazard-dense-trucks")
-sumo = [pytest.mark.sumo, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
 
 
 def _episode(scenario: str, planner: str = "idm"):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -67,9 +68,18 @@ def test_the_files_of_a_scenario_folder(tmp_path):
     np.testing.assert_array_equal(segments[-2:], [[0, 0, 0, 9], [1, 1, 2, 2]])
 
 
-def test_the_shipped_scenarios_have_no_occluders():
+def test_only_the_shipped_scenarios_with_line_of_sight_have_occluders():
+    """Experiments 1-3's scenarios (no line of sight) have none, so their rows stay as
+    they were; the hazard library's occluders are read only where the sensor uses them."""
+    with_occluders = set()
     for folder in sorted((REPO / "sumo_scenarios").iterdir()):
-        assert scenario_occluders(folder).shape == (0, 4), folder.name
+        config = tomllib.loads((folder / "scenario.toml").read_text())
+        if config.get("sensor", {}).get("line_of_sight", False):
+            if scenario_occluders(folder).shape[0]:
+                with_occluders.add(folder.name)
+        else:
+            assert scenario_occluders(folder).shape == (0, 4), folder.name
+    assert {"highway-ramp-occluded", "hazard-curve", "hazard-merge-late"} <= with_occluders
 
 
 @pytest.mark.parametrize("shape, why", [
