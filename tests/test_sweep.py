@@ -71,6 +71,8 @@ def test_example_grids_load():
                      "exp3_ramp.toml": 40, "exp2_intention.toml": 900,
                      "exp3_ramp_yield.toml": 150, "exp2_curved_ramp.toml": 150,
                      "exp4_cut_out.toml": 500, "exp4_cut_out_near.toml": 500,
+                     "exp4_curve.toml": 500, "exp4_merge_late.toml": 400,
+                     "exp4_dense_trucks.toml": 500,
                      # issue 20 (docs/results_notes.md)
                      "issue20_exp2.toml": 900, "issue20_exp2_terminal.toml": 450,
                      "issue20_exp2_dominated.toml": 300, "issue20_exp2_geometry.toml": 180,
