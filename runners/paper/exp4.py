@@ -158,7 +158,8 @@ def figure(df: pd.DataFrame, out_dir: Path) -> None:
             for i, name in enumerate(labels):
                 g = d[d["label"] == name]
                 share, low, high = proportion_ci(int(g[col].sum()), len(g))
-                ax.errorbar(i + (k - 0.5) * 0.3, share, yerr=[[share - low], [high - share]],
+                ax.errorbar(i + (k - 0.5) * 0.3, share,
+                            yerr=[[max(share - low, 0.0)], [max(high - share, 0.0)]],
                             fmt="o", color=colour, capsize=3,
                             label=("crash" if col == "crashed" else "conflict") if i == 0 else None)
         ax.set_xticks(range(len(labels)), labels, rotation=45, ha="right", fontsize=8)
