@@ -25,27 +25,15 @@ Pure xml.etree, no libsumo: which files are read is `scenario_additional_files` 
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Iterable
 
 import numpy as np
 
-from .scenario import ScenarioError
+from .scenario_files import ScenarioError, parse_xml
 
 OCCLUDER_TYPES = frozenset({"occluder", "tree", "wall", "building", "embankment"})
 _TRUE = {"1", "true", "yes", "on", "x"}
-
-
-def _root(path: Path) -> ET.Element:
-    if not path.is_file():
-        raise ScenarioError(path, "file", "does not exist")
-    try:
-        return ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        line, column = exc.position
-        raise ScenarioError(path, f"line {line}, column {column}",
-                            f"malformed XML ({exc}): fix the file") from None
 
 
 def is_occluder_type(poly_type: str, types: Iterable[str] = OCCLUDER_TYPES) -> bool:
@@ -99,7 +87,7 @@ def read_occluders(paths: Iterable[str | Path],
     out = [np.empty((0, 4))]
     for raw in paths:
         path = Path(raw)
-        for poly in _root(path).iter("poly"):
+        for poly in parse_xml(path).iter("poly"):
             name = poly.get("id", "?")
             if not is_occluder_type(poly.get("type", ""), wanted):
                 continue
@@ -119,7 +107,7 @@ def sumocfg_additional_files(cfg_path: str | Path) -> tuple[Path, ...]:
     """The additional-files a .sumocfg lists (comma or space separated), resolved
     against its folder, in order."""
     cfg_path = Path(cfg_path)
-    element = _root(cfg_path).find(".//additional-files")
+    element = parse_xml(cfg_path).find(".//additional-files")
     value = "" if element is None else (element.get("value") or "")
     names = value.replace(",", " ").split()
     return tuple((cfg_path.parent / name).resolve() for name in names)
