@@ -1,0 +1,90 @@
+"""An episode's configuration and result, and its seeds (the parts the stepping core
+`raqmdp.cosim.stepping`, the driver `raqmdp.cosim.episode.run_episode` and the Gymnasium
+environments `raqmdp.envs` share).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..actions import ACTION_SPACES, ActionSpace
+from ..baselines import PHANTOM_MODELS
+from ..params import CostWeights, IDMParams, PlannerConfig, StopParams
+from ..perception import episode_seed_sequences
+from ..perception.sensor import PLANNER_STREAM
+from ..planners import planner_spec
+from ..unscented import SamplingConfig
+from .intention import IntentionConfig
+from .motion import MotionConfig
+from .scenario import Scenario
+from .session import SumoBackend
+from .trace import EpisodeTrace
+
+SUMO_STREAM = 2
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    scenario: Scenario
+    planner: str = "ra-qmdp"
+    planner_config: PlannerConfig = PlannerConfig()
+    seed: int = 0
+    detection_at_range: float = 0.1  # p(R): the definition of the sensor range R
+    keep_trace: bool = False
+    idm: IDMParams = IDMParams()
+    cost: CostWeights = CostWeights()
+    sampling: SamplingConfig = SamplingConfig()
+    motion: MotionConfig = MotionConfig()
+    stop: StopParams = StopParams()
+    phantom: str = "at-range"  # where an undetected stationary object is assumed
+    cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
+    sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
+    backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
+    actions: str = ""  # the action space, one of ACTION_SPACES; "": the scenario's default
+    intention: IntentionConfig = IntentionConfig()  # the merger's (raqmdp.cosim.intention)
+
+    def __post_init__(self) -> None:
+        planner_spec(self.planner)  # ValueError says what is allowed
+        if self.actions and self.actions not in ACTION_SPACES:
+            raise ValueError(f"actions = {self.actions!r}: must be one of "
+                             f"{', '.join(ACTION_SPACES)}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed = {self.seed!r}: must be an integer >= 0")
+        if self.phantom not in PHANTOM_MODELS:
+            raise ValueError(f"phantom = {self.phantom!r}: must be one of "
+                             f"{', '.join(PHANTOM_MODELS)}")
+
+
+@dataclass
+class EpisodeResult:
+    status: str  # ok | crashed
+    metrics: dict
+    decisions_ms: list = field(default_factory=list)
+    trace: EpisodeTrace = field(default_factory=EpisodeTrace)
+    sumo_version: str = ""
+    end_reason: str = ""
+    planner_seed: int = 0
+    sumo_seed: int = 0
+
+
+def stream_seeds(seed: int) -> tuple[int, int]:
+    """(planner seed, SUMO seed) of an episode."""
+    seqs = episode_seed_sequences(seed)
+    planner_seed = int(seqs[PLANNER_STREAM].generate_state(1)[0])
+    sumo_seed = int(seqs[SUMO_STREAM].generate_state(1)[0] % (2 ** 31 - 1))
+    return planner_seed, sumo_seed
+
+
+def episode_actions(config: EpisodeConfig) -> ActionSpace:
+    """The episode's action space: the `actions` key, else the scenario's default."""
+    name = config.actions or getattr(config.scenario, "actions", "") or "lane-keep"
+    return ACTION_SPACES[name]
+
+
+def lane_changes_enabled(config: EpisodeConfig) -> bool:
+    """Whether SUMO runs with continuous lane changes (`--lanechange.duration`): when the
+    episode's or the scenario's action space changes lanes, so that every planner of a
+    lane scenario meets the same traffic."""
+    scenario_actions = getattr(config.scenario, "actions", "") or "lane-keep"
+    return episode_actions(config).changes_lanes or \
+        ACTION_SPACES[scenario_actions].changes_lanes

@@ -1,0 +1,399 @@
+"""The episode as a stepping core: SUMO truth -> perception -> (a decision every
+DECISION_EVERY steps) -> motion planner (20 Hz) -> libsumo.
+
+`Episode` owns one episode's SUMO session, perception, metrics and trace. It runs the
+simulation up to the next decision point and hands over a `DecisionPoint` (the truth, the
+tracks and the belief a behavior planner gets); `act(decision)` executes the decision
+there and runs on to the next point. Whoever decides drives it: the planner of the episode
+(`raqmdp.cosim.episode.run_episode`) or an agent (`raqmdp.envs`). The same decisions give
+the same episode, bit for bit, whoever makes them.
+
+    with Episode(config) as episode:
+        point = episode.start()
+        while point is not None:
+            point = episode.act(planner.decide(point.belief))
+    result = episode.result
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..actions import Action, ActionSpace, HighLevel
+from ..baselines import BeliefContext, build_belief, track_lane
+from ..belief import Belief, EgoState
+from ..perception import Perception, SensorParams, perception_rng
+from ..planner import Decision
+from ..planners import planner_spec
+from ..road import LEAD_SWITCH
+from ..world import WorldSnapshot
+from .episode_config import EpisodeConfig, EpisodeResult, episode_actions, \
+    lane_changes_enabled, stream_seeds
+from .intention import IntentionRuntime
+from .metrics import EpisodeMetrics
+from .motion import MotionPlanner
+from .occluders import read_occluders
+from .session import SumoSession
+from .traffic import with_traffic
+
+DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
+IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
+TRUTH_RANGE_FACTOR = 2.0  # snapshots hold vehicles within 2 x the tracking range (in x)
+START_STEPS = 400  # steps SUMO may take to insert the ego
+
+
+@dataclass(frozen=True)
+class DecisionPoint:
+    """What a behavior planner gets at one decision.
+
+    time_s: simulation time [s]. ego: the EV as the planner sees it (lane, a change under
+    way, the last step's acceleration). tracks: the sensor model's tracks (raqmdp.perception
+    Track, road frame, SI units). belief: the belief of the episode's planner kind (None
+    without a behavior planner). world: SUMO's truth (for metrics, genie beliefs and
+    rewards; a planner gets the belief).
+    """
+
+    time_s: float
+    ego: EgoState
+    tracks: tuple
+    belief: Belief | None
+    world: WorldSnapshot
+
+
+@dataclass
+class _LaneChange:
+    """A lane change under way in SUMO: from, to, and when it ends [s]."""
+
+    from_lane: int
+    to_lane: int
+    end_s: float
+
+    def remaining_steps(self, now_s: float, step_s: float) -> int:
+        return max(0, math.ceil((self.end_s - now_s) / step_s - 1e-9))
+
+    def lead_lanes(self, now_s: float, duration_s: float) -> set[int]:
+        """Whose lead the motion planner follows: both lanes' nearer one in the first
+        LEAD_SWITCH of the change, the target lane's after (as the tree, raqmdp.road)."""
+        done = 1.0 - (self.end_s - now_s) / duration_s
+        return {self.to_lane} if done >= LEAD_SWITCH else {self.from_lane, self.to_lane}
+
+
+class Episode:
+    """One episode, stepped from decision point to decision point.
+
+    config: the episode. behavior: whether a behavior planner decides (a tree, a user's
+    planner or an agent; default: the config's planner has one). Without one (`idm`,
+    `sumo`) the decision points still come, and `act(None)` keeps the motion planner's
+    IDM (or SUMO) driving. A context manager: the SUMO session closes in `__exit__`.
+    """
+
+    def __init__(self, config: EpisodeConfig, *, behavior: bool | None = None):
+        self.config = config
+        self.spec = planner_spec(config.planner)
+        self.behavior = self.spec.make is not None if behavior is None else behavior
+        if self.behavior and self.spec.sumo_drives:
+            raise ValueError(f"planner = {config.planner!r}: SUMO drives the ego, no "
+                             "behavior planner can act")
+        self.planner_seed, self.sumo_seed = stream_seeds(config.seed)
+        scenario = with_traffic(config.scenario, self.sumo_seed)
+        self.scenario, self.intention = IntentionRuntime.setup(scenario, config.seed,
+                                                               config.intention)
+        self.sensor = SensorParams(**self.scenario.sensor)
+        self.interest = {o.id for o in self.scenario.objects}
+        self._stationary = {o.id for o in self.scenario.objects
+                            if o.role == "stationary-object"}
+        self._merging = self.scenario.object_with_role("merging-vehicle")
+        self.motion = MotionPlanner(config.idm, config.motion, config.stop)
+        self.actions: ActionSpace = episode_actions(config)
+        kind = self.scenario.kind_rules
+        self.metrics = EpisodeMetrics(
+            step_s=0.05, kind=kind, merge_x_m=self.scenario.merge.x_m
+            if self.scenario.merge else None,
+            merging_id=self._merging.id if self._merging else None)
+        self._ending = kind.end_condition(self.scenario)
+        self.result = EpisodeResult("ok", {}, planner_seed=self.planner_seed,
+                                    sumo_seed=self.sumo_seed)
+        self.sim: SumoSession | None = None
+        self.done = False
+        self.change: _LaneChange | None = None  # the lane change under way
+        self.change_started = False  # whether the last act() started a lane change
+        self.accel = 0.0  # effective EV acceleration of the last step [m/s^2]
+        self.action = IDM_ACTION
+        self.decision: Decision | None = None
+        self.world: WorldSnapshot | None = None  # the latest snapshot
+        self.step = 0
+        self._after: WorldSnapshot | None = None
+        self._tracks: list = []
+        self._point: DecisionPoint | None = None
+
+    def _sumo_args(self) -> tuple[str, ...]:
+        args = tuple(self.config.sumo_args)
+        if lane_changes_enabled(self.config):
+            args = ("--lanechange.duration", repr(self.actions.lane_change_s)) + args
+        return args
+
+    def __enter__(self) -> Episode:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
+
+    def start(self) -> DecisionPoint | None:
+        """Start SUMO, insert the ego and run to the first decision point."""
+        sim = SumoSession(self.scenario, seed=self.sumo_seed, extra_args=self._sumo_args(),
+                          backend=self.config.backend)
+        self.sim = sim.start()
+        self.result.sumo_version = sim.sumo_version()
+        for _ in range(START_STEPS):
+            if sim.ego_present():
+                break
+            sim.step()
+        if self.spec.sumo_drives:
+            sim.let_sumo_drive_ego(self.config.idm)
+        else:
+            sim.take_control_of_ego()
+        self.metrics.step_s = sim.step_s
+        occluders = read_occluders(self.scenario.additional) \
+            if self.sensor.line_of_sight else None
+        self.perception = Perception(self.sensor, perception_rng(self.config.seed),
+                                     self.interest, occluders=occluders)
+        self.road = sim.road()
+        self.start_s = sim.time_s
+        if math.isfinite(self.sensor.tracking_range_m):
+            sim.truth_range_m = TRUTH_RANGE_FACTOR * self.sensor.tracking_range_m
+        return self._advance()
+
+    def act(self, decision: Decision | None = None,
+            step_costs: np.ndarray | None = None) -> DecisionPoint | None:
+        """Execute `decision` at the pending decision point (None: no behavior planner,
+        or keep the last action) and run to the next point; None when the episode ended.
+        step_costs: the planner's first-step cost terms, for the trace only."""
+        if self._point is None:
+            raise RuntimeError("act() needs a pending decision point: call start() first, "
+                               "and not after the episode ended")
+        point, self._point = self._point, None
+        self.change_started = False
+        if decision is not None:
+            self._execute(point, decision, step_costs)
+        self.metrics.on_decision(self.accel)
+        if self._drive():
+            return self._finish()
+        return self._advance()
+
+    def _execute(self, point: DecisionPoint, decision: Decision, step_costs) -> None:
+        self.decision = decision
+        self.action = decision.action
+        self.result.decisions_ms.append(decision.planning_ms)
+        ego_state, now_s = point.ego, point.time_s
+        if self.action.lane_offset != 0 and self.change is None:
+            target = ego_state.lane + self.action.lane_offset
+            self.sim.change_ego_lane(target, 2.0 * self.actions.lane_change_s)
+            self.change = _LaneChange(ego_state.lane, target,
+                                      now_s + self.actions.lane_change_s)
+            self.change_started = True
+            self.metrics.on_lane_change_command(now_s, ego_state.lane, target,
+                                                duration_s=self.actions.lane_change_s)
+        if self.config.keep_trace:
+            self.result.trace.add_decision(now_s, decision, self.actions.labels, step_costs)
+
+    def _advance(self) -> DecisionPoint | None:
+        """Step until the next decision point (returned) or the end (None)."""
+        while True:
+            self._perceive()
+            if self.step % DECISION_EVERY == 0:
+                self._point = self._decision_point()
+                return self._point
+            if self._drive():
+                return self._finish()
+
+    def _perceive(self) -> None:
+        """The top of a step: the snapshot, the tracks, the detections."""
+        sim = self.sim
+        world = self._after if self._after is not None else sim.snapshot()
+        self.world = world
+        ego = world.ego
+        tracks = self.perception.observe(world)
+        self._tracks = tracks
+        self.intention.observe(world.time_s, ego.position_m, ego.speed_mps, tracks)
+        if self.config.keep_trace:
+            self.result.trace.add_vehicles(world, tracks)
+        for obj_id in self._stationary:
+            if self.perception.detected(obj_id):
+                obj = world.other(obj_id)
+                gap = obj.position_m - obj.length_m - ego.position_m if obj else math.nan
+                self.metrics.on_detection(world.time_s, gap)
+        if self.change is not None and world.time_s >= self.change.end_s - 1e-9:
+            self.change = None
+
+    def _decision_point(self) -> DecisionPoint:
+        world, tracks = self.world, self._tracks
+        ego_state = _ego_state(world.ego, self.accel, self.change, world.time_s,
+                               self.config.planner_config.step_s)
+        belief = None
+        if self.behavior:
+            belief = self._belief(ego_state, tracks, world)
+        return DecisionPoint(world.time_s, ego_state, tuple(tracks), belief, world)
+
+    def _belief(self, ego_state: EgoState, tracks, world: WorldSnapshot) -> Belief:
+        config, sensor, actions = self.config, self.sensor, self.actions
+        lanes = _planner_lanes(ego_state, self.road, actions)
+        context = BeliefContext(
+            sensor_range_m=sensor.range_m,
+            detection_at_range=config.detection_at_range,
+            phantom=config.phantom,
+            detection_width_m=sensor.detection_width_m,
+            phantom_lanes=lanes,
+            lanes=None if actions.changes_lanes else tuple(sorted(set(ego_state.lateral[:2]))),
+            road=self.road,
+            hidden_from_m=_hidden_from(self.perception, self.sim.frame, world.ego, lanes,
+                                       sensor) if sensor.line_of_sight else None)
+        belief = build_belief(self.spec.belief, ego_state, tracks, context, truth=world,
+                              objects_of_interest=self.interest)
+        return self.intention.cross(belief, self.spec.belief)
+
+    def _drive(self) -> bool:
+        """One simulation step under the current action; True when the episode ends."""
+        sim, world, tracks = self.sim, self.world, self._tracks
+        ego = world.ego
+        occupied = {ego.road_lane} if self.change is None else \
+            self.change.lead_lanes(world.time_s, self.actions.lane_change_s)
+        gap, lead_speed = _lead_from_tracks(ego.position_m, tracks, occupied,
+                                            include_merging=not self.behavior)
+        if not self.spec.sumo_drives:
+            command = self.motion.command(self.action, ego.speed_mps, self.accel, gap,
+                                          lead_speed)
+            v_next = sim.apply_ego_acceleration(command)
+            self.accel = (v_next - ego.speed_mps) / sim.step_s
+        sim.step()
+        self.step += 1
+        if not sim.ego_present():
+            self.result.end_reason = "ego left the network"
+            return True
+        after = self._after = sim.snapshot()
+        self.world = after
+        if self.spec.sumo_drives:  # SUMO drove: the acceleration it applied
+            self.accel = (after.ego.speed_mps - ego.speed_mps) / sim.step_s
+        true_gap = self.metrics.on_step(after, self.accel)
+        self.intention.on_step(after)
+        if self.config.keep_trace:
+            merging = self._merging
+            self.result.trace.add_step(
+                after, self.accel, self.action, gap, lead_speed, true_gap,
+                self.decision if self.step % DECISION_EVERY == 1 else None,
+                _merging_columns(after, merging.id, tracks) if merging is not None else None)
+        return self._ended(after)
+
+    def _ended(self, after: WorldSnapshot) -> bool:
+        """The end rules after a step: collision, time limit, the scenario kind's rule."""
+        if self.sim.colliding_with_ego():
+            self.metrics.crashed = True
+        if self.metrics.crashed:
+            self.result.status = "ok"  # a collision ends a finished episode: crashed
+            self.result.end_reason = "collision"
+            return True
+        if after.time_s - self.start_s >= self.scenario.episode.max_time_s:
+            self.result.end_reason = "time limit"
+            return True
+        reason = self._ending.check(after, self.metrics, self.perception.detected)
+        if reason is not None:
+            self.result.end_reason = reason
+            return True
+        return False
+
+    def _finish(self) -> None:
+        self.done = True
+        self.close()
+        result = self.result
+        result.metrics = self.metrics.summary()
+        result.metrics["end_reason"] = result.end_reason
+        result.metrics.update(self.intention.columns())
+        return None
+
+
+def _lead_from_tracks(ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = (0,),
+                      include_merging: bool = False) -> tuple[float, float]:
+    """Gap and speed of the nearest tracked vehicle ahead in the lanes the EV occupies.
+
+    include_merging: also a vehicle that will merge into one of them and is ahead of the EV
+    (projected to the merge point), the usual virtual lead of a merge. The `idm` policy
+    uses it; with a tree planner the behavior planner owns the merge decision, and the
+    motion planner guards only the lane as it is.
+    """
+    gap, speed = math.inf, 0.0
+    for t in tracks:
+        lane, lane_from = track_lane(t)
+        if t.position_m <= ego_x or lane not in lanes:
+            continue
+        if t.position_m < lane_from and not include_merging:
+            continue
+        g = t.position_m - t.length_m - ego_x
+        if g < gap:
+            gap, speed = g, t.speed_mps
+    return gap, speed
+
+
+def _ego_state(ego, accel: float, change: _LaneChange | None, now_s: float,
+               step_s: float) -> EgoState:
+    """The EV's state for the planner: its lane, or the change under way."""
+    if change is not None:
+        steps = change.remaining_steps(now_s, step_s)
+        if steps > 0:
+            return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.from_lane,
+                            target_lane=change.to_lane, lane_change_steps=steps)
+        return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.to_lane)
+    return EgoState(ego.position_m, ego.speed_mps, accel, lane=ego.road_lane)
+
+
+def _planner_lanes(ego: EgoState, road, actions: ActionSpace) -> tuple[int, ...]:
+    """The lanes the planner can occupy: its own (and target) for LaneKeep only, with
+    lane changes every lane of the road that exists where the EV is (a lane added
+    further on, or dropped behind, holds no prior object)."""
+    if actions.changes_lanes:
+        own = set(ego.lateral[:2])
+        return tuple(i for i, (lo, hi) in enumerate(road.lanes)
+                     if i in own or lo <= ego.position_m < hi)
+    return tuple(sorted(set(ego.lateral[:2])))
+
+
+LANE_SAMPLE_M = 2.0  # spacing of the lane centre-line points the line of sight checks [m]
+HIDDEN_LOOKAHEAD_M = 150.0  # how far ahead they go when the sensor range is unlimited [m]
+
+
+def _hidden_from(perception, frame, ego, lanes: tuple[int, ...], sensor) -> tuple[float, ...]:
+    """Per road lane, the first s ahead of the EV (up to the sensor range) at which the
+    sensor cannot see the lane's centre line (inf: seen; lanes the planner does not use:
+    inf), for the belief's prior over what a blocked view may hide."""
+    reach = sensor.range_m if math.isfinite(sensor.range_m) else HIDDEN_LOOKAHEAD_M
+    s = ego.position_m + np.arange(LANE_SAMPLE_M, reach + LANE_SAMPLE_M, LANE_SAMPLE_M)
+    xy = np.full((len(lanes), len(s), 2), np.nan)
+    for i, lane in enumerate(lanes):
+        for k, sk in enumerate(s):
+            point = frame.lane_point(lane, float(sk))
+            if point is not None:
+                xy[i, k] = point
+    out = [math.inf] * frame.n_lanes
+    hidden = perception.lane_hidden_from_m(xy, np.broadcast_to(s, xy.shape[:2]))
+    for lane, first in zip(lanes, hidden):
+        out[lane] = float(first)
+    return tuple(out)
+
+
+def _merging_columns(world, merging_id: str, tracks) -> dict:
+    """The merging vehicle in the trace: its true speed, the tracker's estimate and its
+    std (sigma_N), and the signed gap from the EV's front to its rear (> 0: MV ahead)."""
+    mv = world.other(merging_id)
+    track = next((t for t in tracks if t.id == merging_id), None)
+    return {
+        "mv_speed_mps": mv.speed_mps if mv else None,
+        "mv_speed_estimate_mps": track.speed_mps if track else None,
+        "mv_speed_std_mps": math.sqrt(track.speed_var_mps2) if track else None,
+        "mv_gap_m": mv.position_m - mv.length_m - world.ego.position_m if mv else None,
+    }
