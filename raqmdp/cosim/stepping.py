@@ -129,6 +129,11 @@ class Episode:
         self._tracks: list = []
         self._point: DecisionPoint | None = None
 
+    @property
+    def tracks(self) -> tuple:
+        """The tracks of the latest perceived step."""
+        return tuple(self._tracks)
+
     def _sumo_args(self) -> tuple[str, ...]:
         args = tuple(self.config.sumo_args)
         if lane_changes_enabled(self.config):

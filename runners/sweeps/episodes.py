@@ -1,4 +1,4 @@
-"""One episode from a flat config dict to one episode-table row (DESIGN section 6).
+"""One episode from a flat config dict to one episode-table row (docs/sweeps.md).
 
 Config keys are the table's column names (`runners.sweeps.grid.FIELDS`): scenario, planner,
 alpha, epsilon, sensor_range_m, queries, depth, seed, detection_width_m, speed_noise_mps,
@@ -193,17 +193,11 @@ def row_from_result(episode, result, git_sha: str = "") -> dict:
     return row
 
 
-def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
-                backend=None):
-    """Run one episode; returns the row (and the trace when keep_trace).
-
-    git_sha is left empty by default: the sweep driver fills provenance in once.
-    backend: a `raqmdp.cosim.session.SumoBackend` (default libsumo); not a config key:
-    the episode and its row are the same through every backend.
-    """
+def prepare_episode(config: dict, *, keep_trace: bool = False, backend=None):
+    """(the checked config, its EpisodeConfig, the SUMO output paths) of a config dict:
+    what `run_episode` runs, and what a Gymnasium environment can run (`raqmdp.envs`:
+    `ScenarioEnv(episode=...)`). ValueError names a bad key."""
     import shlex
-
-    from raqmdp.cosim.episode import run_episode as run
 
     from . import sumo_outputs
 
@@ -224,7 +218,15 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
         episode = replace(episode, sumo_args=tuple(args))
     if backend is not None:
         episode = replace(episode, backend=backend)
-    result = run(episode)
+    return given, episode, paths
+
+
+def row_of(config: dict, given: dict, episode, result, paths: dict | None = None,
+           git_sha: str = "") -> dict:
+    """The table row of an episode run from `prepare_episode(config)`'s parts."""
+    from . import sumo_outputs
+
+    paths = paths or {}
     row = row_from_result(episode, result, git_sha)
     row["sumo_seed"] = result.sumo_seed
     if "ssm" in paths:
@@ -234,4 +236,20 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
         row[name] = given.get(name)
     offset = config.get("ego_start_offset_m")
     row["ego_start_offset_m"] = None if offset in (None, "") else float(offset)
+    return row
+
+
+def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
+                backend=None):
+    """Run one episode; returns the row (and the trace when keep_trace).
+
+    git_sha is left empty by default: the sweep driver fills provenance in once.
+    backend: a `raqmdp.cosim.session.SumoBackend` (default libsumo); not a config key:
+    the episode and its row are the same through every backend.
+    """
+    from raqmdp.cosim.episode import run_episode as run
+
+    given, episode, paths = prepare_episode(config, keep_trace=keep_trace, backend=backend)
+    result = run(episode)
+    row = row_of(config, given, episode, result, paths, git_sha)
     return (row, result.trace) if keep_trace else row
