@@ -165,3 +165,24 @@ def test_a_planner_without_a_belief_is_refused():
     from raqmdp.envs import ScenarioEnv
     with pytest.raises(ValueError, match="planner = 'idm'"):
         ScenarioEnv(episode=EpisodeConfig(load_scenario("highway-ramp"), planner="idm"))
+
+
+def _run_example(out: str) -> int:
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / "gym_policies.py"
+    spec = importlib.util.spec_from_file_location("gym_policies", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.main(["--seeds", "0", "--out", out])
+
+
+@pytest.mark.sumo
+def test_the_example_writes_one_table_row_per_policy_and_seed(tmp_path):
+    import pandas as pd
+    out = tmp_path / "gym.csv"
+    assert _in_process(_run_example, str(out)) == 0
+    table = pd.read_csv(out)
+    assert list(table["planner"]) == ["gym:random"] + [f"gym:constant-{i}" for i in range(5)]
+    assert table["episode_key"].is_unique and (table["status"] == "ok").all()
+    assert table["gym_return"].notna().all() and table["v_mean_mps"].notna().all()
