@@ -130,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gui-delay", type=number("float", "a finite number >= 0 [ms]"),
                      metavar="MS",
                      help="sumo-gui's pause per 0.05 s step [ms] (default 50: real time)")
+    run.add_argument("--record", metavar="DIR",
+                     help="with --gui: save one screenshot per decision into DIR "
+                          "(frame_00000.png, ...) and DIR/episode.mp4 at the end")
     run.set_defaults(func=cmd_run)
 
     sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)", parents=[common])

@@ -104,6 +104,9 @@ def _check_gui(args: argparse.Namespace) -> None:
         raise UsageError(f"--gui-delay {args.gui_delay!r}: must be a finite number >= 0 [ms]")
     if args.gui_delay is not None and not args.gui:
         raise UsageError(f"--gui-delay {args.gui_delay!r}: only with --gui")
+    if args.record is not None and not args.gui:
+        raise UsageError(f"--record {args.record}: only with --gui (the frames are "
+                         "sumo-gui's screenshots)")
     if args.gui and sys.platform.startswith("linux") and not (
             os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise UsageError("--gui: no display (DISPLAY is not set): sumo-gui needs one; run "
@@ -245,7 +248,8 @@ def _backend(args: argparse.Namespace):
     if not args.gui:
         return None
     from raqmdp.cosim.session import SumoBackend
-    return SumoBackend.watch(50.0 if args.gui_delay is None else args.gui_delay)
+    return SumoBackend.watch(50.0 if args.gui_delay is None else args.gui_delay,
+                             record_dir=args.record or "")
 
 
 def _fmt(value, unit="", digits=2) -> str:

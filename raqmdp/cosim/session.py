@@ -51,6 +51,7 @@ SUMO_EGO_TYPE = "raqmdp-sumo-ego"  # the ego's vType under the `sumo` planner
 
 
 BACKENDS = ("libsumo", "traci")
+GUI_VIEW = "View #0"  # sumo-gui's main view
 TRACI_RETRIES = 5  # TraCI: connection attempts (1 s apart), and restarts of a SUMO that died
 _labels = itertools.count()  # TraCI connection labels, unique in the process
 
@@ -62,12 +63,19 @@ class SumoBackend:
     kind: "libsumo" (in process, the default) or "traci" (a SUMO process of the
     eclipse-sumo wheel over a socket); gui: run `sumo-gui` instead of `sumo` (TraCI only),
     started at once and closed at the end; gui_delay_ms: sumo-gui's pause per step [ms]
-    (50 ms plays a 0.05 s step in real time; 0 as fast as it can draw).
+    (50 ms plays a 0.05 s step in real time; 0 as fast as it can draw). With the GUI the
+    view follows the ego (`raqmdp.cosim.gui`): window_px is sumo-gui's window size
+    (width, height) [px], zoom its zoom [%] (100: the whole net; the default shows
+    about 130 m of road across the default window), and record_dir, if set, where one screenshot per decision and the
+    episode's MP4 go.
     """
 
     kind: str = "libsumo"
     gui: bool = False
     gui_delay_ms: float = 50.0
+    record_dir: str = ""
+    window_px: tuple[int, int] = (960, 540)
+    zoom: float = 1000.0
 
     def __post_init__(self) -> None:
         if self.kind not in BACKENDS:
@@ -78,11 +86,19 @@ class SumoBackend:
         if not (math.isfinite(self.gui_delay_ms) and self.gui_delay_ms >= 0):
             raise ValueError(f"gui_delay_ms = {self.gui_delay_ms!r}: must be a finite "
                              "number >= 0")
+        if self.record_dir and not self.gui:
+            raise ValueError("record_dir needs gui = True: the screenshots are sumo-gui's")
+        if len(self.window_px) != 2 or not all(isinstance(n, int) and 64 <= n <= 8192
+                                                for n in self.window_px):
+            raise ValueError(f"window_px = {self.window_px!r}: must be two integers in "
+                             "[64, 8192] (width, height)")
+        if not (math.isfinite(self.zoom) and self.zoom > 0):
+            raise ValueError(f"zoom = {self.zoom!r}: must be a finite number > 0")
 
     @classmethod
-    def watch(cls, delay_ms: float = 50.0) -> SumoBackend:
-        """sumo-gui through TraCI."""
-        return cls("traci", gui=True, gui_delay_ms=delay_ms)
+    def watch(cls, delay_ms: float = 50.0, record_dir: str = "") -> SumoBackend:
+        """sumo-gui through TraCI (recording into record_dir if given)."""
+        return cls("traci", gui=True, gui_delay_ms=delay_ms, record_dir=str(record_dir))
 
     def binary(self) -> str:
         """The SUMO program: "sumo" for libsumo (a name only: libsumo runs in process),
@@ -97,8 +113,13 @@ class SumoBackend:
         """Options of this backend's program (sumo-gui's start, quit and delay)."""
         if not self.gui:
             return []
+        from .gui import settings_file
+
+        width, height = self.window_px
         return ["--start", "true", "--quit-on-end", "true",
-                "--delay", repr(float(self.gui_delay_ms))]
+                "--delay", repr(float(self.gui_delay_ms)),
+                "--gui-settings-file", str(settings_file()),
+                "--window-size", f"{width},{height}"]
 
 
 class EgoNotPresent(RuntimeError):
@@ -400,6 +421,31 @@ class SumoSession:
             else:
                 others.append(truth)
         return WorldSnapshot(time_s=sim.simulation.getTime(), ego=ego, others=tuple(others))
+
+    # ------------------------------------------------------------------ view (sumo-gui)
+
+    def gui_follow(self, vehicle_id: str, zoom: float) -> None:
+        """sumo-gui's view tracks `vehicle_id` at `zoom` (GUI backends only)."""
+        gui = self._sim().gui
+        gui.trackVehicle(GUI_VIEW, vehicle_id)
+        gui.setZoom(GUI_VIEW, float(zoom))
+
+    def gui_highlight(self, vehicle_id: str, rgba: tuple[int, int, int, int]) -> None:
+        """A ring around `vehicle_id` in sumo-gui (no effect on the simulation)."""
+        self._sim().vehicle.highlight(vehicle_id, rgba)
+
+    def gui_marker(self, marker_id: str, x_m: float, y_m: float,
+                   rgba: tuple[int, int, int, int]) -> None:
+        """A point of interest at (x_m, y_m) in SUMO's world frame, added or moved."""
+        poi = self._sim().poi
+        if marker_id in poi.getIDList():
+            poi.setPosition(marker_id, x_m, y_m)
+        else:
+            poi.add(marker_id, x_m, y_m, rgba, "phantom", 10, "", 4.0, 4.0)
+
+    def gui_screenshot(self, path: str | Path) -> None:
+        """Save sumo-gui's view to `path` (written when the next step is drawn)."""
+        self._sim().gui.screenshot(GUI_VIEW, str(path))
 
     def colliding_with_ego(self) -> list[str]:
         """Ids of the vehicles the ego collided with during the last step."""

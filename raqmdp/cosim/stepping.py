@@ -32,6 +32,7 @@ from ..road import LEAD_SWITCH
 from ..world import WorldSnapshot
 from .episode_config import EpisodeConfig, EpisodeResult, episode_actions, \
     lane_changes_enabled, stream_seeds
+from .gui import GuiView
 from .intention import IntentionRuntime
 from .metrics import EpisodeMetrics
 from .motion import MotionPlanner
@@ -117,6 +118,8 @@ class Episode:
         self.result = EpisodeResult("ok", {}, planner_seed=self.planner_seed,
                                     sumo_seed=self.sumo_seed)
         self.sim: SumoSession | None = None
+        self.view: GuiView | None = None  # sumo-gui's view (GUI backends)
+        self.video = None  # the recorded MP4's path (a GUI backend with record_dir)
         self.done = False
         self.change: _LaneChange | None = None  # the lane change under way
         self.change_started = False  # whether the last act() started a lane change
@@ -150,6 +153,9 @@ class Episode:
         if self.sim is not None:
             self.sim.close()
             self.sim = None
+        if self.view is not None:
+            view, self.view = self.view, None
+            self.video = view.finish()
 
     def start(self) -> DecisionPoint | None:
         """Start SUMO, insert the ego and run to the first decision point."""
@@ -166,6 +172,8 @@ class Episode:
         else:
             sim.take_control_of_ego()
         self.metrics.step_s = sim.step_s
+        if self.config.backend.gui:
+            self.view = GuiView(sim, self.scenario.ego_id, self.interest)
         occluders = read_occluders(self.scenario.additional) \
             if self.sensor.line_of_sight else None
         self.perception = Perception(self.sensor, perception_rng(self.config.seed),
@@ -245,6 +253,8 @@ class Episode:
         belief = None
         if self.behavior:
             belief = self._belief(ego_state, tracks, world)
+        if self.view is not None:
+            self.view.on_decision(world, belief)
         return DecisionPoint(world.time_s, ego_state, tuple(tracks), belief, world)
 
     def _belief(self, ego_state: EgoState, tracks, world: WorldSnapshot) -> Belief:
