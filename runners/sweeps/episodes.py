@@ -206,14 +206,17 @@ def prepare_episode(config: dict, *, keep_trace: bool = False, backend=None):
     if keep_trace:
         episode = replace(episode, keep_trace=True)
     paths: dict = {}
-    if given.get("sumo_outputs"):
+    extra = shlex.split(given.get("sumo_args", ""))
+    patterned = any(sumo_outputs.EPISODE_FIELD in word for word in extra)
+    if given.get("sumo_outputs") or patterned:
         from .scenarios import identify
         key = episode_key(config, identify(given["scenario"]).hash)
         directory = Path(given.get("sumo_output_dir", ".")).resolve()  # SUMO: cwd-free
         directory.mkdir(parents=True, exist_ok=True)
-        paths = sumo_outputs.output_paths(directory, key, given["sumo_outputs"])
-    args = sumo_outputs.sumo_options(paths, episode.scenario.ego_id) \
-        + shlex.split(given.get("sumo_args", ""))
+        paths = sumo_outputs.output_paths(directory, key, given.get("sumo_outputs", ""))
+        extra, named = sumo_outputs.expand_pattern(extra, directory / key)
+        paths.update(named)
+    args = sumo_outputs.sumo_options(paths, episode.scenario.ego_id) + extra
     if args:
         episode = replace(episode, sumo_args=tuple(args))
     if backend is not None:

@@ -27,7 +27,9 @@ from .sumo_args import ALLOWED as SUMO_ARGS_ALLOWED
 
 COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)  # cost_<CostWeights field>
 BACKUPS = ("max", "mean")
-SUMO_OUTPUTS = ("fcd", "ssm", "tripinfo")  # SUMO's own outputs an episode can write
+# SUMO's own outputs an episode can write (new ones go last: the canonical order of a
+# value, and so the episode keys of the older ones, stay as they were)
+SUMO_OUTPUTS = ("fcd", "ssm", "tripinfo", "emission", "lanechange")
 NOT_IN_KEY = ("sumo_output_dir",)
 # Upper bounds of numbers, each with its reason:
 ALPHA_MAX = 1e6  # alpha * Var(Q) must stay finite (Var(Q) ~ 1e6 at most)
@@ -151,13 +153,16 @@ DECLARATIONS: tuple[Field, ...] = (
           "the intention estimate's prior p(yield) (default 0.5)", "IntentionConfig.prior"),
     Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
           "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "
-          "time-to-collision; fills min_ttc_s), tripinfo", "SUMO options (runners.sweeps.sumo_outputs)"),
+          "time-to-collision; fills min_ttc_s), tripinfo (with the vehicles still "
+          "driving at the end), emission (HBEFA per vehicle and step), lanechange",
+          "SUMO options (runners.sweeps.sumo_outputs)"),
     Field("sumo_output_dir", "str", "a folder path",
           "where the SUMO outputs go, as <episode_key>.<output>.xml (default: beside the "
           "table, TABLE.sumo/, or the current folder)", "SUMO options (runners.sweeps.sumo_outputs)"),
     Field("sumo_args", "args", SUMO_ARGS_ALLOWED,
           "other SUMO options, appended last; refused before SUMO starts if they drive "
-          "SUMO or place files, or if SUMO rejects them (docs/sweeps.md)",
+          "SUMO or place files, or if SUMO rejects them; an output whose file name holds "
+          "{episode} is per episode: <sumo_output_dir>/<episode_key> (docs/sweeps.md)",
           "EpisodeConfig.sumo_args"),
 )
 BY_NAME = {f.name: f for f in DECLARATIONS}

@@ -15,6 +15,10 @@ the option group SUMO files it under (`sumo --save-template`, SUMO 1.28):
 - mesoscopic: --mesosim (another traffic model under the ego);
 - any other option that names a file (its name ends in file or files, or holds output).
 
+An output or file option whose file name holds `{episode}` is the exception: the episode
+replaces it by `<sumo_output_dir>/<episode_key>` (`runners.sweeps.sumo_outputs`), so each
+episode writes its own file beside its named outputs (`--queue-output {episode}.queue.xml`).
+
 What is left tunes SUMO's models (`--default.speeddev 0`, `--lateral-resolution 0.8`)
 and is then checked by SUMO itself (`sumo ... --save-configuration`, no simulation), so
 that an unknown option or a bad value is refused in one line of ours, before the episode.
@@ -97,11 +101,20 @@ def refused_group(name: str) -> str | None:
     return None
 
 
+PER_EPISODE = "{episode}"  # in an output's file name: <sumo_output_dir>/<episode_key>
+PER_EPISODE_GROUPS = ("output", "file-naming")  # the groups a per-episode name makes safe
+
+
 def refusal(text: str) -> str | None:
     """Why the SUMO options `text` are refused (one clause), or None if they may run."""
-    for word in shlex.split(text):
+    words = shlex.split(text)
+    for i, word in enumerate(words):
         name = option_name(word)
         group = refused_group(name) if name else None
+        value = word.split("=", 1)[1] if "=" in word else \
+            (words[i + 1] if i + 1 < len(words) else "")
+        if group in PER_EPISODE_GROUPS and PER_EPISODE in value:
+            continue
         if group:
             return (f"{word.split('=', 1)[0]} is one of SUMO's {group} options, which the "
                     "testbed sets itself")
