@@ -1,4 +1,4 @@
-"""Layering (DESIGN section 3): only the co-simulation layer (raqmdp/cosim) reaches SUMO.
+"""Layering: only the co-simulation layer (raqmdp/cosim) reaches SUMO.
 
 Two checks that can fail:
 - behaviour: in a fresh interpreter whose import system refuses (and records) every

@@ -61,7 +61,7 @@ def _ramp_belief(sigma):
 
 
 def test_experiment2_three_sigma_points():
-    # DESIGN 5: W0 = 0.5 -> MV speed +0, +sqrt(2) sigma_N, -sqrt(2) sigma_N; 0.5, 0.25, 0.25.
+    # W0 = 0.5 -> MV speed +0, +sqrt(2) sigma_N, -sqrt(2) sigma_N; 0.5, 0.25, 0.25.
     sigma = 1.7
     out = belief_samples(_ramp_belief(sigma), SamplingConfig(w0=0.5))
     assert out.n_dimensions == 2 and out.n_used == 1  # the exact position is pruned

@@ -1,6 +1,6 @@
 """The 20 Hz motion planner: the behavior planner's interval -> one EV acceleration.
 
-Rules (paper section 4, DESIGN section 2), in order:
+Rules (paper section 4), in order:
 
 1. a_ref = the lane-keeping model's reference acceleration toward the lead that the
    perception layer reports: IDM/RSS with the comfortable stop behind a (nearly)

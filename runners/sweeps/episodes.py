@@ -33,7 +33,7 @@ COLUMNS = (
     "min_time_headway_s", "gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
     "mv_speed_at_merge_mps", "decisions", "decision_ms_median", "decision_ms_max",
     "raqmdp_version", "git_sha", "sumo_version",
-    # beyond DESIGN 6
+    # beyond the base columns (runners.sweeps.table.BASE_COLUMNS)
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",

@@ -1,6 +1,6 @@
 """Episode statuses, and reading tables written by older versions of the testbed.
 
-Status contract (DESIGN section 6): "ok" means the episode finished; a vehicle collision
+Status contract (docs/sweeps.md, "The table"): "ok" means the episode finished; a vehicle collision
 is an outcome of a finished episode (`crashed` = true). Failures say why in `error`:
 "killed" (the process died: signal, segfault, exit without a result), "timeout",
 "error" (the episode raised). Reports count failures apart, never as safe episodes.

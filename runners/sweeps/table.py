@@ -40,7 +40,7 @@ except ImportError:  # not POSIX: no advisory lock, the rest works
 
 log = logging.getLogger(__name__)
 
-# DESIGN section 6: the columns every episode table has, in this order.
+# The columns every episode table has, in this order (docs/sweeps.md, "The table").
 METRIC_COLUMNS = (
     "crashed", "v_mean_mps", "s_star_v_mean_m", "max_abs_jerk_mps3", "min_gap_m",
     "min_time_headway_s", "gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
