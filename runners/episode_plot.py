@@ -76,6 +76,21 @@ def read_trace(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFra
 MAX_LABELLED = 12  # vehicles named in the legend; with more (traffic) none are
 
 
+TITLE_WIDTH = 95  # characters per title line at the figure's 9 in width
+
+
+def trace_title(title: str, steps, decisions, path) -> str:
+    """The figure's title: `title` (e.g. the run's summary line) wrapped onto lines that
+    fit the figure, else what the trace says of itself (duration, decisions, end)."""
+    import textwrap
+
+    if not title:
+        duration = float(steps.time_s.max() - steps.time_s.min()) if len(steps) else 0.0
+        n = decisions["decision"].nunique() if len(decisions) else 0
+        title = f"{Path(path).stem}: {duration:.1f} s, {n} decisions"
+    return "\n".join(textwrap.wrap(title, TITLE_WIDTH, break_on_hyphens=False))
+
+
 def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
     steps, decisions, vehicles = read_trace(path)
     fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
@@ -108,7 +123,12 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
         ax_lane.step(steps.time_s, steps.ev_lane, "g-", where="post", lw=1)
         ax_lane.set_ylabel("EV lane (green)")
         ax_lane.set_yticks(sorted(steps["ev_lane"].unique()))
-    if len(decisions):
+    q_values = pd.to_numeric(decisions["q_mean"], errors="coerce") if len(decisions) else []
+    if len(decisions) and not np.isfinite(q_values).any():  # a planner without a tree
+        ax_q.text(0.5, 0.5, "no Q values: this planner reports none (only its actions)",
+                  ha="center", va="center", transform=ax_q.transAxes, fontsize=9)
+        ax_q.set_yticks([])
+    elif len(decisions):
         per = decisions.drop_duplicates(["decision", "action"])
         for i, (label, g) in enumerate(per.groupby("action", sort=False)):
             mean = pd.to_numeric(g.q_mean, errors="coerce")
@@ -119,14 +139,17 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
             chosen = g[g["chosen"].astype(str).str.lower() == "true"]
             ax_q.plot(chosen.time_s, pd.to_numeric(chosen.q_mean, errors="coerce"), "o",
                       ms=3, color=line.get_color())
-    ax_q.set_yscale("symlog", linthresh=10.0)
-    ax_q.set_ylabel("Q mean +- std (reward, symlog)")
+    if len(decisions) and np.isfinite(q_values).any():
+        ax_q.set_yscale("symlog", linthresh=10.0)
+        ax_q.set_ylabel("Q mean +- std (reward, symlog)")
+    else:
+        ax_q.set_ylabel("Q (none)")
     ax_q.set_xlabel("time [s]  (dots: the chosen action)")
     for ax in axes:
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7, loc="best")
-    fig.suptitle(title or f"Episode trace {Path(path).name}", fontsize=11)
+    fig.suptitle(trace_title(title, steps, decisions, path), fontsize=10)
     fig.tight_layout()
     out = Path(out_png)
     fig.savefig(out, dpi=110)

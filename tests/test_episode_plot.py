@@ -60,3 +60,42 @@ def test_plot_command_and_a_bad_trace(ramp_trace, tmp_path):
     assert done.returncode == 2 and "not a trace file" in done.stderr
     assert "Traceback" not in done.stderr
     assert pd.read_csv(bad).shape == (1, 2)  # untouched
+
+
+def test_a_long_title_is_wrapped_not_cut_and_no_title_says_what_the_trace_holds():
+    import pandas as pd
+
+    from runners.episode_plot import TITLE_WIDTH, trace_title
+    steps = pd.DataFrame({"time_s": [0.0, 12.5]})
+    decisions = pd.DataFrame({"decision": [0, 0, 1]})
+    long = "highway-ramp ra-qmdp seed=2  status=ok  " + "v_mean=19.67 m/s  " * 8
+    wrapped = trace_title(long, steps, decisions, "t.csv")
+    assert wrapped.replace("\n", " ").split() == long.split()
+    assert all(len(line) <= TITLE_WIDTH for line in wrapped.splitlines())
+    assert trace_title("", steps, decisions, "runs/t.csv") == "t: 12.5 s, 2 decisions"
+
+
+def test_a_planner_without_q_values_gets_a_note_not_an_empty_panel(tmp_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import pandas as pd
+
+    from runners import episode_plot
+    trace = tmp_path / "t.csv"
+    pd.DataFrame({"time_s": [0.0, 0.05], "ev_position_m": [0.0, 1.0],
+                  "ev_speed_mps": [20.0, 20.0]}).to_csv(trace, index=False)
+    pd.DataFrame({"time_s": [0.0], "decision": [0], "action": ["LaneKeep[0,1]"],
+                  "q_mean": [float("nan")], "q_var": [float("nan")], "chosen": [True]}
+                 ).to_csv(tmp_path / "t.decisions.csv", index=False)
+    pd.DataFrame({"time_s": [], "id": [], "speed_mps": []}).to_csv(
+        tmp_path / "t.vehicles.csv", index=False)
+    texts = []
+    original = matplotlib.axes.Axes.text
+    matplotlib.axes.Axes.text = lambda self, *a, **k: texts.append(a[2]) or original(
+        self, *a, **k)
+    try:
+        episode_plot.plot_trace(trace, tmp_path / "t.png")
+    finally:
+        matplotlib.axes.Axes.text = original
+    assert any("no Q values" in t for t in texts)
+    assert (tmp_path / "t.png").stat().st_size > 0
