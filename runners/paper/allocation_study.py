@@ -218,7 +218,11 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
         a1.plot(g.queries / 1000, g.agreement, "-o", label=rule)
         a2.plot(g.queries / 1000, g.regret_mean, "-o", label=rule)
     a1.set_ylabel("agreement with the 200K reference")
-    a2.set_ylabel("mean regret [cost units]")
+    positive = table.regret_mean[table.regret_mean > 0]
+    a2.set_yscale("symlog", linthresh=float(positive.min()) if len(positive) else 1.0)
+    a2.set_ylabel("mean regret [cost units] (log; linear near 0)")
+    fig.suptitle(f"Spending the queries: each rule against a 200K-query reference over {n} "
+                 "recorded beliefs", fontsize=10)
     for ax in (a1, a2):
         ax.set_xlabel("queries per decision [thousands]")
         ax.grid(alpha=0.3)

@@ -207,6 +207,8 @@ def figure1_figure(by_range: pd.DataFrame):
     jerk_ax.set_xlabel("sensor range R [m] (10% detection probability)")
     for ax in (speed_ax, jerk_ax):
         ax.grid(alpha=0.3)
+        for r in ranges:  # each R's band: its planners' dodged points belong to its tick
+            ax.axvspan(r - 1.8 * dodge, r + 1.8 * dodge, color="grey", alpha=0.12, lw=0)
         # a range within 5 m of the previous one is labelled a line lower (50 and 53)
         ax.set_xticks(ranges, [("\n" if i and r - ranges[i - 1] < 5 else "") + f"{r:g}"
                                for i, r in enumerate(ranges)], fontsize=8)

@@ -218,6 +218,12 @@ def distributions_figure(df: pd.DataFrame):
                        zorder=3)
         ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3)
+    from matplotlib.lines import Line2D
+    marks = [Line2D([], [], color="C1", label="median (line)"),
+             Line2D([], [], marker="^", color="C2", ls="none", label="mean (triangle)"),
+             Line2D([], [], marker="o", color="C0", alpha=0.4, ls="none", ms=3,
+                    label="one episode")]
+    axes[0].legend(handles=marks, fontsize=7, loc="best")
     fig.suptitle("Experiment 2: distributions over noise seeds")
     fig.tight_layout()
     return fig

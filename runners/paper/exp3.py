@@ -24,6 +24,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np
 import pandas as pd  # noqa: E402
 
 from .grids import grid_configs  # noqa: E402
@@ -150,28 +151,49 @@ def verdicts(table: pd.DataFrame) -> list[str]:
     return lines
 
 
+NONE_AT = 1.2  # the "none" column sits at 1.2 x the largest TTC of the panel
+NONE_JITTER = 0.04  # its points spread over +-4% of that x (fixed seed: no overlap)
+
+
+def ttc_positions(ttc: pd.Series, none_x: float, seed: int = 0) -> pd.Series:
+    """x of each episode: its min TTC [s], or, without one (SUMO's lane never closed in),
+    the "none" column at none_x, spread deterministically so the points stay apart."""
+    rng = np.random.default_rng(seed)
+    spread = pd.Series(none_x * (1.0 + rng.uniform(-NONE_JITTER, NONE_JITTER, len(ttc))),
+                       index=ttc.index)
+    return ttc.where(ttc.notna(), spread)
+
+
 def figure(df: pd.DataFrame, out_dir: Path) -> Path:
+    """Mean speed against the min TTC in the EV's lane, per episode; an episode without
+    a TTC (no closing vehicle) is in a "none" column right of the axis, not at a value."""
     scenarios = sorted(df["scenario"].unique())
     fig, axes = plt.subplots(1, len(scenarios), figsize=(5.2 * len(scenarios), 4.2),
                              squeeze=False)
     colors = dict(zip(ORDER, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
     for ax, scenario in zip(axes[0], scenarios):
         g = df[(df["scenario"] == scenario) & (df["status"] == OK)]
-        for name in ORDER:
+        largest = g["min_ttc_lane_s"].max()
+        none_x = NONE_AT * (largest if np.isfinite(largest) and largest > 0 else 10.0)
+        for k, name in enumerate(ORDER):
             h = g[g["variant"] == name]
             if not len(h):
                 continue
-            ttc = h["min_ttc_lane_s"].clip(upper=20.0).fillna(20.0)
-            ax.scatter(ttc, h["v_mean_stretch_mps"], s=14, alpha=0.6, color=colors[name],
-                       label=f"{name} ({int(h['crashed'].sum())} crashes)")
-            crashed = h[h["crashed"]]
-            ax.scatter(ttc[h["crashed"]], crashed["v_mean_stretch_mps"], marker="x", s=40,
+            x = ttc_positions(h["min_ttc_lane_s"], none_x, seed=k)
+            none = int(h["min_ttc_lane_s"].isna().sum())
+            ax.scatter(x, h["v_mean_stretch_mps"], s=14, alpha=0.6, color=colors[name],
+                       label=f"{name} ({int(h['crashed'].sum())} crashes, {none} none)")
+            crashed = h["crashed"].astype(bool)
+            ax.scatter(x[crashed], h.loc[crashed, "v_mean_stretch_mps"], marker="x", s=40,
                        color=colors[name])
+        ax.axvline(none_x / (1 + 2 * NONE_JITTER), color="grey", lw=0.8, ls=":")
+        ticks = [t for t in ax.get_xticks() if 0 <= t < none_x / (1 + 2 * NONE_JITTER)]
+        ax.set_xticks(ticks + [none_x], [f"{t:g}" for t in ticks] + ["none"])
         ax.set_title(scenario)
-        ax.set_xlabel("min time to collision in the EV's lane [s] (20 = none / >= 20)")
+        ax.set_xlabel("min time to collision in the EV's lane [s]")
         ax.set_ylabel("mean speed over the episode [m/s]")
         ax.legend(fontsize=7)
-    fig.suptitle("Experiment 3: speed vs min TTC per episode (x: crash)")
+    fig.suptitle("Experiment 3: speed vs min TTC per episode (x: crash; none: no TTC)")
     fig.tight_layout()
     path = out_dir / "exp3_speed_ttc.png"
     fig.savefig(path, dpi=120)
