@@ -183,6 +183,29 @@ def matching_budget(table: pd.DataFrame) -> dict[str, int | None]:
     return out
 
 
+def allocation_figure(table: pd.DataFrame, n_beliefs: int):
+    """Agreement with the reference and mean regret against the queries, per rule (the
+    `summary` table); regret on a symlog axis (it spans orders of magnitude, and is 0
+    where a rule always agrees)."""
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for rule in RULES:
+        g = table[table.rule == rule]
+        a1.plot(g.queries / 1000, g.agreement, "-o", label=rule)
+        a2.plot(g.queries / 1000, g.regret_mean, "-o", label=rule)
+    a1.set_ylabel("agreement with the 200K reference")
+    positive = table.regret_mean[table.regret_mean > 0]
+    a2.set_yscale("symlog", linthresh=float(positive.min()) if len(positive) else 1.0)
+    a2.set_ylabel("mean regret [cost units] (log; linear near 0)")
+    for ax in (a1, a2):
+        ax.set_xlabel("queries per decision [thousands]")
+        ax.grid(alpha=0.3)
+    a1.legend(fontsize=7)
+    fig.suptitle(f"Spending the queries: each rule against a 200K-query reference over "
+                 f"{n_beliefs} recorded beliefs", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     table = summary(df)
     table.to_csv(out_dir / "allocation.csv", index=False)
@@ -212,22 +235,7 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
                         for r in ("racing", "adaptive split", "racing + adaptive split"))
             + ".", ""]
     (out_dir / "allocation.md").write_text("\n".join(text))
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    for rule in RULES:
-        g = table[table.rule == rule]
-        a1.plot(g.queries / 1000, g.agreement, "-o", label=rule)
-        a2.plot(g.queries / 1000, g.regret_mean, "-o", label=rule)
-    a1.set_ylabel("agreement with the 200K reference")
-    positive = table.regret_mean[table.regret_mean > 0]
-    a2.set_yscale("symlog", linthresh=float(positive.min()) if len(positive) else 1.0)
-    a2.set_ylabel("mean regret [cost units] (log; linear near 0)")
-    fig.suptitle(f"Spending the queries: each rule against a 200K-query reference over {n} "
-                 "recorded beliefs", fontsize=10)
-    for ax in (a1, a2):
-        ax.set_xlabel("queries per decision [thousands]")
-        ax.grid(alpha=0.3)
-    a1.legend(fontsize=7)
-    fig.tight_layout()
+    fig = allocation_figure(table, n)
     fig.savefig(out_dir / "allocation.png", dpi=120)
     plt.close(fig)
     return table

@@ -221,8 +221,8 @@ def distributions_figure(df: pd.DataFrame):
     from matplotlib.lines import Line2D
     marks = [Line2D([], [], color="C1", label="median (line)"),
              Line2D([], [], marker="^", color="C2", ls="none", label="mean (triangle)"),
-             Line2D([], [], marker="o", color="C0", alpha=0.4, ls="none", ms=3,
-                    label="one episode")]
+             Line2D([], [], marker="o", color="grey", alpha=0.5, ls="none", ms=3,
+                    label="one episode (dot)")]
     axes[0].legend(handles=marks, fontsize=7, loc="best")
     fig.suptitle("Experiment 2: distributions over noise seeds")
     fig.tight_layout()

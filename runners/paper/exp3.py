@@ -24,6 +24,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 import numpy as np
 import pandas as pd  # noqa: E402
 
@@ -186,8 +187,10 @@ def figure(df: pd.DataFrame, out_dir: Path) -> Path:
             crashed = h["crashed"].astype(bool)
             ax.scatter(x[crashed], h.loc[crashed, "v_mean_stretch_mps"], marker="x", s=40,
                        color=colors[name])
-        ax.axvline(none_x / (1 + 2 * NONE_JITTER), color="grey", lw=0.8, ls=":")
-        ticks = [t for t in ax.get_xticks() if 0 <= t < none_x / (1 + 2 * NONE_JITTER)]
+        separator = none_x / (1 + 2 * NONE_JITTER)
+        ax.axvline(separator, color="grey", lw=0.8, ls=":")
+        ax.set_xlim(0.0, none_x * (1 + 3 * NONE_JITTER))
+        ticks = [t for t in MaxNLocator(6).tick_values(0.0, separator) if 0 <= t < separator]
         ax.set_xticks(ticks + [none_x], [f"{t:g}" for t in ticks] + ["none"])
         ax.set_title(scenario)
         ax.set_xlabel("min time to collision in the EV's lane [s]")
