@@ -119,3 +119,25 @@ def test_merge_figure_shows_the_merging_vehicle_and_the_gap():
         assert sum(label.startswith("MV as tracked, ") for label in labels) == 3
     finally:
         plt.close(fig)
+
+
+def test_an_episode_without_a_ttc_goes_to_the_none_column_not_to_a_value():
+    import pandas as pd
+
+    from runners.paper.exp3 import NONE_JITTER, ttc_positions
+    ttc = pd.Series([3.0, float("nan"), 12.5, float("nan")])
+    x = ttc_positions(ttc, none_x=30.0, seed=1)
+    assert x[0] == 3.0 and x[2] == 12.5
+    assert all(abs(x[i] / 30.0 - 1.0) <= NONE_JITTER for i in (1, 3)) and x[1] != x[3]
+    assert ttc_positions(ttc, 30.0, seed=1).equals(x)  # seeded: the same figure twice
+
+
+def test_allocation_figure_has_a_title_and_a_log_regret_axis():
+    import pandas as pd
+
+    from runners.paper.allocation_study import RULES, allocation_figure
+    table = pd.DataFrame([{"rule": r, "queries": q, "agreement": 0.8, "regret_mean": v}
+                          for r in RULES for q, v in ((2000, 0.5), (20000, 0.0))])
+    fig = allocation_figure(table, 7)
+    assert "7 recorded beliefs" in fig._suptitle.get_text()
+    assert fig.axes[1].get_yscale() == "symlog"
