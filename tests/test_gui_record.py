@@ -82,3 +82,17 @@ def test_record_without_gui_exits_2_naming_the_flag(capsys):
     assert cli.main(["run", "highway-ramp", "--record", "somewhere"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--record somewhere: only with --gui" in err and len(err.splitlines()) == 1
+
+
+def test_the_phantom_is_marked_while_the_object_is_unseen_and_removed_after(display, tmp_path):
+    import matplotlib.image
+
+    record = tmp_path / "rec"
+    done = _run(["run", "stationary-object", "--seed", "1", "--queries", "300", "--depth",
+                 "8", "--sensor-range-m", "40", "--gui", "--gui-delay", "0",
+                 "--record", str(record)], {**os.environ, "DISPLAY": display})
+    assert done.returncode == 0, done.stderr[-2000:]
+    frames = sorted(record.glob("frame_*.png"))
+    magenta = [_has(matplotlib.image.imread(p), (1.0, 0.0, 1.0)) for p in frames[1:]]
+    assert magenta[0] > 100  # the phantom at the range, in view before the detection
+    assert magenta[-1] == 0  # the object detected: no phantom left in the belief

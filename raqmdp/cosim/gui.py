@@ -40,6 +40,7 @@ class GuiView:
         self.record_dir = Path(backend.record_dir) if backend.record_dir else None
         self.frames: list[Path] = []
         self._ringed: set[str] = set()
+        self._markers: set[str] = set()  # the phantom markers shown now
         sim.gui_follow(ego_id, backend.zoom)
         if self.record_dir is not None:
             self.record_dir.mkdir(parents=True, exist_ok=True)
@@ -53,22 +54,26 @@ class GuiView:
         for vehicle_id in (self.interest & present) - self._ringed:
             self.sim.gui_highlight(vehicle_id, INTEREST_RGBA)
             self._ringed.add(vehicle_id)
-        if belief is not None:
-            self._mark_phantoms(belief)
+        self._mark_phantoms(belief)
         if self.record_dir is not None:
             path = self.record_dir / (FRAME_PATTERN % len(self.frames))
             self.sim.gui_screenshot(path.resolve())
             self.frames.append(path)
 
     def _mark_phantoms(self, belief) -> None:
-        frame = self.sim.frame
-        for obj in belief.objects:
+        """A marker on each phantom of the belief; markers of phantoms gone are removed."""
+        frame, shown = self.sim.frame, set()
+        for obj in belief.objects if belief is not None else ():
             if obj.id in self.interest or not obj.id.startswith("phantom"):
                 continue
             point = frame.lane_point(int(getattr(obj, "lane", 0)), float(obj.position_m))
             if point is not None:
-                self.sim.gui_marker(f"raqmdp-{obj.id}", float(point[0]), float(point[1]),
-                                    PHANTOM_RGBA)
+                marker = f"raqmdp-{obj.id}"
+                self.sim.gui_marker(marker, float(point[0]), float(point[1]), PHANTOM_RGBA)
+                shown.add(marker)
+        for marker in self._markers - shown:
+            self.sim.gui_remove_marker(marker)
+        self._markers = shown
 
     def finish(self) -> Path | None:
         """After the session closed: the MP4 of the frames written (None: no frames)."""

@@ -443,6 +443,12 @@ class SumoSession:
         else:
             poi.add(marker_id, x_m, y_m, rgba, "phantom", 10, "", 4.0, 4.0)
 
+    def gui_remove_marker(self, marker_id: str) -> None:
+        """Remove a point of interest `gui_marker` added (if it is there)."""
+        poi = self._sim().poi
+        if marker_id in poi.getIDList():
+            poi.remove(marker_id)
+
     def gui_screenshot(self, path: str | Path) -> None:
         """Save sumo-gui's view to `path` (written when the next step is drawn)."""
         self._sim().gui.screenshot(GUI_VIEW, str(path))
