@@ -97,3 +97,31 @@ def test_reproduce_parts_are_the_cli_choices():
     from runners.paper.reproduce import PARTS
 
     assert tuple(PARTS) == REPRODUCE_PARTS
+
+
+def test_row_check_by_config_matches_episodes_whose_keys_changed(tmp_path, monkeypatch):
+    """--by-config pairs episodes by their config columns: a scenario whose files changed
+    (another episode_key) but whose episodes must not is still compared, and a changed
+    metric is found."""
+    import subprocess
+
+    import pandas as pd
+
+    from runners.checks import row_check
+
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    table = "t.csv"
+    rows = pd.DataFrame({"episode_key": ["a", "b"], "scenario": ["s", "s"],
+                         "planner": ["ra-qmdp", "ra-qmdp"], "seed": [0, 1],
+                         "v_mean_mps": [20.0, 21.0], "crashed": [False, False]})
+    rows.to_csv(repo / table, index=False)
+    for args in (["init", "-q"], ["add", table],
+                 ["-c", "user.email=x@y", "-c", "user.name=x", "commit", "-qm", "t"]):
+        subprocess.run(["git", *args], cwd=repo, check=True)
+    monkeypatch.chdir(repo)
+    rows.assign(episode_key=["c", "d"]).to_csv(table, index=False)  # new keys, same rows
+    assert row_check.against("HEAD", [table]) == 0  # nothing shared by key: nothing compared
+    assert row_check.against("HEAD", [table], by_config=True) == 0
+    rows.assign(episode_key=["c", "d"], v_mean_mps=[20.0, 21.5]).to_csv(table, index=False)
+    assert row_check.against("HEAD", [table], by_config=True) == 1

@@ -5,7 +5,11 @@
         results/exp2_episodes.csv) at this revision and compare their metrics;
     python -m runners.checks.row_check --against REV TABLE.csv [TABLE.csv ...]
         compare every episode of each table (its last row) with the same episode in the
-        table as committed at git revision REV, without simulating.
+        table as committed at git revision REV, without simulating; --by-config matches
+        episodes by their config columns (those both tables have) instead of
+        `episode_key`, which holds the scenario's content hash: after a change to a
+        scenario's files that must not change its episodes (a scenario.toml whose [merge]
+        now comes from the net).
 
 A change that must not change the experiments (the multi-lane road model, the sensor model
 on every vehicle) is checked this way. Prints the differing metrics per row, and
@@ -67,16 +71,24 @@ def rerun(n_rows: int) -> int:
     return 1 if bad else 0
 
 
-def _last(df: pd.DataFrame) -> pd.DataFrame:
-    return df.drop_duplicates("episode_key", keep="last").set_index("episode_key")
+def _last(df: pd.DataFrame, columns: list[str] | None = None) -> pd.DataFrame:
+    """The last row of each episode, indexed by its episode_key (or by `columns`)."""
+    if columns is None:
+        return df.drop_duplicates("episode_key", keep="last").set_index("episode_key")
+    df = df.assign(_config=df[columns].apply(lambda r: "|".join(map(str, r)), axis=1))
+    return df.drop_duplicates("_config", keep="last").set_index("_config")
 
 
-def against(rev: str, tables: list[str]) -> int:
+def against(rev: str, tables: list[str], by_config: bool = False) -> int:
+    from runners.sweeps.grid import CONFIG_COLUMNS
+
     bad = total = 0
     for table in tables:
         old_text = subprocess.run(["git", "show", f"{rev}:{table}"], capture_output=True,
                                   text=True, check=True).stdout
-        old, new = _last(pd.read_csv(io.StringIO(old_text))), _last(pd.read_csv(table))
+        old, new = pd.read_csv(io.StringIO(old_text)), pd.read_csv(table)
+        columns = [c for c in CONFIG_COLUMNS if c in old and c in new] if by_config else None
+        old, new = _last(old, columns), _last(new, columns)
         shared = old.index.intersection(new.index)
         for key in shared:
             diffs = differences(old.loc[key].to_dict(), new.loc[key].to_dict())
@@ -95,10 +107,12 @@ def main(argv: list[str] | None = None) -> int:
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=6, help="rows re-run per table")
     parser.add_argument("--against", metavar="REV", help="compare tables with revision REV")
+    parser.add_argument("--by-config", action="store_true",
+                        help="with --against: match episodes by their config columns")
     parser.add_argument("tables", nargs="*", help="tables for --against")
     args = parser.parse_args(argv)
     if args.against:
-        return against(args.against, args.tables or list(TABLES))
+        return against(args.against, args.tables or list(TABLES), args.by_config)
     return rerun(args.rows)
 
 
