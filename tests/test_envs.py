@@ -186,3 +186,25 @@ def test_the_example_writes_one_table_row_per_policy_and_seed(tmp_path):
     assert list(table["planner"]) == ["gym:random"] + [f"gym:constant-{i}" for i in range(5)]
     assert table["episode_key"].is_unique and (table["status"] == "ok").all()
     assert table["gym_return"].notna().all() and table["v_mean_mps"].notna().all()
+
+
+def _right_from_the_right_lane() -> list:
+    import raqmdp.envs  # noqa: F401
+    env = gym.make("raqmdp/highway-ramp-lanes-v0")
+    obs, _ = env.reset(seed=0)
+    right = next(i for i, a in enumerate(env.unwrapped.actions.actions) if a.lane_offset == -1)
+    lanes = [obs["ego"][3]]
+    for _ in range(4):
+        obs, reward, terminated, truncated, info = env.step(right)
+        lanes.append(obs["ego"][3])
+        if terminated or truncated:
+            break
+    env.close()
+    return lanes
+
+
+def test_a_policy_asking_for_a_lane_that_is_not_there_keeps_its_lane():
+    """An outside agent may pick LaneChange_R in the right-most lane (the tree never
+    offers it): the EV keeps its lane instead of the episode failing."""
+    lanes = _in_process(_right_from_the_right_lane)
+    assert lanes[0] == 0 and all(lane == 0 for lane in lanes)

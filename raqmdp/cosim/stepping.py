@@ -17,6 +17,7 @@ the same episode, bit for bit, whoever makes them.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -39,6 +40,8 @@ from .motion import MotionPlanner
 from .occluders import read_occluders
 from .session import SumoSession
 from .traffic import with_traffic
+
+logger = logging.getLogger(__name__)
 
 DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
 IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
@@ -206,8 +209,14 @@ class Episode:
         self.action = decision.action
         self.result.decisions_ms.append(decision.planning_ms)
         ego_state, now_s = point.ego, point.time_s
-        if self.action.lane_offset != 0 and self.change is None:
-            target = ego_state.lane + self.action.lane_offset
+        target = ego_state.lane + self.action.lane_offset
+        if self.action.lane_offset != 0 and self.change is None \
+                and not _lane_here(self.road, target, ego_state.position_m):
+            # the tree never offers a lane that is not there; an outside agent (a Gymnasium
+            # policy) may ask for one: the EV keeps its lane, the interval still applies
+            logger.debug("lane change into road lane %d refused: no such lane at s = %.1f",
+                         target, ego_state.position_m)
+        elif self.action.lane_offset != 0 and self.change is None:
             self.sim.change_ego_lane(target, 2.0 * self.actions.lane_change_s)
             self.change = _LaneChange(ego_state.lane, target,
                                       now_s + self.actions.lane_change_s)
@@ -412,3 +421,11 @@ def _merging_columns(world, merging_id: str, tracks) -> dict:
         "mv_speed_std_mps": math.sqrt(track.speed_var_mps2) if track else None,
         "mv_gap_m": mv.position_m - mv.length_m - world.ego.position_m if mv else None,
     }
+
+
+def _lane_here(road, lane: int, position_m: float) -> bool:
+    """Whether road lane `lane` exists at road coordinate position_m."""
+    if not 0 <= lane < road.n_lanes:
+        return False
+    low, high = road.lanes[lane]
+    return low <= position_m < high
