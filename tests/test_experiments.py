@@ -70,5 +70,10 @@ def test_paper_realization_noisy_merges_closer_than_genie(rows):
 
 
 def test_start_offset_variant_moves_the_ego(rows):
-    assert rows["e2_genie_ahead"]["ego_start_offset_m"] == -10.0
+    from raqmdp.cosim.scenario import load_scenario
+    from raqmdp.cosim.variants import ego_depart_pos, with_ego_start_offset
+
+    base = load_scenario(E2["scenario"])
+    moved = with_ego_start_offset(base, -10.0)
+    assert ego_depart_pos(moved) == pytest.approx(ego_depart_pos(base) - 10.0)
     assert rows["e2_genie_ahead"]["gap_at_merge_m"] != rows["e2_mcts-genie"]["gap_at_merge_m"]

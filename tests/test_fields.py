@@ -25,14 +25,25 @@ def test_every_field_has_one_declaration_a_flag_help_and_a_column():
             assert f.flag in flags and flags[f.flag].dest == f.name  # named like the column
             assert all(flags[alias].dest == f.name for alias in f.aliases)
         assert f.name in BASE_COLUMNS  # every table has the column
-        assert f.name in COLUMNS or f.name == "ego_start_offset_m"  # and episodes fill it
+        assert f.name in COLUMNS  # and episodes fill it
 
 
 @pytest.mark.parametrize("name", [f.name for f in DECLARATIONS])
 def test_each_field_refuses_a_value_of_the_wrong_type(name):
-    with pytest.raises(ValueError, match=name if name != "planner" else "planner"):
+    with pytest.raises(ValueError, match=f"key '{name}': wrong type") as refused:
         normalize_value(name, {"not": "a value"})
-    assert BY_NAME[name].kind == FIELDS[name][0]
+    assert BY_NAME[name].allowed in str(refused.value)  # and says what is allowed
+
+
+def test_intention_prior_refuses_the_bounds_its_model_refuses():
+    from raqmdp.cosim.intention import IntentionConfig
+
+    for value in (0.0, 1.0):
+        with pytest.raises(ValueError, match="out-of-range"):
+            normalize_value("intention_prior", value)
+        with pytest.raises(ValueError):
+            IntentionConfig(prior=value)
+    assert normalize_value("intention_prior", 0.3) == 0.3
 
 
 def _rows(path):

@@ -124,3 +124,19 @@ def test_installed_wheel_runs_a_bundled_scenario_from_another_folder(wheel, tmp_
 
     from runners.sweeps.scenarios import identify
     assert row["scenario_hash"] == identify("stationary-object").hash  # the same files
+
+
+def test_runners_import_each_other_relatively():
+    """Installed, runners/ is raqmdp.runners: an absolute `runners.` import inside it
+    would fail there (it works only from a source checkout)."""
+    import ast
+
+    absolute = []
+    for path in sorted((REPO / "runners").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom)
+                     and node.level == 0 else [])
+            absolute += [f"{path.relative_to(REPO)}: {n}" for n in names
+                         if n == "runners" or n.startswith("runners.")]
+    assert not absolute, absolute

@@ -66,7 +66,12 @@ def test_config_keys_reach_the_episode_and_its_columns():
     assert explicit.planner_config.uct_c == 7.0
 
 
-def test_every_profile_builds_a_planner():
+def test_every_profile_builds_a_planner_that_decides():
     for name in profile_names():
         p = cost_profile(name)
-        RAQMDPPlanner(PlannerConfig(uct_c=p.uct_c, queries=50), cost=p.weights)
+        planner = RAQMDPPlanner(PlannerConfig(uct_c=p.uct_c, queries=50, seed=0), cost=p.weights)
+        assert planner.cost == p.weights
+        decision = planner.decide(Belief(EgoState(0.0, 20.0, 0.0), ()))
+        assert 0 <= decision.action_index < len(planner.actions)
+        assert np.isfinite(decision.score[decision.action_index])
+        assert decision.visits.sum() == 50

@@ -20,7 +20,6 @@ from ..planner import RAQMDPPlanner
 from ..planners import BehaviorPlanner, PlannerContext, planner_spec
 from .episode_config import (SUMO_STREAM, EpisodeConfig, EpisodeResult,  # noqa: F401 (API)
                              episode_actions, lane_changes_enabled, stream_seeds)
-from .kinds import STOPPED_HOLD_S, STOPPED_MPS  # noqa: F401 (API)
 from .stepping import DECISION_EVERY, IDM_ACTION, DecisionPoint, Episode  # noqa: F401 (API)
 
 logger = logging.getLogger(__name__)

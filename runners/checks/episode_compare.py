@@ -30,7 +30,7 @@ from .bench_compare import REPO, CompareError, _git
 EPISODES = ("stationary-object", "highway-ramp", "stationary-object-lanes", "dense-highway")
 _RUN = """
 import json, statistics, sys, time
-from runners.sweeps.episodes import run_episode
+from ..sweeps.episodes import run_episode
 repeats = int(sys.argv[1])
 for name in sys.argv[2:]:  # compile and load every kernel and net first
     run_episode({"scenario": name, "planner": "ra-qmdp", "seed": 1})

@@ -36,7 +36,7 @@ def _plain(value):
 
 
 def row_of(config: dict) -> dict:
-    from runners.sweeps.episodes import run_episode
+    from ..sweeps.episodes import run_episode
     row = run_episode(dict(config))
     return {k: _plain(v) for k, v in row.items() if k not in IGNORED}
 

@@ -25,7 +25,7 @@ PROBES = ("p_yield_1s", "p_yield_2s", "p_yield_3s")
 
 
 def record(seeds) -> list[dict]:
-    from runners.sweeps.episodes import run_episode
+    from ..sweeps.episodes import run_episode
 
     rows = []
     for seed in seeds:

@@ -54,7 +54,7 @@ def differences(want: dict, got: dict, metrics=METRICS) -> list[tuple]:
 
 
 def rerun(n_rows: int) -> int:
-    from runners.sweeps.episodes import run_episode
+    from ..sweeps.episodes import run_episode
 
     bad = total = 0
     for path in TABLES:
@@ -80,7 +80,7 @@ def _last(df: pd.DataFrame, columns: list[str] | None = None) -> pd.DataFrame:
 
 
 def against(rev: str, tables: list[str], by_config: bool = False) -> int:
-    from runners.sweeps.grid import CONFIG_COLUMNS
+    from ..sweeps.grid import CONFIG_COLUMNS
 
     bad = total = 0
     for table in tables:

@@ -46,7 +46,6 @@ COLUMNS = (
     "intention", "yield_share", "intention_prior", *INTENTION_COLUMNS,
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
-CONFIG_KEYS = CONFIG_COLUMNS  # the grid's fields: one list of config keys
 
 
 DEFAULTS = {"scenario": "stationary-object", "planner": "ra-qmdp", "seed": 0}
@@ -57,10 +56,10 @@ def checked_config(config: dict) -> dict:
     fields' defaults filled in (ValueError naming the key)."""
     from .grid import GridError
 
-    unknown = set(config) - set(CONFIG_KEYS)
+    unknown = set(config) - set(CONFIG_COLUMNS)
     if unknown:
         raise ValueError(f"unknown config key(s) {sorted(unknown)}: allowed are "
-                         f"{', '.join(CONFIG_KEYS)}")
+                         f"{', '.join(CONFIG_COLUMNS)}")
     try:
         return validate_config({**DEFAULTS, **config}, "config")
     except GridError as exc:
@@ -188,7 +187,7 @@ def row_from_result(episode, result, git_sha: str = "") -> dict:
     })
     for key, value in row.items():  # config columns exact (repr round-trips), metrics rounded
         if isinstance(value, float):
-            exact = key in CONFIG_KEYS
+            exact = key in CONFIG_COLUMNS
             row[key] = (value if exact else round(value, 6)) if math.isfinite(value) else None
     return row
 

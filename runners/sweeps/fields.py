@@ -5,7 +5,7 @@ and `runners.sweeps.episodes.build_config` all read this table; `tests/test_fiel
 
 kind: "str", "planner", "choice" (one of `CHOICES[name]`), "outputs" (a comma-separated
 subset of `SUMO_OUTPUTS`), "args" (SUMO options, split like a shell), "int>=0", "int>=1",
-"float", "float>=0", "float>0", "float01" (in [0, 1]). Units are in the names (SI).
+"float", "float>=0", "float>0", "float01" (in [0, 1]), "float(0,1)" (open). Units are in the names (SI).
 `NOT_IN_KEY` fields say where results go, not what they are: the episode key ignores them.
 """
 
@@ -149,7 +149,7 @@ DECLARATIONS: tuple[Field, ...] = (
     Field("yield_share", "float01", "a number in [0, 1] (share of seeds the merger yields)",
           "share of seeds in which the merging vehicle yields, seed-matched across shares "
           "(default: the scenario's [intention] yield_share)", "IntentionConfig.yield_share"),
-    Field("intention_prior", "float01", "a number in (0, 1)",
+    Field("intention_prior", "float(0,1)", "a number in (0, 1)",
           "the intention estimate's prior p(yield) (default 0.5)", "IntentionConfig.prior"),
     Field("sumo_outputs", "outputs", "a comma-separated subset of " + ", ".join(SUMO_OUTPUTS),
           "SUMO's own outputs to write per episode: fcd (trajectories), ssm (the ego's "

@@ -95,6 +95,8 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
         return ",".join(p for p in SUMO_OUTPUTS if p in parts)  # canonical order
     if kind == "args":
         import shlex
+        if not isinstance(value, str):
+            raise bad("wrong type")
         try:
             words = shlex.split(value) if isinstance(value, str) else None
         except ValueError:
@@ -107,6 +109,8 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
             raise bad(why + ":")
         return text
     if kind == "planner":
+        if not isinstance(value, str):
+            raise bad("wrong type")
         try:
             spec = planner_spec(value)
         except ValueError as exc:
@@ -134,7 +138,7 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
     if not math.isfinite(number):
         raise bad("non-finite value")
     in_range = {"float": True, "float>=0": number >= 0.0, "float>0": number > 0.0,
-                "float01": 0.0 <= number <= 1.0}[kind]
+                "float01": 0.0 <= number <= 1.0, "float(0,1)": 0.0 < number < 1.0}[kind]
     if not in_range or abs(number) > UPPER.get(key, math.inf):
         raise bad("out-of-range value")
     return number
