@@ -19,14 +19,116 @@ instead in `rounds` rounds, each sample's tree continued from round to round:
   weights W_i of eq. 3-4 never change, only the effort; with enough queries every tree
   reaches its exact Q (max backup: the best sequence), so eq. 3-4 tend to the even
   split's.
+- root_rule "halving": Sequential Halving at the root (Karnin, Koren and Somekh, "Almost
+  optimal exploration in multi-armed bandits", ICML 2013; the root of the Gumbel MuZero
+  policy of DeepMind's mctx). The queries go in phases; in each phase every kept action
+  gets an equal share of the root visits in every sample's tree (forced, least visited
+  first), then only the better half by the decision's score (eq. 1 or `risk`, from every
+  sample's tree so far) is kept: m, ceil(m / 2), ..., down to `HalvingSettings.floor`
+  actions, ceil(log2 m) phases for a floor of 2. Phase 1 (every action) gets the share
+  `first` of the budget (0: Karnin's equal phases), the later phases the rest evenly; the
+  rounding leftovers go to the last phase. m counts the actions the action space has;
+  after phase 1 the halving runs on the actions every tree tried (an action the road does
+  not offer at the root has no Q: its forced queries went to the least visited offered
+  action). The settings are chosen on half of the recorded beliefs
+  (`runners/paper/halving_calibration.py`, docs/allocation.md).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-ROOT_RULES = ("epsilon-greedy", "racing")
+ROOT_RULES = ("epsilon-greedy", "racing", "halving")
 SPLITS = ("even", "adaptive")
+HALVING_FINAL = ("all", "survivors")
+HALVING_TIES = ("keep", "index")
+
+
+@dataclass(frozen=True)
+class HalvingSettings:
+    """The settings of root_rule "halving" (`raqmdp.allocation`).
+
+    first: the share of the budget of phase 1, over every action, in [0, 1); 0: Karnin's
+        equal phases (1 / the number of phases).
+    floor: halving stops at this many actions (>= 1): the last phase's.
+    final: the decision's argmax over "all" actions (eq. 1 as always) or only over the
+        last phase's "survivors".
+    ties: at the cut, actions whose score equals the last kept one's are all kept
+        ("keep") or the lowest index goes first ("index").
+    """
+
+    first: float = 0.0
+    floor: int = 2
+    final: str = "all"
+    ties: str = "keep"
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.first, (int, float)) and 0.0 <= self.first < 1.0):
+            raise ValueError(f"HalvingSettings.first = {self.first!r}: a number in [0, 1)")
+        if not (isinstance(self.floor, int) and self.floor >= 1):
+            raise ValueError(f"HalvingSettings.floor = {self.floor!r}: an integer >= 1")
+        if self.final not in HALVING_FINAL:
+            raise ValueError(f"HalvingSettings.final = {self.final!r}: one of "
+                             + ", ".join(HALVING_FINAL))
+        if self.ties not in HALVING_TIES:
+            raise ValueError(f"HalvingSettings.ties = {self.ties!r}: one of "
+                             + ", ".join(HALVING_TIES))
+
+
+HALVING = HalvingSettings()  # the settings chosen on the tuning half (docs/allocation.md)
+
+
+def even_parts(total: int, n: int) -> list[int]:
+    """total split into n parts as evenly as possible, the larger ones first."""
+    base, extra = divmod(total, n)
+    return [base + (1 if i < extra else 0) for i in range(n)]
+
+
+def halving_sizes(m: int, floor: int = 2) -> list[int]:
+    """The kept actions of each phase: m, ceil(m / 2), ... down to `floor` (>= 1 phase)."""
+    sizes = [max(m, 1)]
+    while sizes[-1] > max(floor, 1):
+        sizes.append(max(floor, -(-sizes[-1] // 2)))
+    return sizes
+
+
+def halving_first(total: int, m: int, settings: HalvingSettings = HALVING) -> int:
+    """The queries of phase 1 (every action) of a budget of `total` over m actions."""
+    n_phases = len(halving_sizes(m, settings.floor))
+    if n_phases == 1:
+        return total
+    if settings.first > 0.0:
+        return min(total, max(1, int(round(total * settings.first))))
+    return even_parts(total, n_phases)[0]
+
+
+def halving_rest(left: int, m: int, settings: HalvingSettings = HALVING) -> list[tuple[int, int]]:
+    """(kept actions, queries) of the phases after phase 1, m the actions tried in it:
+    the halving from m on, the `left` queries split evenly over its phases, the rounding
+    leftovers last. No halving left (m <= floor): one phase that continues the m."""
+    sizes = halving_sizes(m, settings.floor)[1:] or [max(m, 1)]
+    if left <= 0:
+        return []
+    parts = even_parts(left, len(sizes))[::-1]  # the larger parts last
+    return list(zip(sizes, parts))
+
+
+def halving_keep(score: np.ndarray, keep: np.ndarray, k: int, ties: str = "keep") -> np.ndarray:
+    """bool [A]: the k best kept actions by score (NaN: untried, never kept unless no
+    kept action has a score); ties at the cut: all kept ("keep") or lowest index first."""
+    alive = keep & np.isfinite(score)
+    if not alive.any():
+        return keep.copy()
+    idx = np.flatnonzero(alive)
+    order = idx[np.lexsort((idx, -score[idx]))]  # best first, lowest index on ties
+    out = np.zeros_like(keep)
+    out[order[:k]] = True
+    if ties == "keep" and len(order) > k:
+        cut = score[order[k - 1]]
+        out[idx[score[idx] >= cut]] = True
+    return out
 
 
 def candidates(score: np.ndarray, visits: np.ndarray, c: float) -> np.ndarray:

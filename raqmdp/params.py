@@ -144,7 +144,9 @@ class PlannerConfig:
     risk_kappa: kappa of the lower confidence bound, >= 0.
     root_rule / split / rounds: how the queries are spent (`raqmdp.allocation`): the
         paper's "epsilon-greedy" root and "even" split (defaults, one round), or "racing"
-        at the root and/or an "adaptive" split over the samples, in `rounds` rounds.
+        at the root and/or an "adaptive" split over the samples, in `rounds` rounds, or
+        "halving" (Sequential Halving at the root: its phases, not `rounds`; its settings
+        `raqmdp.allocation.HalvingSettings`, a planner argument).
     dominated: "allowed" (eq. 1's argmax over every action, the paper's) or "excluded"
         (over the actions no other action beats in every sample; `planner.combine`).
     terminal_steps: the terminal value at the horizon, in planner steps: a state at depth
@@ -196,8 +198,8 @@ class PlannerConfig:
         _check(isinstance(self.risk_beta, (int, float)) and 0.0 <= self.risk_beta <= 1.0,
                name, "risk_beta", self.risk_beta, "a number in [0, 1]")
         _check_finite_nonnegative(self, "risk_kappa")
-        _check(self.root_rule in ("epsilon-greedy", "racing"), name, "root_rule",
-               self.root_rule, '"epsilon-greedy" or "racing"')
+        _check(self.root_rule in ("epsilon-greedy", "racing", "halving"), name, "root_rule",
+               self.root_rule, '"epsilon-greedy", "racing" or "halving"')
         _check(self.split in ("even", "adaptive"), name, "split", self.split,
                '"even" or "adaptive"')
         _check(isinstance(self.rounds, int) and not isinstance(self.rounds, bool)

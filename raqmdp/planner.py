@@ -23,7 +23,8 @@ from .costs import TERMS
 from .road import lane_rows
 from .rollout import step_terms_k
 from .params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
-from .allocation import candidates, forced_roots, split_round
+from .allocation import (HALVING, HalvingSettings, candidates, forced_roots, halving_first,
+                         halving_keep, halving_rest, split_round)
 from .risk import risk_scores
 from .unscented import SamplingConfig, belief_samples
 
@@ -114,6 +115,8 @@ class RAQMDPPlanner:
     idm, cost: model and cost parameters (Table 1; the project's cost weights).
     sampling: how the belief is sampled (W0, pruning).
     stop: the comfortable stop of the lane-keeping model (shared with the motion planner).
+    halving: the settings of root_rule "halving" (default: the chosen ones,
+    `raqmdp.allocation.HALVING`).
     The planner owns its random stream, seeded by `config.seed`: the same belief sequence
     gives the same decisions.
     """
@@ -122,8 +125,9 @@ class RAQMDPPlanner:
                  actions: ActionSpace = LANE_KEEP_FIVE, idm: IDMParams = IDMParams(),
                  cost: CostWeights = CostWeights(),
                  sampling: SamplingConfig = SamplingConfig(),
-                 stop: StopParams = StopParams()):
+                 stop: StopParams = StopParams(), *, halving: HalvingSettings = HALVING):
         self.config = config
+        self.halving = halving
         self.actions = actions
         self.idm = idm
         self.cost = cost
@@ -150,45 +154,60 @@ class RAQMDPPlanner:
         return self._out_q.copy(), self._out_n.copy()
 
     def _rounds(self, samples, weights: np.ndarray, road: np.ndarray, n_lanes: int):
-        """The search in rounds (`raqmdp.allocation`): racing root and/or adaptive split."""
+        """The search in rounds (`raqmdp.allocation`): racing or halving at the root and/or
+        the adaptive split. Returns (q_samples, visits, queries per sample, the actions
+        kept in the last round)."""
         c = self.config
         s, n_act = len(samples), len(self.actions)
         while len(self._round_buffers) < s:
             self._round_buffers.append(TreeBuffers(c.queries, n_act, c.depth))
-        nodes = [0] * s
-        q_samples = np.full((s, n_act), np.nan)
-        visits = np.zeros((s, n_act), dtype=np.int64)
-        spent = [0] * s
-        per_round = split_queries(c.queries, c.rounds)
-        rows = [lane_rows(sample.objects, n_lanes) for sample in samples]
-        for r, total in enumerate(per_round):
-            if r == 0:
-                keep = np.ones(n_act, dtype=bool)
-            else:
+        state = {"nodes": [0] * s, "q": np.full((s, n_act), np.nan),
+                 "visits": np.zeros((s, n_act), dtype=np.int64), "spent": [0] * s,
+                 "rows": [lane_rows(sample.objects, n_lanes) for sample in samples]}
+        halving = c.root_rule == "halving"
+        plan = [(n_act, halving_first(c.queries, n_act, self.halving))] if halving \
+            else [(n_act, total) for total in split_queries(c.queries, c.rounds)]
+        keep = np.ones(n_act, dtype=bool)
+        r = 0
+        while r < len(plan):
+            k, total = plan[r]
+            q_samples, visits = state["q"], state["visits"]
+            if r > 0 and c.root_rule != "epsilon-greedy":
                 _, _, score, _ = combine(q_samples, weights, c.alpha, c.risk, c.risk_beta,
                                          c.risk_kappa, allow_none=True,
                                          dominated=c.dominated)
-                keep = candidates(score, visits, c.uct_c) if c.root_rule == "racing" \
-                    else np.ones(n_act, dtype=bool)
+                keep = halving_keep(score, keep, k, self.halving.ties) if halving \
+                    else candidates(score, visits, c.uct_c)
             budgets = split_round(total, weights, q_samples, keep) \
                 if c.split == "adaptive" and r > 0 else split_queries(total, s)
-            for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
-                if n_queries < 1:
-                    continue
-                forced = forced_roots(visits[i], keep, n_queries) \
-                    if c.root_rule == "racing" else None
-                ego = sample.ego
-                lane, target, remaining = ego.lateral
-                nodes[i] = run_search(
-                    float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
-                    rows[i][0], float(self.sampling.ego_length_m), self._acts, c.depth,
-                    n_queries, self._rng.random(n_queries), self._params,
-                    self._round_buffers[i], self._out_q, self._out_n, forced, nodes[i],
-                    lane_start=rows[i][1], road=road, ego_lane=lane, ego_target=target,
-                    ego_remaining=remaining)
-                q_samples[i], visits[i] = self._out_q, self._out_n
-                spent[i] += n_queries
-        return q_samples, visits, tuple(spent)
+            self._round(samples, budgets, keep if c.root_rule != "epsilon-greedy" else None,
+                        road, state)
+            if halving and r == 0:
+                tried = int(np.isfinite(state["q"]).all(axis=0).sum())
+                plan += halving_rest(c.queries - total, tried, self.halving)
+            r += 1
+        return state["q"], state["visits"], tuple(state["spent"]), keep
+
+    def _round(self, samples, budgets, keep, road, state) -> None:
+        """One round: each sample's tree continued by its budget, the root actions forced
+        over `keep` (least visited first) unless keep is None (the kernel's own rule)."""
+        c = self.config
+        for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
+            if n_queries < 1:
+                continue
+            forced = None if keep is None else forced_roots(state["visits"][i], keep, n_queries)
+            ego = sample.ego
+            lane, target, remaining = ego.lateral
+            rows = state["rows"][i]
+            state["nodes"][i] = run_search(
+                float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
+                rows[0], float(self.sampling.ego_length_m), self._acts, c.depth,
+                n_queries, self._rng.random(n_queries), self._params,
+                self._round_buffers[i], self._out_q, self._out_n, forced, state["nodes"][i],
+                lane_start=rows[1], road=road, ego_lane=lane, ego_target=target,
+                ego_remaining=remaining)
+            state["q"][i], state["visits"][i] = self._out_q, self._out_n
+            state["spent"][i] += n_queries
 
     def first_step_costs(self, decision: Decision) -> np.ndarray:
         """float64 [S, A, len(raqmdp.costs.TERMS)]: each cost term of the first step of
@@ -230,13 +249,18 @@ class RAQMDPPlanner:
             visits = np.empty((len(samples), n_act), dtype=np.int64)
             for i, (sample, n_queries) in enumerate(zip(samples, budgets)):
                 q_samples[i], visits[i] = self._search(sample, n_queries, road, n_lanes)
-        else:
-            q_samples, visits, budgets = self._rounds(samples, weights, road, n_lanes)
+        survivors = None
+        if self.config.root_rule != "epsilon-greedy" or self.config.split != "even":
+            q_samples, visits, budgets, keep = self._rounds(samples, weights, road, n_lanes)
+            if self.config.root_rule == "halving" and self.halving.final == "survivors":
+                survivors = keep
         # An action a tree never tried (fewer queries than actions) has no Q: unusable.
         c = self.config
         q_mean, q_var, score, best = combine(q_samples, weights, c.alpha, c.risk,
                                              c.risk_beta, c.risk_kappa,
                                              dominated=c.dominated)
+        if survivors is not None and np.isfinite(score[survivors]).any():
+            best = int(np.argmax(np.where(survivors & np.isfinite(score), score, -np.inf)))
         elapsed_ms = (time.perf_counter() - start) * 1e3
         return Decision(best, self.actions[best], score, q_mean, q_var, q_samples, visits,
                         weights, samples, sample_set.n_used, tuple(budgets), elapsed_ms)

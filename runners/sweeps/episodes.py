@@ -144,7 +144,8 @@ def config_columns(episode) -> dict:
         "risk_kappa": pc.risk_kappa if ra and pc.risk == "lcb" else None,
         "root_rule": pc.root_rule if tree else None,
         "split": pc.split if tree else None,
-        "rounds": pc.rounds if tree and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
+        "rounds": pc.rounds if tree and pc.root_rule != "halving"
+        and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
         else None,
         "terminal_steps": pc.terminal_steps if tree else None,
         "dominated": pc.dominated if ra else None,

@@ -123,13 +123,14 @@ DECLARATIONS: tuple[Field, ...] = (
           "lcb: standard deviations below the mean (default 1)", "PlannerConfig.risk_kappa",
           upper=KAPPA_MAX),
     Field("root_rule", "choice", "one of " + ", ".join(ROOT_RULES),
-          "how the root spends the queries: the paper's epsilon-greedy, or racing on the "
-          "risk-averse score (raqmdp/allocation.py)", "PlannerConfig.root_rule"),
+          "how the root spends the queries: the paper's epsilon-greedy, racing or "
+          "Sequential Halving (halving) on the risk-averse score (raqmdp/allocation.py, "
+          "docs/allocation.md)", "PlannerConfig.root_rule"),
     Field("split", "choice", "one of " + ", ".join(SPLITS),
           "how the queries are split over the belief samples: even (the paper's) or "
           "adaptive", "PlannerConfig.split"),
     Field("rounds", "int>=1", "an integer in [1, 64]",
-          "search rounds of racing / the adaptive split (default 8)", "PlannerConfig.rounds", upper=64),
+          "search rounds of racing / the adaptive split (default 8; halving has its own phases)", "PlannerConfig.rounds", upper=64),
     Field("terminal_steps", "int>=0", "an integer in [0, 600] (planner steps past the horizon)",
           "terminal value at the horizon: the rollout policy continued this many 0.5 s steps "
           "past depth (0: none, the paper's; docs/planner.md)", "PlannerConfig.terminal_steps",
