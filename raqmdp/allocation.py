@@ -27,7 +27,8 @@ instead in `rounds` rounds, each sample's tree continued from round to round:
   sample's tree so far) is kept: m, ceil(m / 2), ..., down to `HalvingSettings.floor`
   actions, ceil(log2 m) phases for a floor of 2. Phase 1 (every action) gets the share
   `first` of the budget (0: Karnin's equal phases), the later phases the rest evenly; the
-  rounding leftovers go to the last phase. m counts the actions the action space has;
+  rounding leftovers go to the last phase (mctx halves by floor(k / 2) and repeats the
+  last size: `halve = "floor"`). m counts the actions the action space has;
   after phase 1 the halving runs on the actions every tree tried (an action the road does
   not offer at the root has no Q: its forced queries went to the least visited offered
   action). The settings are chosen on half of the recorded beliefs
@@ -36,6 +37,7 @@ instead in `rounds` rounds, each sample's tree continued from round to round:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +46,7 @@ ROOT_RULES = ("epsilon-greedy", "racing", "halving")
 SPLITS = ("even", "adaptive")
 HALVING_FINAL = ("all", "survivors")
 HALVING_TIES = ("keep", "index")
+HALVING_HALVE = ("ceil", "floor")
 
 
 @dataclass(frozen=True)
@@ -57,12 +60,16 @@ class HalvingSettings:
         last phase's "survivors".
     ties: at the cut, actions whose score equals the last kept one's are all kept
         ("keep") or the lowest index goes first ("index").
+    halve: each phase keeps ceil(k / 2) actions ("ceil", Karnin's) or floor(k / 2)
+        ("floor", mctx's `get_sequence_of_considered_visits`: its phases stay
+        ceil(log2 m), the last size repeated, so the last phase is longer).
     """
 
     first: float = 0.0
     floor: int = 2
     final: str = "all"
     ties: str = "keep"
+    halve: str = "ceil"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.first, (int, float)) and 0.0 <= self.first < 1.0):
@@ -72,12 +79,15 @@ class HalvingSettings:
         if self.final not in HALVING_FINAL:
             raise ValueError(f"HalvingSettings.final = {self.final!r}: one of "
                              + ", ".join(HALVING_FINAL))
+        if self.halve not in HALVING_HALVE:
+            raise ValueError(f"HalvingSettings.halve = {self.halve!r}: one of "
+                             + ", ".join(HALVING_HALVE))
         if self.ties not in HALVING_TIES:
             raise ValueError(f"HalvingSettings.ties = {self.ties!r}: one of "
                              + ", ".join(HALVING_TIES))
 
 
-HALVING = HalvingSettings()  # the settings chosen on the tuning half (docs/allocation.md)
+HALVING = HalvingSettings(first=0.75, floor=3)  # chosen on the tuning half (docs/allocation.md)
 
 
 def even_parts(total: int, n: int) -> list[int]:
@@ -86,17 +96,23 @@ def even_parts(total: int, n: int) -> list[int]:
     return [base + (1 if i < extra else 0) for i in range(n)]
 
 
-def halving_sizes(m: int, floor: int = 2) -> list[int]:
-    """The kept actions of each phase: m, ceil(m / 2), ... down to `floor` (>= 1 phase)."""
+def halving_sizes(m: int, floor: int = 2, halve: str = "ceil") -> list[int]:
+    """The kept actions of each phase: m, ceil(m / 2), ... down to `floor` (>= 1 phase);
+    halve "floor": m, floor(m / 2), ..., then `floor` repeated up to ceil(log2 m) phases
+    (mctx's schedule)."""
+    floor = max(floor, 1)
     sizes = [max(m, 1)]
-    while sizes[-1] > max(floor, 1):
-        sizes.append(max(floor, -(-sizes[-1] // 2)))
+    while sizes[-1] > floor:
+        k = sizes[-1]
+        sizes.append(max(floor, k // 2 if halve == "floor" else -(-k // 2)))
+    if halve == "floor" and m > 1:
+        sizes += [sizes[-1]] * (math.ceil(math.log2(m)) - len(sizes))
     return sizes
 
 
 def halving_first(total: int, m: int, settings: HalvingSettings = HALVING) -> int:
     """The queries of phase 1 (every action) of a budget of `total` over m actions."""
-    n_phases = len(halving_sizes(m, settings.floor))
+    n_phases = len(halving_sizes(m, settings.floor, settings.halve))
     if n_phases == 1:
         return total
     if settings.first > 0.0:
@@ -108,7 +124,7 @@ def halving_rest(left: int, m: int, settings: HalvingSettings = HALVING) -> list
     """(kept actions, queries) of the phases after phase 1, m the actions tried in it:
     the halving from m on, the `left` queries split evenly over its phases, the rounding
     leftovers last. No halving left (m <= floor): one phase that continues the m."""
-    sizes = halving_sizes(m, settings.floor)[1:] or [max(m, 1)]
+    sizes = halving_sizes(m, settings.floor, settings.halve)[1:] or [max(m, 1)]
     if left <= 0:
         return []
     parts = even_parts(left, len(sizes))[::-1]  # the larger parts last

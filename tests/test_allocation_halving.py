@@ -5,9 +5,10 @@ import pytest
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
 from raqmdp.actions import LANE_KEEP_FIVE, ActionSpace
-from raqmdp.allocation import (HalvingSettings, halving_first, halving_keep, halving_rest,
+from raqmdp.allocation import (HALVING, HalvingSettings, halving_first, halving_keep, halving_rest,
                                halving_sizes)
 
+KARNIN = HalvingSettings()  # Karnin's own: equal phases, down to 2 actions
 # EV at 20 m/s, a stationary object maybe 60 m ahead (experiment 1's belief): 2 samples
 BELIEF = Belief(EgoState(0.0, 20.0), (ObjectEstimate("o", 65.0, 0.0, existence_prob=0.1),))
 
@@ -19,16 +20,24 @@ def test_the_schedule_by_hand():
     assert halving_sizes(2) == [2] and halving_sizes(1) == [1]
     assert halving_sizes(5, floor=3) == [5, 3] and halving_sizes(5, floor=1) == [5, 3, 2, 1]
     # 5K queries, 5 actions, Karnin's equal phases: 1667 + 1666 + 1667 (leftover last)
-    assert halving_first(5_000, 5) == 1_667
-    assert halving_rest(5_000 - 1_667, 5) == [(3, 1_666), (2, 1_667)]
+    assert halving_first(5_000, 5, KARNIN) == 1_667
+    assert halving_rest(5_000 - 1_667, 5, KARNIN) == [(3, 1_666), (2, 1_667)]
+    # the chosen settings (first 0.75, floor 3): 3750 over the 5, then 1250 over 3
+    assert halving_first(5_000, 5, HALVING) == 3_750
+    assert halving_rest(1_250, 5, HALVING) == [(3, 1_250)]
     # phase 1 given half the budget: the rest evenly over the two later phases
     s = HalvingSettings(first=0.5)
     assert halving_first(5_000, 5, s) == 2_500
     assert halving_rest(2_500, 5, s) == [(3, 1_250), (2, 1_250)]
     # 2 actions (or a floor reached): one phase, every query
-    assert halving_first(5_000, 2) == 5_000 and halving_first(5_000, 1) == 5_000
-    assert halving_rest(100, 2) == [(2, 100)]  # what phase 1 left continues the 2
-    assert halving_rest(0, 5) == []
+    assert halving_first(5_000, 2, KARNIN) == 5_000 and halving_first(5_000, 1) == 5_000
+    assert halving_rest(100, 2, KARNIN) == [(2, 100)]  # what phase 1 left continues the 2
+    assert halving_rest(0, 5, KARNIN) == []
+    # mctx's schedule (halve by floor): 5 actions 400 visits each, then 2 the rest
+    mctx = HalvingSettings(halve="floor")
+    assert halving_sizes(5, halve="floor") == [5, 2, 2]
+    assert halving_first(6_000, 5, mctx) == 2_000
+    assert halving_rest(4_000, 5, mctx) == [(2, 2_000), (2, 2_000)]
 
 
 def test_keep_the_better_half_by_score():
@@ -48,6 +57,7 @@ def test_keep_the_better_half_by_score():
 
 
 def _decide(queries, actions=LANE_KEEP_FIVE, seed=3, halving=HalvingSettings(), **fields):
+    """Karnin's settings (first 0, floor 2) unless told: the schedule the tests count."""
     config = PlannerConfig(queries=queries, seed=seed, **fields)
     return RAQMDPPlanner(config, actions, halving=halving).decide(BELIEF)
 
@@ -104,3 +114,22 @@ def test_halving_is_a_root_rule():
     PlannerConfig(root_rule="halving")
     with pytest.raises(ValueError, match="root_rule"):
         PlannerConfig(root_rule="halfing")
+
+
+def test_the_chosen_settings_are_the_committed_calibrations():
+    # tests/data/halving_calibration.csv: `python -m runners.paper.halving_calibration`
+    import pandas as pd
+
+    from runners.paper.halving_calibration import CANDIDATES, OUT, chosen
+    table = pd.read_csv(OUT)
+    assert len(table) == len(CANDIDATES) and table.chosen.sum() == 1
+    assert chosen(table) == HALVING
+    assert (table.regret_mean >= table[table.chosen].regret_mean.iloc[0]).all()
+
+
+def test_the_halves_are_fixed_and_disjoint():
+    from runners.paper.allocation_study import halves, load_beliefs
+    beliefs = load_beliefs()
+    h = halves(beliefs)
+    assert h == halves(beliefs) and set(h) == {"tuning", "held-out"}
+    assert 0.4 < h.count("held-out") / len(h) < 0.6
