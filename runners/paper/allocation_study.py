@@ -7,8 +7,10 @@ the lane scenarios (each decided with its episode's action space)
 10K and 20K queries, and by a reference with 10x the paper's budget (200K queries,
 epsilon = 1, even split). Agreement: the share of beliefs whose chosen action is the
 reference's; regret: the reference's score of its own choice minus its score of the
-chosen action (cost units, >= 0). Outputs (results/): allocation.csv, allocation.md,
-allocation.png; `raqmdp reproduce --only allocation`.
+chosen action (cost units, >= 0). The beliefs come in two halves (`halves`): the settings
+of root_rule "halving" were chosen on the tuning half (`runners.paper.halving_calibration`),
+the figures that judge it are the held-out half's. Outputs (results/): allocation.csv,
+allocation.md, allocation.png; `raqmdp reproduce --only allocation`.
 """
 
 from __future__ import annotations
@@ -16,7 +18,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import matplotlib
@@ -28,6 +32,7 @@ import pandas as pd  # noqa: E402
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner  # noqa: E402
 from raqmdp.actions import ACTION_SPACES  # noqa: E402
+from raqmdp.allocation import HALVING, HalvingSettings  # noqa: E402
 from raqmdp.planners import PlannerContext  # noqa: E402
 from raqmdp.road import Road  # noqa: E402
 
@@ -43,7 +48,18 @@ RULES = {  # name -> PlannerConfig fields
     "racing": {"root_rule": "racing"},
     "adaptive split": {"split": "adaptive"},
     "racing + adaptive split": {"root_rule": "racing", "split": "adaptive"},
+    "halving": {"root_rule": "halving"},  # the settings chosen on the tuning half (HALVING)
 }
+if HALVING != HalvingSettings():  # and Karnin's own, untuned, beside them
+    RULES["halving, Karnin's settings"] = {"root_rule": "halving",
+                                           "halving": HalvingSettings()}
+NEW_RULES = ("racing", "adaptive split", "racing + adaptive split", "halving")
+# The two halves of the beliefs: within each recorded episode, blocks of HALF_BLOCK
+# consecutive decisions alternate between them (neighbouring decisions are near copies),
+# the first block's half drawn from a generator seeded HALF_SEED, per episode in order.
+# Settings are chosen on the "tuning" half only; the figures are the "held-out" half's.
+HALF_BLOCK = 5
+HALF_SEED = 22
 EPISODES = (  # (scenario, extra config, record every n-th decision): RA-QMDP's own episodes
     ("stationary-object", {"sensor_range_m": 40.0}, 1),
     ("stationary-object", {"sensor_range_m": 60.0}, 1),
@@ -142,51 +158,107 @@ def load_beliefs(path: Path = BELIEFS_PATH) -> list[tuple[str, Belief, str]]:
     return [(d["source"], *belief_from_dict(d)) for d in json.loads(path.read_text())]
 
 
+def halves(beliefs: list[tuple[str, Belief, str]]) -> list[str]:
+    """"tuning" or "held-out" per belief (HALF_BLOCK, HALF_SEED above)."""
+    rng = np.random.default_rng(HALF_SEED)
+    first: dict[str, int] = {}
+    seen: dict[str, int] = {}
+    out = []
+    for source, _, _ in beliefs:
+        episode = source.split(" t=")[0]
+        if episode not in first:
+            first[episode] = int(rng.integers(2))
+        pos = seen.get(episode, 0)
+        seen[episode] = pos + 1
+        out.append(("tuning", "held-out")[(pos // HALF_BLOCK + first[episode]) % 2])
+    return out
+
+
 # ------------------------------------------------------------------ the study
 
-def _decide(belief: Belief, queries: int, seed: int, actions: str = "lane-keep", **fields):
+def _decide(belief: Belief, queries: int, seed: int, actions: str = "lane-keep",
+            halving: HalvingSettings = HALVING, **fields):
     return RAQMDPPlanner(PlannerConfig(queries=queries, seed=seed, **fields),
-                         ACTION_SPACES[actions]).decide(belief)
+                         ACTION_SPACES[actions], halving=halving).decide(belief)
 
 
-def run(beliefs: list[tuple[str, Belief, str]]) -> pd.DataFrame:
+def regret_of(ref, decision) -> float:
+    """The reference's score of its choice minus its score of the decision's (>= 0)."""
+    regret = float(ref.score[ref.action_index] - ref.score[decision.action_index])
+    return max(0.0, regret) if math.isfinite(regret) else math.nan
+
+
+def reference(belief: Belief, k: int, actions: str):
+    """The 200K-query epsilon 1 decision of belief k (its seed 10_000 + k)."""
+    return _decide(belief, REFERENCE_QUERIES, 10_000 + k, actions)
+
+
+def _belief_rows(item) -> list[dict]:
+    k, (source, belief, actions), half = item
+    ref = reference(belief, k, actions)
     rows = []
-    for k, (source, belief, actions) in enumerate(beliefs):
-        ref = _decide(belief, REFERENCE_QUERIES, 10_000 + k, actions)
-        for name, fields in RULES.items():
-            for budget in BUDGETS:
-                d = _decide(belief, budget, k, actions, **fields)
-                regret = float(ref.score[ref.action_index] - ref.score[d.action_index])
-                rows.append({"belief": k, "source": source.split(" t=")[0], "rule": name,
-                             "queries": budget, "agree": d.action_index == ref.action_index,
-                             "regret": max(0.0, regret) if math.isfinite(regret) else math.nan,
-                             "planning_ms": d.planning_ms})
-    return pd.DataFrame(rows)
+    for name, fields in RULES.items():
+        for budget in BUDGETS:
+            d = _decide(belief, budget, k, actions, **fields)
+            rows.append({"belief": k, "source": source.split(" t=")[0], "half": half,
+                         "rule": name, "queries": budget,
+                         "agree": d.action_index == ref.action_index,
+                         "regret": regret_of(ref, d), "planning_ms": d.planning_ms})
+    return rows
+
+
+def workers_default() -> int:
+    return max(1, min(len(os.sched_getaffinity(0)), 8))
+
+
+def parallel_map(fn, items: list, workers: int | None = None) -> list:
+    """fn over items, in order, in `workers` processes (1: in this one)."""
+    workers = workers_default() if workers is None else workers
+    if workers <= 1 or len(items) < 2:
+        return [fn(item) for item in items]
+    with ProcessPoolExecutor(workers) as pool:
+        return list(pool.map(fn, items, chunksize=max(1, len(items) // (8 * workers))))
+
+
+def run(beliefs: list[tuple[str, Belief, str]], workers: int | None = None) -> pd.DataFrame:
+    """Every rule at every budget on every belief, with its half (`halves`)."""
+    items = list(zip(range(len(beliefs)), beliefs, halves(beliefs)))
+    return pd.DataFrame([row for rows in parallel_map(_belief_rows, items, workers)
+                         for row in rows])
 
 
 def summary(df: pd.DataFrame) -> pd.DataFrame:
-    g = df.groupby(["rule", "queries"], sort=False)
-    out = g.agg(agreement=("agree", "mean"), regret_mean=("regret", "mean"),
+    """Agreement and regret per rule and budget, for each half and for "all" beliefs."""
+    both = pd.concat([df, df.assign(half="all")]) if "half" in df else df.assign(half="all")
+    g = both.groupby(["half", "rule", "queries"], sort=False)
+    out = g.agg(beliefs=("belief", "nunique"), agreement=("agree", "mean"),
+                regret_mean=("regret", "mean"),
                 regret_p95=("regret", lambda x: float(np.nanpercentile(x, 95))),
                 planning_ms=("planning_ms", "median")).reset_index()
     return out
 
 
-def matching_budget(table: pd.DataFrame) -> dict[str, int | None]:
-    """Per rule: the smallest budget whose agreement reaches epsilon = 1's at 20K."""
-    target = float(table[(table.rule == "epsilon 1") & (table.queries == BUDGETS[-1])]
-                   .agreement.iloc[0])
+def matching_budget(table: pd.DataFrame, column: str = "agreement") -> dict[str, int | None]:
+    """Per rule: the smallest budget whose agreement reaches epsilon = 1's at 20K (column
+    "regret_mean": whose mean regret is at most epsilon = 1's at 20K). One half's table."""
+    target = _eps1_at_20k(table, column)
     out = {}
     for rule, g in table.groupby("rule", sort=False):
-        ok = g[g.agreement >= target - 1e-12].queries
+        ok = g[g[column] >= target - 1e-12].queries if column == "agreement" \
+            else g[g[column] <= target + 1e-12].queries
         out[rule] = int(ok.min()) if len(ok) else None
     return out
 
 
-def allocation_figure(table: pd.DataFrame, n_beliefs: int):
-    """Agreement with the reference and mean regret against the queries, per rule (the
-    `summary` table); regret on a symlog axis (it spans orders of magnitude, and is 0
-    where a rule always agrees)."""
+def _eps1_at_20k(table: pd.DataFrame, column: str) -> float:
+    return float(table[(table.rule == "epsilon 1") & (table.queries == BUDGETS[-1])]
+                 [column].iloc[0])
+
+
+def allocation_figure(table: pd.DataFrame, n_beliefs: int, half: str = "held-out"):
+    """Agreement with the reference and mean regret against the queries, per rule (one
+    half's `summary` table); regret on a symlog axis (it spans orders of magnitude, and is
+    0 where a rule always agrees)."""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     for rule in RULES:
         g = table[table.rule == rule]
@@ -200,45 +272,85 @@ def allocation_figure(table: pd.DataFrame, n_beliefs: int):
         ax.set_xlabel("queries per decision [thousands]")
         ax.grid(alpha=0.3)
     a1.legend(fontsize=7)
-    fig.suptitle(f"Spending the queries: each rule against a 200K-query reference over "
-                 f"{n_beliefs} recorded beliefs", fontsize=10)
+    fig.suptitle(f"Spending the queries: each rule against a 200K-query reference, the "
+                 f"{half} half ({n_beliefs} recorded beliefs)", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def rule_table(table: pd.DataFrame) -> pd.DataFrame:
+    """One half's rules x budgets: agreement / mean regret, and the budgets that reach
+    epsilon = 1's 20K agreement (issue 14) and mean regret (issue 22)."""
+    agree, regret = matching_budget(table), matching_budget(table, "regret_mean")
+    wide = table.pivot(index="rule", columns="queries", values="agreement").reindex(RULES)
+    reg = table.pivot(index="rule", columns="queries", values="regret_mean").reindex(RULES)
+
+    def k(x):
+        return "-" if x is None else f"{x // 1000}K"
+    return pd.DataFrame({"rule": list(RULES), **{
+        f"{b // 1000}K agreement / regret": [f"{wide.loc[r, b]:.3f} / {reg.loc[r, b]:.3f}"
+                                             for r in RULES] for b in BUDGETS},
+        "queries to epsilon 1's 20K agreement": [k(agree[r]) for r in RULES],
+        "queries to epsilon 1's 20K regret": [k(regret[r]) for r in RULES]})
+
+
+def verdict(table: pd.DataFrame) -> list[str]:
+    """The targets on one half's table: issue 22's (halving's mean regret at 5K <= epsilon
+    1's at 20K) and issue 14's (a new rule's agreement at <= 5K >= epsilon 1's at 20K)."""
+    target = _eps1_at_20k(table, "regret_mean")
+    got = float(table[(table.rule == "halving") & (table.queries == 5_000)]
+                .regret_mean.iloc[0])
+    agree = matching_budget(table)
+    return [f"Target of issue 22 (held-out half): halving's mean regret at 5K ({got:.4f}) "
+            f"<= epsilon 1's at 20K ({target:.4f}): "
+            + ("reached." if got <= target + 1e-12 else "not reached."), "",
+            f"Target of issue 14 (held-out half): a new rule reaches epsilon 1's agreement "
+            f"at 20K ({_eps1_at_20k(table, 'agreement'):.3f}) with at most 5K queries: "
+            + ", ".join(f"{r}: {'-' if agree[r] is None else str(agree[r] // 1000) + 'K'}"
+                        for r in NEW_RULES) + "."]
 
 
 def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     table = summary(df)
     table.to_csv(out_dir / "allocation.csv", index=False)
-    match = matching_budget(table)
-    target = float(table[(table.rule == "epsilon 1") & (table.queries == BUDGETS[-1])]
-                   .agreement.iloc[0])
-    wide = table.pivot(index="rule", columns="queries", values="agreement").reindex(RULES)
-    reg = table.pivot(index="rule", columns="queries", values="regret_mean").reindex(RULES)
-    show = pd.DataFrame({"rule": list(RULES), **{
-        f"{b // 1000}K agreement / regret": [f"{wide.loc[r, b]:.3f} / {reg.loc[r, b]:.2f}"
-                                             for r in RULES] for b in BUDGETS},
-        "queries to reach epsilon 1 at 20K": [
-            "-" if match[r] is None else f"{match[r] // 1000}K" for r in RULES]})
     n = df["belief"].nunique()
     sources = df.drop_duplicates("belief")["source"].value_counts().to_dict()
+    per_half = {h: table[table.half == h] for h in ("held-out", "tuning", "all")}
+    size = {h: int(t.beliefs.max()) if len(t) else 0 for h, t in per_half.items()}
+    held = per_half["held-out"]
     text = ["# Spending the queries: agreement with a 10x reference, and regret", "",
             f"{n} beliefs recorded from RA-QMDP's own episodes ("
             + ", ".join(f"{v} from {k}" for k, v in sources.items())
             + "; tests/data/recorded_beliefs.json). Reference: 200K queries, epsilon 1, "
             "even split. Regret in cost units (the reference's score of its choice minus "
-            "of the rule's). Rules: raqmdp/allocation.py, docs/planner.md. Written by "
+            "of the rule's). Rules: raqmdp/allocation.py, docs/allocation.md. Written by "
             "`raqmdp reproduce` (runners/paper/allocation_study.py).", "",
-            markdown_table(show), "",
-            f"Target of issue 14: a new rule reaches epsilon = 1's agreement at 20K "
-            f"({target:.3f}) with at most 5K queries: "
-            + ", ".join(f"{r}: {'-' if match[r] is None else str(match[r] // 1000) + 'K'}"
-                        for r in ("racing", "adaptive split", "racing + adaptive split"))
-            + ".", ""]
+            f"The halves: within each recorded episode, blocks of {HALF_BLOCK} consecutive "
+            f"decisions alternate between a tuning half ({size['tuning']} beliefs) and a "
+            f"held-out half ({size['held-out']}), the first block's half drawn with seed "
+            f"{HALF_SEED} (`allocation_study.halves`). Halving's settings "
+            f"({_settings_text(HALVING)}) were chosen on the tuning half only "
+            "(tests/data/halving_calibration.csv, `python -m "
+            "runners.paper.halving_calibration`).", ""]
+    if len(held):
+        text += [f"## Held-out half ({size['held-out']} beliefs)", "",
+                 markdown_table(rule_table(held)), "", *verdict(held), ""]
+    for half in ("tuning", "all"):
+        if len(per_half[half]):
+            text += [f"## {half.capitalize()} {'half ' if half == 'tuning' else ''}"
+                     f"({size[half]} beliefs)", "", markdown_table(rule_table(per_half[half])),
+                     ""]
     (out_dir / "allocation.md").write_text("\n".join(text))
-    fig = allocation_figure(table, n)
+    shown = held if len(held) else per_half["all"]
+    fig = allocation_figure(shown, size["held-out"] or n, "held-out" if len(held) else "all")
     fig.savefig(out_dir / "allocation.png", dpi=120)
     plt.close(fig)
     return table
+
+
+def _settings_text(s: HalvingSettings) -> str:
+    return (f"first {s.first:g}, floor {s.floor}, halve {s.halve}, final {s.final}, "
+            f"ties {s.ties}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -248,13 +360,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--record", action="store_true",
                         help="re-record the beliefs into tests/data/recorded_beliefs.json")
     parser.add_argument("--out-dir", default="results")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes over the beliefs (default: the usable cores, <= 8)")
     args = parser.parse_args(argv)
     if args.record:
         print(f"recorded {record()} beliefs into {BELIEFS_PATH}")
         return 0
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    print(markdown_table(write(run(load_beliefs()), out)))
+    table = write(run(load_beliefs(), args.workers), out)
+    print(markdown_table(rule_table(table[table.half == "held-out"])))
     return 0
 
 

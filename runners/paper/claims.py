@@ -274,7 +274,7 @@ def allocation_lines(out: Path) -> list[str]:
     if not path.exists():
         return []
     target = [line for line in path.read_text().splitlines() if line.startswith("Target")]
-    return ["## Spending the queries: racing and an adaptive split", "",
+    return ["## Spending the queries: racing, an adaptive split, Sequential Halving", "",
             "Files: `allocation.md/.csv/.png` (agreement with a 10x-budget reference and "
             "regret vs the budget, per rule, on the recorded beliefs; docs/allocation.md).",
             "", *target, ""]
