@@ -165,7 +165,8 @@ class RAQMDPPlanner:
                  "visits": np.zeros((s, n_act), dtype=np.int64), "spent": [0] * s,
                  "rows": [lane_rows(sample.objects, n_lanes) for sample in samples]}
         halving = c.root_rule == "halving"
-        plan = [(n_act, halving_first(c.queries, n_act, self.halving))] if halving \
+        # halving's phase 1 gives every tree at least one query (c.queries >= s)
+        plan = [(n_act, max(s, halving_first(c.queries, n_act, self.halving)))] if halving \
             else [(n_act, total) for total in split_queries(c.queries, c.rounds)]
         keep = np.ones(n_act, dtype=bool)
         r = 0
@@ -178,8 +179,10 @@ class RAQMDPPlanner:
                                          dominated=c.dominated)
                 keep = halving_keep(score, keep, k, self.halving.ties) if halving \
                     else candidates(score, visits, c.uct_c)
+            # (the adaptive split gives each sample one query at least: a round of fewer
+            # queries than samples, halving's at tiny budgets, is split evenly instead)
             budgets = split_round(total, weights, q_samples, keep) \
-                if c.split == "adaptive" and r > 0 else split_queries(total, s)
+                if c.split == "adaptive" and r > 0 and total >= s else split_queries(total, s)
             self._round(samples, budgets, keep if c.root_rule != "epsilon-greedy" else None,
                         road, state)
             if halving and r == 0:

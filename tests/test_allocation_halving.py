@@ -110,6 +110,18 @@ def test_deterministic_with_a_seed_and_survivors_final():
     assert last.action_index in finalists
 
 
+def test_tiny_budgets_search_every_sample():
+    # phase 1 gets at least one query per tree, whatever the settings and the split
+    from raqmdp.actions import ACTION_SPACES
+    for queries in (2, 3, 7, 11):
+        for settings in (HalvingSettings(), HalvingSettings(halve="floor", final="survivors"),
+                         HALVING):
+            for split in ("even", "adaptive"):
+                d = _decide(queries, ACTION_SPACES["lane-change"], halving=settings,
+                            root_rule="halving", split=split)
+                assert d.visits.sum() == queries and (d.visits.sum(axis=1) >= 1).all()
+
+
 def test_halving_is_a_root_rule():
     PlannerConfig(root_rule="halving")
     with pytest.raises(ValueError, match="root_rule"):
