@@ -167,7 +167,7 @@ class RAQMDPPlanner:
         halving = c.root_rule == "halving"
         # halving's phase 1 gives every tree at least one query (c.queries >= s)
         plan = [(n_act, max(s, halving_first(c.queries, n_act, self.halving)))] if halving \
-            else [(n_act, total) for total in split_queries(c.queries, c.rounds)]
+            else [(n_act, total) for total in split_queries(c.queries, self._n_rounds(s))]
         keep = np.ones(n_act, dtype=bool)
         r = 0
         while r < len(plan):
@@ -190,6 +190,12 @@ class RAQMDPPlanner:
                 plan += halving_rest(c.queries - total, tried, self.halving)
             r += 1
         return state["q"], state["visits"], tuple(state["spent"]), keep
+
+    def _n_rounds(self, s: int) -> int:
+        """`rounds`, fewer when the budget cannot give each of the s trees a query in
+        every round (racing's first round must try every tree, or no action has a
+        finite score)."""
+        return max(1, min(self.config.rounds, self.config.queries // s))
 
     def _round(self, samples, budgets, keep, road, state) -> None:
         """One round: each sample's tree continued by its budget, the root actions forced

@@ -122,6 +122,16 @@ def test_tiny_budgets_search_every_sample():
                 assert d.visits.sum() == queries and (d.visits.sum(axis=1) >= 1).all()
 
 
+def test_racing_at_tiny_budgets_searches_every_sample():
+    # fewer rounds when queries < rounds x samples: racing's first round tries every tree
+    from raqmdp.actions import ACTION_SPACES
+    for queries in (2, 3, 7, 11):
+        for split in ("even", "adaptive"):
+            d = _decide(queries, ACTION_SPACES["lane-change"], root_rule="racing",
+                        split=split, rounds=8)
+            assert d.visits.sum() == queries and (d.visits.sum(axis=1) >= 1).all()
+
+
 def test_halving_is_a_root_rule():
     PlannerConfig(root_rule="halving")
     with pytest.raises(ValueError, match="root_rule"):
