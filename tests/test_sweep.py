@@ -453,3 +453,21 @@ def test_missing_scheduler_is_reported(tmp_path, capsys):
                            "--scheduler", "tcp://127.0.0.1:1", "--episode-fn",
                            FIX + "ok_episode", "--no-progress"])
     assert code == 2 and "cannot reach Dask scheduler" in capsys.readouterr().err
+
+
+def test_progress_in_a_log_writes_a_line_per_tenth_with_its_label():
+    plain = io.StringIO()
+    bar = Progress(20, stream=plain, line_every_s=1e9, clock=iter(range(1000)).__next__,
+                   label="exp1")
+    for _ in range(20):
+        bar.update("ok")
+    bar.close()
+    lines = plain.getvalue().splitlines()
+    assert len(lines) == 10  # 2/20, 4/20, ... 18/20, and the final 20/20
+    assert lines[0].startswith("exp1: 2/20 episodes, 0 failed") and "/min, ETA" in lines[0]
+    assert lines[-1].startswith("exp1: 20/20 episodes")
+    quiet = io.StringIO()
+    bar = Progress(5, stream=quiet, enabled=False, line_every_s=0)
+    bar.update("ok")
+    bar.close()
+    assert quiet.getvalue() == ""

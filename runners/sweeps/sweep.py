@@ -151,7 +151,7 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                 source: str = "<configs>",
                 check_scenario: Callable[[str], Any] | None = identify,
                 episodes_per_process: int = DEFAULT_MAX_EPISODES,
-                resume: str = "any") -> SweepSummary:
+                resume: str = "any", progress_label: str = "sweep") -> SweepSummary:
     """Run each config not yet finished in the table at `out_path`, one row each.
 
     configs: episode config dicts (keys of `runners.sweeps.grid.FIELDS`); checked before anything
@@ -170,6 +170,9 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         kill); "revision": only a finished row whose git_sha, git_dirty and library
         versions equal this driver's, so a table from another revision is run again
         (its rows stay; the new last row of a key wins).
+    progress: show episodes done / total, rate and ETA on stderr (redrawn on a terminal,
+        a plain line every 30 s and every tenth otherwise), each line starting with
+        `progress_label`.
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
     checked = _checked_configs(configs, out_path, timeout_s, source, episode_fn,
@@ -187,7 +190,7 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                                                 len(plan.todo))), episodes_per_process)
         with _StopRequest() as stop:
             ran, failed = _drive(executor, table, plan, identities, stop, episode_fn,
-                                 timeout_s, progress)
+                                 timeout_s, progress and progress_label)
     finally:  # a sweep that wrote no row leaves no table or lock it created
         table.close(discard_if_new=True)
     summary = SweepSummary(plan.total, plan.skipped, ran, failed)
@@ -220,10 +223,12 @@ def _checked_configs(configs: Sequence[dict], out_path: str | Path, timeout_s: f
 
 def _drive(executor, table: EpisodeTable, plan: Plan,
            identities: dict[str, tuple[str, str] | None], stop: "_StopRequest",
-           episode_fn: str, timeout_s: float, progress: bool) -> tuple[int, int]:
-    """Run the plan's episodes and append each row as it comes; (ran, failed)."""
+           episode_fn: str, timeout_s: float, progress: str | bool) -> tuple[int, int]:
+    """Run the plan's episodes and append each row as it comes; (ran, failed).
+    progress: the progress line's label, or False for none."""
     ran = failed = 0
-    bar = Progress(len(plan.todo), plan.skipped, enabled=progress)
+    bar = Progress(len(plan.todo), plan.skipped, enabled=bool(progress),
+                   label=progress if isinstance(progress, str) else "sweep")
     held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
 
     def write(row: dict) -> None:
