@@ -61,7 +61,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from .paper.reproduce import reproduce
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
-    out_dir = Path(args.out_dir)
+    out_dir = Path(args.out_dir or ("results-quick" if args.quick else "results"))
     if out_dir.exists() and not out_dir.is_dir():
         raise UsageError(f"--out-dir {args.out_dir}: is a file; expected a folder")
     from .sweeps.executors import ExecutorError
@@ -69,7 +69,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from .sweeps.table import TableError
     try:
         return reproduce(out_dir, quick=args.quick, workers=args.workers, only=args.only,
-                         resume=args.resume)
+                         resume=args.resume, quiet=getattr(args, "quiet", False),
+                         progress=not args.no_progress)
     except (GridError, TableError, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
 
@@ -142,8 +143,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="the paper's two experiments into results/",
                          parents=[common])
-    rep.add_argument("--quick", action="store_true", help="fewer seeds and values (minutes)")
-    rep.add_argument("--out-dir", default="results", help="output folder (default results/)")
+    rep.add_argument("--quick", action="store_true",
+                     help="every part with fewer seeds, values and candidates (about 3 "
+                     "minutes on 2 cores; indicative verdicts), into results-quick/")
+    rep.add_argument("--out-dir", default=None,
+                     help="output folder (default results/, with --quick results-quick/; "
+                     "--quick refuses results/ and any folder of a full run)")
+    rep.add_argument("--no-progress", action="store_true",
+                     help="no progress line per part (-q: none either)")
     rep.add_argument("--workers", type=number("int", "an integer >= 1"), default=None,
                      help="episode processes")
     rep.add_argument("--only", choices=REPRODUCE_PARTS,

@@ -55,14 +55,17 @@ def candidates() -> list[dict]:
     return [dict(zip(keys, values)) for values in itertools.product(*GRID.values())]
 
 
-def configs() -> list[dict]:
+def configs(candidate_list: list[dict] | None = None,
+            ranges: tuple = RANGES_M) -> list[dict]:
+    """MCTS-P1 at each range and RA-QMDP(0, 1) at 60 m, per candidate (default: all of
+    `candidates()`; --quick: a few, at fewer ranges)."""
     out = []
     base = cost_profile(BASE_PROFILE)
     fixed = {"cost_profile": BASE_PROFILE}
     assert base.uct_c == cost_profile(DEFAULT_PROFILE).uct_c
-    for cand in candidates():
+    for cand in candidates() if candidate_list is None else candidate_list:
         cand = {**fixed, **cand}
-        for r in RANGES_M:
+        for r in ranges:
             out.append({"scenario": SCENARIO, "planner": "mcts-p1", "epsilon": 1.0,
                         "sensor_range_m": float(r), "seed": 0, **cand})
         out.append({"scenario": SCENARIO, "planner": "ra-qmdp", "alpha": 0.0, "epsilon": 1.0,
@@ -75,7 +78,7 @@ def changed(cand: dict) -> int:
     return sum(getattr(base, k.removeprefix("cost_")) != v for k, v in cand.items())
 
 
-def score(df: pd.DataFrame) -> pd.DataFrame:
+def score(df: pd.DataFrame, ranges: tuple = RANGES_M) -> pd.DataFrame:
     df = df.copy()
     for col in ("sensor_range_m", "v_mean_mps", "alpha", *GRID):
         df[col] = pd.to_numeric(df[col], errors="coerce")
@@ -85,9 +88,10 @@ def score(df: pd.DataFrame) -> pd.DataFrame:
         sel = pd.Series(True, index=df.index)
         for k, v in cand.items():
             sel &= df[k] == v
-        p1 = df[sel & (df["planner"] == "mcts-p1")].sort_values("sensor_range_m")
+        p1 = df[sel & (df["planner"] == "mcts-p1") & df["sensor_range_m"].isin(ranges)] \
+            .sort_values("sensor_range_m")
         ra0 = df[sel & (df["planner"] == "ra-qmdp")]
-        if len(p1) < len(RANGES_M) or ra0.empty:
+        if len(p1) < len(ranges) or ra0.empty:
             continue
         v = p1["v_mean_mps"].to_numpy()
         r = p1["sensor_range_m"].to_numpy()
@@ -115,13 +119,13 @@ def best_is_default(table: pd.DataFrame) -> bool:
     return calibrated_weights(table) == cost_profile(DEFAULT_PROFILE).weights
 
 
-def write(table: pd.DataFrame, out_dir: Path) -> None:
+def write(table: pd.DataFrame, out_dir: Path, ranges: tuple = RANGES_M) -> None:
     table.to_csv(out_dir / "exp1_calibration.csv", index=False)
     head = table.head(12)
     text = ["# Experiment 1: calibration search of the cost weights", "",
             "The rule is in docs/cost.md (\"Calibration rule\") and runners/paper/calibrate.py; "
             f"{len(table)} candidates, one seed, MCTS-P1 at R = "
-            + ", ".join(f"{r:g}" for r in RANGES_M)
+            + ", ".join(f"{r:g}" for r in ranges)
             + " m and RA-QMDP(0, 1) at 60 m. Lower score is better; the 12 best:", "",
             markdown_table(head), "",
             f"The best candidate is the default profile `{DEFAULT_PROFILE}`: "

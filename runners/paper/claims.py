@@ -328,14 +328,72 @@ def network_lines(out: Path) -> list[str]:
             "through a junction; docs/scenarios.md).", "", *findings, ""]
 
 
+def _revision(sha, dirty) -> str:
+    sha = "" if not isinstance(sha, str) else sha
+    return (sha[:12] or "unknown") + (" (dirty)" if str(dirty) == "True" else "")
+
+
+def table_provenance(out: Path, info: dict) -> list[str]:
+    """Per episode table: the episodes the summaries read (last row per key), their seeds
+    and the revision(s) that wrote them; a table of several revisions, or of another
+    revision than this run's, says so with counts."""
+    this = _revision(info.get("git_sha", ""), info.get("git_dirty", ""))
+    lines = []
+    for path in sorted(out.glob("*_episodes.csv")):
+        df = latest(pd.read_csv(path, low_memory=False))
+        if df.empty:
+            continue
+        seeds = pd.to_numeric(df.get("seed"), errors="coerce").dropna().astype(int)
+        revs = pd.Series([_revision(a, b) for a, b in zip(df.get("git_sha", [""] * len(df)),
+                                                          df.get("git_dirty", [""] * len(df)))])
+        counts = revs.value_counts()
+        seen = (f"{seeds.nunique()} seeds ({seeds.min()}-{seeds.max()})" if len(seeds)
+                else "no seed column")
+        if len(counts) > 1:
+            detail = ", ".join(f"{n} of {rev}" + (" (this run's)" if rev == this else "")
+                               for rev, n in counts.items())
+            where = f"**mixed revisions**: {detail}"
+        elif counts.index[0] != this:
+            where = (f"revision {counts.index[0]}, **not this README's {this}** (rows of an "
+                     "earlier run, reused)")
+        else:
+            where = f"revision {this}"
+        lines.append(f"- `{path.name}`: {len(df)} episodes, {seen}; {where}")
+    alloc = info.get("allocation")
+    if alloc and (out / "allocation.csv").exists():
+        lines.append(f"- `allocation.csv`: {alloc.get('beliefs', '-')} of "
+                     f"{alloc.get('recorded_beliefs', alloc.get('beliefs', '-'))} recorded "
+                     f"beliefs; revision {this} (written by the last run of that part)")
+    return lines
+
+
+def _quick_banner(info: dict) -> list[str]:
+    if not info.get("quick"):
+        return []
+    return ["**Quick run (`raqmdp reproduce --quick`)**: every part with fewer seeds, values, "
+            "calibration candidates and beliefs (docs/sweeps.md, \"A quick reproduce\"). "
+            "Its verdicts are indicative only: they check that the pipeline runs and point "
+            "the way, with wide intervals; the numbers of record are the full run's in "
+            "results/.", ""]
+
+
 def write_readme(out: Path, info: dict) -> None:
     e1 = info.get("exp1", {})
     e2 = info.get("exp2", {})
+    sens = info.get("sensitivity", {})
     text = [
-        "# Results",
+        "# Results" + (" (quick, indicative)" if info.get("quick") else ""),
         "",
+        *_quick_banner(info),
         "Everything in this folder is written by `raqmdp reproduce` (see `run_info.json` for "
         "the command, git sha, versions and wall times); nothing here is edited by hand.",
+        "",
+        "## Where the numbers come from",
+        "",
+        "Each episode table with the episodes its summaries read (the last row per "
+        "episode), their seeds and the revision that simulated them:",
+        "",
+        *table_provenance(out, info),
         "",
         f"- last command: `{info.get('command', '')}`, finished {info.get('finished_at', '')}, "
         f"git {info.get('git_sha', '')[:12]}{' (dirty)' if info.get('git_dirty') == 'True' else ''}",
@@ -369,7 +427,8 @@ def write_readme(out: Path, info: dict) -> None:
         "",
         "Files: `exp1_calibration.md/.csv`, `exp1_sensitivity.md/.csv`, `exp1_sensitivity.png`"
         " (speed vs R per planner, one panel per configuration). Criteria a-d are defined in "
-        "`exp1_sensitivity.md` (5 seeds, R in 40, 60, 80, 120 m).",
+        f"`exp1_sensitivity.md` ({sens.get('seeds', '-')} seeds, R in 40, 60, 80, 120 m; "
+        f"configurations: {sens.get('configurations', 'all')}).",
         "",
         *calibration_lines(out, info),
         "",
