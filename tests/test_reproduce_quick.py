@@ -93,3 +93,12 @@ def test_the_belief_subset_is_spread_and_counted():
 def test_parts_record_their_seed_counts(quick, tmp_path):
     run = rep.Run(tmp_path, quick, None, "revision", {})
     assert run.sizes is (rep.QUICK if quick else rep.FULL)
+
+
+def test_a_table_of_several_scenarios_gives_its_seeds_per_scenario(tmp_path):
+    _table(tmp_path / "risk_episodes.csv", ["a" * 40] * 3, [0, 0, 1])
+    df = pd.read_csv(tmp_path / "risk_episodes.csv")
+    df["scenario"] = ["one", "two", "two"]
+    df.to_csv(tmp_path / "risk_episodes.csv", index=False)
+    line, = table_provenance(tmp_path, {"git_sha": "a" * 40, "git_dirty": "False"})
+    assert "3 episodes, seeds per scenario: one 1 seed (0-0), two 2 seeds (0-1);" in line

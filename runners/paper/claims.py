@@ -333,6 +333,22 @@ def _revision(sha, dirty) -> str:
     return (sha[:12] or "unknown") + (" (dirty)" if str(dirty) == "True" else "")
 
 
+def _seeds(df: pd.DataFrame) -> str:
+    """How many seeds a table holds: "2 seeds (0-1)", per scenario when it has several."""
+    if "seed" not in df.columns:
+        return "no seed column"
+
+    def count(g: pd.DataFrame) -> str:
+        seeds = pd.to_numeric(g["seed"], errors="coerce").dropna().astype(int)
+        n = seeds.nunique()
+        return f"{n} seed{'s' if n != 1 else ''} ({seeds.min()}-{seeds.max()})" if n else "-"
+
+    if "scenario" not in df.columns or df["scenario"].nunique() < 2:
+        return count(df)
+    return "seeds per scenario: " + ", ".join(f"{name} {count(g)}"
+                                              for name, g in df.groupby("scenario"))
+
+
 def table_provenance(out: Path, info: dict) -> list[str]:
     """Per episode table: the episodes the summaries read (last row per key), their seeds
     and the revision(s) that wrote them; a table of several revisions, or of another
@@ -343,12 +359,10 @@ def table_provenance(out: Path, info: dict) -> list[str]:
         df = latest(pd.read_csv(path, low_memory=False))
         if df.empty:
             continue
-        seeds = pd.to_numeric(df.get("seed"), errors="coerce").dropna().astype(int)
+        seen = _seeds(df)
         revs = pd.Series([_revision(a, b) for a, b in zip(df.get("git_sha", [""] * len(df)),
                                                           df.get("git_dirty", [""] * len(df)))])
         counts = revs.value_counts()
-        seen = (f"{seeds.nunique()} seeds ({seeds.min()}-{seeds.max()})" if len(seeds)
-                else "no seed column")
         if len(counts) > 1:
             detail = ", ".join(f"{n} of {rev}" + (" (this run's)" if rev == this else "")
                                for rev, n in counts.items())
