@@ -171,6 +171,8 @@ class _LazyCache:
         return data
 
     def __getattr__(self, name):
+        if name.startswith("_"):  # not half-built (copy, pickle): never recurse
+            raise AttributeError(name)
         return getattr(self._cache(), name)
 
 

@@ -103,12 +103,14 @@ def test_reproduce_resumes_by_revision_unless_told(tmp_path, monkeypatch):
                         functools.partial(run_configs, episode_fn=FAKE))
     out = tmp_path / "exp1_episodes.csv"
     info: dict = {}
-    reproduce._run(CONFIGS, out, 1, "exp1", info)
+    run = reproduce.Run(tmp_path, False, 1, "revision", info, progress=False)
+    reproduce._run(run, CONFIGS, out.name, "exp1")
     _rewrite(out, "git_sha", "committed-by-another-revision")
-    reproduce._run(CONFIGS, out, 1, "exp1", info)  # a fresh clone: simulates again
+    reproduce._run(run, CONFIGS, out.name, "exp1")  # a fresh clone: simulates again
     assert info["exp1"]["episodes_ran_last"] == 4
     info.clear()
-    reproduce._run(CONFIGS, out, 1, "exp1", info, resume="any")
+    run.resume = "any"
+    reproduce._run(run, CONFIGS, out.name, "exp1")
     assert "episodes_ran_last" not in info["exp1"]
 
 
