@@ -84,6 +84,8 @@ def test_the_belief_subset_is_spread_and_counted():
     stream = io.StringIO()
     bar = Progress(4, stream=stream, line_every_s=1e9, label="allocation", unit="beliefs")
     assert [k for k, _ in enumerate(rep._Counted([1, 2, 3, 4], bar))] == [0, 1, 2, 3]
+    counted = rep._Counted([1, 2, 3, 4], Progress(4, enabled=False))
+    assert list(counted) == list(counted) == [1, 2, 3, 4] and counted._bar.done == 4
     bar.close()
     assert bar.done == 4 and stream.getvalue().splitlines()[-1].startswith(
         "allocation: 4/4 beliefs")

@@ -248,16 +248,21 @@ def _exp4(run: Run) -> None:
 
 
 class _Counted(list):
-    """A list whose iteration ticks a progress bar (the allocation study's beliefs)."""
+    """A list whose first iteration ticks a progress bar, one belief each, never past the
+    total (the allocation study decides them as it iterates; a study that lists them up
+    front, e.g. for a process pool, needs a callback of its own instead)."""
 
     def __init__(self, items, bar: Progress):
         super().__init__(items)
         self._bar = bar
+        self._passes = 0
 
     def __iter__(self):
+        self._passes += 1
         for item in super().__iter__():
             yield item
-            self._bar.update("ok")
+            if self._passes == 1 and self._bar.done < self._bar.total:
+                self._bar.update("ok")
 
 
 def belief_subset(beliefs: list, n: int | None) -> list:
