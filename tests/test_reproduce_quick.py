@@ -81,11 +81,14 @@ def test_the_belief_subset_is_spread_and_counted():
     items = list(range(100))
     assert rep.belief_subset(items, 4) == [0, 25, 50, 75]
     assert rep.belief_subset(items, None) == items
+    from runners.paper.allocation_study import parallel_map
     stream = io.StringIO()
     bar = Progress(4, stream=stream, line_every_s=1e9, label="allocation", unit="beliefs")
-    assert [k for k, _ in enumerate(rep._Counted([1, 2, 3, 4], bar))] == [0, 1, 2, 3]
-    counted = rep._Counted([1, 2, 3, 4], Progress(4, enabled=False))
-    assert list(counted) == list(counted) == [1, 2, 3, 4] and counted._bar.done == 4
+    seen = []
+    out = parallel_map(abs, [-1, -2, -3, -4], workers=2,
+                       on_done=lambda: (seen.append(bar.done), bar.update("ok")))
+    assert out == [1, 2, 3, 4] and seen == [0, 1, 2, 3]  # one tick per result, in order
+    assert parallel_map(abs, [-5], workers=1, on_done=lambda: seen.append("one")) == [5]
     bar.close()
     assert bar.done == 4 and stream.getvalue().splitlines()[-1].startswith(
         "allocation: 4/4 beliefs")

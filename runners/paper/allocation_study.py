@@ -211,19 +211,34 @@ def workers_default() -> int:
     return max(1, min(len(os.sched_getaffinity(0)), 8))
 
 
-def parallel_map(fn, items: list, workers: int | None = None) -> list:
-    """fn over items, in order, in `workers` processes (1: in this one)."""
+def parallel_map(fn, items: list, workers: int | None = None, on_done=None) -> list:
+    """fn over items, in order, in `workers` processes (1: in this one); on_done() after
+    each item's result arrives (in order)."""
     workers = workers_default() if workers is None else workers
+    out = []
     if workers <= 1 or len(items) < 2:
-        return [fn(item) for item in items]
-    with ProcessPoolExecutor(workers) as pool:
-        return list(pool.map(fn, items, chunksize=max(1, len(items) // (8 * workers))))
+        results = map(fn, items)
+        pool = None
+    else:
+        pool = ProcessPoolExecutor(workers)
+        results = pool.map(fn, items, chunksize=max(1, len(items) // (8 * workers)))
+    try:
+        for result in results:
+            out.append(result)
+            if on_done is not None:
+                on_done()
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    return out
 
 
-def run(beliefs: list[tuple[str, Belief, str]], workers: int | None = None) -> pd.DataFrame:
-    """Every rule at every budget on every belief, with its half (`halves`)."""
+def run(beliefs: list[tuple[str, Belief, str]], workers: int | None = None,
+        on_done=None) -> pd.DataFrame:
+    """Every rule at every budget on every belief, with its half (`halves`); on_done()
+    after each belief."""
     items = list(zip(range(len(beliefs)), beliefs, halves(beliefs)))
-    return pd.DataFrame([row for rows in parallel_map(_belief_rows, items, workers)
+    return pd.DataFrame([row for rows in parallel_map(_belief_rows, items, workers, on_done)
                          for row in rows])
 
 

@@ -247,24 +247,6 @@ def _exp4(run: Run) -> None:
     exp4.write(exp4.load(path), run.out_dir)
 
 
-class _Counted(list):
-    """A list whose first iteration ticks a progress bar, one belief each, never past the
-    total (the allocation study decides them as it iterates; a study that lists them up
-    front, e.g. for a process pool, needs a callback of its own instead)."""
-
-    def __init__(self, items, bar: Progress):
-        super().__init__(items)
-        self._bar = bar
-        self._passes = 0
-
-    def __iter__(self):
-        self._passes += 1
-        for item in super().__iter__():
-            yield item
-            if self._passes == 1 and self._bar.done < self._bar.total:
-                self._bar.update("ok")
-
-
 def belief_subset(beliefs: list, n: int | None) -> list:
     """n of the recorded beliefs, evenly spread over the file (its scenarios in turn)."""
     if n is None or n >= len(beliefs):
@@ -279,7 +261,9 @@ def _allocation(run: Run) -> None:
     beliefs = belief_subset(recorded, run.sizes.beliefs)
     bar = Progress(len(beliefs), enabled=run.progress, label="allocation", unit="beliefs")
     try:
-        allocation_study.write(allocation_study.run(_Counted(beliefs, bar)), run.out_dir)
+        allocation_study.write(allocation_study.run(beliefs, run.workers,
+                                                    on_done=lambda: bar.update("ok")),
+                               run.out_dir)
     finally:
         bar.close()
     run.info["allocation"] = {"beliefs": len(beliefs), "recorded_beliefs": len(recorded),
