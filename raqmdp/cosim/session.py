@@ -36,9 +36,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from ..world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
-from .roadframe import NO_LANE, RouteFrame
+from ..world import WorldSnapshot
+from .roadframe import RouteFrame
 from .scenario import Scenario, ScenarioError
+from .truth import TruthReader
 
 logger = logging.getLogger(__name__)
 
@@ -154,7 +155,8 @@ class SumoSession:
         self.backend = backend
         self._lib = None
         self._frame: RouteFrame | None = None
-        self._sizes: dict[str, tuple[float, float]] = {}  # id -> (length, width) [m]
+        self._truth: TruthReader | None = None  # the snapshots' subscriptions
+        self._id_list: tuple[str, ...] | None = None  # this step's vehicle ids
         self._controlled = False
         self.truth_range_m = math.inf  # snapshots hold the vehicles this near the ego [m]
 
@@ -183,6 +185,8 @@ class SumoSession:
                 f"in this process; libsumo allows one simulation per process: close it "
                 f"first or run this one in another process")
         self._frame = self.scenario.frame()
+        self._truth = TruthReader(self._frame, self.scenario.ego_id)
+        self._id_list = None
         fd, error_log = tempfile.mkstemp(prefix="raqmdp-sumo-", suffix=".log")
         os.close(fd)
         if in_process:
@@ -264,7 +268,14 @@ class SumoSession:
 
     def step(self) -> None:
         """Advance the simulation by one step of `step_s` seconds."""
+        self._id_list = None
         self._sim().simulationStep()
+
+    def _ids(self) -> tuple[str, ...]:
+        """SUMO's vehicle ids of the current step (read once per step)."""
+        if self._id_list is None:
+            self._id_list = self._sim().vehicle.getIDList()
+        return self._id_list
 
     @property
     def time_s(self) -> float:
@@ -273,7 +284,7 @@ class SumoSession:
     # ------------------------------------------------------------------ ego
 
     def ego_present(self) -> bool:
-        return self.scenario.ego_id in self._sim().vehicle.getIDList()
+        return self.scenario.ego_id in self._ids()
 
     def take_control_of_ego(self) -> None:
         """Switch off SUMO's own driving of the ego; it holds its speed until commanded."""
@@ -366,61 +377,20 @@ class SumoSession:
 
     # ------------------------------------------------------------------ world
 
-    def snapshot(self) -> WorldSnapshot:
+    def snapshot(self, *, getters: bool = False) -> WorldSnapshot:
         """Ground truth of the current step in the road frame (raqmdp.world): the ego and
         every other vehicle within `truth_range_m` of it (straight-line distance; inf:
-        all; a long road full of traffic sets it, since reading every vehicle each step
-        dominated). Positions are distances along the ego's route (raqmdp.cosim.roadframe);
-        x_m, y_m, angle_deg and width_m keep SUMO's world geometry for the sensor."""
+        all). Positions are distances along the ego's route (raqmdp.cosim.roadframe);
+        x_m, y_m, angle_deg and width_m keep SUMO's world geometry for the sensor. Read
+        through variable subscriptions (raqmdp.cosim.truth); getters=True reads the same
+        snapshot through the per-vehicle getters (the reference the tests compare)."""
         sim = self._sim()
-        vehicle = sim.vehicle
-        frame = self._frame
-        lanes = frame.net.lanes
-        ego_id = self.scenario.ego_id
-        ids = vehicle.getIDList()
-        if ego_id not in ids:
-            raise EgoNotPresent(f"the ego {ego_id!r} is not in the simulation at t = "
-                                f"{self.time_s:.2f} s")
-        ego_road_lane = frame.road_lane(vehicle.getLaneID(ego_id))
-        ego = None
-        others = []
-        near = self.truth_range_m
-        ego_x, ego_y = vehicle.getPosition(ego_id) if math.isfinite(near) else (0.0, 0.0)
-        for vid in ids:
-            x, y = vehicle.getPosition(vid)
-            if vid != ego_id and math.hypot(x - ego_x, y - ego_y) > near:
-                continue  # beyond truth_range_m: not in the snapshot
-            lane = vehicle.getLaneID(vid)
-            road_lane = frame.road_lane(lane)
-            join = frame.join_s_m(lane)  # off the route: where it joins road_lane
-            if vid == ego_id:
-                lane_from = IN_LANE
-            elif road_lane != ego_road_lane or road_lane == NO_LANE:
-                lane_from = NEVER_IN_LANE
-            else:
-                lane_from = IN_LANE if join is None else join
-            size = self._sizes.get(vid)
-            if size is None:
-                size = self._sizes[vid] = (vehicle.getLength(vid), vehicle.getWidth(vid))
-            net_lane = lanes[lane]
-            truth = VehicleTruth(
-                id=vid,
-                position_m=frame.position_m(lane, vehicle.getLanePosition(vid), x, y),
-                speed_mps=vehicle.getSpeed(vid),
-                accel_mps2=vehicle.getAcceleration(vid),
-                length_m=size[0],
-                lane_index=net_lane.index,
-                edge_id=net_lane.edge,
-                lane_from_m=lane_from,
-                road_lane=int(road_lane),
-                road_from_m=(join if join is not None else
-                             IN_LANE if road_lane != NO_LANE else NEVER_IN_LANE),
-                x_m=x, y_m=y, angle_deg=vehicle.getAngle(vid), width_m=size[1])
-            if vid == ego_id:
-                ego = truth
-            else:
-                others.append(truth)
-        return WorldSnapshot(time_s=sim.simulation.getTime(), ego=ego, others=tuple(others))
+        ids = self._ids()
+        if self.scenario.ego_id not in ids:
+            raise EgoNotPresent(f"the ego {self.scenario.ego_id!r} is not in the simulation "
+                                f"at t = {self.time_s:.2f} s")
+        read = self._truth.read_by_getters if getters else self._truth.read
+        return read(sim.vehicle, ids, sim.simulation.getTime(), self.truth_range_m)
 
     # ------------------------------------------------------------------ view (sumo-gui)
 

@@ -1,0 +1,122 @@
+"""SUMO's truth of one step as a `WorldSnapshot`, read through variable subscriptions.
+
+`TruthReader.read` is the session's snapshot: every vehicle in the simulation is subscribed
+once (when it is first seen) to the variables a snapshot needs, and each step's values
+come in one `getAllSubscriptionResults` call instead of seven getter calls per vehicle.
+SUMO fills a subscription at the end of each step and at the call that subscribes, so a
+vehicle that just departed has its values at once. The values are the same doubles the
+getters return (tests/test_truth.py checks the two snapshots equal on departures,
+arrivals, lane changes and a ramp merge); `read_by_getters` is the getter path, kept as
+that reference. Length and width are read once per vehicle (getters, cached).
+
+Only this module and `session` touch SUMO's API; neither is imported by the planner.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
+from .roadframe import NO_LANE, RouteFrame
+
+# TraCI protocol variable ids (libsumo and traci.constants share them)
+VAR_SPEED = 0x40
+VAR_POSITION = 0x42
+VAR_ANGLE = 0x43
+VAR_LANE_ID = 0x51
+VAR_LANEPOSITION = 0x56
+VAR_ACCELERATION = 0x72
+SUBSCRIBED = (VAR_POSITION, VAR_LANE_ID, VAR_LANEPOSITION, VAR_SPEED, VAR_ACCELERATION,
+              VAR_ANGLE)
+
+
+class TruthReader:
+    """Builds a session's snapshots: the road frame, the ego's id, the subscriptions made
+    and the vehicles' sizes (length, width), read once each."""
+
+    def __init__(self, frame: RouteFrame, ego_id: str):
+        self.frame = frame
+        self.ego_id = ego_id
+        self._sizes: dict[str, tuple[float, float]] = {}  # id -> (length, width) [m]
+        self._subscribed: set[str] = set()
+
+    def _size(self, vehicle, vid: str) -> tuple[float, float]:
+        size = self._sizes.get(vid)
+        if size is None:
+            size = self._sizes[vid] = (vehicle.getLength(vid), vehicle.getWidth(vid))
+        return size
+
+    def _results(self, vehicle, ids) -> dict:
+        """id -> {variable: value} of every vehicle in `ids`, subscribing the new ones."""
+        subscribed = self._subscribed
+        for vid in ids:
+            if vid not in subscribed:
+                vehicle.subscribe(vid, SUBSCRIBED)
+                subscribed.add(vid)
+        results = vehicle.getAllSubscriptionResults()
+        if len(subscribed) > 2 * len(ids) + 64:  # forget the arrived vehicles now and then
+            subscribed.intersection_update(ids)
+        return results
+
+    def read(self, vehicle, ids, time_s: float, near_m: float) -> WorldSnapshot:
+        """The snapshot of the current step from the subscriptions (`ids`: SUMO's
+        vehicle id list, in its order; near_m: the session's truth_range_m)."""
+        results = self._results(vehicle, ids)
+        ego_row = results[self.ego_id]
+        ego_lane = self.frame.road_lane(ego_row[VAR_LANE_ID])
+        ego_x, ego_y = ego_row[VAR_POSITION] if math.isfinite(near_m) else (0.0, 0.0)
+        ego, others = None, []
+        for vid in ids:
+            row = results[vid]
+            x, y = row[VAR_POSITION]
+            if vid != self.ego_id and math.hypot(x - ego_x, y - ego_y) > near_m:
+                continue  # beyond truth_range_m: not in the snapshot
+            truth = self._truth(vehicle, vid, ego_lane, x, y, row[VAR_LANE_ID],
+                                row[VAR_LANEPOSITION], row[VAR_SPEED],
+                                row[VAR_ACCELERATION], row[VAR_ANGLE])
+            if vid == self.ego_id:
+                ego = truth
+            else:
+                others.append(truth)
+        return WorldSnapshot(time_s=time_s, ego=ego, others=tuple(others))
+
+    def read_by_getters(self, vehicle, ids, time_s: float, near_m: float) -> WorldSnapshot:
+        """The same snapshot through the per-vehicle getters (the reference of `read`)."""
+        ego_lane = self.frame.road_lane(vehicle.getLaneID(self.ego_id))
+        ego_x, ego_y = vehicle.getPosition(self.ego_id) if math.isfinite(near_m) \
+            else (0.0, 0.0)
+        ego, others = None, []
+        for vid in ids:
+            x, y = vehicle.getPosition(vid)
+            if vid != self.ego_id and math.hypot(x - ego_x, y - ego_y) > near_m:
+                continue
+            truth = self._truth(vehicle, vid, ego_lane, x, y, vehicle.getLaneID(vid),
+                                vehicle.getLanePosition(vid), vehicle.getSpeed(vid),
+                                vehicle.getAcceleration(vid), vehicle.getAngle(vid))
+            if vid == self.ego_id:
+                ego = truth
+            else:
+                others.append(truth)
+        return WorldSnapshot(time_s=time_s, ego=ego, others=tuple(others))
+
+    def _truth(self, vehicle, vid: str, ego_road_lane: int, x: float, y: float, lane: str,
+               lane_pos: float, speed: float, accel: float, angle: float) -> VehicleTruth:
+        """One vehicle in the road frame (raqmdp.world's lane_from_m / road_from_m)."""
+        frame = self.frame
+        road_lane = frame.road_lane(lane)
+        join = frame.join_s_m(lane)  # off the route: where it joins road_lane
+        if vid == self.ego_id:
+            lane_from = IN_LANE
+        elif road_lane != ego_road_lane or road_lane == NO_LANE:
+            lane_from = NEVER_IN_LANE
+        else:
+            lane_from = IN_LANE if join is None else join
+        length, width = self._size(vehicle, vid)
+        net_lane = frame.net.lanes[lane]
+        return VehicleTruth(
+            id=vid, position_m=frame.position_m(lane, lane_pos, x, y), speed_mps=speed,
+            accel_mps2=accel, length_m=length, lane_index=net_lane.index,
+            edge_id=net_lane.edge, lane_from_m=lane_from, road_lane=int(road_lane),
+            road_from_m=(join if join is not None else
+                         IN_LANE if road_lane != NO_LANE else NEVER_IN_LANE),
+            x_m=x, y_m=y, angle_deg=angle, width_m=width)
