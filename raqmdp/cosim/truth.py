@@ -28,6 +28,9 @@ VAR_LANEPOSITION = 0x56
 VAR_ACCELERATION = 0x72
 SUBSCRIBED = (VAR_POSITION, VAR_LANE_ID, VAR_LANEPOSITION, VAR_SPEED, VAR_ACCELERATION,
               VAR_ANGLE)
+CMD_GET_VEHICLE_VARIABLE = 0xa4  # a context subscription's domain: vehicles
+CONTEXT_MARGIN_M = 10.0  # the context's radius beyond truth_range_m [m]: SUMO's own
+# distance test then never decides a borderline vehicle, the snapshot's hypot does
 
 
 class TruthReader:
@@ -39,6 +42,7 @@ class TruthReader:
         self.ego_id = ego_id
         self._sizes: dict[str, tuple[float, float]] = {}  # id -> (length, width) [m]
         self._subscribed: set[str] = set()
+        self._context_m: float | None = None  # radius of the ego's context subscription
 
     def _size(self, vehicle, vid: str) -> tuple[float, float]:
         size = self._sizes.get(vid)
@@ -46,8 +50,12 @@ class TruthReader:
             size = self._sizes[vid] = (vehicle.getLength(vid), vehicle.getWidth(vid))
         return size
 
-    def _results(self, vehicle, ids) -> dict:
-        """id -> {variable: value} of every vehicle in `ids`, subscribing the new ones."""
+    def _results(self, vehicle, ids, near_m: float) -> dict:
+        """id -> {variable: value}: with a finite truth range the ego and the vehicles
+        within near_m + CONTEXT_MARGIN_M of it (the ego's context subscription), else every
+        vehicle in `ids` (each subscribed when first seen)."""
+        if math.isfinite(near_m):
+            return self._context(vehicle, near_m)
         subscribed = self._subscribed
         for vid in ids:
             if vid not in subscribed:
@@ -58,16 +66,29 @@ class TruthReader:
             subscribed.intersection_update(ids)
         return results
 
+    def _context(self, vehicle, near_m: float) -> dict:
+        ego = self.ego_id
+        radius = near_m + CONTEXT_MARGIN_M
+        if self._context_m != radius:
+            vehicle.subscribe(ego, SUBSCRIBED)
+            vehicle.subscribeContext(ego, CMD_GET_VEHICLE_VARIABLE, radius, SUBSCRIBED)
+            self._context_m = radius
+        results = dict(vehicle.getContextSubscriptionResults(ego))
+        results[ego] = vehicle.getSubscriptionResults(ego)
+        return results
+
     def read(self, vehicle, ids, time_s: float, near_m: float) -> WorldSnapshot:
         """The snapshot of the current step from the subscriptions (`ids`: SUMO's
         vehicle id list, in its order; near_m: the session's truth_range_m)."""
-        results = self._results(vehicle, ids)
+        results = self._results(vehicle, ids, near_m)
         ego_row = results[self.ego_id]
         ego_lane = self.frame.road_lane(ego_row[VAR_LANE_ID])
         ego_x, ego_y = ego_row[VAR_POSITION] if math.isfinite(near_m) else (0.0, 0.0)
         ego, others = None, []
         for vid in ids:
-            row = results[vid]
+            row = results.get(vid)
+            if row is None:
+                continue  # outside the ego's context: beyond truth_range_m
             x, y = row[VAR_POSITION]
             if vid != self.ego_id and math.hypot(x - ego_x, y - ego_y) > near_m:
                 continue  # beyond truth_range_m: not in the snapshot
