@@ -65,6 +65,8 @@ class EpisodeResult:
     end_reason: str = ""
     planner_seed: int = 0
     sumo_seed: int = 0
+    # where the step loop's time went [s] (raqmdp.cosim.stepping.PHASES); not a row column
+    phase_s: dict = field(default_factory=dict)
 
 
 def stream_seeds(seed: int) -> tuple[int, int]:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 
@@ -47,6 +48,10 @@ DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
 IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
 TRUTH_RANGE_FACTOR = 2.0  # snapshots hold vehicles within 2 x the tracking range (in x)
 START_STEPS = 400  # steps SUMO may take to insert the ego
+# the step loop's phases, timed into EpisodeResult.phase_s [s]: SUMO's start and the ego's
+# insertion, simulation steps, snapshots, perception (sensor, tracker, intention),
+# belief building, metrics and end rules, the trace
+PHASES = ("start", "sumo_step", "snapshot", "perception", "belief", "metrics", "trace")
 
 
 @dataclass(frozen=True)
@@ -162,6 +167,8 @@ class Episode:
 
     def start(self) -> DecisionPoint | None:
         """Start SUMO, insert the ego and run to the first decision point."""
+        self.result.phase_s = dict.fromkeys(PHASES, 0.0)
+        t0 = perf_counter()
         sim = SumoSession(self.scenario, seed=self.sumo_seed, extra_args=self._sumo_args(),
                           backend=self.config.backend)
         self.sim = sim.start()
@@ -185,6 +192,7 @@ class Episode:
         self.start_s = sim.time_s
         if math.isfinite(self.sensor.tracking_range_m):
             sim.truth_range_m = TRUTH_RANGE_FACTOR * self.sensor.tracking_range_m
+        self.result.phase_s["start"] += perf_counter() - t0
         return self._advance()
 
     def act(self, decision: Decision | None = None,
@@ -238,15 +246,20 @@ class Episode:
 
     def _perceive(self) -> None:
         """The top of a step: the snapshot, the tracks, the detections."""
-        sim = self.sim
-        world = self._after if self._after is not None else sim.snapshot()
+        phase, t0 = self.result.phase_s, perf_counter()
+        world = self._after if self._after is not None else self.sim.snapshot()
         self.world = world
         ego = world.ego
+        t1 = perf_counter()
         tracks = self.perception.observe(world)
         self._tracks = tracks
         self.intention.observe(world.time_s, ego.position_m, ego.speed_mps, tracks)
+        t2 = perf_counter()
+        phase["snapshot"] += t1 - t0
+        phase["perception"] += t2 - t1
         if self.config.keep_trace:
             self.result.trace.add_vehicles(world, tracks)
+            phase["trace"] += perf_counter() - t2
         for obj_id in self._stationary:
             if self.perception.detected(obj_id):
                 obj = world.other(obj_id)
@@ -261,7 +274,9 @@ class Episode:
                                self.config.planner_config.step_s)
         belief = None
         if self.behavior:
+            t0 = perf_counter()
             belief = self._belief(ego_state, tracks, world)
+            self.result.phase_s["belief"] += perf_counter() - t0
         if self.view is not None:
             self.view.on_decision(world, belief)
         return DecisionPoint(world.time_s, ego_state, tuple(tracks), belief, world)
@@ -296,24 +311,34 @@ class Episode:
                                           lead_speed)
             v_next = sim.apply_ego_acceleration(command)
             self.accel = (v_next - ego.speed_mps) / sim.step_s
+        phase, t0 = self.result.phase_s, perf_counter()
         sim.step()
         self.step += 1
+        t1 = perf_counter()
+        phase["sumo_step"] += t1 - t0
         if not sim.ego_present():
             self.result.end_reason = "ego left the network"
             return True
         after = self._after = sim.snapshot()
         self.world = after
+        t2 = perf_counter()
+        phase["snapshot"] += t2 - t1
         if self.spec.sumo_drives:  # SUMO drove: the acceleration it applied
             self.accel = (after.ego.speed_mps - ego.speed_mps) / sim.step_s
         true_gap = self.metrics.on_step(after, self.accel)
         self.intention.on_step(after)
+        t3 = perf_counter()
         if self.config.keep_trace:
             merging = self._merging
             self.result.trace.add_step(
                 after, self.accel, self.action, gap, lead_speed, true_gap,
                 self.decision if self.step % DECISION_EVERY == 1 else None,
                 _merging_columns(after, merging.id, tracks) if merging is not None else None)
-        return self._ended(after)
+        t4 = perf_counter()
+        phase["trace"] += t4 - t3
+        ended = self._ended(after)
+        phase["metrics"] += perf_counter() - t4 + t3 - t2
+        return ended
 
     def _ended(self, after: WorldSnapshot) -> bool:
         """The end rules after a step: collision, time limit, the scenario kind's rule."""

@@ -1,0 +1,143 @@
+"""Step-loop overhead: an episode's wall time against its search time, and where the rest goes.
+
+    python -m runners.checks.step_loop [--rounds 2] [--compare /work/main] [--episodes N]
+
+Runs a fixed set of episodes (EPISODES: dense-highway RA-QMDP and `sumo`, highway-ramp and
+stationary-object RA-QMDP), each in a fresh process as a sweep worker does, and prints per
+episode the wall time, search_s = decisions x decision_ms_median / 1000 (the row's own
+columns, as issue 22 measures it), their ratio and the step loop's phases
+(EpisodeResult.phase_s: SUMO's start, simulation steps, snapshots, perception, belief
+building, metrics, trace) with `other` = wall - search - phases (the config's checks, the
+planner's warm-up, the decision calls beyond their median, Python's loop). `--compare
+TREE` runs the same episodes with another checkout's code (PYTHONPATH=TREE) interleaved
+with this one, round by round (the machine is shared: only runs side by side compare);
+a tree without phase_s shows wall and search only. Each tree first runs one unmeasured
+episode (its numba cache is keyed by its sources). Medians over rounds. A benchmark, not
+a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+PHASES = ("start", "sumo_step", "snapshot", "perception", "belief", "metrics", "trace")
+EPISODES = (  # (label, config): the grids' configs of experiments 1-3
+    ("dense-highway ra-qmdp", dict(scenario="dense-highway", planner="ra-qmdp",
+                                   actions="lane-change", traffic_density=20, seed=0,
+                                   epsilon=1.0)),
+    ("dense-highway sumo", dict(scenario="dense-highway", planner="sumo",
+                                actions="lane-change", traffic_density=20, seed=0,
+                                epsilon=1.0)),
+    ("highway-ramp ra-qmdp", dict(scenario="highway-ramp", planner="ra-qmdp", seed=0)),
+    ("stationary-object ra-qmdp", dict(scenario="stationary-object", planner="ra-qmdp",
+                                       sensor_range_m=60, epsilon=1.0, seed=0)),
+)
+
+# Run in the child (any checkout's code: only APIs main has too), prints one JSON line.
+_CHILD = r"""
+import json, sys, time
+config = json.loads(sys.argv[1])
+from runners.sweeps.episodes import prepare_episode, row_of
+from raqmdp.cosim.episode import run_episode
+import raqmdp.planner as planner_module
+decide_s = [0.0]
+original = planner_module.RAQMDPPlanner.decide
+def timed(self, *a, **k):
+    t = time.perf_counter()
+    try:
+        return original(self, *a, **k)
+    finally:
+        decide_s[0] += time.perf_counter() - t
+planner_module.RAQMDPPlanner.decide = timed
+t0 = time.perf_counter()
+given, episode, paths = prepare_episode(config)
+result = run_episode(episode)
+row = row_of(config, given, episode, result, paths, "")
+wall = time.perf_counter() - t0
+print(json.dumps({"wall_s": wall, "decisions": row.get("decisions"),
+                  "decision_ms_median": row.get("decision_ms_median"),
+                  "decide_s": decide_s[0],
+                  "phase_s": getattr(result, "phase_s", {}) or {}}))
+"""
+
+
+def run_one(tree: Path, config: dict) -> dict:
+    """One episode in a fresh process with `tree`'s code; the measurement."""
+    env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONDONTWRITEBYTECODE": "1"}
+    out = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(config)], env=env,
+                         cwd=tree, capture_output=True, text=True, check=True)
+    m = json.loads(out.stdout.strip().splitlines()[-1])
+    decisions = float(m["decisions"] or 0)
+    median_ms = float(m["decision_ms_median"] or 0.0)
+    m["search_s"] = decisions * median_ms / 1000.0
+    return m
+
+
+def _median(rows: list[dict], key: str) -> float:
+    return statistics.median(r[key] for r in rows)
+
+
+def summary(rows: list[dict]) -> dict:
+    """Medians over rounds: wall, search, ratio, decide, every phase and `other`."""
+    out = {k: _median(rows, k) for k in ("wall_s", "search_s", "decide_s")}
+    out["ratio"] = statistics.median(r["wall_s"] / r["search_s"] if r["search_s"] else
+                                     float("inf") for r in rows)
+    if all(r["phase_s"] for r in rows):
+        for p in PHASES:
+            out[p] = statistics.median(r["phase_s"].get(p, 0.0) for r in rows)
+        out["other"] = statistics.median(
+            r["wall_s"] - r["search_s"] - sum(r["phase_s"].values()) for r in rows)
+    return out
+
+
+def _line(label: str, tree: str, s: dict) -> str:
+    head = (f"{label:27s} {tree:8s} wall {s['wall_s']:7.2f} s  search {s['search_s']:7.2f} s"
+            f"  ratio {s['ratio']:6.2f}")
+    if "other" not in s:
+        return head
+    return head + "  | " + " ".join(f"{p} {s[p]:.2f}" for p in PHASES + ("other",))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=1)
+    parser.add_argument("--compare", default="", help="another checkout, run interleaved")
+    parser.add_argument("--episodes", type=int, default=len(EPISODES),
+                        help="the first N of the fixed set")
+    parser.add_argument("--json", action="store_true", help="the medians as JSON")
+    parser.add_argument("--this", default=str(REPO), help="the checkout measured as 'this'")
+    args = parser.parse_args(argv)
+    trees = [("this", Path(args.this).resolve())] + (
+        [("compare", Path(args.compare).resolve())] if args.compare else [])
+    for _, tree in trees:  # each tree's numba cache (keyed by its sources) warmed first
+        run_one(tree, dict(EPISODES[-1][1], seed=1))
+    runs: dict = {(label, name): [] for label, _ in EPISODES[:args.episodes]
+                  for name, _ in trees}
+    for _ in range(args.rounds):
+        for label, config in EPISODES[:args.episodes]:
+            for name, tree in trees:
+                runs[label, name].append(run_one(tree, config))
+    medians = {f"{label} | {name}": summary(rows) for (label, name), rows in runs.items()}
+    if args.json:
+        print(json.dumps(medians, indent=1))
+        return 0
+    print(f"medians of {args.rounds} round(s); [s]; ratio = wall / search")
+    for (label, name), rows in runs.items():
+        print(_line(label, name, summary(rows)))
+    for name, _ in trees:
+        wall = sum(_median(r, "wall_s") for (_, n), r in runs.items() if n == name)
+        search = sum(_median(r, "search_s") for (_, n), r in runs.items() if n == name)
+        print(f"total {name:8s} wall {wall:.2f} s  search {search:.2f} s  ratio "
+              f"{wall / search if search else float('inf'):.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
