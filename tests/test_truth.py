@@ -67,3 +67,28 @@ def test_subscription_snapshot_equals_the_getter_snapshot(name, truth_range_m):
     else:  # in and out of the snapshot (departures, arrivals, the context's edge)
         assert seen["departed"] > 0 and seen["arrived"] > 0, seen
         assert seen["lane_changes"] > 0 and seen["vehicles"] > 10, seen
+
+
+@pytest.mark.parametrize("name", ["dense-highway", "highway-ramp", "curved-ramp"])
+def test_lane_position_from_cached_constants_is_bit_for_bit(name):
+    """`_pos_fast` (per-lane constants, bisect) == `_pos_on` (numpy per call) on every
+    lane of the network, at positions on and off the shape, the ends and beyond."""
+    import numpy as np
+
+    from raqmdp.cosim.lanegeom import _pos_fast, _pos_on, _pos_table
+    from raqmdp.cosim.scenario import load_scenario
+
+    rng = np.random.default_rng(0)
+    frame = load_scenario(name).frame()
+    checked = 0
+    for lane in frame.net.lanes.values():
+        table = _pos_table(lane)
+        ends = [0.0, lane.length_m, -1.0, lane.length_m + 1.0] + [float(c) for c in lane.cum_m]
+        for pos in ends + list(rng.uniform(0.0, lane.length_m, 20)):
+            x, y = lane.point_at(pos)
+            for dx, dy in ((0.0, 0.0), tuple(rng.normal(0.0, 2.0, 2))):
+                want = _pos_on(lane, pos, x + dx, y + dy)
+                assert _pos_fast(table, pos, x + dx, y + dy) == want
+                checked += 1
+        assert _pos_fast(table, 3.0, math.nan, 0.0) == _pos_on(lane, 3.0, math.nan, 0.0)
+    assert checked > 100

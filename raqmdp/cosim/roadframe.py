@@ -34,6 +34,7 @@ from statistics import median_high
 import numpy as np
 
 from ..road import Road
+from .lanegeom import _pos_fast, _pos_on, _pos_table, _segments  # noqa: F401 (_pos_on: tests)
 from .net import Lane, Net, NetGeometryError, net_of, read_net  # noqa: F401 (net_of: API)
 
 NO_LANE = -1  # road lane of a vehicle that never joins the ego's route
@@ -81,6 +82,7 @@ class RouteFrame:
         self.junction_spans: dict[str, tuple[float, float]] = {}  # node -> s range
         self.merge: Merge | None = None
         self._segments: dict[int | None, tuple[np.ndarray, ...]] = {}  # project()'s arrays
+        self._pos_tables: dict[str, tuple[list, list]] = {}  # lane id -> _pos_table(lane)
         self._build()
 
     # ------------------------------------------------------------------ construction
@@ -184,8 +186,10 @@ class RouteFrame:
         """The road coordinate s of a vehicle's front bumper [m]."""
         frame = self.frame(lane_id)
         if frame.on_route:
-            lane = self.net.lanes[lane_id]
-            return float(frame.offset_m + frame.scale * _pos_on(lane, lane_pos_m, x_m, y_m))
+            table = self._pos_tables.get(lane_id)
+            if table is None:
+                table = self._pos_tables[lane_id] = _pos_table(self.net.lanes[lane_id])
+            return float(frame.offset_m + frame.scale * _pos_fast(table, lane_pos_m, x_m, y_m))
         if lane_pos_m < frame.switch_pos_m:
             return float(frame.offset_m + lane_pos_m)
         return self.project(x_m, y_m, frame.road_lane)
@@ -355,37 +359,3 @@ class RouteFrame:
 
     def set_merge(self, merge: Merge | None) -> None:
         self.merge = merge
-
-
-def _segments(lanes: list[tuple[Lane, float, float]]) -> tuple[np.ndarray, ...]:
-    """The shape segments of route lanes as arrays, for a vectorised projection: start
-    (ax, ay), unit direction (ux, uy), length seg, s at the start (s0 = offset + scale x
-    lane position) and s per metre along the segment."""
-    parts = []
-    for lane, offset, scale in lanes:
-        pts, cum = lane.shape, lane.cum_m
-        d = np.diff(pts, axis=0)
-        seg = np.hypot(d[:, 0], d[:, 1])
-        keep = seg > 0.0
-        seg_k = np.where(keep, seg, 1.0)
-        parts.append(np.column_stack((
-            pts[:-1, 0], pts[:-1, 1], d[:, 0] / seg_k, d[:, 1] / seg_k, seg,
-            offset + scale * cum[:-1], scale * (np.diff(cum) / seg_k)))[keep])
-    table = np.concatenate(parts) if parts else np.zeros((0, 7))
-    return tuple(np.ascontiguousarray(table[:, k]) for k in range(7))
-
-
-def _pos_on(lane: Lane, lane_pos_m: float, x_m: float, y_m: float) -> float:
-    """Lane position of the point's projection onto the segment that holds lane_pos_m
-    (SUMO's position is on the shape; the projection keeps x exact on a road along x)."""
-    if not (math.isfinite(x_m) and math.isfinite(y_m)):
-        return lane_pos_m
-    i = lane.segment_at(lane_pos_m)
-    (ax, ay), (bx, by) = lane.shape[i], lane.shape[i + 1]
-    dx, dy = bx - ax, by - ay
-    seg = math.hypot(dx, dy)
-    if seg <= 0.0:
-        return lane_pos_m
-    along = ((x_m - ax) * (dx / seg) + (y_m - ay) * (dy / seg))
-    span = lane.cum_m[i + 1] - lane.cum_m[i]
-    return lane.cum_m[i] + along * (span / seg)

@@ -37,6 +37,11 @@ import numpy as np
 from .sensor import Detection, SensorParams
 
 H = np.array([1.0, 0.0, 1.0])  # z = v + b + w
+_EYE = np.eye(3)
+# F and Q by (dt, tau, q, sigma_b) for sensors whose bias std does not change with the
+# age: the very arrays `SpeedFilter.transition` builds, made once (read-only once made)
+_TRANSITIONS: dict[tuple[float, float, float, float], tuple[np.ndarray, np.ndarray]] = {}
+_MAX_TRANSITIONS = 4096
 
 
 @dataclass(frozen=True)
@@ -94,6 +99,7 @@ class SpeedFilter:
         self._q = params.jerk_psd_m2ps5
         self.r = max(sensor.speed_white_std_mps ** 2, params.min_measurement_var_mps2)
         self.age_s = 0.0
+        self._constant_bias = not sensor.speed_noise_decays  # F, Q depend on dt only
         bias_var = sensor.speed_bias_std_at(0.0) ** 2
         self.mean = np.array([z0_mps, 0.0, 0.0])
         self.cov = np.array([[bias_var + self.r, 0.0, -bias_var],
@@ -122,7 +128,16 @@ class SpeedFilter:
     def predict(self, dt_s: float) -> None:
         if dt_s <= 0:
             return
-        f, q = self.transition(dt_s)
+        if self._constant_bias:
+            key = (dt_s, self._tau, self._q, self._sensor.speed_bias_std_mps)
+            cached = _TRANSITIONS.get(key)
+            if cached is None:
+                if len(_TRANSITIONS) >= _MAX_TRANSITIONS:
+                    _TRANSITIONS.clear()
+                cached = _TRANSITIONS[key] = self.transition(dt_s)
+            f, q = cached
+        else:
+            f, q = self.transition(dt_s)
         self.mean = f @ self.mean
         self.cov = f @ self.cov @ f.T + q
         self.age_s += dt_s
@@ -131,8 +146,8 @@ class SpeedFilter:
         s = H @ self.cov @ H + self.r
         gain = self.cov @ H / s
         self.mean = self.mean + gain * (z_mps - H @ self.mean)
-        i_kh = np.eye(3) - np.outer(gain, H)
-        self.cov = i_kh @ self.cov @ i_kh.T + self.r * np.outer(gain, gain)  # Joseph form
+        i_kh = _EYE - gain[:, None] * H  # np.outer(gain, H), the same product
+        self.cov = i_kh @ self.cov @ i_kh.T + self.r * (gain[:, None] * gain)  # Joseph form
 
 
 @dataclass
