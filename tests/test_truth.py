@@ -92,3 +92,91 @@ def test_lane_position_from_cached_constants_is_bit_for_bit(name):
                 checked += 1
         assert _pos_fast(table, 3.0, math.nan, 0.0) == _pos_on(lane, 3.0, math.nan, 0.0)
     assert checked > 100
+
+
+def _reference_filter_run(sensor, z, dts):
+    """The speed filter as it was before the step-loop work: F, Q built every frame,
+    np.outer and np.eye in the Joseph update; returns the (mean, cov) of every frame."""
+    import numpy as np
+
+    from raqmdp.perception import SpeedFilter, TrackerParams
+    from raqmdp.perception.tracker import H
+
+    flt = SpeedFilter(z[0], sensor, TrackerParams())
+    out = []
+    for zk, dt in zip(z[1:], dts):
+        f, q = flt.transition(dt)
+        flt.mean = f @ flt.mean
+        flt.cov = f @ flt.cov @ f.T + q
+        flt.age_s += dt
+        s = H @ flt.cov @ H + flt.r
+        gain = flt.cov @ H / s
+        flt.mean = flt.mean + gain * (zk - H @ flt.mean)
+        i_kh = np.eye(3) - np.outer(gain, H)
+        flt.cov = i_kh @ flt.cov @ i_kh.T + flt.r * np.outer(gain, gain)
+        out.append((flt.mean.copy(), flt.cov.copy()))
+    return out
+
+
+@pytest.mark.parametrize("decays", [False, True])
+def test_speed_filter_is_bit_for_bit_the_reference(decays):
+    """The tracker's cached transitions and broadcast products change no bit: every frame's
+    mean and covariance equal the reference's, with dt jittered as SUMO's times are."""
+    import numpy as np
+
+    from raqmdp.perception import SensorParams, SpeedFilter, TrackerParams
+
+    sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3,
+                          speed_bias_final_std_mps=0.5 if decays else 0.0,
+                          speed_noise_decay_s=2.0 if decays else math.inf)
+    rng = np.random.default_rng(3)
+    z = 20.0 + rng.normal(0.0, 1.0, 300)
+    times = np.round(np.cumsum(np.full(300, 0.05)), 2)  # 0.05 s, as float times differ
+    dts = [float(b - a) for a, b in zip(times[:-1], times[1:])]
+    want = _reference_filter_run(sensor, z, dts)
+    flt = SpeedFilter(z[0], sensor, TrackerParams())
+    for (mean, cov), zk, dt in zip(want, z[1:], dts):
+        flt.predict(dt)
+        flt.update(zk)
+        assert np.array_equal(flt.mean, mean) and np.array_equal(flt.cov, cov)
+    assert len(set(dts)) > 1  # the cache saw several dt
+
+
+def _tracker_frames(monkeypatch, one_by_one: bool, sensor) -> list:
+    """The tracks of 400 frames of 30 vehicles that come, go, hide and reappear."""
+    import numpy as np
+
+    from raqmdp.perception import Tracker, TrackerParams
+    from raqmdp.perception import tracker as tracker_module
+    from raqmdp.perception.sensor import Detection
+
+    if one_by_one:  # the filters' own predict and update, one track after the other
+        monkeypatch.setattr(tracker_module, "predict_many", lambda fs, dts: [
+            f.predict(dt) for f, dt in zip(fs, dts)])
+        monkeypatch.setattr(tracker_module, "update_many", lambda fs, zs: [
+            f.update(z) for f, z in zip(fs, zs)])
+    rng = np.random.default_rng(5)
+    tracker, frames = Tracker(sensor, TrackerParams()), []
+    for k in range(400):
+        t = round(k * 0.05, 2)
+        present = {f"v{i}" for i in range(30) if (i * 37 + k) % 211 > 15}
+        seen = sorted(v for v in present if rng.random() < 0.8)
+        dets = tuple(Detection(v, t, 10.0 * int(v[1:]) + 20.0 * t, 20.0 + rng.normal(),
+                               4.5, -math.inf, exact=v == "v7") for v in seen)
+        frames.append(tracker.update(t, dets, frozenset(present)))
+    return frames
+
+
+@pytest.mark.parametrize("decays", [False, True])
+def test_stacked_tracker_equals_the_track_by_track_tracker(monkeypatch, decays):
+    """The tracker's stacked Kalman predict and update give every track of every frame
+    bit for bit as the per-track filters (coasting, fused, new, dropped and exact)."""
+    from raqmdp.perception import SensorParams
+
+    sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3,
+                          speed_bias_final_std_mps=0.5 if decays else 0.0,
+                          speed_noise_decay_s=2.0 if decays else math.inf)
+    stacked = _tracker_frames(monkeypatch, False, sensor)
+    one_by_one = _tracker_frames(monkeypatch, True, sensor)
+    assert stacked == one_by_one
+    assert max(len(f) for f in stacked) > 20

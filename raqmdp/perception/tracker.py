@@ -128,6 +128,13 @@ class SpeedFilter:
     def predict(self, dt_s: float) -> None:
         if dt_s <= 0:
             return
+        f, q = self._fq(dt_s)
+        self.mean = f @ self.mean
+        self.cov = f @ self.cov @ f.T + q
+        self.age_s += dt_s
+
+    def _fq(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """`transition(dt_s)`, made once per dt for a bias std that does not age."""
         if self._constant_bias:
             key = (dt_s, self._tau, self._q, self._sensor.speed_bias_std_mps)
             cached = _TRANSITIONS.get(key)
@@ -135,12 +142,8 @@ class SpeedFilter:
                 if len(_TRANSITIONS) >= _MAX_TRANSITIONS:
                     _TRANSITIONS.clear()
                 cached = _TRANSITIONS[key] = self.transition(dt_s)
-            f, q = cached
-        else:
-            f, q = self.transition(dt_s)
-        self.mean = f @ self.mean
-        self.cov = f @ self.cov @ f.T + q
-        self.age_s += dt_s
+            return cached
+        return self.transition(dt_s)
 
     def update(self, z_mps: float) -> None:
         s = H @ self.cov @ H + self.r
@@ -148,6 +151,43 @@ class SpeedFilter:
         self.mean = self.mean + gain * (z_mps - H @ self.mean)
         i_kh = _EYE - gain[:, None] * H  # np.outer(gain, H), the same product
         self.cov = i_kh @ self.cov @ i_kh.T + self.r * (gain[:, None] * gain)  # Joseph form
+
+
+def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
+    """`flt.predict(dt)` of each pair, as one stacked product (np.matmul of the [n, 3, 3]
+    stack runs the same kernel per slice: the same bits, tests/test_truth.py)."""
+    pairs = [(flt, dt) for flt, dt in zip(filters, dts) if dt > 0]
+    if len(pairs) < 2:
+        for flt, dt in pairs:
+            flt.predict(dt)
+        return
+    fq = [flt._fq(dt) for flt, dt in pairs]
+    f = np.array([a for a, _ in fq])
+    mean = np.matmul(f, np.array([flt.mean for flt, _ in pairs])[:, :, None])[:, :, 0]
+    cov = np.matmul(np.matmul(f, np.array([flt.cov for flt, _ in pairs])),
+                    f.transpose(0, 2, 1)) + np.array([b for _, b in fq])
+    for i, (flt, dt) in enumerate(pairs):
+        flt.mean, flt.cov = mean[i], cov[i]
+        flt.age_s += dt
+
+
+def update_many(filters: list[SpeedFilter], z_mps: list[float]) -> None:
+    """`flt.update(z)` of each pair, stacked (the same bits as one by one)."""
+    if len(filters) < 2:
+        for flt, z in zip(filters, z_mps):
+            flt.update(z)
+        return
+    cov = np.array([flt.cov for flt in filters])
+    mean = np.array([flt.mean for flt in filters])
+    r = np.array([flt.r for flt in filters])
+    s = np.matmul(np.matmul(H, cov), H) + r
+    gain = np.matmul(cov, H) / s[:, None]
+    mean = mean + gain * (np.array(z_mps, dtype=np.float64) - np.matmul(mean, H))[:, None]
+    i_kh = _EYE - gain[:, :, None] * H
+    cov = (np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1))
+           + r[:, None, None] * (gain[:, :, None] * gain[:, None, :]))
+    for i, flt in enumerate(filters):
+        flt.mean, flt.cov = mean[i], cov[i]
 
 
 @dataclass
@@ -183,11 +223,15 @@ class Tracker:
             gone = present_ids is not None and vehicle_id not in present_ids
             if gone or (state.speed_filter is None and vehicle_id not in measured):
                 del self._tracks[vehicle_id]
+        predicted: tuple[list, list] = ([], [])  # (filters, dt): one stacked predict
+        updated: tuple[list, list] = ([], [])  # (filters, z): one stacked update after it
         for vehicle_id, state in self._tracks.items():
             if vehicle_id not in measured:
-                self._coast(state, time_s)
+                self._coast(state, time_s, predicted)
         for detection in detections:
-            self._fuse(detection)
+            self._fuse(detection, predicted, updated)
+        predict_many(*predicted)
+        update_many(*updated)
         return self.tracks(time_s)
 
     def tracks(self, time_s: float) -> tuple[Track, ...]:
@@ -205,15 +249,18 @@ class Tracker:
                              state.road_from_m))
         return tuple(out)
 
-    def _coast(self, state: _TrackState, time_s: float) -> None:
+    def _coast(self, state: _TrackState, time_s: float, predicted: tuple[list, list]) -> None:
         dt_s = time_s - state.time_s
         if state.speed_filter is not None and dt_s > 0:
             v, a = state.speed_filter.mean[0], state.speed_filter.mean[1]
             state.position_m += v * dt_s + 0.5 * a * dt_s * dt_s
-            state.speed_filter.predict(dt_s)
+            predicted[0].append(state.speed_filter)
+            predicted[1].append(dt_s)
         state.time_s = time_s
 
-    def _fuse(self, d: Detection) -> None:
+    def _fuse(self, d: Detection, predicted: tuple[list, list],
+              updated: tuple[list, list]) -> None:
+        """A detection into its track; its filter's predict and update are queued."""
         state = self._tracks.get(d.id)
         if state is None:
             flt = None if d.exact else SpeedFilter(d.speed_mps, self.sensor, self.params)
@@ -222,8 +269,10 @@ class Tracker:
                                              d.lane, d.road_from_m)
             return
         if state.speed_filter is not None:
-            state.speed_filter.predict(d.time_s - state.time_s)
-            state.speed_filter.update(d.speed_mps)
+            predicted[0].append(state.speed_filter)
+            predicted[1].append(d.time_s - state.time_s)
+            updated[0].append(state.speed_filter)
+            updated[1].append(d.speed_mps)
         state.time_s = state.last_seen_s = d.time_s
         state.position_m = d.position_m
         state.length_m = d.length_m

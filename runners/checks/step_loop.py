@@ -124,6 +124,8 @@ def main(argv: list[str] | None = None) -> int:
         for label, config in EPISODES[:args.episodes]:
             for name, tree in trees:
                 runs[label, name].append(run_one(tree, config))
+                print(_line(label, name, summary(runs[label, name][-1:])), file=sys.stderr,
+                      flush=True)  # each run as it ends (the medians follow on stdout)
     medians = {f"{label} | {name}": summary(rows) for (label, name), rows in runs.items()}
     if args.json:
         print(json.dumps(medians, indent=1))
