@@ -3,7 +3,9 @@
     python -m runners.checks.step_loop [--rounds 2] [--compare /work/main] [--episodes N]
 
 Runs a fixed set of episodes (EPISODES: dense-highway RA-QMDP and `sumo`, highway-ramp and
-stationary-object RA-QMDP), each in a fresh process as a sweep worker does, and prints per
+stationary-object RA-QMDP), each in a fresh process after one short unmeasured episode
+(WARM: a sweep's worker runs up to 500 episodes, so imports, libsumo and the compiled
+kernels load once; --cold measures a cold process), and prints per
 episode the wall time, search_s = decisions x decision_ms_median / 1000 (the row's own
 columns, as issue 22 measures it), their ratio and the step loop's phases
 (EpisodeResult.phase_s: SUMO's start, simulation steps, snapshots, perception, belief
@@ -56,6 +58,11 @@ def timed(self, *a, **k):
     finally:
         decide_s[0] += time.perf_counter() - t
 planner_module.RAQMDPPlanner.decide = timed
+warm = json.loads(sys.argv[2])
+if warm:  # a sweep's worker is warm: imports, libsumo and the kernels loaded once
+    g, e, p = prepare_episode(warm)
+    run_episode(e)
+decide_s[0] = 0.0
 t0 = time.perf_counter()
 given, episode, paths = prepare_episode(config)
 result = run_episode(episode)
@@ -68,10 +75,15 @@ print(json.dumps({"wall_s": wall, "decisions": row.get("decisions"),
 """
 
 
-def run_one(tree: Path, config: dict) -> dict:
-    """One episode in a fresh process with `tree`'s code; the measurement."""
+WARM = {"scenario": "highway-ramp", "planner": "ra-qmdp", "seed": 1}  # the warm-up episode
+
+
+def run_one(tree: Path, config: dict, warm: dict | None = WARM) -> dict:
+    """One episode in a fresh process with `tree`'s code, after a short unmeasured
+    episode in the same process (warm=None: a cold process); the measurement."""
     env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONDONTWRITEBYTECODE": "1"}
-    out = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(config)], env=env,
+    out = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(config),
+                          json.dumps(warm or {})], env=env,
                          cwd=tree, capture_output=True, text=True, check=True)
     m = json.loads(out.stdout.strip().splitlines()[-1])
     decisions = float(m["decisions"] or 0)
@@ -113,17 +125,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="the first N of the fixed set")
     parser.add_argument("--json", action="store_true", help="the medians as JSON")
     parser.add_argument("--this", default=str(REPO), help="the checkout measured as 'this'")
+    parser.add_argument("--cold", action="store_true",
+                        help="measure in a cold process (no warm-up episode before)")
     args = parser.parse_args(argv)
     trees = [("this", Path(args.this).resolve())] + (
         [("compare", Path(args.compare).resolve())] if args.compare else [])
     for _, tree in trees:  # each tree's numba cache (keyed by its sources) warmed first
-        run_one(tree, dict(EPISODES[-1][1], seed=1))
+        run_one(tree, dict(EPISODES[-1][1], seed=1), None)
     runs: dict = {(label, name): [] for label, _ in EPISODES[:args.episodes]
                   for name, _ in trees}
     for _ in range(args.rounds):
         for label, config in EPISODES[:args.episodes]:
             for name, tree in trees:
-                runs[label, name].append(run_one(tree, config))
+                runs[label, name].append(run_one(tree, config, None if args.cold else WARM))
                 print(_line(label, name, summary(runs[label, name][-1:])), file=sys.stderr,
                       flush=True)  # each run as it ends (the medians follow on stdout)
     medians = {f"{label} | {name}": summary(rows) for (label, name), rows in runs.items()}
