@@ -76,6 +76,9 @@ print(json.dumps({"wall_s": wall, "decisions": row.get("decisions"),
 
 
 WARM = {"scenario": "highway-ramp", "planner": "ra-qmdp", "seed": 1}  # the warm-up episode
+TREE_WARM_UP = (dict(EPISODES[-1][1], seed=1),  # compiles the kernels a fresh tree lacks
+                {"scenario": "stationary-object-lanes", "planner": "ra-qmdp",
+                 "actions": "lane-change", "seed": 1})
 
 
 def run_one(tree: Path, config: dict, warm: dict | None = WARM) -> dict:
@@ -130,8 +133,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     trees = [("this", Path(args.this).resolve())] + (
         [("compare", Path(args.compare).resolve())] if args.compare else [])
-    for _, tree in trees:  # each tree's numba cache (keyed by its sources) warmed first
-        run_one(tree, dict(EPISODES[-1][1], seed=1), None)
+    for _, tree in trees:  # each tree's numba cache (in the tree) warmed first, for both
+        for config in TREE_WARM_UP:  # action spaces (lane-keep, lane-change)
+            run_one(tree, config, None)
     runs: dict = {(label, name): [] for label, _ in EPISODES[:args.episodes]
                   for name, _ in trees}
     for _ in range(args.rounds):
