@@ -20,11 +20,12 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 
 from ..actions import Action, ActionSpace, HighLevel
-from ..baselines import BeliefContext, build_belief, track_lane
+from ..baselines import BeliefContext, build_belief
 from ..belief import Belief, EgoState
 from ..perception import Perception, SensorParams, perception_rng
 from ..planner import Decision
@@ -39,6 +40,8 @@ from .metrics import EpisodeMetrics
 from .motion import MotionPlanner
 from .occluders import read_occluders
 from .session import SumoSession
+from .step_rules import _ego_state, _hidden_from, _lane_here, _lead_from_tracks, \
+    _merging_columns, _planner_lanes
 from .traffic import with_traffic
 
 logger = logging.getLogger(__name__)
@@ -47,6 +50,10 @@ DECISION_EVERY = 10  # simulation steps per behavior decision (0.5 s at 0.05 s)
 IDM_ACTION = Action(HighLevel.LANE_KEEP, -8.0, 2.0)  # the `idm` policy: IDM unconstrained
 TRUTH_RANGE_FACTOR = 2.0  # snapshots hold vehicles within 2 x the tracking range (in x)
 START_STEPS = 400  # steps SUMO may take to insert the ego
+# the step loop's phases, timed into EpisodeResult.phase_s [s]: SUMO's start and the ego's
+# insertion, simulation steps, snapshots, perception (sensor, tracker, intention),
+# belief building, metrics and end rules, the trace
+PHASES = ("start", "sumo_step", "snapshot", "perception", "belief", "metrics", "trace")
 
 
 @dataclass(frozen=True)
@@ -162,6 +169,8 @@ class Episode:
 
     def start(self) -> DecisionPoint | None:
         """Start SUMO, insert the ego and run to the first decision point."""
+        self.result.phase_s = dict.fromkeys(PHASES, 0.0)
+        t0 = perf_counter()
         sim = SumoSession(self.scenario, seed=self.sumo_seed, extra_args=self._sumo_args(),
                           backend=self.config.backend)
         self.sim = sim.start()
@@ -185,6 +194,7 @@ class Episode:
         self.start_s = sim.time_s
         if math.isfinite(self.sensor.tracking_range_m):
             sim.truth_range_m = TRUTH_RANGE_FACTOR * self.sensor.tracking_range_m
+        self.result.phase_s["start"] += perf_counter() - t0
         return self._advance()
 
     def act(self, decision: Decision | None = None,
@@ -238,15 +248,20 @@ class Episode:
 
     def _perceive(self) -> None:
         """The top of a step: the snapshot, the tracks, the detections."""
-        sim = self.sim
-        world = self._after if self._after is not None else sim.snapshot()
+        phase, t0 = self.result.phase_s, perf_counter()
+        world = self._after if self._after is not None else self.sim.snapshot()
         self.world = world
         ego = world.ego
+        t1 = perf_counter()
         tracks = self.perception.observe(world)
         self._tracks = tracks
         self.intention.observe(world.time_s, ego.position_m, ego.speed_mps, tracks)
+        t2 = perf_counter()
+        phase["snapshot"] += t1 - t0
+        phase["perception"] += t2 - t1
         if self.config.keep_trace:
             self.result.trace.add_vehicles(world, tracks)
+            phase["trace"] += perf_counter() - t2
         for obj_id in self._stationary:
             if self.perception.detected(obj_id):
                 obj = world.other(obj_id)
@@ -261,7 +276,9 @@ class Episode:
                                self.config.planner_config.step_s)
         belief = None
         if self.behavior:
+            t0 = perf_counter()
             belief = self._belief(ego_state, tracks, world)
+            self.result.phase_s["belief"] += perf_counter() - t0
         if self.view is not None:
             self.view.on_decision(world, belief)
         return DecisionPoint(world.time_s, ego_state, tuple(tracks), belief, world)
@@ -296,24 +313,34 @@ class Episode:
                                           lead_speed)
             v_next = sim.apply_ego_acceleration(command)
             self.accel = (v_next - ego.speed_mps) / sim.step_s
+        phase, t0 = self.result.phase_s, perf_counter()
         sim.step()
         self.step += 1
+        t1 = perf_counter()
+        phase["sumo_step"] += t1 - t0
         if not sim.ego_present():
             self.result.end_reason = "ego left the network"
             return True
         after = self._after = sim.snapshot()
         self.world = after
+        t2 = perf_counter()
+        phase["snapshot"] += t2 - t1
         if self.spec.sumo_drives:  # SUMO drove: the acceleration it applied
             self.accel = (after.ego.speed_mps - ego.speed_mps) / sim.step_s
         true_gap = self.metrics.on_step(after, self.accel)
         self.intention.on_step(after)
+        t3 = perf_counter()
         if self.config.keep_trace:
             merging = self._merging
             self.result.trace.add_step(
                 after, self.accel, self.action, gap, lead_speed, true_gap,
                 self.decision if self.step % DECISION_EVERY == 1 else None,
                 _merging_columns(after, merging.id, tracks) if merging is not None else None)
-        return self._ended(after)
+        t4 = perf_counter()
+        phase["trace"] += t4 - t3
+        ended = self._ended(after)
+        phase["metrics"] += perf_counter() - t4 + t3 - t2
+        return ended
 
     def _ended(self, after: WorldSnapshot) -> bool:
         """The end rules after a step: collision, time limit, the scenario kind's rule."""
@@ -340,92 +367,3 @@ class Episode:
         result.metrics["end_reason"] = result.end_reason
         result.metrics.update(self.intention.columns())
         return None
-
-
-def _lead_from_tracks(ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = (0,),
-                      include_merging: bool = False) -> tuple[float, float]:
-    """Gap and speed of the nearest tracked vehicle ahead in the lanes the EV occupies.
-
-    include_merging: also a vehicle that will merge into one of them and is ahead of the EV
-    (projected to the merge point), the usual virtual lead of a merge. The `idm` policy
-    uses it; with a tree planner the behavior planner owns the merge decision, and the
-    motion planner guards only the lane as it is.
-    """
-    gap, speed = math.inf, 0.0
-    for t in tracks:
-        lane, lane_from = track_lane(t)
-        if t.position_m <= ego_x or lane not in lanes:
-            continue
-        if t.position_m < lane_from and not include_merging:
-            continue
-        g = t.position_m - t.length_m - ego_x
-        if g < gap:
-            gap, speed = g, t.speed_mps
-    return gap, speed
-
-
-def _ego_state(ego, accel: float, change: _LaneChange | None, now_s: float,
-               step_s: float) -> EgoState:
-    """The EV's state for the planner: its lane, or the change under way."""
-    if change is not None:
-        steps = change.remaining_steps(now_s, step_s)
-        if steps > 0:
-            return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.from_lane,
-                            target_lane=change.to_lane, lane_change_steps=steps)
-        return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.to_lane)
-    return EgoState(ego.position_m, ego.speed_mps, accel, lane=ego.road_lane)
-
-
-def _planner_lanes(ego: EgoState, road, actions: ActionSpace) -> tuple[int, ...]:
-    """The lanes the planner can occupy: its own (and target) for LaneKeep only, with
-    lane changes every lane of the road that exists where the EV is (a lane added
-    further on, or dropped behind, holds no prior object)."""
-    if actions.changes_lanes:
-        own = set(ego.lateral[:2])
-        return tuple(i for i, (lo, hi) in enumerate(road.lanes)
-                     if i in own or lo <= ego.position_m < hi)
-    return tuple(sorted(set(ego.lateral[:2])))
-
-
-LANE_SAMPLE_M = 2.0  # spacing of the lane centre-line points the line of sight checks [m]
-HIDDEN_LOOKAHEAD_M = 150.0  # how far ahead they go when the sensor range is unlimited [m]
-
-
-def _hidden_from(perception, frame, ego, lanes: tuple[int, ...], sensor) -> tuple[float, ...]:
-    """Per road lane, the first s ahead of the EV (up to the sensor range) at which the
-    sensor cannot see the lane's centre line (inf: seen; lanes the planner does not use:
-    inf), for the belief's prior over what a blocked view may hide."""
-    reach = sensor.range_m if math.isfinite(sensor.range_m) else HIDDEN_LOOKAHEAD_M
-    s = ego.position_m + np.arange(LANE_SAMPLE_M, reach + LANE_SAMPLE_M, LANE_SAMPLE_M)
-    xy = np.full((len(lanes), len(s), 2), np.nan)
-    for i, lane in enumerate(lanes):
-        for k, sk in enumerate(s):
-            point = frame.lane_point(lane, float(sk))
-            if point is not None:
-                xy[i, k] = point
-    out = [math.inf] * frame.n_lanes
-    hidden = perception.lane_hidden_from_m(xy, np.broadcast_to(s, xy.shape[:2]))
-    for lane, first in zip(lanes, hidden):
-        out[lane] = float(first)
-    return tuple(out)
-
-
-def _merging_columns(world, merging_id: str, tracks) -> dict:
-    """The merging vehicle in the trace: its true speed, the tracker's estimate and its
-    std (sigma_N), and the signed gap from the EV's front to its rear (> 0: MV ahead)."""
-    mv = world.other(merging_id)
-    track = next((t for t in tracks if t.id == merging_id), None)
-    return {
-        "mv_speed_mps": mv.speed_mps if mv else None,
-        "mv_speed_estimate_mps": track.speed_mps if track else None,
-        "mv_speed_std_mps": math.sqrt(track.speed_var_mps2) if track else None,
-        "mv_gap_m": mv.position_m - mv.length_m - world.ego.position_m if mv else None,
-    }
-
-
-def _lane_here(road, lane: int, position_m: float) -> bool:
-    """Whether road lane `lane` exists at road coordinate position_m."""
-    if not 0 <= lane < road.n_lanes:
-        return False
-    low, high = road.lanes[lane]
-    return low <= position_m < high
