@@ -45,6 +45,7 @@ class Decision:
     n_used: int  # n_s of eq. 2 after pruning
     queries_per_sample: tuple[int, ...]
     planning_ms: float
+    n_lanes: int = 0  # lanes of the belief's road (0: not known, e.g. of_action)
 
     @classmethod
     def of_action(cls, actions: ActionSpace, index: int, planning_ms: float = 0.0,
@@ -224,8 +225,12 @@ class RAQMDPPlanner:
         not tried). What a trace shows to explain a choice; not part of the decision."""
         out = np.full((len(decision.samples), len(self.actions), len(TERMS)), np.nan)
         for i, sample in enumerate(decision.samples):
-            n_lanes = 1 + int(max([sample.ego.lane, *(sample.ego.lateral[:2])]
-                                  + [int(l) for l in sample.objects[:, 4]] or [0]))
+            # the road's lanes, as the tree had them: a lane change's target lane must be
+            # one of them (a count from the sample's own lanes missed an empty lane left
+            # of the EV, and the kernel read past lane_start)
+            n_lanes = decision.n_lanes or 1 + int(max(
+                [sample.ego.lane + 1, *(sample.ego.lateral[:2])]
+                + [int(l) for l in sample.objects[:, 4]]))
             objs, lane_start = lane_rows(sample.objects, n_lanes)
             lane, target, remaining = sample.ego.lateral
             for a in range(len(self.actions)):
@@ -272,4 +277,5 @@ class RAQMDPPlanner:
             best = int(np.argmax(np.where(survivors & np.isfinite(score), score, -np.inf)))
         elapsed_ms = (time.perf_counter() - start) * 1e3
         return Decision(best, self.actions[best], score, q_mean, q_var, q_samples, visits,
-                        weights, samples, sample_set.n_used, tuple(budgets), elapsed_ms)
+                        weights, samples, sample_set.n_used, tuple(budgets), elapsed_ms,
+                        n_lanes)

@@ -121,3 +121,34 @@ def test_risk_measures_in_combine():
     assert best == 0  # -21 - 3 = -24 against -19 - 27 = -46
     with pytest.raises(ValueError, match="risk"):
         combine(q, w, 0.0, "median")
+
+
+def test_first_step_costs_of_a_change_into_an_empty_lane_use_the_roads_lanes():
+    """The EV in lane 1 of 3, nobody in lane 2: LaneChange_L's first-step terms come from
+    the road's 3 lanes (a count from the sample's own lanes had 2 and read past the lane
+    index: garbage terms that changed from call to call)."""
+    from raqmdp.actions import LANE_CHANGE_SEVEN
+    from raqmdp.costs import TERMS
+    from raqmdp.road import Road, lane_rows
+    from raqmdp.rollout import step_terms_k
+
+    ego = EgoState(1000.0, 25.0, 0.0, lane=1)
+    objects = (ObjectEstimate("a", 1040.0, 22.0, 5.0, lane=1),
+               ObjectEstimate("b", 1010.0, 27.0, 5.0, lane=0))
+    planner = RAQMDPPlanner(PlannerConfig(queries=400, seed=0), LANE_CHANGE_SEVEN)
+    decision = planner.decide(Belief(ego, objects, road=Road.straight(3)))
+    assert decision.n_lanes == 3
+    left = next(i for i, a in enumerate(planner.actions) if a.lane_offset == 1)
+    assert np.isfinite(decision.q_samples[:, left]).all()
+    costs = planner.first_step_costs(decision)
+    assert costs.shape == (len(decision.samples), 7, len(TERMS))
+    for i, sample in enumerate(decision.samples):
+        objs, lane_start = lane_rows(sample.objects, 3)
+        lo, hi, offset, kind = planner._acts[left]
+        lane, target, remaining = sample.ego.lateral
+        want = step_terms_k(float(sample.ego.position_m), float(sample.ego.speed_mps),
+                            float(sample.ego.accel_mps2), lane, target, remaining, 0.0, lo,
+                            hi, int(kind), int(offset), objs, lane_start,
+                            float(planner.sampling.ego_length_m), planner._params)
+        np.testing.assert_array_equal(costs[i, left], want)
+    np.testing.assert_array_equal(costs, planner.first_step_costs(decision))
