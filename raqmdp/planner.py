@@ -230,7 +230,7 @@ class RAQMDPPlanner:
             # of the EV, and the kernel read past lane_start)
             n_lanes = decision.n_lanes or 1 + int(max(
                 [sample.ego.lane + 1, *(sample.ego.lateral[:2])]
-                + [int(l) for l in sample.objects[:, 4]]))
+                + [int(obj_lane) for obj_lane in sample.objects[:, 4]]))
             objs, lane_start = lane_rows(sample.objects, n_lanes)
             lane, target, remaining = sample.ego.lateral
             for a in range(len(self.actions)):

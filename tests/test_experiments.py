@@ -57,7 +57,8 @@ def test_alpha_001_drives_slower_than_alpha_0_at_60m(rows):
 
 
 def test_mv_speed_at_merge_independent_of_planner(rows):
-    speeds = [rows[f"e2_{p}"]["mv_speed_at_merge_mps"] for p in ("mcts-genie", "mcts-noisy", "ra-qmdp")]
+    speeds = [rows[f"e2_{p}"]["mv_speed_at_merge_mps"]
+              for p in ("mcts-genie", "mcts-noisy", "ra-qmdp")]
     assert max(speeds) - min(speeds) < 1e-6
     assert speeds[0] == pytest.approx(25.46, abs=0.3)  # the paper's MV speed at the merge
 

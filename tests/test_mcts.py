@@ -11,6 +11,7 @@ from raqmdp.jit import BIG
 from raqmdp import rollout as tree_model
 from raqmdp.mcts import TreeBuffers, object_rows, search
 from raqmdp.road import lane_rows
+from raqmdp.params import StopParams, kernel_params
 
 
 def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
@@ -23,7 +24,7 @@ def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
 def rollout_k(x, v, a_prev, d0, depth, objs, ego_len, p):
     rows, start = lane_rows(object_rows(objs), 1)
     return tree_model.rollout_k(x, v, a_prev, 0, 0, 0, d0, depth, rows, start, ego_len, p)
-from raqmdp.params import StopParams, kernel_params
+
 
 BOUNDS = LANE_KEEP_FIVE.bounds()
 

@@ -60,7 +60,8 @@ def test_the_files_of_a_scenario_folder(tmp_path):
                                   '<additional-files value="listed.add.xml, sub/more.xml"/>'
                                   '</input></configuration>')
     listed = sumocfg_additional_files(tmp_path / "s.sumocfg")
-    assert listed == ((tmp_path / "listed.add.xml").resolve(), (tmp_path / "sub/more.xml").resolve())
+    assert listed == ((tmp_path / "listed.add.xml").resolve(),
+                      (tmp_path / "sub/more.xml").resolve())
     files = scenario_additional_files(tmp_path)
     assert files == listed + ((tmp_path / "extra.add.xml").resolve(),)  # listed one once
     segments = scenario_occluders(tmp_path)

@@ -25,7 +25,8 @@ def _exp1_rows():
     for cfg in exp1.configs(3, quick=True):
         if cfg["planner"] == "ra-qmdp":  # the row records the alpha used: the default 0.01
             cfg = {"alpha": 0.01, **cfg}
-        v = {"mcts-p0": 29.17, "mcts-p1": 15.0, "ra-qmdp": 20.0}[cfg["planner"]] - cfg.get("alpha", 0.0) * 10
+        v = ({"mcts-p0": 29.17, "mcts-p1": 15.0, "ra-qmdp": 20.0}[cfg["planner"]]
+             - cfg.get("alpha", 0.0) * 10)
         crashed = cfg["planner"] == "mcts-p0" and cfg["sensor_range_m"] < 53
         rows.append({**dict.fromkeys(COLUMNS), **cfg, "status": "crashed" if crashed else "ok",
                      "crashed": crashed, "v_mean_mps": v + rng.normal(0, 0.1),
@@ -76,7 +77,8 @@ def test_report_pipeline_writes_every_file(tmp_path):
     # The synthetic numbers decide the verdicts: P0 crashes only below 53 m -> reproduced.
     assert "crashes for R < 53 m* (rule" in readme and "boundary). **reproduced**" in readme
     # Paired difference computed on matching seeds.
-    row = paired[(paired.comparison == "RA-QMDP - MCTS-Noisy") & (paired.metric == "headway_at_merge_s")]
+    row = paired[(paired.comparison == "RA-QMDP - MCTS-Noisy")
+                 & (paired.metric == "headway_at_merge_s")]
     assert abs(float(row.mean_diff.iloc[0]) - 0.8) < 1e-9
     assert float(t2.set_index("metric").loc["headway_at_merge_s", "ours MCTS-Noisy"]) == 0.51
 

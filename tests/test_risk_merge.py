@@ -47,8 +47,9 @@ def test_only_the_fast_sample_makes_accelerating_collide_and_ra_qmdp_slows(ev_x,
     np.testing.assert_allclose(decision.weights, [0.5, 0.25, 0.25])
     q = decision.q_samples
     # The premise: in the fast sample (index 1) accelerating ends in a crash (cost ~1000)
-    # or deep inside the merger's safe distance (over 100), some slower action does not; in the mean and slow samples accelerating is no worse
-    # than the slowest safe choice by more than a few cost units.
+    # or deep inside the merger's safe distance (over 100), some slower action does not; in
+    # the mean and slow samples accelerating is no worse than the slowest safe choice by
+    # more than a few cost units.
     safe_fast = int(np.argmax(q[1]))
     assert safe_fast not in ACCELERATING
     assert q[1, FASTEST] < q[1, safe_fast] - 100.0

@@ -41,9 +41,9 @@ def test_the_horizon_value_is_kept_when_a_query_reaches_depth_again():
 
 def test_an_object_beyond_the_horizon_is_seen_only_with_a_terminal_value():
     # A stationary object 380 m ahead of an EV at 20 m/s: 7.5 s cover at most 190 m, so
-    # the plain horizon never comes within its safe distance (117 m at v_des) and every action's Q is the free road's; with 15
-    # more steps the rollout must stop for it, which costs braking and closeness, and
-    # slowing now then pays.
+    # the plain horizon never comes within its safe distance (117 m at v_des) and every
+    # action's Q is the free road's; with 15 more steps the rollout must stop for it, which
+    # costs braking and closeness, and slowing now then pays.
     ego = EgoState(0.0, 20.0, 0.0)
     belief = Belief(ego, (ObjectEstimate("object", 385.0, 0.0, 5.0, IN_LANE),))
     plain = RAQMDPPlanner(PlannerConfig(alpha=0.0)).decide(belief)

@@ -46,7 +46,8 @@ def test_unscented_transform_of_linear_map_is_exact(seed, n):
 def test_sigma_point_formula_by_hand():
     # n = 1, W0 = 0.5: x = mu, mu +/- sqrt(1 / 0.5 * sigma^2) = mu +/- sqrt(2) sigma.
     points, weights = sigma_points([20.0], [[4.0]], 0.5)
-    np.testing.assert_allclose(points[:, 0], [20.0, 20.0 + 2 * math.sqrt(2), 20.0 - 2 * math.sqrt(2)])
+    np.testing.assert_allclose(points[:, 0],
+                               [20.0, 20.0 + 2 * math.sqrt(2), 20.0 - 2 * math.sqrt(2)])
     np.testing.assert_allclose(weights, [0.5, 0.25, 0.25])
 
 

@@ -8,7 +8,8 @@ Rules (paper section 4), in order:
    behavior planner's tree calls the same kernel, so what it plans is what runs here.
 2. The upper bound of the interval is never exceeded. The lower bound is respected unless
    safety needs more braking (a lead is reported and a_ref is below the bound, or at
-   -b_max: an emergency): then a_ref is applied. Without that override the command is the tree's: a_ref clipped to the
+   -b_max: an emergency): then a_ref is applied. Without that override the command is \
+the tree's: a_ref clipped to the
    interval.
 3. Jerk is limited: |a - a_prev| <= comfort_jerk * dt, or emergency_jerk * dt when the
    safety override of rule 2 is active.

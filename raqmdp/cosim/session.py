@@ -67,7 +67,8 @@ class SumoBackend:
     (50 ms plays a 0.05 s step in real time; 0 as fast as it can draw). With the GUI the
     view follows the ego (`raqmdp.cosim.gui`): window_px is sumo-gui's window size
     (width, height) [px], zoom its zoom [%] (100: the whole net; the default shows
-    about 130 m of road across the default window), and record_dir, if set, where one screenshot per decision and the
+    about 130 m of road across the default window), and record_dir, if set, where one \
+screenshot per decision and the
     episode's MP4 go.
     """
 

@@ -4,7 +4,8 @@
 and returns the tracks the behavior and motion planners see; they never see the world
 snapshot. Every vehicle goes through detection (range), field of view and noise (the
 scenario's declared objects of interest on the perception stream, the others on streams of
-their own: raqmdp.perception.sensor); `exact_others=True` passes the others through exactly. numpy/scipy
+their own: raqmdp.perception.sensor); `exact_others=True` passes the others through exactly. \
+numpy/scipy
 only: this layer never imports libsumo. See docs/sensor_model.md.
 """
 

@@ -217,6 +217,6 @@ class IntentionEstimator:
                                        self.merge_x_m, ego_position_m, ego_speed_mps)
         evidence = stay.step(dt, a_yield, z) - go.step(dt, a_go, z)
         relax = max(0.0, 1.0 - dt / m.forget_s)
-        l = self._prior_log_odds + relax * (self.log_odds - self._prior_log_odds) + evidence
-        self.log_odds = min(max(l, -m.clip_log_odds), m.clip_log_odds)
+        log_odds = self._prior_log_odds + relax * (self.log_odds - self._prior_log_odds) + evidence
+        self.log_odds = min(max(log_odds, -m.clip_log_odds), m.clip_log_odds)
         return self.p_yield

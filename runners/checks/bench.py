@@ -4,7 +4,8 @@ Times `decisions` decisions (after warm-up) of 20K queries at depth 15 for the E
 belief (2 samples: object at R with weight 0.1, road clear), the Experiment 2 belief
 (3 sigma points of the merging vehicle's speed) and two lane beliefs (`lanes_belief`: 20
 vehicles in 3 lanes, 7 actions; with a phantom in the EV's lane, 2 samples) and the dense
-traffic of `following_belief` (11 vehicles, every lane as slow as the EV), on one thread; the JIT compile time in a
+traffic of `following_belief` (11 vehicles, every lane as slow as the EV), on one thread; \
+the JIT compile time in a
 cold process (empty numba cache) and the load time with a warm cache (both in fresh
 subprocesses); and how the time grows with queries, depth and the number of vehicles. Two
 fixed reference loops, timed before and after the decisions, show how fast the shared

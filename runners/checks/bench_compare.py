@@ -54,7 +54,8 @@ def compare(rev: str, rounds: int, decisions: int) -> dict:
         old_tree = tmp_path / "old"
         _git("worktree", "add", "--detach", str(old_tree), sha)
         try:
-            sides = {"old": (old_tree, tmp_path / "cache-old"), "new": (REPO, tmp_path / "cache-new")}
+            sides = {"old": (old_tree, tmp_path / "cache-old"),
+                     "new": (REPO, tmp_path / "cache-new")}
             p50 = {side: {b: [] for b in BELIEFS} for side in sides}
             for _ in range(rounds):
                 for side, (tree, cache) in sides.items():

@@ -1,4 +1,5 @@
-"""How far the executed step is from the step the tree planned: `python -m runners.checks.model_check`.
+"""How far the executed step is from the step the tree planned: \
+`python -m runners.checks.model_check`.
 
 The tree and the motion planner share one acceleration model (`raqmdp.models`), but the
 motion planner also limits jerk, may override an interval's lower bound for safety, and
@@ -70,7 +71,8 @@ def _stats(x: np.ndarray) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.model_check", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m runners.checks.model_check",
+                                     description=__doc__)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     print("| episode | lead reported | decisions | abs dx median / p95 / max [m] | abs dv median "

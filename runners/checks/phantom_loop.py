@@ -39,7 +39,8 @@ def settle(r_m: float, depth: int, profile: str, v0: float = 29.17) -> list[floa
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.phantom_loop", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m runners.checks.phantom_loop",
+                                     description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("ranges", nargs="*", type=float,
                         default=[30, 40, 50, 53, 60, 70, 80, 100, 120, 150])

@@ -38,7 +38,8 @@ def _share_verdict(hits: int, total: int) -> str:
 
 
 def _f(x, digits=2) -> str:
-    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+    return ("-" if x is None or (isinstance(x, float) and not math.isfinite(x))
+            else f"{x:.{digits}f}")
 
 
 def exp1_claims(out: Path) -> list[str]:
@@ -154,7 +155,8 @@ def exp2_claims(out: Path, info: dict) -> list[str]:
     lines.append(f"1. *In the realization with low first measurements (seed {seed}), MCTS-Noisy "
                  f"merges with a smaller headway than MCTS-Genie.* {_verdict(hw[n] < hw[g])}: "
                  f"{_f(hw[n])} s vs {_f(hw[g])} s (paper 0.54 vs 1.27).")
-    lines.append(f"2. *...and RA-QMDP with a larger one than MCTS-Noisy.* {_verdict(hw[r] > hw[n])}: "
+    lines.append(f"2. *...and RA-QMDP with a larger one than MCTS-Noisy.* "
+                 f"{_verdict(hw[r] > hw[n])}: "
                  f"{_f(hw[r])} s (paper 1.41).")
     jerk = {k: float(t2.loc["max_abs_jerk_mps3", k]) for k in (g, n, r)}
     lines.append(f"3. *MCTS-Noisy brakes hardest (jerk -6.8 m/s^3).* "
@@ -410,7 +412,8 @@ def write_readme(out: Path, info: dict) -> None:
         *table_provenance(out, info),
         "",
         f"- last command: `{info.get('command', '')}`, finished {info.get('finished_at', '')}, "
-        f"git {info.get('git_sha', '')[:12]}{' (dirty)' if info.get('git_dirty') == 'True' else ''}",
+        f"git {info.get('git_sha', '')[:12]}"
+        f"{' (dirty)' if info.get('git_dirty') == 'True' else ''}",
         f"- experiment 1: {e1.get('episodes', '-')} episodes, {e1.get('seeds', '-')} seeds "
         f"per configuration; experiment 2: {e2.get('episodes', '-')} episodes, "
         f"{e2.get('seeds', '-')} noise seeds; the last run that simulated episodes took "

@@ -105,7 +105,8 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
         "20 Hz jerk beside it; min_gap over episodes without a crash.\n\n" + markdown_table(md))
 
     rows = []
-    at60 = df[(df["planner"] == "ra-qmdp") & (df["sensor_range_m"] == TABLE_RANGE_M) & (width == 3.0)]
+    at60 = df[(df["planner"] == "ra-qmdp") & (df["sensor_range_m"] == TABLE_RANGE_M)
+              & (width == 3.0)]
     for alpha, epsilon, pv, ps, pj in TABLE1:
         g = at60[(at60["alpha"] == alpha) & (at60["epsilon"] == epsilon)]
         s = _summarise(g)
@@ -138,7 +139,8 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
     rows = []
     at = df[df["sensor_range_m"] == TABLE_RANGE_M]
     at = at[main_rows(at)]
-    for (planner, k), g in at.assign(k=at["detection_width_m"].fillna(3.0)).groupby(["planner", "k"]):
+    for (planner, k), g in (at.assign(k=at["detection_width_m"].fillna(3.0))
+                            .groupby(["planner", "k"])):
         rows.append({"planner": planner, "detection_width_m": k, **_summarise(g)})
     widths = pd.DataFrame(rows)
     widths.to_csv(out_dir / "exp1_detection_width.csv", index=False)

@@ -95,7 +95,8 @@ def table2(df: pd.DataFrame, paper_seed: int, out_dir: Path) -> pd.DataFrame:
     frame = pd.DataFrame(out)
     frame.to_csv(out_dir / "exp2_table2.csv", index=False)
     (out_dir / "exp2_table2.md").write_text(
-        f"# Experiment 2: the paper's Table 2 (at the merge point), realization seed {paper_seed}\n\n"
+        f"# Experiment 2: the paper's Table 2 (at the merge point), "
+        f"realization seed {paper_seed}\n\n"
         "Seed chosen by the rule: the first seed whose first 20 standardized speed-noise "
         "draws average -0.4 or less (initial MV speed measurements too low).\n\n"
         + markdown_table(frame))
@@ -127,7 +128,10 @@ def mc_summary(df: pd.DataFrame, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFr
         "episodes": summary.episodes, "crashes": summary.crashes,
         **{m: [fmt_ci(r[m], r[m + "_lo"], r[m + "_hi"]) for _, r in summary.iterrows()]
            for m in METRICS},
-        "headway < 1 s": [f"{r.headway_below_1s} ({fmt_ci(r.headway_below_1s_share, r.headway_below_1s_lo, r.headway_below_1s_hi)})"
+        "headway < 1 s": [f"{r.headway_below_1s} ("
+                          + fmt_ci(r.headway_below_1s_share, r.headway_below_1s_lo,
+                                   r.headway_below_1s_hi)
+                          + ")"
                           for r in summary.itertuples()],
     })
     paired_rows = []
@@ -180,7 +184,8 @@ def offset_sweep(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     for planner in PLANNERS:
         g = sweep[sweep["planner"] == planner]
         ax.errorbar(g["mv_lead_at_start_m"], g["headway_at_merge_s"],
-                    yerr=[g["headway_at_merge_s"] - g["headway_lo"], g["headway_hi"] - g["headway_at_merge_s"]],
+                    yerr=[g["headway_at_merge_s"] - g["headway_lo"],
+                          g["headway_hi"] - g["headway_at_merge_s"]],
                     marker="o", capsize=3, label=LABELS[planner])
     ax.axhline(1.0, color="grey", lw=0.8, ls="--")
     ax.set_xlabel("MV start lead over the EV, projected to the merge point [m]")
@@ -205,7 +210,8 @@ def distributions_figure(df: pd.DataFrame):
     (mean as a triangle) over every episode's dot."""
     mc = df[(df["ego_start_offset_m"] == 0.0) & (df["status"] == OK)]
     fig, axes = plt.subplots(1, 3, figsize=(11, 4))
-    for ax, metric, label in zip(axes, ("headway_at_merge_s", "gap_at_merge_m", "max_abs_jerk_mps3"),
+    for ax, metric, label in zip(axes,
+                                 ("headway_at_merge_s", "gap_at_merge_m", "max_abs_jerk_mps3"),
                                  ("time headway at merge [s]", "gap at merge [m]",
                                   "max |jerk| (2 Hz) [m/s$^3$]")):
         data = [mc.loc[mc["planner"] == p, metric].dropna().to_numpy() for p in PLANNERS]

@@ -2,7 +2,8 @@
 
 Config keys are the table's column names (`runners.sweeps.grid.FIELDS`): scenario, planner,
 alpha, epsilon, sensor_range_m, queries, depth, seed, detection_width_m, speed_noise_mps,
-ego_start_offset_m, traffic_density, and the planner's open choices: cost_profile (a named profile of
+ego_start_offset_m, traffic_density, and the planner's open choices: \
+cost_profile (a named profile of
 raqmdp/data/cost_profiles.toml), cost_<weight> (one weight of it overridden), uct_c
 (default: the profile's), backup, phantom. A key left out takes the planner's, profile's
 or scenario's default, and the row says which value was used.
@@ -37,7 +38,8 @@ COLUMNS = (
     "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
     "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
     "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
-    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "terminal_steps", "dominated", "actions", "sumo_outputs", "sumo_output_dir", "sumo_args",
+    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "terminal_steps",
+    "dominated", "actions", "sumo_outputs", "sumo_output_dir", "sumo_args",
     "sumo_seed", "min_ttc_s", "sumo_output_files",
     # lanes (issue 12; docs/metrics.md)
     "traffic_density", "v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes",

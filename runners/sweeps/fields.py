@@ -5,7 +5,8 @@ and `runners.sweeps.episodes.build_config` all read this table; `tests/test_fiel
 
 kind: "str", "planner", "choice" (one of `CHOICES[name]`), "outputs" (a comma-separated
 subset of `SUMO_OUTPUTS`), "args" (SUMO options, split like a shell), "int>=0", "int>=1",
-"float", "float>=0", "float>0", "float01" (in [0, 1]), "float(0,1)" (open). Units are in the names (SI).
+"float", "float>=0", "float>0", "float01" (in [0, 1]), "float(0,1)" (open). \
+Units are in the names (SI).
 `NOT_IN_KEY` fields say where results go, not what they are: the episode key ignores them.
 """
 
@@ -130,7 +131,8 @@ DECLARATIONS: tuple[Field, ...] = (
           "how the queries are split over the belief samples: even (the paper's) or "
           "adaptive", "PlannerConfig.split"),
     Field("rounds", "int>=1", "an integer in [1, 64]",
-          "search rounds of racing / the adaptive split (default 8; halving has its own phases)", "PlannerConfig.rounds", upper=64),
+          "search rounds of racing / the adaptive split (default 8; halving has its own phases)",
+          "PlannerConfig.rounds", upper=64),
     Field("terminal_steps", "int>=0", "an integer in [0, 600] (planner steps past the horizon)",
           "terminal value at the horizon: the rollout policy continued this many 0.5 s steps "
           "past depth (0: none, the paper's; docs/planner.md)", "PlannerConfig.terminal_steps",
@@ -159,7 +161,8 @@ DECLARATIONS: tuple[Field, ...] = (
           "SUMO options (runners.sweeps.sumo_outputs)"),
     Field("sumo_output_dir", "str", "a folder path",
           "where the SUMO outputs go, as <episode_key>.<output>.xml (default: beside the "
-          "table, TABLE.sumo/, or the current folder)", "SUMO options (runners.sweeps.sumo_outputs)"),
+          "table, TABLE.sumo/, or the current folder)",
+          "SUMO options (runners.sweeps.sumo_outputs)"),
     Field("sumo_args", "args", SUMO_ARGS_ALLOWED,
           "other SUMO options, appended last; refused before SUMO starts if they drive "
           "SUMO or place files, or if SUMO rejects them; an output whose file name holds "

@@ -258,7 +258,8 @@ class WorkerProcess:
         Returns a record: status ("ok", "killed", "error", "timeout" or "stopped"), error
         (message or ""), row (the episode's dict, or None), host, started_at (ISO UTC),
         wall_s, stderr_tail (for failures) and, for "ok", scenario_hashes: the scenario's
-        content hash when the episode started and when it ended. "stopped" means `should_stop()` turned
+        content hash when the episode started and when it ended. \
+"stopped" means `should_stop()` turned
         true and the worker was killed; such a record must not be written.
         """
         started_at = datetime.now(timezone.utc).isoformat(timespec="seconds")
