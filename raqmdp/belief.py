@@ -45,6 +45,7 @@ class EgoState:
     def lateral(self) -> tuple[int, int, int]:
         """(lane, target, remaining) as the tree's kernels take it (raqmdp.road)."""
         if self.lane_change_steps > 0:
+            assert self.target_lane is not None  # __post_init__: a change has a target
             return self.lane, int(self.target_lane), self.lane_change_steps
         return self.lane, self.lane, 0
 

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 from ..actions import LANE_KEEP_FIVE, ActionSpace
 from ..belief import Belief, EgoState, ObjectEstimate
-from ..planner import RAQMDPPlanner
+from ..planner import Decision, RAQMDPPlanner
 from ..planners import BehaviorPlanner, PlannerContext, planner_spec
 from .episode_config import (SUMO_STREAM, EpisodeConfig, EpisodeResult,  # noqa: F401 (API)
                              episode_actions, lane_changes_enabled, stream_seeds)
@@ -60,8 +60,12 @@ def run_episode(config: EpisodeConfig) -> EpisodeResult:
     with Episode(config) as episode:
         point = episode.start()
         while point is not None:
-            decision = planner.decide(point.belief) if planner is not None else None
-            costs = planner.first_step_costs(decision) \
-                if config.keep_trace and hasattr(planner, "first_step_costs") else None
+            decision: Decision | None = None
+            costs = None
+            if planner is not None:
+                assert point.belief is not None  # built whenever the config has a planner
+                decision = planner.decide(point.belief)
+                if config.keep_trace and hasattr(planner, "first_step_costs"):
+                    costs = planner.first_step_costs(decision)
             point = episode.act(decision, costs)
     return episode.result

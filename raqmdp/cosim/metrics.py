@@ -106,6 +106,12 @@ class EpisodeMetrics:
             self.kind = KINDS["highway-ramp" if self.merge_x_m is not None
                               else "stationary-object"]
 
+    @property
+    def _kind(self) -> Kind:
+        """The kind's rules (never None after __post_init__)."""
+        assert self.kind is not None
+        return self.kind
+
     def on_decision(self, accel_mps2: float) -> None:
         self.decision_accels.append(accel_mps2)
 
@@ -151,7 +157,7 @@ class EpisodeMetrics:
                                               max(gap, 0.0) / follower_speed)
             if closing > 0:
                 self.min_ttc_lane_s = min(self.min_ttc_lane_s, max(gap, 0.0) / closing)
-        self.kind.on_step(self, world)
+        self._kind.on_step(self, world)
         self._watch_follower(world)
         self.final_gap_m = gap_ahead if math.isfinite(gap_ahead) else None
         return gap_ahead
@@ -204,10 +210,10 @@ class EpisodeMetrics:
                 ahead = other
             elif d <= 0 and (behind is None or d > behind.position_m - ego.position_m):
                 behind = other
-        for name, other in (("leader", ahead), ("follower", behind)):
-            if other is None:
+        for name, near in (("leader", ahead), ("follower", behind)):
+            if near is None:
                 continue
-            gap, follower, leader, closing = _pair(ego, other)
+            gap, follower, leader, closing = _pair(ego, near)
             s_star = float(safe_distance(follower, leader))
             if gap < s_star:
                 return f"{name} gap {gap:.1f} m < s* {s_star:.1f} m"
@@ -217,6 +223,8 @@ class EpisodeMetrics:
 
     def track_merge(self, world: WorldSnapshot) -> None:
         """highway-ramp: the EV's and the MV's passing of the merge point."""
+        # Kind.on_step calls this only with a merge point and a merging vehicle
+        assert self.merging_id is not None and self.merge_x_m is not None
         mv = world.other(self.merging_id)
         ego = world.ego
         if self.ev_merge_s is None and ego.position_m >= self.merge_x_m:
@@ -252,7 +260,7 @@ class EpisodeMetrics:
     def summary(self) -> dict:
         t = np.asarray(self.times)
         v = np.asarray(self.speeds)
-        mask = self.kind.approach_mask(self, t)
+        mask = self._kind.approach_mask(self, t)
         v_mean = float(v[mask].mean()) if mask.any() else float("nan")
         v_std = float(v[mask].std()) if mask.any() else float("nan")
         a = np.asarray(self.accels)
@@ -274,7 +282,7 @@ class EpisodeMetrics:
             "min_time_headway_s": finite(self.min_time_headway_s),
             "sim_time_s": float(t[-1] - t[0]) if t.size else 0.0,
         }
-        out.update(self.kind.columns(self, t, v))
+        out.update(self._kind.columns(self, t, v))
         out.update({
             "v_mean_stretch_mps": float(v.mean()) if v.size else None,
             "min_ttc_lane_s": finite(self.min_ttc_lane_s),

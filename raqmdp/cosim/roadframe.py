@@ -317,6 +317,7 @@ class RouteFrame:
         if junction is None or not math.isfinite(junction.x_m):
             start = self.position_m(path[-1], 0.0, *net.lanes[path[-1]].point_at(0.0))
             return Merge(node or "", float(start), join.road_lane, edges, (start, start))
+        assert node is not None  # a junction was found by its node's id
         s_m = float(self.project(junction.x_m, junction.y_m, join.road_lane))
         span = self.junction_spans.get(node, (s_m, s_m))
         return Merge(node, s_m, join.road_lane, edges, span)
@@ -348,7 +349,7 @@ class RouteFrame:
         for k, (x, y) in enumerate(lane.shape):
             s = self.project(float(x), float(y), road_lane)
             if s >= s_m:
-                if prev_pos is None:
+                if prev_pos is None or prev_s is None:  # (set together: the first point)
                     return 0.0
                 frac = (s_m - prev_s) / (s - prev_s) if s > prev_s else 1.0
                 if frac >= 1.0:

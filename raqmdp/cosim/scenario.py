@@ -142,7 +142,7 @@ class Scenario:
     ego_id: str
     objects: tuple[ObjectOfInterest, ...]
     merge: MergeSpec | None
-    sensor: Mapping[str, float]  # the [sensor] fields: floats (+-inf allowed), one boolean
+    sensor: Mapping[str, Any]  # the [sensor] fields: floats (+-inf allowed), one boolean
     episode: EpisodeSpec
     description: str = ""
     actions: str = "lane-keep"  # [planner] actions: one of ACTION_SPACES
@@ -247,7 +247,7 @@ def validate_sensor(path: str | Path, table: Mapping[str, Any],
     """The [sensor] table as floats with defaults filled in; raises ScenarioError (or
     records into `problems`)."""
     own = problems is None
-    problems = Problems(path) if own else problems
+    problems = Problems(path) if problems is None else problems
     problems.unknown("sensor", table, set(SENSOR_DEFAULTS))
     out = dict(SENSOR_DEFAULTS)
     if "line_of_sight" in table:

@@ -58,6 +58,7 @@ def read_scenario(folder: Path, toml_path: Path, config: Mapping) -> Scenario:
     frame, merge = _road(p, net, routes, ego_id, objects, config.get("merge"))
     traffic = _traffic(p, config.get("traffic"), routes, frame)
     p.raise_any()
+    assert ego_id is not None  # a missing [ego] id is a problem: raise_any() raised
     return Scenario(name=name, folder=folder, sumocfg=cfg, net=net, routes=routes,
                     kind=kind_name, ego_id=ego_id, objects=objects, merge=merge,
                     sensor=sensor, episode=episode,
@@ -227,8 +228,9 @@ def _traffic(p: Problems, table, routes: tuple[Path, ...], frame: RouteFrame | N
     bounds = [p.number(table, "traffic", key, lambda v: finite_nonnegative(v) and v <= length,
                        f"a finite number >= 0 [m] within the ego's route "
                        f"(0 .. {length:.2f})") for key in ("from_m", "to_m")]
-    if None not in bounds and bounds[1] <= bounds[0]:
-        p.add("traffic.to_m", f"{bounds[1]} must be > from_m ({bounds[0]})")
+    from_m, to_m = bounds
+    if from_m is not None and to_m is not None and to_m <= from_m:
+        p.add("traffic.to_m", f"{to_m} must be > from_m ({from_m})")
     vtype = p.string(table, "traffic", "vtype")
     route = p.string(table, "traffic", "route")
     defined = route_definitions(routes)
@@ -247,8 +249,9 @@ def _traffic(p: Problems, table, routes: tuple[Path, ...], frame: RouteFrame | N
                               f"episode's SUMO seed)")
     inflow = p.number(table, "traffic", "inflow_speed_mps", finite_nonnegative,
                       "a finite number >= 0 [m/s] (0: no inflow)", default=0.0)
-    if p or None in (density, lane_list, vtype, route, clear, alongside, inflow) \
-            or None in bounds:
+    if p or density is None or lane_list is None or vtype is None or route is None \
+            or clear is None or alongside is None or inflow is None or from_m is None \
+            or to_m is None:
         return None
-    return TrafficSpec(density + 0.0, lane_list, bounds[0], bounds[1], vtype, route, clear,
+    return TrafficSpec(density + 0.0, lane_list, from_m, to_m, vtype, route, clear,
                        alongside, seed, inflow)

@@ -361,7 +361,7 @@ class SumoSession:
         ego = self._require_ego()
         vehicle = self._sim().vehicle
         edge = vehicle.getRoadID(ego)
-        index = self._frame.edge_lane_index(edge, int(road_lane))
+        index = self.frame.edge_lane_index(edge, int(road_lane))
         if not edge.startswith(":"):
             lanes = self._sim().edge.getLaneNumber(edge)
             if not 0 <= index < lanes:
@@ -390,7 +390,9 @@ class SumoSession:
         if self.scenario.ego_id not in ids:
             raise EgoNotPresent(f"the ego {self.scenario.ego_id!r} is not in the simulation "
                                 f"at t = {self.time_s:.2f} s")
-        read = self._truth.read_by_getters if getters else self._truth.read
+        truth = self._truth
+        assert truth is not None  # set by start(), as the session runs (_sim() above)
+        read = truth.read_by_getters if getters else truth.read
         return read(sim.vehicle, ids, sim.simulation.getTime(), self.truth_range_m)
 
     # ------------------------------------------------------------------ view (sumo-gui)

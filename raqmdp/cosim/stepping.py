@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from time import perf_counter
 
 import numpy as np
@@ -27,7 +29,7 @@ import numpy as np
 from ..actions import Action, ActionSpace, HighLevel
 from ..baselines import BeliefContext, build_belief
 from ..belief import Belief, EgoState
-from ..perception import Perception, SensorParams, perception_rng
+from ..perception import Perception, SensorParams, Track, perception_rng
 from ..planner import Decision
 from ..planners import planner_spec
 from ..road import LEAD_SWITCH
@@ -129,7 +131,7 @@ class Episode:
                                     sumo_seed=self.sumo_seed)
         self.sim: SumoSession | None = None
         self.view: GuiView | None = None  # sumo-gui's view (GUI backends)
-        self.video = None  # the recorded MP4's path (a GUI backend with record_dir)
+        self.video: Path | None = None  # the recorded MP4's path (a GUI backend with record_dir)
         self.done = False
         self.change: _LaneChange | None = None  # the lane change under way
         self.change_started = False  # whether the last act() started a lane change
@@ -139,13 +141,25 @@ class Episode:
         self.world: WorldSnapshot | None = None  # the latest snapshot
         self.step = 0
         self._after: WorldSnapshot | None = None
-        self._tracks: list = []
+        self._tracks: Sequence[Track] = []
         self._point: DecisionPoint | None = None
 
     @property
     def tracks(self) -> tuple:
         """The tracks of the latest perceived step."""
         return tuple(self._tracks)
+
+    @property
+    def _sumo(self) -> SumoSession:
+        """The SUMO session, which runs from start() to the episode's end."""
+        assert self.sim is not None, "no SUMO session: before start() or after the end"
+        return self.sim
+
+    @property
+    def _now(self) -> WorldSnapshot:
+        """The latest snapshot, which the first step of start() takes."""
+        assert self.world is not None, "no snapshot before start()"
+        return self.world
 
     def _sumo_args(self) -> tuple[str, ...]:
         args = tuple(self.config.sumo_args)
@@ -211,7 +225,8 @@ class Episode:
             self._execute(point, decision, step_costs)
         self.metrics.on_decision(self.accel)
         if self._drive():
-            return self._finish()
+            self._finish()
+            return None
         return self._advance()
 
     def _execute(self, point: DecisionPoint, decision: Decision, step_costs) -> None:
@@ -227,7 +242,7 @@ class Episode:
             logger.debug("lane change into road lane %d refused: no such lane at s = %.1f",
                          target, ego_state.position_m)
         elif self.action.lane_offset != 0 and self.change is None:
-            self.sim.change_ego_lane(target, 2.0 * self.actions.lane_change_s)
+            self._sumo.change_ego_lane(target, 2.0 * self.actions.lane_change_s)
             self.change = _LaneChange(ego_state.lane, target,
                                       now_s + self.actions.lane_change_s)
             self.change_started = True
@@ -244,12 +259,13 @@ class Episode:
                 self._point = self._decision_point()
                 return self._point
             if self._drive():
-                return self._finish()
+                self._finish()
+                return None
 
     def _perceive(self) -> None:
         """The top of a step: the snapshot, the tracks, the detections."""
         phase, t0 = self.result.phase_s, perf_counter()
-        world = self._after if self._after is not None else self.sim.snapshot()
+        world = self._after if self._after is not None else self._sumo.snapshot()
         self.world = world
         ego = world.ego
         t1 = perf_counter()
@@ -271,7 +287,7 @@ class Episode:
             self.change = None
 
     def _decision_point(self) -> DecisionPoint:
-        world, tracks = self.world, self._tracks
+        world, tracks = self._now, self._tracks
         ego_state = _ego_state(world.ego, self.accel, self.change, world.time_s,
                                self.config.planner_config.step_s)
         belief = None
@@ -294,7 +310,7 @@ class Episode:
             phantom_lanes=lanes,
             lanes=None if actions.changes_lanes else tuple(sorted(set(ego_state.lateral[:2]))),
             road=self.road,
-            hidden_from_m=_hidden_from(self.perception, self.sim.frame, world.ego, lanes,
+            hidden_from_m=_hidden_from(self.perception, self._sumo.frame, world.ego, lanes,
                                        sensor) if sensor.line_of_sight else None)
         belief = build_belief(self.spec.belief, ego_state, tracks, context, truth=world,
                               objects_of_interest=self.interest)
@@ -302,7 +318,7 @@ class Episode:
 
     def _drive(self) -> bool:
         """One simulation step under the current action; True when the episode ends."""
-        sim, world, tracks = self.sim, self.world, self._tracks
+        sim, world, tracks = self._sumo, self._now, self._tracks
         ego = world.ego
         occupied = {ego.road_lane} if self.change is None else \
             self.change.lead_lanes(world.time_s, self.actions.lane_change_s)
@@ -344,7 +360,7 @@ class Episode:
 
     def _ended(self, after: WorldSnapshot) -> bool:
         """The end rules after a step: collision, time limit, the scenario kind's rule."""
-        if self.sim.colliding_with_ego():
+        if self._sumo.colliding_with_ego():
             self.metrics.crashed = True
         if self.metrics.crashed:
             self.result.status = "ok"  # a collision ends a finished episode: crashed

@@ -99,6 +99,7 @@ class TruthReader:
                 ego = truth
             else:
                 others.append(truth)
+        assert ego is not None  # the ego is in ids (SumoSession.snapshot checks)
         return WorldSnapshot(time_s=time_s, ego=ego, others=tuple(others))
 
     def read_by_getters(self, vehicle, ids, time_s: float, near_m: float) -> WorldSnapshot:
@@ -118,6 +119,7 @@ class TruthReader:
                 ego = truth
             else:
                 others.append(truth)
+        assert ego is not None  # the ego is in ids (SumoSession.snapshot checks)
         return WorldSnapshot(time_s=time_s, ego=ego, others=tuple(others))
 
     def _truth(self, vehicle, vid: str, ego_road_lane: int, x: float, y: float, lane: str,

@@ -115,6 +115,7 @@ class ScenarioEnv(gym.Env):
 
     def _observe_end(self, world) -> dict:
         """The last observation: the EV at the end, the tracks of the last step."""
+        assert self._episode is not None  # step() observes the end before any close()
         ego = EgoState(world.ego.position_m, world.ego.speed_mps, self._accel,
                        lane=world.ego.road_lane)
         rows = observation.truth_rows(world) if self.truth else \

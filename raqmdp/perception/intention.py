@@ -205,6 +205,7 @@ class IntentionEstimator:
                              _HypothesisFilter(track.measured_speed_mps, self.sensor, rate))
             self._last_s = time_s
             return self.p_yield
+        assert self._last_s is not None  # set with the filters
         dt = time_s - self._last_s
         if dt <= 0:
             return self.p_yield
