@@ -135,8 +135,9 @@ def merger_yields(seed: int, share: float) -> bool:
 def with_vehicle_type(scenario: Scenario, vehicle_id: str, type_id: str) -> Scenario:
     """The scenario with one vehicle's type set, in a cached copy of its route file."""
     for path in scenario.routes:
-        tree = ET.ElementTree(parse_xml(path))
-        element = next((e for e in tree.getroot().iter("vehicle")
+        root = parse_xml(path)
+        tree = ET.ElementTree(root)
+        element = next((e for e in root.iter("vehicle")
                         if e.get("id") == vehicle_id), None)
         if element is None:
             continue
@@ -214,6 +215,7 @@ class IntentionRuntime:
         if self.config.mode == "none" or self.estimator is None:
             return belief
         p = intention_probability(belief_name, self.estimator.p_yield, self.yields)
+        assert self.merging_id is not None  # an estimator needs the merging vehicle
         return with_intention(belief, self.merging_id, p)
 
     def on_step(self, world) -> None:

@@ -137,11 +137,19 @@ def _parse_shape(text: str, where: str) -> np.ndarray:
     return np.array(points, dtype=np.float64)
 
 
+def _attr(element: ET.Element, name: str) -> str:
+    """An attribute SUMO's net.xml always writes (NetGeometryError if it is missing)."""
+    value = element.get(name)
+    if value is None:
+        raise NetGeometryError(f"{element.tag} {element.get('id')!r}: no {name!r} attribute")
+    return value
+
+
 def _lane(element: ET.Element, edge: str, internal: bool) -> Lane:
-    lane_id = element.get("id")
+    lane_id = _attr(element, "id")
     shape = _parse_shape(element.get("shape", ""), f"lane {lane_id!r}")
     try:
-        length = float(element.get("length"))
+        length = float(element.get("length", ""))  # missing: refused as a wrong one is
     except (TypeError, ValueError):
         raise NetGeometryError(f"lane {lane_id!r}: length {element.get('length')!r} is not "
                                f"a number") from None
@@ -152,7 +160,7 @@ def _lane(element: ET.Element, edge: str, internal: bool) -> Lane:
     cum[-1] = length
     shape.setflags(write=False)
     cum.setflags(write=False)
-    return Lane(lane_id, edge, int(element.get("index")), length, shape, cum, internal)
+    return Lane(lane_id, edge, int(_attr(element, "index")), length, shape, cum, internal)
 
 
 def read_net(net_path: str | Path) -> Net:
@@ -161,7 +169,7 @@ def read_net(net_path: str | Path) -> Net:
     root = ET.parse(path).getroot()
     net = Net(path)
     for edge in root.iter("edge"):
-        edge_id = edge.get("id")
+        edge_id = _attr(edge, "id")
         internal = edge.get("function") == "internal"
         if edge.get("function") in ("walkingarea", "crossing"):
             continue
@@ -171,11 +179,11 @@ def read_net(net_path: str | Path) -> Net:
             net.lanes[lane.id] = lane
         net.edges[edge_id] = [lane.id for lane in lanes]
         if not internal:
-            net.edge_nodes[edge_id] = (edge.get("from"), edge.get("to"))
+            net.edge_nodes[edge_id] = (_attr(edge, "from"), _attr(edge, "to"))
     net.successors = {lane_id: [] for lane_id in net.lanes}
     for conn in root.iter("connection"):
-        c = Connection(conn.get("from"), int(conn.get("fromLane")), conn.get("to"),
-                       int(conn.get("toLane")), conn.get("via"))
+        c = Connection(_attr(conn, "from"), int(_attr(conn, "fromLane")), _attr(conn, "to"),
+                       int(_attr(conn, "toLane")), conn.get("via"))
         from_lane = f"{c.from_edge}_{c.from_lane}"
         to_lane = c.via or f"{c.to_edge}_{c.to_lane}"
         if from_lane in net.successors and to_lane in net.lanes:
@@ -183,11 +191,11 @@ def read_net(net_path: str | Path) -> Net:
         if not net.lanes.get(from_lane, None) or not net.lanes[from_lane].internal:
             net.connections.append(c)
     for junction in root.iter("junction"):
-        net.junctions[junction.get("id")] = Junction(
-            junction.get("id"), float(junction.get("x", "nan")),
-            float(junction.get("y", "nan")))
+        junction_id = _attr(junction, "id")
+        net.junctions[junction_id] = Junction(
+            junction_id, float(junction.get("x", "nan")), float(junction.get("y", "nan")))
         for lane_id in (junction.get("intLanes") or "").split():
-            net.junction_of[lane_id] = junction.get("id")
+            net.junction_of[lane_id] = junction_id
     return net
 
 

@@ -221,8 +221,8 @@ def route_ids(routes: tuple[Path, ...]) -> set[str]:
     ids: set[str] = set()
     for path in routes:
         for element in parse_xml(path):
-            if element.tag in ("vehicle", "trip") and element.get("id"):
-                ids.add(element.get("id"))
+            if element.tag in ("vehicle", "trip") and (vehicle_id := element.get("id")):
+                ids.add(vehicle_id)
     return ids
 
 
@@ -234,14 +234,16 @@ def vehicle_routes(routes: tuple[Path, ...]) -> dict[str, tuple[str, ...]]:
     out: dict[str, tuple[str, ...]] = {}
     for path in routes:
         for element in parse_xml(path):
-            if element.tag == "route" and element.get("id"):
-                named[element.get("id")] = tuple((element.get("edges") or "").split())
-            elif element.tag == "vehicle" and element.get("id"):
+            element_id = element.get("id")
+            if element.tag == "route" and element_id:
+                named[element_id] = tuple((element.get("edges") or "").split())
+            elif element.tag == "vehicle" and element_id:
                 nested = element.find("route")
+                route = element.get("route")
                 if nested is not None:
-                    out[element.get("id")] = tuple((nested.get("edges") or "").split())
-                elif element.get("route") in named:
-                    out[element.get("id")] = named[element.get("route")]
+                    out[element_id] = tuple((nested.get("edges") or "").split())
+                elif route is not None and route in named:
+                    out[element_id] = named[route]
     return out
 
 
@@ -250,6 +252,6 @@ def route_definitions(routes: tuple[Path, ...]) -> dict[str, set[str]]:
     out: dict[str, set[str]] = {}
     for path in routes:
         for element in parse_xml(path):
-            if element.get("id"):
-                out.setdefault(element.tag, set()).add(element.get("id"))
+            if element_id := element.get("id"):
+                out.setdefault(element.tag, set()).add(element_id)
     return out

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from .scenario import SCENARIO_FILE, Scenario, ScenarioError, parse_xml
-from .variants import _ego_element, with_route_file
+from .variants import _ego_element, tree_root, with_route_file
 
 MIN_SPACING_M = 10.0  # front to front: 5 m vehicle + 2 m minGap + 3 m [m]
 ID_PREFIX = "traffic"  # generated ids: traffic.<lane>.<k>, alongside.<lane>
@@ -110,7 +110,7 @@ def with_traffic(scenario: Scenario, sumo_seed: int) -> Scenario:
         return scenario
     placed = place(scenario, sumo_seed)
     path, tree = _route_file(scenario, spec.route)
-    root = tree.getroot()
+    root = tree_root(tree)
     children = list(root)
     at = len(children)  # before the first element departing after 0
     for i, element in enumerate(children):

@@ -20,10 +20,18 @@ from .scenario import Scenario, ScenarioError, parse_xml
 from .scenario_files import cache_root as _cache_root
 
 
+def tree_root(tree: ET.ElementTree) -> ET.Element:
+    """The root of a route file's tree (every tree here is read from a file: it has one)."""
+    root = tree.getroot()
+    assert root is not None
+    return root
+
+
 def _ego_element(scenario: Scenario) -> tuple[Path, ET.ElementTree, ET.Element]:
     for path in scenario.routes:
-        tree = ET.ElementTree(parse_xml(path))
-        for element in tree.getroot().iter("vehicle"):
+        root = parse_xml(path)
+        tree = ET.ElementTree(root)
+        for element in root.iter("vehicle"):
             if element.get("id") == scenario.ego_id:
                 return path, tree, element
     raise ScenarioError(scenario.routes[0] if scenario.routes else scenario.sumocfg,
@@ -62,7 +70,7 @@ def with_route_file(scenario: Scenario, path: Path, tree: ET.ElementTree, kind: 
     """The scenario with route file `path` replaced by `tree`, written with a .sumocfg of
     its own into the raqmdp cache (<cache>/<kind>/<hash of path and text>/), never into
     the user's folder; `changes` are further Scenario fields to replace."""
-    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(tree.getroot(),
+    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(tree_root(tree),
                                                                    encoding="unicode")
     digest = hashlib.sha256((str(path) + text).encode()).hexdigest()[:16]
     folder = _cache_root() / kind / digest
