@@ -207,11 +207,11 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
         seen = [v for v in truth.others
                 if (v.road_lane in wanted if wanted is not None
                     else v.id in interest or v.id in track_ids)]
-        seen = set(id(v) for v in nearest_in_lane(seen, ego.position_m,
-                                                  context.nearest_per_lane,
-                                                  lambda v: v.road_lane))
+        seen_ids = set(id(v) for v in nearest_in_lane(seen, ego.position_m,
+                                                      context.nearest_per_lane,
+                                                      lambda v: v.road_lane))
         for v in sorted(truth.others, key=lambda v: v.id):
-            if id(v) not in seen:
+            if id(v) not in seen_ids:
                 continue
             objects.append(ObjectEstimate(v.id, v.position_m, v.speed_mps, v.length_m,
                                           v.road_from_m, lane=v.road_lane))

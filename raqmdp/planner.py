@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -162,7 +163,7 @@ class RAQMDPPlanner:
         s, n_act = len(samples), len(self.actions)
         while len(self._round_buffers) < s:
             self._round_buffers.append(TreeBuffers(c.queries, n_act, c.depth))
-        state = {"nodes": [0] * s, "q": np.full((s, n_act), np.nan),
+        state: dict[str, Any] = {"nodes": [0] * s, "q": np.full((s, n_act), np.nan),
                  "visits": np.zeros((s, n_act), dtype=np.int64), "spent": [0] * s,
                  "rows": [lane_rows(sample.objects, n_lanes) for sample in samples]}
         halving = c.root_rule == "halving"

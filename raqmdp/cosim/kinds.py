@@ -136,7 +136,7 @@ class Kind:
 
     def episode_fields(self) -> dict[str, bool]:
         """[episode] fields beyond max_time_s that the end rules need (name -> True)."""
-        return {END_RULES[r][1]: True for r in self.end if END_RULES[r][1] is not None}
+        return {name: True for r in self.end if (name := END_RULES[r][1]) is not None}
 
     def end_condition(self, scenario) -> EndCondition:
         return EndCondition(self.end, scenario)

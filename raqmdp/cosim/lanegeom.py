@@ -51,7 +51,7 @@ def _pos_table(lane: Lane) -> tuple[list, list]:
     """`_pos_on`'s per-segment constants of a lane as Python floats, computed once: the
     shape's cumulative lengths and per segment (ax, ay, dx / seg, dy / seg, cum, span /
     seg), None for a segment of length 0. The same operations on the same doubles."""
-    segments = []
+    segments: list[tuple[float, float, float, float, float, float] | None] = []
     for i in range(len(lane.shape) - 1):
         (ax, ay), (bx, by) = lane.shape[i], lane.shape[i + 1]
         dx, dy = bx - ax, by - ay

@@ -303,6 +303,7 @@ class Sensor:
         pair = self._others_rngs.get(vehicle_id)
         if pair is None:
             base = self._others_seed.bit_generator.seed_seq
+            assert isinstance(base, np.random.SeedSequence)  # rng.spawn's PCG64 has one
             seq = np.random.SeedSequence(base.entropy, spawn_key=tuple(base.spawn_key) + (
                 zlib.crc32(vehicle_id.encode("utf-8")),))
             det, noise = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(2))
