@@ -28,6 +28,7 @@ import shutil
 import sys
 import threading
 from pathlib import Path
+from typing import Any
 
 import numba
 from numba.core import caching
@@ -178,7 +179,8 @@ class _LazyCache:
 
 def kernel(func=None, **overrides):
     """`numba.njit` with the project's options; usable as `@kernel` or `@kernel(...)`."""
-    options = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False, fastmath=True)
+    options: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False,
+                                   fastmath=True)
     options.update(overrides)
 
     cache = options.pop("cache")

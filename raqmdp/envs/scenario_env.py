@@ -91,9 +91,11 @@ class ScenarioEnv(gym.Env):
             raise ValueError(f"action = {action!r}: must be an integer in "
                              f"[0, {len(self.actions)})")
         episode, point = self._episode, self._point
+        assert episode is not None  # reset() opened it with the pending point
         v0 = point.world.ego.speed_mps
         self._point = episode.act(Decision.of_action(self.actions, int(action)))
         world = episode.world
+        assert world is not None  # act() stepped it
         lanes = {world.ego.road_lane} if episode.change is None else \
             {episode.change.from_lane, episode.change.to_lane}
         cost, self._accel = interval_cost(
