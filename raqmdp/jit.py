@@ -119,6 +119,12 @@ def cache_dir() -> Path:
         return _state["dir"]
 
 
+def is_cold() -> bool:
+    """True when this revision's kernel cache holds no compiled kernel yet (a first run)."""
+    folder = cache_dir()
+    return not (folder.is_dir() and any(folder.rglob("*.nbi")))
+
+
 def compile_notice() -> None:
     """One line on stderr before this process's first compilation (not with -q)."""
     with _lock:

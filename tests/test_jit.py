@@ -92,3 +92,35 @@ def test_a_new_module_that_defines_a_kernel_joins_the_key(tmp_path):
     (package / "newkernel.py").write_text("from .jit import kernel\nfrom . import helper\n")
     names = {str(p.relative_to(package)) for p in jit.kernel_modules(package)}
     assert {"newkernel.py", "helper.py"} <= names
+
+
+def test_a_sweep_compiles_once_before_its_workers_on_a_cold_cache(monkeypatch):
+    from raqmdp import RAQMDPPlanner, jit
+    from runners.sweeps import sweep
+
+    decided = []
+    real = RAQMDPPlanner.decide
+    monkeypatch.setattr(RAQMDPPlanner, "decide",
+                        lambda self, belief: decided.append(belief) or real(self, belief))
+    monkeypatch.setattr(jit, "is_cold", lambda: False)
+    assert sweep.warm_kernels() is False and decided == []
+    monkeypatch.setattr(jit, "is_cold", lambda: True)
+    assert sweep.warm_kernels() is True and len(decided) == 1
+
+
+def test_the_cache_is_warm_once_a_kernel_ran():
+    from raqmdp import Belief, EgoState, PlannerConfig, RAQMDPPlanner, jit
+
+    RAQMDPPlanner(PlannerConfig(queries=20)).decide(Belief(EgoState(0.0, 20.0, 0.0), ()))
+    assert jit.is_cold() is False
+
+
+def test_an_empty_cache_folder_is_cold(tmp_path):
+    import subprocess
+    import sys
+
+    env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", "from raqmdp import jit; print(jit.is_cold())"],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "True"

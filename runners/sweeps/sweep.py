@@ -186,8 +186,10 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         if scheduler:
             executor = DaskExecutor(scheduler, episodes_per_process)
         else:
-            executor = LocalExecutor(max(1, min(workers or os.cpu_count() or 1,
-                                                len(plan.todo))), episodes_per_process)
+            n_workers = max(1, min(workers or os.cpu_count() or 1, len(plan.todo)))
+            if n_workers > 1:
+                warm_kernels()
+            executor = LocalExecutor(n_workers, episodes_per_process)
         with _StopRequest() as stop:
             ran, failed = _drive(executor, table, plan, identities, stop, episode_fn,
                                  timeout_s, progress and progress_label)
@@ -197,6 +199,18 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
     if stop.signum:
         raise SweepInterrupted(summary, stop.signum, str(out_path))
     return summary
+
+
+def warm_kernels() -> bool:
+    """On a cold kernel cache, compile the planner's kernels once in this process before
+    the workers start (each worker would otherwise compile them itself, all at once);
+    whether it compiled."""
+    from raqmdp import jit
+    if not jit.is_cold():
+        return False
+    from raqmdp import Belief, EgoState, PlannerConfig, RAQMDPPlanner
+    RAQMDPPlanner(PlannerConfig(queries=50)).decide(Belief(EgoState(0.0, 20.0, 0.0), ()))
+    return True
 
 
 def _checked_configs(configs: Sequence[dict], out_path: str | Path, timeout_s: float,
