@@ -84,7 +84,7 @@ class TruthReader:
         ego_row = results[self.ego_id]
         ego_lane = self.frame.road_lane(ego_row[VAR_LANE_ID])
         ego_x, ego_y = ego_row[VAR_POSITION] if math.isfinite(near_m) else (0.0, 0.0)
-        ego, others = None, []
+        found: list[tuple[str, VehicleTruth]] = []
         for vid in ids:
             row = results.get(vid)
             if row is None:
@@ -95,19 +95,15 @@ class TruthReader:
             truth = self._truth(vehicle, vid, ego_lane, x, y, row[VAR_LANE_ID],
                                 row[VAR_LANEPOSITION], row[VAR_SPEED],
                                 row[VAR_ACCELERATION], row[VAR_ANGLE])
-            if vid == self.ego_id:
-                ego = truth
-            else:
-                others.append(truth)
-        assert ego is not None  # the ego is in ids (SumoSession.snapshot checks)
-        return WorldSnapshot(time_s=time_s, ego=ego, others=tuple(others))
+            found.append((vid, truth))
+        return self._snapshot(time_s, found)
 
     def read_by_getters(self, vehicle, ids, time_s: float, near_m: float) -> WorldSnapshot:
         """The same snapshot through the per-vehicle getters (the reference of `read`)."""
         ego_lane = self.frame.road_lane(vehicle.getLaneID(self.ego_id))
         ego_x, ego_y = vehicle.getPosition(self.ego_id) if math.isfinite(near_m) \
             else (0.0, 0.0)
-        ego, others = None, []
+        found: list[tuple[str, VehicleTruth]] = []
         for vid in ids:
             x, y = vehicle.getPosition(vid)
             if vid != self.ego_id and math.hypot(x - ego_x, y - ego_y) > near_m:
@@ -115,12 +111,15 @@ class TruthReader:
             truth = self._truth(vehicle, vid, ego_lane, x, y, vehicle.getLaneID(vid),
                                 vehicle.getLanePosition(vid), vehicle.getSpeed(vid),
                                 vehicle.getAcceleration(vid), vehicle.getAngle(vid))
-            if vid == self.ego_id:
-                ego = truth
-            else:
-                others.append(truth)
+            found.append((vid, truth))
+        return self._snapshot(time_s, found)
+
+    def _snapshot(self, time_s: float, found: list[tuple[str, VehicleTruth]]) -> WorldSnapshot:
+        """The snapshot of (id, truth) pairs in SUMO's id order: the ego and the others."""
+        ego = next((truth for vid, truth in found if vid == self.ego_id), None)
         assert ego is not None  # the ego is in ids (SumoSession.snapshot checks)
-        return WorldSnapshot(time_s=time_s, ego=ego, others=tuple(others))
+        others = tuple(truth for vid, truth in found if vid != self.ego_id)
+        return WorldSnapshot(time_s=time_s, ego=ego, others=others)
 
     def _truth(self, vehicle, vid: str, ego_road_lane: int, x: float, y: float, lane: str,
                lane_pos: float, speed: float, accel: float, angle: float) -> VehicleTruth:

@@ -65,6 +65,11 @@ def exp1_verdicts(rng: pd.DataFrame, t1: pd.DataFrame,
     R = range_m with v_mean_mps, s_star_v_mean_m, max_abs_jerk_mps3 (exp1_table1.csv).
     The sensitivity study calls this on every configuration: one set of rules.
     """
+    return _range_verdicts(rng) + _table1_verdicts(t1, range_m)
+
+
+def _range_verdicts(rng: pd.DataFrame) -> list[tuple[str, str, str]]:
+    """Claims 1-5 of section 4.1: the planners across the sensor ranges."""
     out = []
     piv_v = rng.pivot(index="sensor_range_m", columns="planner", values="v_mean_mps")
     piv_j = rng.pivot(index="sensor_range_m", columns="planner", values="max_abs_jerk_mps3")
@@ -113,6 +118,12 @@ def exp1_verdicts(rng: pd.DataFrame, t1: pd.DataFrame,
                 f"5. *RA-QMDP lies between (Fig. 1).* {v}: its "
                 f"speed lies between P1's and P0's at {int(between.sum())} of {len(between)} "
                 "ranges (exp1_fig1_velocity_jerk.png)."))
+    return out
+
+
+def _table1_verdicts(t1: pd.DataFrame, range_m: float) -> list[tuple[str, str, str]]:
+    """Claims 6-8 of section 4.1: RA-QMDP's alpha and epsilon at R = range_m (Table 1)."""
+    out = []
     s0 = _t1(t1, 0.0, 1.0, "s_star_v_mean_m")
     s1 = _t1(t1, 0.01, 1.0, "s_star_v_mean_m")
     ok = None if math.isnan(s0) or math.isnan(s1) else bool(s0 > range_m and s1 < range_m)
