@@ -19,8 +19,23 @@ except PackageNotFoundError:  # a source tree that was never installed
     __version__ = "0+unknown"
 
 __all__ = [
-    "Action", "ActionSpace", "Belief", "CostWeights", "Decision", "EgoState", "HighLevel",
-    "IDMParams", "LANE_KEEP_FIVE", "ObjectEstimate", "PlannerConfig", "RAQMDPPlanner",
-    "Sample", "SamplingConfig", "belief_samples", "combine", "idm_acceleration",
-    "safe_distance", "sigma_points",
+    "Action",
+    "ActionSpace",
+    "Belief",
+    "CostWeights",
+    "Decision",
+    "EgoState",
+    "HighLevel",
+    "IDMParams",
+    "LANE_KEEP_FIVE",
+    "ObjectEstimate",
+    "PlannerConfig",
+    "RAQMDPPlanner",
+    "Sample",
+    "SamplingConfig",
+    "belief_samples",
+    "combine",
+    "idm_acceleration",
+    "safe_distance",
+    "sigma_points",
 ]

@@ -33,10 +33,15 @@ class Action:
     lane_offset: int = 0  # target lane relative to the current one (lane changes)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.accel_min_mps2) and math.isfinite(self.accel_max_mps2)
-                and self.accel_min_mps2 <= self.accel_max_mps2):
-            raise ValueError(f"Action interval [{self.accel_min_mps2}, "
-                             f"{self.accel_max_mps2}] must be finite with min <= max")
+        if not (
+            math.isfinite(self.accel_min_mps2)
+            and math.isfinite(self.accel_max_mps2)
+            and self.accel_min_mps2 <= self.accel_max_mps2
+        ):
+            raise ValueError(
+                f"Action interval [{self.accel_min_mps2}, "
+                f"{self.accel_max_mps2}] must be finite with min <= max"
+            )
 
     @property
     def label(self) -> str:
@@ -68,16 +73,20 @@ class ActionSpace:
         if not self.actions:
             raise ValueError("ActionSpace needs at least one action")
         if not (math.isfinite(self.lane_change_s) and self.lane_change_s > 0):
-            raise ValueError(f"ActionSpace.lane_change_s = {self.lane_change_s!r}: must be "
-                             "a finite number > 0")
+            raise ValueError(
+                f"ActionSpace.lane_change_s = {self.lane_change_s!r}: must be a finite number > 0"
+            )
         for a in self.actions:
             if a.high_level is HighLevel.NEGOTIATE:
                 raise NotImplementedError("NegotiateLaneChange is not modelled by the tree")
             want = {HighLevel.LANE_CHANGE_LEFT: 1, HighLevel.LANE_CHANGE_RIGHT: -1}.get(
-                a.high_level, 0)
+                a.high_level, 0
+            )
             if a.lane_offset != want:
-                raise ValueError(f"{a.label}: lane_offset = {a.lane_offset} must be {want} "
-                                 f"for {a.high_level.value}")
+                raise ValueError(
+                    f"{a.label}: lane_offset = {a.lane_offset} must be {want} "
+                    f"for {a.high_level.value}"
+                )
 
     def __len__(self) -> int:
         return len(self.actions)
@@ -87,17 +96,26 @@ class ActionSpace:
 
     def bounds(self) -> np.ndarray:
         """float64 [A, 2]: lower and upper acceleration bound of each action."""
-        return np.array([[a.accel_min_mps2, a.accel_max_mps2] for a in self.actions],
-                        dtype=np.float64)
+        return np.array(
+            [[a.accel_min_mps2, a.accel_max_mps2] for a in self.actions], dtype=np.float64
+        )
 
     def table(self) -> np.ndarray:
         """float64 [A, 4] for the kernels: lower bound, upper bound, lane offset (+1 left,
         -1 right, 0 none) and kind (KIND_LANE_KEEP, KIND_LANE_CHANGE, KIND_YIELD)."""
-        kinds = {HighLevel.LANE_KEEP: KIND_LANE_KEEP, HighLevel.LANE_CHANGE_LEFT:
-                 KIND_LANE_CHANGE, HighLevel.LANE_CHANGE_RIGHT: KIND_LANE_CHANGE,
-                 HighLevel.YIELD: KIND_YIELD}
-        return np.array([[a.accel_min_mps2, a.accel_max_mps2, float(a.lane_offset),
-                          kinds[a.high_level]] for a in self.actions], dtype=np.float64)
+        kinds = {
+            HighLevel.LANE_KEEP: KIND_LANE_KEEP,
+            HighLevel.LANE_CHANGE_LEFT: KIND_LANE_CHANGE,
+            HighLevel.LANE_CHANGE_RIGHT: KIND_LANE_CHANGE,
+            HighLevel.YIELD: KIND_YIELD,
+        }
+        return np.array(
+            [
+                [a.accel_min_mps2, a.accel_max_mps2, float(a.lane_offset), kinds[a.high_level]]
+                for a in self.actions
+            ],
+            dtype=np.float64,
+        )
 
     @property
     def changes_lanes(self) -> bool:
@@ -108,8 +126,10 @@ class ActionSpace:
         return tuple(a.label for a in self.actions)
 
 
-_FIVE = tuple(Action(HighLevel.LANE_KEEP, lo, hi)
-              for lo, hi in ((-8.0, -2.0), (-2.0, -1.0), (-1.0, 0.0), (0.0, 1.0), (1.0, 2.0)))
+_FIVE = tuple(
+    Action(HighLevel.LANE_KEEP, lo, hi)
+    for lo, hi in ((-8.0, -2.0), (-2.0, -1.0), (-1.0, 0.0), (0.0, 1.0), (1.0, 2.0))
+)
 
 LANE_KEEP_FIVE = ActionSpace(_FIVE)
 """The paper's five LaneKeep intervals [-8,-2], [-2,-1], [-1,0], [0,1], [1,2] m/s^2."""
@@ -117,18 +137,27 @@ LANE_KEEP_FIVE = ActionSpace(_FIVE)
 LANE_CHANGE_INTERVAL = (-2.0, 1.0)  # acceleration while starting a lane change [m/s^2]
 YIELD_INTERVAL = (-4.0, 0.0)  # Yield: at most b_safe of braking toward the merger [m/s^2]
 
-LANE_CHANGE_SEVEN = ActionSpace(_FIVE + (
-    Action(HighLevel.LANE_CHANGE_LEFT, *LANE_CHANGE_INTERVAL, lane_offset=1),
-    Action(HighLevel.LANE_CHANGE_RIGHT, *LANE_CHANGE_INTERVAL, lane_offset=-1)))
+LANE_CHANGE_SEVEN = ActionSpace(
+    _FIVE
+    + (
+        Action(HighLevel.LANE_CHANGE_LEFT, *LANE_CHANGE_INTERVAL, lane_offset=1),
+        Action(HighLevel.LANE_CHANGE_RIGHT, *LANE_CHANGE_INTERVAL, lane_offset=-1),
+    )
+)
 """The five LaneKeep intervals, LaneChange_L and LaneChange_R (7 actions)."""
 
-LANE_CHANGE_YIELD = ActionSpace(LANE_CHANGE_SEVEN.actions + (
-    Action(HighLevel.YIELD, *YIELD_INTERVAL),))
+LANE_CHANGE_YIELD = ActionSpace(
+    LANE_CHANGE_SEVEN.actions + (Action(HighLevel.YIELD, *YIELD_INTERVAL),)
+)
 """LANE_CHANGE_SEVEN and Yield (8 actions): for merges."""
 
 LANE_KEEP_YIELD = ActionSpace(_FIVE + (Action(HighLevel.YIELD, *YIELD_INTERVAL),))
 """The five LaneKeep intervals and Yield (6 actions): a merge without a lane to move to."""
 
-ACTION_SPACES = {"lane-keep": LANE_KEEP_FIVE, "lane-keep-yield": LANE_KEEP_YIELD,
-                 "lane-change": LANE_CHANGE_SEVEN, "lane-change-yield": LANE_CHANGE_YIELD}
+ACTION_SPACES = {
+    "lane-keep": LANE_KEEP_FIVE,
+    "lane-keep-yield": LANE_KEEP_YIELD,
+    "lane-change": LANE_CHANGE_SEVEN,
+    "lane-change-yield": LANE_CHANGE_YIELD,
+}
 """The `actions` config key's values."""

@@ -77,14 +77,17 @@ class HalvingSettings:
         if not (isinstance(self.floor, int) and self.floor >= 1):
             raise ValueError(f"HalvingSettings.floor = {self.floor!r}: an integer >= 1")
         if self.final not in HALVING_FINAL:
-            raise ValueError(f"HalvingSettings.final = {self.final!r}: one of "
-                             + ", ".join(HALVING_FINAL))
+            raise ValueError(
+                f"HalvingSettings.final = {self.final!r}: one of " + ", ".join(HALVING_FINAL)
+            )
         if self.halve not in HALVING_HALVE:
-            raise ValueError(f"HalvingSettings.halve = {self.halve!r}: one of "
-                             + ", ".join(HALVING_HALVE))
+            raise ValueError(
+                f"HalvingSettings.halve = {self.halve!r}: one of " + ", ".join(HALVING_HALVE)
+            )
         if self.ties not in HALVING_TIES:
-            raise ValueError(f"HalvingSettings.ties = {self.ties!r}: one of "
-                             + ", ".join(HALVING_TIES))
+            raise ValueError(
+                f"HalvingSettings.ties = {self.ties!r}: one of " + ", ".join(HALVING_TIES)
+            )
 
 
 HALVING = HalvingSettings(first=0.75, floor=3)  # chosen on the tuning half (docs/allocation.md)
@@ -177,15 +180,19 @@ def forced_roots(visits: np.ndarray, keep: np.ndarray, n_queries: int) -> np.nda
     return action[order]
 
 
-def split_round(total: int, weights: np.ndarray, q_samples: np.ndarray,
-                keep: np.ndarray) -> list[int]:
+def split_round(
+    total: int, weights: np.ndarray, q_samples: np.ndarray, keep: np.ndarray
+) -> list[int]:
     """The round's queries per sample, adaptive split (at least 1 each)."""
     s = len(weights)
     if total < s:
         return [1] * s
     cols = q_samples[:, keep]
-    spread = np.nan_to_num(np.nanmax(cols, axis=1) - np.nanmin(cols, axis=1), nan=0.0) \
-        if cols.size else np.zeros(s)
+    spread = (
+        np.nan_to_num(np.nanmax(cols, axis=1) - np.nanmin(cols, axis=1), nan=0.0)
+        if cols.size
+        else np.zeros(s)
+    )
     share = weights * (spread + spread.mean() / 4.0)
     if not np.isfinite(share).all() or share.sum() <= 0.0:
         share = np.ones(s)

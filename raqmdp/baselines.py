@@ -102,16 +102,19 @@ class BeliefContext:
 
     def __post_init__(self) -> None:
         if self.phantom not in PHANTOM_MODELS:
-            raise ValueError(f"phantom = {self.phantom!r}: must be one of "
-                             f"{', '.join(PHANTOM_MODELS)}")
+            raise ValueError(
+                f"phantom = {self.phantom!r}: must be one of {', '.join(PHANTOM_MODELS)}"
+            )
         hidden = self.hidden_from_m
-        if hidden is not None and (len(hidden) != self.road.n_lanes
-                                   or any(math.isnan(s) for s in hidden)):
-            raise ValueError(f"hidden_from_m = {hidden!r}: must hold one number (inf "
-                             f"allowed) per lane of the road ({self.road.n_lanes})")
+        if hidden is not None and (
+            len(hidden) != self.road.n_lanes or any(math.isnan(s) for s in hidden)
+        ):
+            raise ValueError(
+                f"hidden_from_m = {hidden!r}: must hold one number (inf "
+                f"allowed) per lane of the road ({self.road.n_lanes})"
+            )
 
-    def hidden_gap_m(self, lane: int, ego_position_m: float, beyond_m: float = -math.inf
-                     ) -> float:
+    def hidden_gap_m(self, lane: int, ego_position_m: float, beyond_m: float = -math.inf) -> float:
         """Gap from the EV's front to the lane's first hidden point, moved to beyond_m if
         it lies before that (the front of the tracked vehicle that hides it), if it lies
         within R [m]; inf: none."""
@@ -137,8 +140,9 @@ def phantom_probability(planner: str, context: BeliefContext) -> float:
     return 0.0
 
 
-def phantom_placements(context: BeliefContext, p: float, gap_m: float | None = None
-                       ) -> list[tuple[str, float, float]]:
+def phantom_placements(
+    context: BeliefContext, p: float, gap_m: float | None = None
+) -> list[tuple[str, float, float]]:
     """(name, gap from the EV front to its rear [m], probability) of each alternative;
     the first stands at gap_m (default: the sensor range R)."""
     r = context.sensor_range_m if gap_m is None else gap_m
@@ -152,14 +156,20 @@ def track_lane(track) -> tuple[int, float]:
     """(lane, from where it is on it) of a track; a track without a lane (a 1-D caller's)
     is on lane 0 from its lane_from_m."""
     road_from = getattr(track, "road_from_m", None)
-    return int(getattr(track, "lane", 0)), float(track.lane_from_m if road_from is None
-                                                 else road_from)
+    return int(getattr(track, "lane", 0)), float(
+        track.lane_from_m if road_from is None else road_from
+    )
 
 
 def _nearest_front_m(ego: EgoState, tracks, lane: int) -> float:
     """Front of the nearest tracked vehicle ahead of the EV on `lane` (now)."""
-    fronts = [t.position_m for t in tracks if track_lane(t)[0] == lane
-              and t.position_m > ego.position_m and t.position_m >= track_lane(t)[1]]
+    fronts = [
+        t.position_m
+        for t in tracks
+        if track_lane(t)[0] == lane
+        and t.position_m > ego.position_m
+        and t.position_m >= track_lane(t)[1]
+    ]
     return min(fronts, default=-math.inf)
 
 
@@ -181,22 +191,27 @@ def nearest_in_lane(items: list, ego_x: float, n: int, lane_of) -> list:
     ranked: dict[tuple[int, bool], list] = {}
     for k, item in enumerate(items):
         ahead = item.position_m > ego_x
-        ranked.setdefault((lane_of(item), ahead), []).append(
-            (abs(item.position_m - ego_x), k))
+        ranked.setdefault((lane_of(item), ahead), []).append((abs(item.position_m - ego_x), k))
     keep = {k for group in ranked.values() for _, k in sorted(group)[:n]}
     return [item for k, item in enumerate(items) if k in keep]
 
 
-def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
-                 context: BeliefContext, truth: WorldSnapshot | None = None,
-                 objects_of_interest: Iterable[str] = ()) -> Belief:
+def build_belief(
+    planner: str,
+    ego: EgoState,
+    tracks: Iterable[TrackLike],
+    context: BeliefContext,
+    truth: WorldSnapshot | None = None,
+    objects_of_interest: Iterable[str] = (),
+) -> Belief:
     """The belief that `planner` plans with (see the module table)."""
     if planner not in BELIEFS:
         raise ValueError(f"belief {planner!r}: must be one of {', '.join(BELIEFS)}")
     wanted = None if context.lanes is None else set(context.lanes)
     tracks = [t for t in tracks if wanted is None or track_lane(t)[0] in wanted]
-    tracks = nearest_in_lane(tracks, ego.position_m, context.nearest_per_lane,
-                             lambda t: track_lane(t)[0])
+    tracks = nearest_in_lane(
+        tracks, ego.position_m, context.nearest_per_lane, lambda t: track_lane(t)[0]
+    )
     objects: list[ObjectEstimate] = []
     variances: list[float] = []
     if planner == "mcts-genie":
@@ -204,26 +219,38 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
             raise ValueError("mcts-genie needs the true world state")
         interest = set(objects_of_interest)
         track_ids = {t.id for t in tracks}
-        seen = [v for v in truth.others
-                if (v.road_lane in wanted if wanted is not None
-                    else v.id in interest or v.id in track_ids)]
-        seen_ids = set(id(v) for v in nearest_in_lane(seen, ego.position_m,
-                                                      context.nearest_per_lane,
-                                                      lambda v: v.road_lane))
+        seen = [
+            v
+            for v in truth.others
+            if (
+                v.road_lane in wanted
+                if wanted is not None
+                else v.id in interest or v.id in track_ids
+            )
+        ]
+        seen_ids = set(
+            id(v)
+            for v in nearest_in_lane(
+                seen, ego.position_m, context.nearest_per_lane, lambda v: v.road_lane
+            )
+        )
         for v in sorted(truth.others, key=lambda v: v.id):
             if id(v) not in seen_ids:
                 continue
-            objects.append(ObjectEstimate(v.id, v.position_m, v.speed_mps, v.length_m,
-                                          v.road_from_m, lane=v.road_lane))
+            objects.append(
+                ObjectEstimate(
+                    v.id, v.position_m, v.speed_mps, v.length_m, v.road_from_m, lane=v.road_lane
+                )
+            )
             variances += [0.0, 0.0]
     else:
         for t in tracks:
             lane, lane_from = track_lane(t)
-            objects.append(ObjectEstimate(t.id, t.position_m, t.speed_mps, t.length_m,
-                                          lane_from, lane=lane))
+            objects.append(
+                ObjectEstimate(t.id, t.position_m, t.speed_mps, t.length_m, lane_from, lane=lane)
+            )
             if planner == "ra-qmdp":
-                variances += [float(getattr(t, "position_var_m2", 0.0)),
-                              float(t.speed_var_mps2)]
+                variances += [float(getattr(t, "position_var_m2", 0.0)), float(t.speed_var_mps2)]
             else:
                 variances += [0.0, 0.0]
         p = phantom_probability(planner, context)
@@ -233,17 +260,26 @@ def build_belief(planner: str, ego: EgoState, tracks: Iterable[TrackLike],
                 lane_gap = context.phantom_gap_m(lane, ego.position_m)
             else:  # a tracked vehicle ahead: a prior only where the view past it is
                 # blocked, and not inside it (beyond its front)
-                lane_gap = context.hidden_gap_m(lane, ego.position_m,
-                                                _nearest_front_m(ego, tracks, lane))
+                lane_gap = context.hidden_gap_m(
+                    lane, ego.position_m, _nearest_front_m(ego, tracks, lane)
+                )
             if math.isinf(lane_gap):
                 continue
             stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"
             for name, gap, prob in phantom_placements(context, p, lane_gap):
                 front = ego.position_m + gap + context.phantom_length_m
-                objects.append(ObjectEstimate(
-                    name.replace("phantom", stem, 1), front, 0.0,
-                    context.phantom_length_m, IN_LANE, existence_prob=prob,
-                    group=stem if prob < 1.0 else "", lane=lane))
+                objects.append(
+                    ObjectEstimate(
+                        name.replace("phantom", stem, 1),
+                        front,
+                        0.0,
+                        context.phantom_length_m,
+                        IN_LANE,
+                        existence_prob=prob,
+                        group=stem if prob < 1.0 else "",
+                        lane=lane,
+                    )
+                )
                 variances += [0.0, 0.0]
     cov = np.diag(variances) if variances else None
     return Belief(ego, tuple(objects), cov, road=context.road)

@@ -34,12 +34,14 @@ class EgoState:
 
     def __post_init__(self) -> None:
         if self.lane_change_steps < 0:
-            raise ValueError(f"EgoState.lane_change_steps = {self.lane_change_steps}: "
-                             "must be >= 0")
-        if self.lane_change_steps > 0 and (self.target_lane is None
-                                           or abs(self.target_lane - self.lane) != 1):
-            raise ValueError(f"EgoState: a lane change from lane {self.lane} needs an "
-                             f"adjacent target_lane, got {self.target_lane!r}")
+            raise ValueError(f"EgoState.lane_change_steps = {self.lane_change_steps}: must be >= 0")
+        if self.lane_change_steps > 0 and (
+            self.target_lane is None or abs(self.target_lane - self.lane) != 1
+        ):
+            raise ValueError(
+                f"EgoState: a lane change from lane {self.lane} needs an "
+                f"adjacent target_lane, got {self.target_lane!r}"
+            )
 
     @property
     def lateral(self) -> tuple[int, int, int]:
@@ -71,8 +73,10 @@ class ObjectEstimate:
         if self.length_m < 0:
             raise ValueError(f"ObjectEstimate {self.id!r}: length_m must be >= 0")
         if not 0.0 <= self.existence_prob <= 1.0:
-            raise ValueError(f"ObjectEstimate {self.id!r}: existence_prob = "
-                             f"{self.existence_prob!r} must be in [0, 1]")
+            raise ValueError(
+                f"ObjectEstimate {self.id!r}: existence_prob = "
+                f"{self.existence_prob!r} must be in [0, 1]"
+            )
 
 
 @dataclass(frozen=True)
@@ -94,18 +98,24 @@ class Belief:
         for obj in self.objects:
             if obj.group:
                 if obj.existence_prob >= 1.0:
-                    raise ValueError(f"ObjectEstimate {obj.id!r}: an object of group "
-                                     f"{obj.group!r} must have existence_prob < 1")
+                    raise ValueError(
+                        f"ObjectEstimate {obj.id!r}: an object of group "
+                        f"{obj.group!r} must have existence_prob < 1"
+                    )
                 totals[obj.group] = totals.get(obj.group, 0.0) + obj.existence_prob
         for group, total in totals.items():
             if total > 1.0 + 1e-12:
-                raise ValueError(f"Belief: the existence probabilities of group {group!r} "
-                                 f"sum to {total!r}; they must sum to at most 1")
+                raise ValueError(
+                    f"Belief: the existence probabilities of group {group!r} "
+                    f"sum to {total!r}; they must sum to at most 1"
+                )
         if self.covariance is not None:
             cov = np.asarray(self.covariance, dtype=np.float64)
             if cov.shape != (2 * k, 2 * k):
-                raise ValueError(f"Belief.covariance has shape {cov.shape}, expected "
-                                 f"({2 * k}, {2 * k}) for {k} objects")
+                raise ValueError(
+                    f"Belief.covariance has shape {cov.shape}, expected "
+                    f"({2 * k}, {2 * k}) for {k} objects"
+                )
             if not np.all(np.isfinite(cov)) or not np.allclose(cov, cov.T, atol=1e-9):
                 raise ValueError("Belief.covariance must be finite and symmetric")
             object.__setattr__(self, "covariance", cov)

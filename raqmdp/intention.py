@@ -39,8 +39,7 @@ from .world import NEVER_IN_LANE
 INTENTION_MODES = ("none", "estimate")
 """none: no planner models the intention (the merger always goes); estimate: see above."""
 YIELD_SUFFIX = "/yields"
-INTENTION_COLUMNS = ("mv_yields", "mv_merged_behind", "p_yield_1s", "p_yield_2s",
-                     "p_yield_3s")
+INTENTION_COLUMNS = ("mv_yields", "mv_merged_behind", "p_yield_1s", "p_yield_2s", "p_yield_3s")
 """The episode row's intention columns (raqmdp.cosim.intention.IntentionRuntime.columns)."""
 
 
@@ -69,27 +68,31 @@ def with_intention(belief: Belief, merger_id: str, p_yield: float) -> Belief:
         return belief
     goes = belief.objects[index]
     if goes.existence_prob < 1.0 or goes.group:
-        raise ValueError(f"with_intention: object {merger_id!r} is uncertain already "
-                         "(existence_prob < 1 or a group); cannot cross its intention")
+        raise ValueError(
+            f"with_intention: object {merger_id!r} is uncertain already "
+            "(existence_prob < 1 or a group); cannot cross its intention"
+        )
     if not math.isfinite(goes.lane_from_m) or goes.position_m >= goes.lane_from_m:
         return belief
     yields = replace(goes, id=merger_id + YIELD_SUFFIX, lane_from_m=NEVER_IN_LANE)
     cov = belief.covariance_matrix()
     if p_yield == 1.0:  # its speed no longer matters: no sigma points along it
-        objects = belief.objects[:index] + (yields,) + belief.objects[index + 1:]
+        objects = belief.objects[:index] + (yields,) + belief.objects[index + 1 :]
         cov = cov.copy()
-        cov[2 * index:2 * index + 2, :] = 0.0
-        cov[:, 2 * index:2 * index + 2] = 0.0
+        cov[2 * index : 2 * index + 2, :] = 0.0
+        cov[:, 2 * index : 2 * index + 2] = 0.0
         return Belief(belief.ego, objects, cov, road=belief.road)
     group = f"intention:{merger_id}"
-    alternatives = (replace(goes, existence_prob=1.0 - p_yield, group=group),
-                    replace(yields, existence_prob=p_yield, group=group))
-    objects = belief.objects[:index] + alternatives + belief.objects[index + 1:]
+    alternatives = (
+        replace(goes, existence_prob=1.0 - p_yield, group=group),
+        replace(yields, existence_prob=p_yield, group=group),
+    )
+    objects = belief.objects[:index] + alternatives + belief.objects[index + 1 :]
     k = len(belief.objects)
     # insert the yields alternative's two variables (zero variance) after the goes one's
     order = list(range(2 * index + 2)) + [2 * k, 2 * k + 1] + list(range(2 * index + 2, 2 * k))
     wide = np.zeros((2 * k + 2, 2 * k + 2))
-    wide[:2 * k, :2 * k] = cov
+    wide[: 2 * k, : 2 * k] = cov
     return Belief(belief.ego, objects, wide[np.ix_(order, order)], road=belief.road)
 
 
@@ -100,4 +103,3 @@ def intention_of(belief: Belief, merger_id: str) -> float:
         if obj.id == merger_id + YIELD_SUFFIX:
             p = obj.existence_prob
     return p
-

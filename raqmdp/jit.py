@@ -36,8 +36,11 @@ from numba.core import caching
 BIG = 1.0e9  # stands for +inf inside kernels (no lead, never in lane) [m]
 PACKAGE = Path(__file__).resolve().parent
 COMPILE_ESTIMATE_S = 15  # a cold first episode's compilation on one core (measured)
-_KERNEL_MODULE = re.compile(r"^\s*(from\s+\S*jit\s+import\s+[^\n]*\bkernel\b|import numba"
-                            r"|from numba)", re.M)
+_KERNEL_MODULE = re.compile(
+    r"^\s*(from\s+\S*jit\s+import\s+[^\n]*\bkernel\b|import numba"
+    r"|from numba)",
+    re.M,
+)
 _lock = threading.Lock()
 _state: dict = {}  # "dir": the resolved cache folder; "noticed": the notice was shown
 
@@ -68,8 +71,10 @@ def _imports(path: Path, package: Path) -> set[Path]:
     found: set[Path] = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom):
-            base = ".".join((pkg[:len(pkg) - node.level + 1] if node.level else [])
-                            + ([node.module] if node.module else []))
+            base = ".".join(
+                (pkg[: len(pkg) - node.level + 1] if node.level else [])
+                + ([node.module] if node.module else [])
+            )
             names = [base] + [f"{base}.{a.name}" for a in node.names]
         elif isinstance(node, ast.Import):
             names = [a.name for a in node.names]
@@ -132,8 +137,12 @@ def compile_notice() -> None:
             return
         _state["noticed"] = True
     if logging.getLogger("raqmdp").isEnabledFor(logging.WARNING):
-        print(f"raqmdp: compiling the planner once, about {COMPILE_ESTIMATE_S} s "
-              f"(cached in {cache_dir()})", file=sys.stderr, flush=True)
+        print(
+            f"raqmdp: compiling the planner once, about {COMPILE_ESTIMATE_S} s "
+            f"(cached in {cache_dir()})",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 class _Locator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
@@ -185,8 +194,9 @@ class _LazyCache:
 
 def kernel(func=None, **overrides):
     """`numba.njit` with the project's options; usable as `@kernel` or `@kernel(...)`."""
-    options: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False,
-                                   fastmath=True)
+    options: dict[str, Any] = dict(
+        cache=True, nogil=True, error_model="numpy", boundscheck=False, fastmath=True
+    )
     options.update(overrides)
 
     cache = options.pop("cache")

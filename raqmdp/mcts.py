@@ -23,8 +23,18 @@ import numpy as np
 
 from .jit import BIG, kernel
 from .params import KernelParams
-from .road import (HI, KIND, LANE_FROM, LO, N_COLUMNS, OFFSET, SINGLE_LANE, Road,
-                   available_k, lane_rows)
+from .road import (
+    HI,
+    KIND,
+    LANE_FROM,
+    LO,
+    N_COLUMNS,
+    OFFSET,
+    SINGLE_LANE,
+    Road,
+    available_k,
+    lane_rows,
+)
 from .rollout import rollout_k, step_k
 
 UNTRIED = 1.0e300  # edge_q of an untried edge: above every UCT score (finite: fastmath)
@@ -46,8 +56,17 @@ def layout_k(slots):
     stride = np.uint64(2 * slots + 4)  # 16, 32, 64 or 128 uint32 (see TreeBuffers)
     x_shift = np.uint64(1 if slots == 6 else (2 if slots == 14 else (3 if slots == 30 else 4)))
     c_best = ns + ns
-    return (stride, x_shift, ns, c_best, c_best + one, c_best + one + one,
-            c_best + one + one + one, ns, ns + one)
+    return (
+        stride,
+        x_shift,
+        ns,
+        c_best,
+        c_best + one,
+        c_best + one + one,
+        c_best + one + one + one,
+        ns,
+        ns + one,
+    )
 
 
 @kernel(inline="always")
@@ -69,15 +88,17 @@ def offered_k(acts, always, others, x, v, lane, remaining, road, p):
     mask = always
     if others:
         for a in range(acts.shape[0]):
-            if int(acts[a, KIND]) != 0 and available_k(acts, a, x, v, lane, remaining, road,
-                                                       p.lc_steps, p.dt):
+            if int(acts[a, KIND]) != 0 and available_k(
+                acts, a, x, v, lane, remaining, road, p.lc_steps, p.dt
+            ):
                 mask |= np.uint64(1) << np.uint64(a)
     return mask
 
 
 @kernel(inline="always")
-def init_node_k(irec, frec, xrec, o, slots, offered, crashed, reward, x, v, a, lane, target,
-                remaining):
+def init_node_k(
+    irec, frec, xrec, o, slots, offered, crashed, reward, x, v, a, lane, target, remaining
+):
     """Node o with every offered action untried, its crash flag, edge reward and EV state.
 
     offered: bit mask of the actions offered here (`offered_k`). A slot beyond the
@@ -106,10 +127,36 @@ def init_node_k(irec, frec, xrec, o, slots, offered, crashed, reward, x, v, a, l
 
 
 @kernel
-def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lane_start,
-             road, ego_len, acts, depth, n_queries, uniforms, sqrt_log, inv_sqrt, inv_n, p,
-             irec, frec, xrec, layout, path_node, path_act, out_q, out_n, forced,
-             start_nodes):
+def search_k(
+    ego_x,
+    ego_v,
+    ego_a,
+    ego_lane,
+    ego_target,
+    ego_remaining,
+    objs,
+    lane_start,
+    road,
+    ego_len,
+    acts,
+    depth,
+    n_queries,
+    uniforms,
+    sqrt_log,
+    inv_sqrt,
+    inv_n,
+    p,
+    irec,
+    frec,
+    xrec,
+    layout,
+    path_node,
+    path_act,
+    out_q,
+    out_n,
+    forced,
+    start_nodes,
+):
     """Run `n_queries` MCTS queries from the root state; write root Q and visits.
 
     forced: int64 [n_queries], the root action of each query, or -1 for the kernel's own
@@ -156,10 +203,22 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
     horizon = depth + int(p.terminal_steps)  # the rollout's end: the terminal value past depth
 
     if start_nodes == 0:
-        init_node_k(irec, frec, xrec, zero, slots,
-                    offered_k(acts, always, others, ego_x, ego_v, ego_lane, ego_remaining,
-                              road, p),
-                    False, 0.0, ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining)
+        init_node_k(
+            irec,
+            frec,
+            xrec,
+            zero,
+            slots,
+            offered_k(acts, always, others, ego_x, ego_v, ego_lane, ego_remaining, road, p),
+            False,
+            0.0,
+            ego_x,
+            ego_v,
+            ego_a,
+            ego_lane,
+            ego_target,
+            ego_remaining,
+        )
         frec[c_val] = -UNTRIED
         next_free = stride
     else:
@@ -198,18 +257,43 @@ def search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs, lan
                 next_free += stride
                 px = node >> x_shift
                 x1, v1, a1, l1, g1, r1, cost, crashed = step_k(
-                    xrec[px], xrec[px + one], xrec[px + one + one],
-                    int(xrec[px + np.uint64(3)]), int(xrec[px + np.uint64(4)]),
-                    int(xrec[px + np.uint64(5)]), d * p.dt, acts[a_sel, LO], acts[a_sel, HI],
+                    xrec[px],
+                    xrec[px + one],
+                    xrec[px + one + one],
+                    int(xrec[px + np.uint64(3)]),
+                    int(xrec[px + np.uint64(4)]),
+                    int(xrec[px + np.uint64(5)]),
+                    d * p.dt,
+                    acts[a_sel, LO],
+                    acts[a_sel, HI],
                     int(acts[a_sel, KIND]) if others else 0,
-                    int(acts[a_sel, OFFSET]) if others else 0, objs, lane_start, ego_len, p)
-                init_node_k(irec, frec, xrec, nxt, slots,
-                            offered_k(acts, always, others, x1, v1, l1, r1, road, p),
-                            crashed, -cost, x1, v1, a1, l1, g1, r1)
+                    int(acts[a_sel, OFFSET]) if others else 0,
+                    objs,
+                    lane_start,
+                    ego_len,
+                    p,
+                )
+                init_node_k(
+                    irec,
+                    frec,
+                    xrec,
+                    nxt,
+                    slots,
+                    offered_k(acts, always, others, x1, v1, l1, r1, road, p),
+                    crashed,
+                    -cost,
+                    x1,
+                    v1,
+                    a1,
+                    l1,
+                    g1,
+                    r1,
+                )
                 irec[node + a_sel] = nxt
                 if not crashed and d + 1 < horizon:
-                    leaf = rollout_k(x1, v1, a1, l1, g1, r1, d + 1, horizon, objs, lane_start,
-                                     ego_len, p)
+                    leaf = rollout_k(
+                        x1, v1, a1, l1, g1, r1, d + 1, horizon, objs, lane_start, ego_len, p
+                    )
                 frec[(nxt >> one) + c_val] = leaf
                 break
             d += 1
@@ -268,7 +352,7 @@ def _aligned(n: int, dtype, align: int = 64) -> np.ndarray:
     dtype = np.dtype(dtype)
     raw = np.zeros(n * dtype.itemsize + align, dtype=np.uint8)
     offset = -raw.ctypes.data % align
-    return raw[offset:offset + n * dtype.itemsize].view(dtype)
+    return raw[offset : offset + n * dtype.itemsize].view(dtype)
 
 
 class TreeBuffers:
@@ -296,7 +380,7 @@ class TreeBuffers:
             raise ValueError(f"{n_actions} actions: the tree records hold at most 62")
         m = max_queries + 2
         stride = 2 * slots + 4
-        if m * stride >= 2 ** 32:
+        if m * stride >= 2**32:
             raise ValueError(f"a tree of {max_queries} queries does not fit 32-bit offsets")
         self.capacity = max_queries
         self.n_actions = n_actions
@@ -318,11 +402,24 @@ class TreeBuffers:
         return self._no_forcing[:n]
 
 
-def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_length: float,
-           actions, depth: int, n_queries: int, uniforms: np.ndarray,
-           params: KernelParams, buffers: TreeBuffers | None = None, *,
-           road: Road = SINGLE_LANE, ego_lane: int = 0, ego_target: int | None = None,
-           ego_remaining: int = 0):
+def search(
+    ego_x: float,
+    ego_v: float,
+    ego_a: float,
+    objects: np.ndarray,
+    ego_length: float,
+    actions,
+    depth: int,
+    n_queries: int,
+    uniforms: np.ndarray,
+    params: KernelParams,
+    buffers: TreeBuffers | None = None,
+    *,
+    road: Road = SINGLE_LANE,
+    ego_lane: int = 0,
+    ego_target: int | None = None,
+    ego_remaining: int = 0,
+):
     """One MCTS from a sample; returns (q [A], visits [A], nodes used).
 
     objects: [K, 4] (position, speed, length, lane_from: all in the EV's lane) or [K, 5]
@@ -340,8 +437,12 @@ def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_le
     uniforms = np.ascontiguousarray(uniforms, dtype=np.float64)
     if uniforms.shape[0] < n_queries:
         raise ValueError("need one uniform draw per query")
-    if buffers is None or buffers.capacity < n_queries or buffers.n_actions != len(acts) \
-            or buffers.path_act.shape[0] < depth + 1:
+    if (
+        buffers is None
+        or buffers.capacity < n_queries
+        or buffers.n_actions != len(acts)
+        or buffers.path_act.shape[0] < depth + 1
+    ):
         buffers = TreeBuffers(n_queries, len(acts), depth)
     for value, name in ((ego_x, "ego_x"), (ego_v, "ego_v"), (ego_a, "ego_a")):
         if not math.isfinite(value):
@@ -350,11 +451,26 @@ def search(ego_x: float, ego_v: float, ego_a: float, objects: np.ndarray, ego_le
         raise ValueError(f"ego_lane = {ego_lane}: the road has lanes 0..{road.n_lanes - 1}")
     out_q = np.empty(len(acts))
     out_n = np.empty(len(acts), dtype=np.int64)
-    used = run_search(float(ego_x), float(ego_v), float(ego_a), objs, float(ego_length), acts,
-                      int(depth), int(n_queries), uniforms, params, buffers, out_q, out_n,
-                      lane_start=lane_start, road=road.array(), ego_lane=int(ego_lane),
-                      ego_target=int(ego_lane if ego_target is None else ego_target),
-                      ego_remaining=int(ego_remaining))
+    used = run_search(
+        float(ego_x),
+        float(ego_v),
+        float(ego_a),
+        objs,
+        float(ego_length),
+        acts,
+        int(depth),
+        int(n_queries),
+        uniforms,
+        params,
+        buffers,
+        out_q,
+        out_n,
+        lane_start=lane_start,
+        road=road.array(),
+        ego_lane=int(ego_lane),
+        ego_target=int(ego_lane if ego_target is None else ego_target),
+        ego_remaining=int(ego_remaining),
+    )
     return out_q, out_n, used
 
 
@@ -364,8 +480,9 @@ def action_table(actions) -> np.ndarray:
         return actions.table()
     acts = np.asarray(actions, dtype=np.float64)
     if acts.ndim != 2 or acts.shape[0] < 1 or acts.shape[1] not in (2, 4):
-        raise ValueError("actions must be an ActionSpace, an [A, 4] action table or [A, 2] "
-                         "LaneKeep intervals")
+        raise ValueError(
+            "actions must be an ActionSpace, an [A, 4] action table or [A, 2] LaneKeep intervals"
+        )
     if acts.shape[1] == 2:
         acts = np.hstack([acts, np.zeros((len(acts), 2))])
     return np.ascontiguousarray(acts)
@@ -387,12 +504,29 @@ def object_rows(objects) -> np.ndarray:
     return objs
 
 
-def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_length: float,
-               acts: np.ndarray, depth: int, n_queries: int, uniforms: np.ndarray,
-               params: KernelParams, buffers: TreeBuffers, out_q: np.ndarray,
-               out_n: np.ndarray, forced: np.ndarray | None = None,
-               start_nodes: int = 0, *, lane_start: np.ndarray, road: np.ndarray,
-               ego_lane: int = 0, ego_target: int = 0, ego_remaining: int = 0) -> int:
+def run_search(
+    ego_x: float,
+    ego_v: float,
+    ego_a: float,
+    objs: np.ndarray,
+    ego_length: float,
+    acts: np.ndarray,
+    depth: int,
+    n_queries: int,
+    uniforms: np.ndarray,
+    params: KernelParams,
+    buffers: TreeBuffers,
+    out_q: np.ndarray,
+    out_n: np.ndarray,
+    forced: np.ndarray | None = None,
+    start_nodes: int = 0,
+    *,
+    lane_start: np.ndarray,
+    road: np.ndarray,
+    ego_lane: int = 0,
+    ego_target: int = 0,
+    ego_remaining: int = 0,
+) -> int:
     """`search_k` on the arrays of `buffers`, without checks (the planner's hot path).
 
     objs, lane_start: `raqmdp.road.lane_rows`; road: `Road.array()`; acts: the action
@@ -403,8 +537,35 @@ def run_search(ego_x: float, ego_v: float, ego_a: float, objs: np.ndarray, ego_l
     b = buffers
     if forced is None:
         forced = b.no_forcing(n_queries)
-    return int(search_k(ego_x, ego_v, ego_a, ego_lane, ego_target, ego_remaining, objs,
-                        lane_start, road, ego_length, acts, depth, n_queries, uniforms,
-                        b.sqrt_log, b.inv_sqrt, b.inv_n, params, b.irec, b.frec, b.xrec,
-                        b.layout, b.path_node, b.path_act, out_q, out_n, forced,
-                        int(start_nodes)))
+    return int(
+        search_k(
+            ego_x,
+            ego_v,
+            ego_a,
+            ego_lane,
+            ego_target,
+            ego_remaining,
+            objs,
+            lane_start,
+            road,
+            ego_length,
+            acts,
+            depth,
+            n_queries,
+            uniforms,
+            b.sqrt_log,
+            b.inv_sqrt,
+            b.inv_n,
+            params,
+            b.irec,
+            b.frec,
+            b.xrec,
+            b.layout,
+            b.path_node,
+            b.path_act,
+            out_q,
+            out_n,
+            forced,
+            int(start_nodes),
+        )
+    )

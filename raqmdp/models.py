@@ -27,8 +27,12 @@ from .params import IDMParams, KernelParams, StopParams, kernel_params
 def safe_distance_k(v, v_lead, p):
     """s*(v, v_lead), paper eq. 8 (Mobileye RSS, Lemma 2) [m]."""
     reach = v + p.rho * p.a_max
-    d = (v * p.rho + 0.5 * p.a_max * p.rho * p.rho + reach * reach / (2.0 * p.b_safe)
-         - v_lead * v_lead / (2.0 * p.b_max))
+    d = (
+        v * p.rho
+        + 0.5 * p.a_max * p.rho * p.rho
+        + reach * reach / (2.0 * p.b_safe)
+        - v_lead * v_lead / (2.0 * p.b_max)
+    )
     return max(d, p.s0)
 
 
@@ -111,15 +115,19 @@ def safe_distance(v_mps, v_lead_mps, params: IDMParams = IDMParams()):
     p = params
     v = np.asarray(v_mps, dtype=np.float64)
     vl = np.asarray(v_lead_mps, dtype=np.float64)
-    d = (v * p.rho_s + 0.5 * p.a_max_mps2 * p.rho_s ** 2
-         + (v + p.rho_s * p.a_max_mps2) ** 2 / (2 * p.b_safe_mps2)
-         - vl ** 2 / (2 * p.b_max_mps2))
+    d = (
+        v * p.rho_s
+        + 0.5 * p.a_max_mps2 * p.rho_s**2
+        + (v + p.rho_s * p.a_max_mps2) ** 2 / (2 * p.b_safe_mps2)
+        - vl**2 / (2 * p.b_max_mps2)
+    )
     out = np.maximum(p.s0_m, d)
     return float(out) if out.ndim == 0 else out
 
 
-def idm_acceleration(v_mps: float, gap_m: float = math.inf, v_lead_mps: float = 0.0,
-                     params: IDMParams = IDMParams()) -> float:
+def idm_acceleration(
+    v_mps: float, gap_m: float = math.inf, v_lead_mps: float = 0.0, params: IDMParams = IDMParams()
+) -> float:
     """IDM acceleration of paper eq. 7 with the RSS s* [m/s^2], bounded below by -b_max.
 
     gap_m: bumper-to-bumper distance to the lead; inf (default) for a free road.
@@ -128,9 +136,14 @@ def idm_acceleration(v_mps: float, gap_m: float = math.inf, v_lead_mps: float = 
     return float(idm_k(float(v_mps), gap, float(v_lead_mps), _kp(params)))
 
 
-def reference_acceleration(v_mps: float, gap_m: float = math.inf, v_lead_mps: float = 0.0,
-                           params: IDMParams = IDMParams(), stop: StopParams = StopParams(),
-                           kernel_p: KernelParams | None = None) -> float:
+def reference_acceleration(
+    v_mps: float,
+    gap_m: float = math.inf,
+    v_lead_mps: float = 0.0,
+    params: IDMParams = IDMParams(),
+    stop: StopParams = StopParams(),
+    kernel_p: KernelParams | None = None,
+) -> float:
     """a_ref of `reference_accel_k`: IDM/RSS with the comfortable stop [m/s^2].
 
     kernel_p: prebuilt kernel parameters (a hot caller's shortcut; params and stop are
@@ -141,14 +154,22 @@ def reference_acceleration(v_mps: float, gap_m: float = math.inf, v_lead_mps: fl
     return float(_reference_accel(float(v_mps), gap, float(v_lead_mps), p))
 
 
-def lane_keep_acceleration(v_mps: float, lo_mps2: float, hi_mps2: float,
-                           gap_m: float = math.inf, v_lead_mps: float = 0.0,
-                           params: IDMParams = IDMParams(),
-                           stop: StopParams = StopParams()) -> float:
+def lane_keep_acceleration(
+    v_mps: float,
+    lo_mps2: float,
+    hi_mps2: float,
+    gap_m: float = math.inf,
+    v_lead_mps: float = 0.0,
+    params: IDMParams = IDMParams(),
+    stop: StopParams = StopParams(),
+) -> float:
     """What LaneKeep [lo, hi] commands in the tree: a_ref clipped to [lo, hi] [m/s^2]."""
     gap = BIG if not math.isfinite(gap_m) else float(gap_m)
-    return float(_lane_keep_accel(float(v_mps), gap, float(v_lead_mps), float(lo_mps2),
-                                  float(hi_mps2), _kp(params, stop)))
+    return float(
+        _lane_keep_accel(
+            float(v_mps), gap, float(v_lead_mps), float(lo_mps2), float(hi_mps2), _kp(params, stop)
+        )
+    )
 
 
 def advance(x_m: float, v_mps: float, a_mps2: float, dt_s: float):

@@ -23,15 +23,25 @@ def _check(condition: bool, owner: str, name: str, value, allowed: str) -> None:
 def _check_finite_positive(obj, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _check(isinstance(value, (int, float)) and math.isfinite(value) and value > 0,
-               type(obj).__name__, name, value, "a finite number > 0")
+        _check(
+            isinstance(value, (int, float)) and math.isfinite(value) and value > 0,
+            type(obj).__name__,
+            name,
+            value,
+            "a finite number > 0",
+        )
 
 
 def _check_finite_nonnegative(obj, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _check(isinstance(value, (int, float)) and math.isfinite(value) and value >= 0,
-               type(obj).__name__, name, value, "a finite number >= 0")
+        _check(
+            isinstance(value, (int, float)) and math.isfinite(value) and value >= 0,
+            type(obj).__name__,
+            name,
+            value,
+            "a finite number >= 0",
+        )
 
 
 @dataclass(frozen=True)
@@ -51,10 +61,16 @@ class IDMParams:
     b_max_mps2: float = 8.0  # b_max, maximum deceleration [m/s^2]
 
     def __post_init__(self) -> None:
-        _check_finite_positive(self, "s0_m", "rho_s", "v_desired_mps", "a_max_mps2",
-                               "b_safe_mps2", "b_max_mps2")
-        _check(self.b_safe_mps2 <= self.b_max_mps2, "IDMParams", "b_safe_mps2",
-               self.b_safe_mps2, f"<= b_max_mps2 ({self.b_max_mps2})")
+        _check_finite_positive(
+            self, "s0_m", "rho_s", "v_desired_mps", "a_max_mps2", "b_safe_mps2", "b_max_mps2"
+        )
+        _check(
+            self.b_safe_mps2 <= self.b_max_mps2,
+            "IDMParams",
+            "b_safe_mps2",
+            self.b_safe_mps2,
+            f"<= b_max_mps2 ({self.b_max_mps2})",
+        )
 
 
 @dataclass(frozen=True)
@@ -179,38 +195,102 @@ class PlannerConfig:
         name = "PlannerConfig"
         for key in ("depth", "queries", "seed"):
             value = getattr(self, key)
-            _check(isinstance(value, int) and not isinstance(value, bool), name, key, value,
-                   "an integer")
-        _check(1 <= self.depth <= MAX_DEPTH, name, "depth", self.depth,
-               f"an integer in [1, {MAX_DEPTH}]")
-        _check(1 <= self.queries <= MAX_QUERIES, name, "queries", self.queries,
-               f"an integer in [1, {MAX_QUERIES}]")
+            _check(
+                isinstance(value, int) and not isinstance(value, bool),
+                name,
+                key,
+                value,
+                "an integer",
+            )
+        _check(
+            1 <= self.depth <= MAX_DEPTH,
+            name,
+            "depth",
+            self.depth,
+            f"an integer in [1, {MAX_DEPTH}]",
+        )
+        _check(
+            1 <= self.queries <= MAX_QUERIES,
+            name,
+            "queries",
+            self.queries,
+            f"an integer in [1, {MAX_QUERIES}]",
+        )
         _check(self.seed >= 0, name, "seed", self.seed, "an integer >= 0")
         _check_finite_positive(self, "step_s")
         _check_finite_nonnegative(self, "uct_c", "alpha")
-        _check(isinstance(self.epsilon, (int, float)) and 0.0 <= self.epsilon <= 1.0,
-               name, "epsilon", self.epsilon, "a number in [0, 1]")
-        _check(isinstance(self.discount, (int, float)) and 0.0 < self.discount <= 1.0,
-               name, "discount", self.discount, "a number in (0, 1]")
+        _check(
+            isinstance(self.epsilon, (int, float)) and 0.0 <= self.epsilon <= 1.0,
+            name,
+            "epsilon",
+            self.epsilon,
+            "a number in [0, 1]",
+        )
+        _check(
+            isinstance(self.discount, (int, float)) and 0.0 < self.discount <= 1.0,
+            name,
+            "discount",
+            self.discount,
+            "a number in (0, 1]",
+        )
         _check(self.backup in ("max", "mean"), name, "backup", self.backup, '"max" or "mean"')
-        _check(self.risk in RISK_MEASURES, name, "risk", self.risk,
-               "one of " + ", ".join(RISK_MEASURES))
-        _check(isinstance(self.risk_beta, (int, float)) and 0.0 <= self.risk_beta <= 1.0,
-               name, "risk_beta", self.risk_beta, "a number in [0, 1]")
+        _check(
+            self.risk in RISK_MEASURES,
+            name,
+            "risk",
+            self.risk,
+            "one of " + ", ".join(RISK_MEASURES),
+        )
+        _check(
+            isinstance(self.risk_beta, (int, float)) and 0.0 <= self.risk_beta <= 1.0,
+            name,
+            "risk_beta",
+            self.risk_beta,
+            "a number in [0, 1]",
+        )
         _check_finite_nonnegative(self, "risk_kappa")
-        _check(self.root_rule in ("epsilon-greedy", "racing", "halving"), name, "root_rule",
-               self.root_rule, '"epsilon-greedy", "racing" or "halving"')
-        _check(self.split in ("even", "adaptive"), name, "split", self.split,
-               '"even" or "adaptive"')
-        _check(isinstance(self.rounds, int) and not isinstance(self.rounds, bool)
-               and 1 <= self.rounds <= 64, name, "rounds", self.rounds, "an integer in [1, 64]")
-        _check(self.dominated in DOMINATED, name, "dominated", self.dominated,
-               " or ".join(f'"{d}"' for d in DOMINATED))
-        _check(isinstance(self.terminal_steps, int) and not isinstance(self.terminal_steps, bool)
-               and 0 <= self.terminal_steps <= MAX_TERMINAL_STEPS, name, "terminal_steps",
-               self.terminal_steps, f"an integer in [0, {MAX_TERMINAL_STEPS}]")
-        _check(self.rollout_a_min_mps2 <= self.rollout_a_max_mps2, name,
-               "rollout_a_min_mps2", self.rollout_a_min_mps2, "<= rollout_a_max_mps2")
+        _check(
+            self.root_rule in ("epsilon-greedy", "racing", "halving"),
+            name,
+            "root_rule",
+            self.root_rule,
+            '"epsilon-greedy", "racing" or "halving"',
+        )
+        _check(
+            self.split in ("even", "adaptive"), name, "split", self.split, '"even" or "adaptive"'
+        )
+        _check(
+            isinstance(self.rounds, int)
+            and not isinstance(self.rounds, bool)
+            and 1 <= self.rounds <= 64,
+            name,
+            "rounds",
+            self.rounds,
+            "an integer in [1, 64]",
+        )
+        _check(
+            self.dominated in DOMINATED,
+            name,
+            "dominated",
+            self.dominated,
+            " or ".join(f'"{d}"' for d in DOMINATED),
+        )
+        _check(
+            isinstance(self.terminal_steps, int)
+            and not isinstance(self.terminal_steps, bool)
+            and 0 <= self.terminal_steps <= MAX_TERMINAL_STEPS,
+            name,
+            "terminal_steps",
+            self.terminal_steps,
+            f"an integer in [0, {MAX_TERMINAL_STEPS}]",
+        )
+        _check(
+            self.rollout_a_min_mps2 <= self.rollout_a_max_mps2,
+            name,
+            "rollout_a_min_mps2",
+            self.rollout_a_min_mps2,
+            "<= rollout_a_max_mps2",
+        )
 
 
 class KernelParams(NamedTuple):
@@ -244,29 +324,48 @@ class KernelParams(NamedTuple):
     terminal_steps: float  # rollout steps past the horizon (PlannerConfig.terminal_steps)
 
 
-def kernel_params(idm: IDMParams = IDMParams(), cost: CostWeights = CostWeights(),
-                  planner: PlannerConfig = PlannerConfig(),
-                  stop: StopParams = StopParams(), lane_change_s: float = 3.0) -> KernelParams:
+def kernel_params(
+    idm: IDMParams = IDMParams(),
+    cost: CostWeights = CostWeights(),
+    planner: PlannerConfig = PlannerConfig(),
+    stop: StopParams = StopParams(),
+    lane_change_s: float = 3.0,
+) -> KernelParams:
     lc_steps = int(round(lane_change_s / planner.step_s))
     if lc_steps < 1:
-        raise ValueError(f"lane_change_s = {lane_change_s!r}: must last at least one planner "
-                         f"step ({planner.step_s} s)")
+        raise ValueError(
+            f"lane_change_s = {lane_change_s!r}: must last at least one planner "
+            f"step ({planner.step_s} s)"
+        )
     if stop.gap_m < idm.s0_m:
-        raise ValueError(f"StopParams.gap_m = {stop.gap_m!r}: must be >= IDMParams.s0_m "
-                         f"({idm.s0_m})")
+        raise ValueError(
+            f"StopParams.gap_m = {stop.gap_m!r}: must be >= IDMParams.s0_m ({idm.s0_m})"
+        )
     return KernelParams(
-        s0=float(idm.s0_m), rho=float(idm.rho_s), v_des=float(idm.v_desired_mps),
-        a_max=float(idm.a_max_mps2), b_safe=float(idm.b_safe_mps2),
-        b_max=float(idm.b_max_mps2), dt=float(planner.step_s),
-        w_speed=float(cost.speed), w_close=float(cost.closeness), w_crash=float(cost.crash),
-        w_crash_dv=float(cost.crash_per_mps), w_brake=float(cost.hard_brake),
-        brake_thr=float(cost.hard_brake_threshold_mps2), w_jerk=float(cost.jerk),
-        discount=float(planner.discount), uct_c=float(planner.uct_c),
-        epsilon=float(planner.epsilon), rollout_lo=float(planner.rollout_a_min_mps2),
+        s0=float(idm.s0_m),
+        rho=float(idm.rho_s),
+        v_des=float(idm.v_desired_mps),
+        a_max=float(idm.a_max_mps2),
+        b_safe=float(idm.b_safe_mps2),
+        b_max=float(idm.b_max_mps2),
+        dt=float(planner.step_s),
+        w_speed=float(cost.speed),
+        w_close=float(cost.closeness),
+        w_crash=float(cost.crash),
+        w_crash_dv=float(cost.crash_per_mps),
+        w_brake=float(cost.hard_brake),
+        brake_thr=float(cost.hard_brake_threshold_mps2),
+        w_jerk=float(cost.jerk),
+        discount=float(planner.discount),
+        uct_c=float(planner.uct_c),
+        epsilon=float(planner.epsilon),
+        rollout_lo=float(planner.rollout_a_min_mps2),
         rollout_hi=float(planner.rollout_a_max_mps2),
         max_backup=1.0 if planner.backup == "max" else 0.0,
-        stop_gap=float(stop.gap_m), stop_lead_v=float(stop.stationary_lead_mps),
+        stop_gap=float(stop.gap_m),
+        stop_lead_v=float(stop.stationary_lead_mps),
         stop_taper=float(stop.taper_s),
-        w_lane_change=float(cost.lane_change), lc_steps=float(lc_steps),
+        w_lane_change=float(cost.lane_change),
+        lc_steps=float(lc_steps),
         terminal_steps=float(planner.terminal_steps),
     )

@@ -24,8 +24,16 @@ from .costs import TERMS
 from .road import lane_rows
 from .rollout import step_terms_k
 from .params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
-from .allocation import (HALVING, HalvingSettings, candidates, forced_roots, halving_first,
-                         halving_keep, halving_rest, split_round)
+from .allocation import (
+    HALVING,
+    HalvingSettings,
+    candidates,
+    forced_roots,
+    halving_first,
+    halving_keep,
+    halving_rest,
+    split_round,
+)
 from .risk import risk_scores
 from .unscented import SamplingConfig, belief_samples
 
@@ -49,15 +57,31 @@ class Decision:
     n_lanes: int = 0  # lanes of the belief's road (0: not known, e.g. of_action)
 
     @classmethod
-    def of_action(cls, actions: ActionSpace, index: int, planning_ms: float = 0.0,
-                  score: np.ndarray | None = None) -> "Decision":
+    def of_action(
+        cls,
+        actions: ActionSpace,
+        index: int,
+        planning_ms: float = 0.0,
+        score: np.ndarray | None = None,
+    ) -> "Decision":
         """A decision without a tree: action `index` of `actions` (for planners of one's own;
         per-action arrays are the optional `score`, or empty)."""
         n = len(actions)
         empty = np.full(n, np.nan) if score is None else np.asarray(score, dtype=np.float64)
-        return cls(int(index), actions[index], empty, np.full(n, np.nan), np.full(n, np.nan),
-                   np.empty((0, n)), np.empty((0, n), dtype=np.int64), np.empty(0), (), 0, (),
-                   float(planning_ms))
+        return cls(
+            int(index),
+            actions[index],
+            empty,
+            np.full(n, np.nan),
+            np.full(n, np.nan),
+            np.empty((0, n)),
+            np.empty((0, n), dtype=np.int64),
+            np.empty(0),
+            (),
+            0,
+            (),
+            float(planning_ms),
+        )
 
 
 def dominated_actions(q_samples: np.ndarray) -> np.ndarray:
@@ -78,9 +102,16 @@ def dominated_actions(q_samples: np.ndarray) -> np.ndarray:
     return out
 
 
-def combine(q_samples: np.ndarray, weights: np.ndarray, alpha: float,
-            risk: str = "mean-variance", beta: float = 1.0, kappa: float = 0.0,
-            allow_none: bool = False, dominated: str = "allowed"):
+def combine(
+    q_samples: np.ndarray,
+    weights: np.ndarray,
+    alpha: float,
+    risk: str = "mean-variance",
+    beta: float = 1.0,
+    kappa: float = 0.0,
+    allow_none: bool = False,
+    dominated: str = "allowed",
+):
     """Eq. 3, 4 and 1: (q_mean, q_var, score, best index) from per-sample Q values.
 
     risk, beta, kappa: the risk measure of the score (`raqmdp.risk`); the default is the
@@ -123,11 +154,17 @@ class RAQMDPPlanner:
     gives the same decisions.
     """
 
-    def __init__(self, config: PlannerConfig = PlannerConfig(),
-                 actions: ActionSpace = LANE_KEEP_FIVE, idm: IDMParams = IDMParams(),
-                 cost: CostWeights = CostWeights(),
-                 sampling: SamplingConfig = SamplingConfig(),
-                 stop: StopParams = StopParams(), *, halving: HalvingSettings = HALVING):
+    def __init__(
+        self,
+        config: PlannerConfig = PlannerConfig(),
+        actions: ActionSpace = LANE_KEEP_FIVE,
+        idm: IDMParams = IDMParams(),
+        cost: CostWeights = CostWeights(),
+        sampling: SamplingConfig = SamplingConfig(),
+        stop: StopParams = StopParams(),
+        *,
+        halving: HalvingSettings = HALVING,
+    ):
         self.config = config
         self.halving = halving
         self.actions = actions
@@ -148,11 +185,26 @@ class RAQMDPPlanner:
         objs, lane_start = lane_rows(sample.objects, n_lanes)
         ego = sample.ego
         lane, target, remaining = ego.lateral
-        run_search(float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
-                   objs, float(self.sampling.ego_length_m), self._acts,
-                   self.config.depth, n_queries, uniforms, self._params, self._buffers,
-                   self._out_q, self._out_n, lane_start=lane_start, road=road,
-                   ego_lane=lane, ego_target=target, ego_remaining=remaining)
+        run_search(
+            float(ego.position_m),
+            float(ego.speed_mps),
+            float(ego.accel_mps2),
+            objs,
+            float(self.sampling.ego_length_m),
+            self._acts,
+            self.config.depth,
+            n_queries,
+            uniforms,
+            self._params,
+            self._buffers,
+            self._out_q,
+            self._out_n,
+            lane_start=lane_start,
+            road=road,
+            ego_lane=lane,
+            ego_target=target,
+            ego_remaining=remaining,
+        )
         return self._out_q.copy(), self._out_n.copy()
 
     def _rounds(self, samples, weights: np.ndarray, road: np.ndarray, n_lanes: int):
@@ -163,30 +215,51 @@ class RAQMDPPlanner:
         s, n_act = len(samples), len(self.actions)
         while len(self._round_buffers) < s:
             self._round_buffers.append(TreeBuffers(c.queries, n_act, c.depth))
-        state: dict[str, Any] = {"nodes": [0] * s, "q": np.full((s, n_act), np.nan),
-                 "visits": np.zeros((s, n_act), dtype=np.int64), "spent": [0] * s,
-                 "rows": [lane_rows(sample.objects, n_lanes) for sample in samples]}
+        state: dict[str, Any] = {
+            "nodes": [0] * s,
+            "q": np.full((s, n_act), np.nan),
+            "visits": np.zeros((s, n_act), dtype=np.int64),
+            "spent": [0] * s,
+            "rows": [lane_rows(sample.objects, n_lanes) for sample in samples],
+        }
         halving = c.root_rule == "halving"
         # halving's phase 1 gives every tree at least one query (c.queries >= s)
-        plan = [(n_act, max(s, halving_first(c.queries, n_act, self.halving)))] if halving \
+        plan = (
+            [(n_act, max(s, halving_first(c.queries, n_act, self.halving)))]
+            if halving
             else [(n_act, total) for total in split_queries(c.queries, self._n_rounds(s))]
+        )
         keep = np.ones(n_act, dtype=bool)
         r = 0
         while r < len(plan):
             k, total = plan[r]
             q_samples, visits = state["q"], state["visits"]
             if r > 0 and c.root_rule != "epsilon-greedy":
-                _, _, score, _ = combine(q_samples, weights, c.alpha, c.risk, c.risk_beta,
-                                         c.risk_kappa, allow_none=True,
-                                         dominated=c.dominated)
-                keep = halving_keep(score, keep, k, self.halving.ties) if halving \
+                _, _, score, _ = combine(
+                    q_samples,
+                    weights,
+                    c.alpha,
+                    c.risk,
+                    c.risk_beta,
+                    c.risk_kappa,
+                    allow_none=True,
+                    dominated=c.dominated,
+                )
+                keep = (
+                    halving_keep(score, keep, k, self.halving.ties)
+                    if halving
                     else candidates(score, visits, c.uct_c)
+                )
             # (the adaptive split gives each sample one query at least: a round of fewer
             # queries than samples, halving's at tiny budgets, is split evenly instead)
-            budgets = split_round(total, weights, q_samples, keep) \
-                if c.split == "adaptive" and r > 0 and total >= s else split_queries(total, s)
-            self._round(samples, budgets, keep if c.root_rule != "epsilon-greedy" else None,
-                        road, state)
+            budgets = (
+                split_round(total, weights, q_samples, keep)
+                if c.split == "adaptive" and r > 0 and total >= s
+                else split_queries(total, s)
+            )
+            self._round(
+                samples, budgets, keep if c.root_rule != "epsilon-greedy" else None, road, state
+            )
             if halving and r == 0:
                 tried = int(np.isfinite(state["q"]).all(axis=0).sum())
                 plan += halving_rest(c.queries - total, tried, self.halving)
@@ -211,12 +284,27 @@ class RAQMDPPlanner:
             lane, target, remaining = ego.lateral
             rows = state["rows"][i]
             state["nodes"][i] = run_search(
-                float(ego.position_m), float(ego.speed_mps), float(ego.accel_mps2),
-                rows[0], float(self.sampling.ego_length_m), self._acts, c.depth,
-                n_queries, self._rng.random(n_queries), self._params,
-                self._round_buffers[i], self._out_q, self._out_n, forced, state["nodes"][i],
-                lane_start=rows[1], road=road, ego_lane=lane, ego_target=target,
-                ego_remaining=remaining)
+                float(ego.position_m),
+                float(ego.speed_mps),
+                float(ego.accel_mps2),
+                rows[0],
+                float(self.sampling.ego_length_m),
+                self._acts,
+                c.depth,
+                n_queries,
+                self._rng.random(n_queries),
+                self._params,
+                self._round_buffers[i],
+                self._out_q,
+                self._out_n,
+                forced,
+                state["nodes"][i],
+                lane_start=rows[1],
+                road=road,
+                ego_lane=lane,
+                ego_target=target,
+                ego_remaining=remaining,
+            )
             state["q"][i], state["visits"][i] = self._out_q, self._out_n
             state["spent"][i] += n_queries
 
@@ -229,9 +317,12 @@ class RAQMDPPlanner:
             # the road's lanes, as the tree had them: a lane change's target lane must be
             # one of them (a count from the sample's own lanes missed an empty lane left
             # of the EV, and the kernel read past lane_start)
-            n_lanes = decision.n_lanes or 1 + int(max(
-                [sample.ego.lane + 1, *(sample.ego.lateral[:2])]
-                + [int(obj_lane) for obj_lane in sample.objects[:, 4]]))
+            n_lanes = decision.n_lanes or 1 + int(
+                max(
+                    [sample.ego.lane + 1, *(sample.ego.lateral[:2])]
+                    + [int(obj_lane) for obj_lane in sample.objects[:, 4]]
+                )
+            )
             objs, lane_start = lane_rows(sample.objects, n_lanes)
             lane, target, remaining = sample.ego.lateral
             for a in range(len(self.actions)):
@@ -239,10 +330,22 @@ class RAQMDPPlanner:
                     continue
                 lo, hi, offset, kind = self._acts[a]
                 out[i, a] = step_terms_k(
-                    float(sample.ego.position_m), float(sample.ego.speed_mps),
-                    float(sample.ego.accel_mps2), lane, target, remaining, 0.0, lo, hi,
-                    int(kind), int(offset), objs, lane_start, float(self.sampling.ego_length_m),
-                    self._params)
+                    float(sample.ego.position_m),
+                    float(sample.ego.speed_mps),
+                    float(sample.ego.accel_mps2),
+                    lane,
+                    target,
+                    remaining,
+                    0.0,
+                    lo,
+                    hi,
+                    int(kind),
+                    int(offset),
+                    objs,
+                    lane_start,
+                    float(self.sampling.ego_length_m),
+                    self._params,
+                )
         return out
 
     def decide(self, belief: Belief) -> Decision:
@@ -251,14 +354,17 @@ class RAQMDPPlanner:
         samples = sample_set.samples
         budgets = split_queries(self.config.queries, len(samples))
         if min(budgets) < 1:
-            raise ValueError(f"queries = {self.config.queries} is fewer than the "
-                             f"{len(samples)} belief samples")
+            raise ValueError(
+                f"queries = {self.config.queries} is fewer than the {len(samples)} belief samples"
+            )
         n_act = len(self.actions)
         weights = np.array([s.weight for s in samples])
         road, n_lanes = belief.road.array(), belief.road.n_lanes
         if not 0 <= belief.ego.lane < n_lanes:
-            raise ValueError(f"the EV's lane {belief.ego.lane} is not a lane of the belief's "
-                             f"road (0..{n_lanes - 1})")
+            raise ValueError(
+                f"the EV's lane {belief.ego.lane} is not a lane of the belief's "
+                f"road (0..{n_lanes - 1})"
+            )
         if self.config.root_rule == "epsilon-greedy" and self.config.split == "even":
             q_samples = np.empty((len(samples), n_act))
             visits = np.empty((len(samples), n_act), dtype=np.int64)
@@ -271,12 +377,24 @@ class RAQMDPPlanner:
                 survivors = keep
         # An action a tree never tried (fewer queries than actions) has no Q: unusable.
         c = self.config
-        q_mean, q_var, score, best = combine(q_samples, weights, c.alpha, c.risk,
-                                             c.risk_beta, c.risk_kappa,
-                                             dominated=c.dominated)
+        q_mean, q_var, score, best = combine(
+            q_samples, weights, c.alpha, c.risk, c.risk_beta, c.risk_kappa, dominated=c.dominated
+        )
         if survivors is not None and np.isfinite(score[survivors]).any():
             best = int(np.argmax(np.where(survivors & np.isfinite(score), score, -np.inf)))
         elapsed_ms = (time.perf_counter() - start) * 1e3
-        return Decision(best, self.actions[best], score, q_mean, q_var, q_samples, visits,
-                        weights, samples, sample_set.n_used, tuple(budgets), elapsed_ms,
-                        n_lanes)
+        return Decision(
+            best,
+            self.actions[best],
+            score,
+            q_mean,
+            q_var,
+            q_samples,
+            visits,
+            weights,
+            samples,
+            sample_set.n_used,
+            tuple(budgets),
+            elapsed_ms,
+            n_lanes,
+        )

@@ -59,13 +59,16 @@ class PlannerSpec:
 
     def __post_init__(self) -> None:
         if self.make is not None and self.belief not in BELIEFS:
-            raise ValueError(f"planner {self.name!r}: belief = {self.belief!r}: must be one "
-                             f"of {', '.join(BELIEFS)}")
+            raise ValueError(
+                f"planner {self.name!r}: belief = {self.belief!r}: must be one "
+                f"of {', '.join(BELIEFS)}"
+            )
 
 
 def _ra_qmdp(context: PlannerContext) -> RAQMDPPlanner:
-    return RAQMDPPlanner(context.config, context.actions, context.idm, context.cost,
-                         context.sampling, context.stop)
+    return RAQMDPPlanner(
+        context.config, context.actions, context.idm, context.cost, context.sampling, context.stop
+    )
 
 
 REGISTRY: dict[str, PlannerSpec] = {}
@@ -79,17 +82,32 @@ def register(spec: PlannerSpec) -> PlannerSpec:
 
 
 for _name, _risk, _text in (
-        ("ra-qmdp", True, "RA-QMDP: sigma points x existence, one tree each, eq. 1"),
-        ("mcts-p0", False, "MCTS, undetected object present at R with probability 0"),
-        ("mcts-p1", False, "MCTS, undetected object present at R with probability 1"),
-        ("mcts-genie", False, "MCTS on the true state (noise-free)"),
-        ("mcts-noisy", False, "MCTS on the tracker's mean")):
+    ("ra-qmdp", True, "RA-QMDP: sigma points x existence, one tree each, eq. 1"),
+    ("mcts-p0", False, "MCTS, undetected object present at R with probability 0"),
+    ("mcts-p1", False, "MCTS, undetected object present at R with probability 1"),
+    ("mcts-genie", False, "MCTS on the true state (noise-free)"),
+    ("mcts-noisy", False, "MCTS on the tracker's mean"),
+):
     register(PlannerSpec(_name, _name, _ra_qmdp, _risk, _text))
-register(PlannerSpec("idm", "ra-qmdp", None, False,
-                     "no tree search: the motion planner's IDM with the widest interval"))
-register(PlannerSpec("sumo", "ra-qmdp", None, False,
-                     "reference: SUMO's own IDM (Table 1 limits) and LC2013 drive the ego, on "
-                     "the truth", sumo_drives=True))
+register(
+    PlannerSpec(
+        "idm",
+        "ra-qmdp",
+        None,
+        False,
+        "no tree search: the motion planner's IDM with the widest interval",
+    )
+)
+register(
+    PlannerSpec(
+        "sumo",
+        "ra-qmdp",
+        None,
+        False,
+        "reference: SUMO's own IDM (Table 1 limits) and LC2013 drive the ego, on the truth",
+        sumo_drives=True,
+    )
+)
 BUILT_IN = tuple(REGISTRY)
 
 
@@ -103,8 +121,10 @@ def planner_spec(name: str) -> PlannerSpec:
     if isinstance(name, str) and name in REGISTRY:
         return REGISTRY[name]
     if not isinstance(name, str) or not is_user_planner(name):
-        raise ValueError(f"planner = {name!r}: must be one of {', '.join(BUILT_IN)} or "
-                         "'package.module:Name' (docs/planner_plugins.md)")
+        raise ValueError(
+            f"planner = {name!r}: must be one of {', '.join(BUILT_IN)} or "
+            "'package.module:Name' (docs/planner_plugins.md)"
+        )
     module_name, _, attr = name.partition(":")
     try:
         target = getattr(importlib.import_module(module_name), attr)
@@ -112,6 +132,10 @@ def planner_spec(name: str) -> PlannerSpec:
         raise ValueError(f"planner = {name!r}: cannot import it ({exc})") from None
     if not callable(target):
         raise ValueError(f"planner = {name!r}: {attr} is not a class or callable")
-    return PlannerSpec(name, getattr(target, "belief", "ra-qmdp"), target,
-                       bool(getattr(target, "risk_averse", True)),
-                       (target.__doc__ or "").strip().splitlines()[0] if target.__doc__ else "")
+    return PlannerSpec(
+        name,
+        getattr(target, "belief", "ra-qmdp"),
+        target,
+        bool(getattr(target, "risk_averse", True)),
+        (target.__doc__ or "").strip().splitlines()[0] if target.__doc__ else "",
+    )

@@ -32,17 +32,25 @@ def _profile(name: str, table: dict, source: str) -> CostProfile:
     allowed = set(WEIGHT_KEYS) | {"uct_c", "description"}
     unknown = sorted(set(table) - allowed)
     if unknown:
-        raise ValueError(f"{source}: profile [{name}]: unknown key '{unknown[0]}'; allowed: "
-                         + ", ".join(sorted(allowed)))
+        raise ValueError(
+            f"{source}: profile [{name}]: unknown key '{unknown[0]}'; allowed: "
+            + ", ".join(sorted(allowed))
+        )
     missing = [k for k in WEIGHT_KEYS + ("uct_c",) if k not in table]
     if missing:
         raise ValueError(f"{source}: profile [{name}]: key '{missing[0]}' is required")
     for key in WEIGHT_KEYS + ("uct_c",):
         value = table[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value) or value < 0:
-            raise ValueError(f"{source}: profile [{name}]: key '{key}' = {value!r}; allowed: "
-                             "a finite number >= 0")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or value < 0
+        ):
+            raise ValueError(
+                f"{source}: profile [{name}]: key '{key}' = {value!r}; allowed: "
+                "a finite number >= 0"
+            )
     weights = CostWeights(**{k: float(table[k]) for k in WEIGHT_KEYS})
     return CostProfile(name, weights, float(table["uct_c"]), str(table.get("description", "")))
 

@@ -39,9 +39,16 @@ def cvar(q: np.ndarray, weights: np.ndarray, beta: float) -> float:
     return float(total / taken)
 
 
-def risk_scores(q_samples: np.ndarray, weights: np.ndarray, q_mean: np.ndarray,
-                q_var: np.ndarray, measure: str = "mean-variance", alpha: float = 0.0,
-                beta: float = 1.0, kappa: float = 0.0) -> np.ndarray:
+def risk_scores(
+    q_samples: np.ndarray,
+    weights: np.ndarray,
+    q_mean: np.ndarray,
+    q_var: np.ndarray,
+    measure: str = "mean-variance",
+    alpha: float = 0.0,
+    beta: float = 1.0,
+    kappa: float = 0.0,
+) -> np.ndarray:
     """The score of each action [A] under `measure` (see the module docstring).
 
     q_samples [S, A]; q_mean, q_var [A] (eq. 3-4). An action with a NaN Q somewhere

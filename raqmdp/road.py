@@ -64,8 +64,10 @@ class Road:
             if not math.isfinite(self.merge_x_m):
                 raise ValueError(f"Road.merge_x_m = {self.merge_x_m!r}: must be finite")
             if not 0 <= self.merge_lane < len(self.lanes):
-                raise ValueError(f"Road.merge_lane = {self.merge_lane}: must be a lane "
-                                 f"index in [0, {len(self.lanes)})")
+                raise ValueError(
+                    f"Road.merge_lane = {self.merge_lane}: must be a lane "
+                    f"index in [0, {len(self.lanes)})"
+                )
 
     @classmethod
     def straight(cls, n_lanes: int) -> Road:

@@ -13,12 +13,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from .costs import (brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k,
-                    speed_cost_k)
+from .costs import brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k, speed_cost_k
 from .jit import BIG, kernel
 from .models import advance_k, lane_keep_accel_k, reference_accel_k, safe_distance_k
-from .road import (KIND_LANE_KEEP, KIND_YIELD, LANE_FROM, LENGTH, POS, SPEED, lateral_end_k,
-                   lateral_k, lead_k, phase_k, span_k)
+from .road import (
+    KIND_LANE_KEEP,
+    KIND_YIELD,
+    LANE_FROM,
+    LENGTH,
+    POS,
+    SPEED,
+    lateral_end_k,
+    lateral_k,
+    lead_k,
+    phase_k,
+    span_k,
+)
 
 
 @kernel(inline="always")
@@ -27,8 +37,7 @@ def move_k(x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_s
     j0, j1) with the lateral state of the step (before `lateral_end_k`) and the rows of
     the lanes it occupies (`raqmdp.road.phase_k`: whose lead it follows, where it can
     touch another vehicle)."""
-    lane, target, remaining, started = lateral_k(kind, offset, lane, target, remaining,
-                                                 p.lc_steps)
+    lane, target, remaining, started = lateral_k(kind, offset, lane, target, remaining, p.lc_steps)
     follows, clears = phase_k(remaining, p.lc_steps)
     j0, j1 = span_k(target if follows else lane, target, lane_start)
     gap, v_lead = lead_k(x, t0, objs, j0, j1, kind == KIND_YIELD)
@@ -39,8 +48,9 @@ def move_k(x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_s
 
 
 @kernel(inline="always")
-def step_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs,
-           lane_start, ego_len, p):
+def step_k(
+    x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, ego_len, p
+):
     """One planner step of dt under action (kind, offset, [lo, hi]).
 
     Returns (x1, v1, a_eff, lane1, target1, remaining1, cost, crashed). The cost is the
@@ -49,12 +59,12 @@ def step_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs
     vehicle jumped over within one step is a crash too).
     """
     x1, v1, ae, lane, target, remaining, started, j0, j1 = move_k(
-        x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, p)
+        x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, p
+    )
     cost = speed_cost_k(v1, p)
     cost += brake_cost_k(ae, p)
     cost += jerk_cost_k(ae, a_prev, p)
-    cost, _, _, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
-                                         ego_len, p)
+    cost, _, _, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1, ego_len, p)
     if started:
         cost += lane_change_cost_k(started, p)
     lane, target, remaining = lateral_end_k(lane, target, remaining)
@@ -62,18 +72,19 @@ def step_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs
 
 
 @kernel
-def step_terms_k(x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs,
-                 lane_start, ego_len, p):
+def step_terms_k(
+    x, v, a_prev, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, ego_len, p
+):
     """The cost terms of `step_k`'s step, each on its own, in the order of
     `raqmdp.costs.TERMS` (float64 [6]); their sum is step_k's cost up to rounding."""
     x1, v1, ae, lane, target, remaining, started, j0, j1 = move_k(
-        x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, p)
+        x, v, lane, target, remaining, t0, lo, hi, kind, offset, objs, lane_start, p
+    )
     out = np.empty(6)
     out[0] = speed_cost_k(v1, p)
     out[1] = brake_cost_k(ae, p)
     out[2] = jerk_cost_k(ae, a_prev, p)
-    _, close, crash, _ = object_costs_k(0.0, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
-                                        ego_len, p)
+    _, close, crash, _ = object_costs_k(0.0, x, x1, v1, t0, t0 + p.dt, objs, j0, j1, ego_len, p)
     out[3] = close
     out[4] = crash
     out[5] = lane_change_cost_k(started, p)
@@ -90,8 +101,7 @@ def lane_step_k(x, v, a_prev, t0, lo, hi, objs, j0, j1, ego_len, p):
     cost = speed_cost_k(v1, p)
     cost += brake_cost_k(ae, p)
     cost += jerk_cost_k(ae, a_prev, p)
-    cost, _, _, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1,
-                                         ego_len, p)
+    cost, _, _, crashed = object_costs_k(cost, x, x1, v1, t0, t0 + p.dt, objs, j0, j1, ego_len, p)
     return x1, v1, ae, cost, crashed
 
 
@@ -150,8 +160,7 @@ def steady_k(x, v, t, objs, j0, j1, ego_len, p):
 
 
 @kernel(inline="always")
-def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start,
-              ego_len, p):
+def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start, ego_len, p):
     """Discounted reward of the rollout policy from depth d0 to the horizon.
 
     Inlined into the search (5-10% faster there); with fastmath, the sum inlined can
@@ -166,8 +175,22 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
     end = depth
     while d < end and remaining > 0:  # a lane change under way: it goes on
         x, v, a_prev, lane, target, remaining, cost, crashed = step_k(
-            x, v, a_prev, lane, target, remaining, d * p.dt, p.rollout_lo, p.rollout_hi,
-            KIND_LANE_KEEP, 0, objs, lane_start, ego_len, p)
+            x,
+            v,
+            a_prev,
+            lane,
+            target,
+            remaining,
+            d * p.dt,
+            p.rollout_lo,
+            p.rollout_hi,
+            KIND_LANE_KEEP,
+            0,
+            objs,
+            lane_start,
+            ego_len,
+            p,
+        )
         total -= scale * cost
         scale *= p.discount
         d += 1
@@ -176,15 +199,20 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
     j0, j1 = span_k(lane, lane, lane_start)  # then one lane: its objects only
     while d < end:
         a_before = a_prev
-        x, v, a_prev, cost, crashed = lane_step_k(x, v, a_prev, d * p.dt, p.rollout_lo,
-                                                  p.rollout_hi, objs, j0, j1, ego_len, p)
+        x, v, a_prev, cost, crashed = lane_step_k(
+            x, v, a_prev, d * p.dt, p.rollout_lo, p.rollout_hi, objs, j0, j1, ego_len, p
+        )
         total -= scale * cost
         scale *= p.discount
         d += 1
         if crashed:
             end = d
-        elif a_prev == 0.0 and a_before == 0.0 and d < end \
-                and steady_k(x, v, d * p.dt, objs, j0, j1, ego_len, p):
+        elif (
+            a_prev == 0.0
+            and a_before == 0.0
+            and d < end
+            and steady_k(x, v, d * p.dt, objs, j0, j1, ego_len, p)
+        ):
             # Steady state (see steady_k): every remaining step costs the same.
             for _ in range(d, end):
                 total -= scale * cost

@@ -53,8 +53,8 @@ def sigma_points(mean, cov, w0: float):
     root = matrix_sqrt(n / (1.0 - w0) * cov)
     points = np.empty((2 * n + 1, n))
     points[0] = mean
-    points[1:n + 1] = mean + root.T
-    points[n + 1:] = mean - root.T
+    points[1 : n + 1] = mean + root.T
+    points[n + 1 :] = mean - root.T
     weights = np.full(2 * n + 1, (1.0 - w0) / (2 * n))
     weights[0] = w0
     return points, weights
@@ -84,16 +84,18 @@ class SamplingConfig:
 
     def __post_init__(self) -> None:
         if not isinstance(self.max_directions, int) or self.max_directions < 0:
-            raise ValueError(f"SamplingConfig.max_directions = {self.max_directions!r}: must "
-                             "be an integer >= 0")
+            raise ValueError(
+                f"SamplingConfig.max_directions = {self.max_directions!r}: must be an integer >= 0"
+            )
         if not (math.isfinite(self.w0) and self.w0 < 1.0):
             raise ValueError(f"SamplingConfig.w0 = {self.w0!r}: must be a finite number < 1")
         if not (math.isfinite(self.min_offset) and self.min_offset >= 0):
             raise ValueError("SamplingConfig.min_offset must be a finite number >= 0")
 
 
-def reduced_sigma_points(mean: np.ndarray, cov: np.ndarray, w0: float, min_offset: float,
-                         max_directions: int = 0):
+def reduced_sigma_points(
+    mean: np.ndarray, cov: np.ndarray, w0: float, min_offset: float, max_directions: int = 0
+):
     """Sigma points after dropping directions too close to x_0 (and beyond the
     max_directions farthest ones, if > 0), with n recomputed.
 
@@ -118,8 +120,9 @@ def reduced_sigma_points(mean: np.ndarray, cov: np.ndarray, w0: float, min_offse
     return points, weights, n_used, n - n_used
 
 
-def _feasible(point: np.ndarray, belief: Belief, present: tuple[bool, ...],
-              config: SamplingConfig) -> bool:
+def _feasible(
+    point: np.ndarray, belief: Belief, present: tuple[bool, ...], config: SamplingConfig
+) -> bool:
     """No negative or too high speed, no object overlapping the EV in a lane it occupies,
     no two objects overlapping in one lane."""
     ego_x = belief.ego.position_m
@@ -205,24 +208,31 @@ def belief_samples(belief: Belief, config: SamplingConfig = SamplingConfig()) ->
     """
     mean = belief.mean_vector()
     cov = belief.covariance_matrix()
-    points, weights, n_used, _ = reduced_sigma_points(mean, cov, config.w0, config.min_offset,
-                                                      config.max_directions)
+    points, weights, n_used, _ = reduced_sigma_points(
+        mean, cov, config.w0, config.min_offset, config.max_directions
+    )
 
     realizations = _realizations(belief)
 
     samples = []
     n_infeasible = 0
     for present, prob in realizations:
-        kept = [(i, pt, w) for i, (pt, w) in enumerate(zip(points, weights))
-                if _feasible(pt, belief, present, config)]
+        kept = [
+            (i, pt, w)
+            for i, (pt, w) in enumerate(zip(points, weights))
+            if _feasible(pt, belief, present, config)
+        ]
         n_infeasible += len(points) - len(kept)
         total = sum(w for _, _, w in kept)
         if not kept or total <= 0.0:
             kept, total = [(0, points[0], 1.0)], 1.0  # fall back to the mean point
         kept = _merge_same(kept, present)
         for i, pt, w in kept:
-            rows = [[pt[2 * j], pt[2 * j + 1], obj.length_m, obj.lane_from_m, obj.lane]
-                    for j, obj in enumerate(belief.objects) if present[j]]
+            rows = [
+                [pt[2 * j], pt[2 * j + 1], obj.length_m, obj.lane_from_m, obj.lane]
+                for j, obj in enumerate(belief.objects)
+                if present[j]
+            ]
             objects = np.array(rows, dtype=np.float64).reshape(-1, 5)
             objects[:, 3] = np.clip(objects[:, 3], -BIG, BIG)
             absent = [o.id for o, here in zip(belief.objects, present) if not here]

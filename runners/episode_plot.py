@@ -47,8 +47,9 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
 def write_trace(path: str | Path, trace) -> list[Path]:
     """Write a trace's three files (each atomically); returns their paths."""
     out = [Path(path), sibling(path, "decisions"), sibling(path, "vehicles")]
-    for target, rows in zip(out, (list(trace), getattr(trace, "decisions", []),
-                                  getattr(trace, "vehicles", []))):
+    for target, rows in zip(
+        out, (list(trace), getattr(trace, "decisions", []), getattr(trace, "vehicles", []))
+    ):
         _write_rows(target, rows)
     return out
 
@@ -56,14 +57,17 @@ def write_trace(path: str | Path, trace) -> list[Path]:
 def read_trace(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(steps, decisions, vehicles); ValueError naming the file when one is not a trace."""
     frames = []
-    for target, needed in ((Path(path), ("time_s", "ev_position_m", "ev_speed_mps")),
-                           (sibling(path, "decisions"), ("time_s", "action", "q_mean")),
-                           (sibling(path, "vehicles"), ("time_s", "id", "speed_mps"))):
+    for target, needed in (
+        (Path(path), ("time_s", "ev_position_m", "ev_speed_mps")),
+        (sibling(path, "decisions"), ("time_s", "action", "q_mean")),
+        (sibling(path, "vehicles"), ("time_s", "id", "speed_mps")),
+    ):
         try:
             df = pd.read_csv(target)
         except FileNotFoundError:
-            raise ValueError(f"{target}: not found (a trace is written by raqmdp run "
-                             "--trace)") from None
+            raise ValueError(
+                f"{target}: not found (a trace is written by raqmdp run --trace)"
+            ) from None
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
             raise ValueError(f"{target}: not a trace file ({exc})") from None
         missing = [c for c in needed if c not in df.columns]
@@ -99,24 +103,35 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
     ax_v.plot(steps.time_s, steps.ev_speed_mps, "k-", lw=2, label="EV")
     many = len(vehicles) and vehicles["id"].nunique() > MAX_LABELLED
     for vid, g in vehicles.groupby("id") if len(vehicles) else ():
-        line, = ax_x.plot(g.time_s, g.position_m, lw=1, label=None if many else str(vid))
-        ax_v.plot(g.time_s, g.speed_mps, lw=1, color=line.get_color(),
-                  label=None if many else f"{vid} (true)")
+        (line,) = ax_x.plot(g.time_s, g.position_m, lw=1, label=None if many else str(vid))
+        ax_v.plot(
+            g.time_s,
+            g.speed_mps,
+            lw=1,
+            color=line.get_color(),
+            label=None if many else f"{vid} (true)",
+        )
         tr = g[g["tracked"].astype(str).str.lower() == "true"]
         if len(tr):
             est = pd.to_numeric(tr.est_speed_mps, errors="coerce")
             std = pd.to_numeric(tr.est_speed_std_mps, errors="coerce").fillna(0.0)
-            ax_v.plot(tr.time_s, est, "--", lw=1, color=line.get_color(),
-                      label=None if many else f"{vid} (tracked)")
-            ax_v.fill_between(tr.time_s, est - std, est + std, color=line.get_color(),
-                              alpha=0.2)
+            ax_v.plot(
+                tr.time_s,
+                est,
+                "--",
+                lw=1,
+                color=line.get_color(),
+                label=None if many else f"{vid} (tracked)",
+            )
+            ax_v.fill_between(tr.time_s, est - std, est + std, color=line.get_color(), alpha=0.2)
     ax_x.set_ylabel("position [m]")
     ax_v.set_ylabel("speed [m/s]")
-    for col, style, name in (("known_gap_m", "b-", "known to the motion planner"),
-                             ("true_gap_m", "r:", "true")):
+    for col, style, name in (
+        ("known_gap_m", "b-", "known to the motion planner"),
+        ("true_gap_m", "r:", "true"),
+    ):
         if col in steps:
-            ax_g.plot(steps.time_s, pd.to_numeric(steps[col], errors="coerce"), style,
-                      label=name)
+            ax_g.plot(steps.time_s, pd.to_numeric(steps[col], errors="coerce"), style, label=name)
     ax_g.set_ylabel("gap to the lead [m]")
     if "ev_lane" in steps and steps["ev_lane"].nunique() > 1:  # lane changes: the EV's lane
         ax_lane = ax_g.twinx()
@@ -125,20 +140,31 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
         ax_lane.set_yticks(sorted(steps["ev_lane"].unique()))
     q_values = pd.to_numeric(decisions["q_mean"], errors="coerce") if len(decisions) else []
     if len(decisions) and not np.isfinite(q_values).any():  # a planner without a tree
-        ax_q.text(0.5, 0.5, "no Q values: this planner reports none (only its actions)",
-                  ha="center", va="center", transform=ax_q.transAxes, fontsize=9)
+        ax_q.text(
+            0.5,
+            0.5,
+            "no Q values: this planner reports none (only its actions)",
+            ha="center",
+            va="center",
+            transform=ax_q.transAxes,
+            fontsize=9,
+        )
         ax_q.set_yticks([])
     elif len(decisions):
         per = decisions.drop_duplicates(["decision", "action"])
         for i, (label, g) in enumerate(per.groupby("action", sort=False)):
             mean = pd.to_numeric(g.q_mean, errors="coerce")
             std = np.sqrt(pd.to_numeric(g.q_var, errors="coerce").clip(lower=0.0))
-            line, = ax_q.plot(g.time_s, mean, lw=1, label=label)
-            ax_q.fill_between(g.time_s, mean - std, mean + std, color=line.get_color(),
-                              alpha=0.12)
+            (line,) = ax_q.plot(g.time_s, mean, lw=1, label=label)
+            ax_q.fill_between(g.time_s, mean - std, mean + std, color=line.get_color(), alpha=0.12)
             chosen = g[g["chosen"].astype(str).str.lower() == "true"]
-            ax_q.plot(chosen.time_s, pd.to_numeric(chosen.q_mean, errors="coerce"), "o",
-                      ms=3, color=line.get_color())
+            ax_q.plot(
+                chosen.time_s,
+                pd.to_numeric(chosen.q_mean, errors="coerce"),
+                "o",
+                ms=3,
+                color=line.get_color(),
+            )
     if len(decisions) and np.isfinite(q_values).any():
         ax_q.set_yscale("symlog", linthresh=10.0)
         ax_q.set_ylabel("Q mean +- std (reward, symlog)")

@@ -46,6 +46,7 @@ def _table_config(path: str, key: str) -> dict:
     import pandas as pd
 
     from .sweeps.statuses import latest
+
     try:
         df = latest(pd.read_csv(path, dtype=str, keep_default_na=False))
     except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -93,24 +94,30 @@ def run_config(args: argparse.Namespace) -> dict:
         except GridError as exc:
             flag = BY_NAME[name].flag if name != "scenario" else "SCENARIO"
             why = getattr(exc, "why", "bad value").rstrip(":")
-            raise UsageError(f"{flag} {value!r}: {why}; "
-                             f"allowed: {getattr(exc, 'allowed', '')}") from None
+            raise UsageError(
+                f"{flag} {value!r}: {why}; allowed: {getattr(exc, 'allowed', '')}"
+            ) from None
     return config
 
 
 def _check_gui(args: argparse.Namespace) -> None:
-    if args.gui_delay is not None and not (math.isfinite(args.gui_delay)
-                                           and args.gui_delay >= 0):
+    if args.gui_delay is not None and not (math.isfinite(args.gui_delay) and args.gui_delay >= 0):
         raise UsageError(f"--gui-delay {args.gui_delay!r}: must be a finite number >= 0 [ms]")
     if args.gui_delay is not None and not args.gui:
         raise UsageError(f"--gui-delay {args.gui_delay!r}: only with --gui")
     if args.record is not None and not args.gui:
-        raise UsageError(f"--record {args.record}: only with --gui (the frames are "
-                         "sumo-gui's screenshots)")
-    if args.gui and sys.platform.startswith("linux") and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise UsageError("--gui: no display (DISPLAY is not set): sumo-gui needs one; run "
-                         "on a desktop, under xvfb-run, or without --gui")
+        raise UsageError(
+            f"--record {args.record}: only with --gui (the frames are sumo-gui's screenshots)"
+        )
+    if (
+        args.gui
+        and sys.platform.startswith("linux")
+        and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    ):
+        raise UsageError(
+            "--gui: no display (DISPLAY is not set): sumo-gui needs one; run "
+            "on a desktop, under xvfb-run, or without --gui"
+        )
 
 
 def output_files(args: argparse.Namespace) -> list[tuple[str, str]]:
@@ -120,12 +127,13 @@ def output_files(args: argparse.Namespace) -> list[tuple[str, str]]:
 
     files: list[tuple[str, str]] = []
     if args.out:
-        files += [("--out", args.out),
-                  ("--out's lock", str(Path(args.out).resolve()) + ".lock")]
+        files += [("--out", args.out), ("--out's lock", str(Path(args.out).resolve()) + ".lock")]
     if args.trace:
-        files += [("--trace", args.trace),
-                  ("--trace's decisions", str(sibling(args.trace, "decisions"))),
-                  ("--trace's vehicles", str(sibling(args.trace, "vehicles")))]
+        files += [
+            ("--trace", args.trace),
+            ("--trace's decisions", str(sibling(args.trace, "decisions"))),
+            ("--trace's vehicles", str(sibling(args.trace, "vehicles"))),
+        ]
     if args.plot:
         files.append(("--plot", args.plot))
     return files
@@ -151,8 +159,10 @@ def check_run(args: argparse.Namespace):
     if config.get("sumo_args"):
         why = sumo_rejects(config["sumo_args"])
         if why:
-            raise UsageError(f"--sumo-args {config['sumo_args']!r}: {why}; allowed: "
-                             f"{BY_NAME['sumo_args'].allowed}")
+            raise UsageError(
+                f"--sumo-args {config['sumo_args']!r}: {why}; allowed: "
+                f"{BY_NAME['sumo_args'].allowed}"
+            )
     if config.get("sumo_outputs") and "sumo_output_dir" not in config:
         config["sumo_output_dir"] = str(sumo_output_dir(args.out))
     try:
@@ -200,8 +210,9 @@ def _episode_row(args: argparse.Namespace, config: dict, identity, table):
 
     prov = provenance()
     try:
-        row, trace = run_episode(config, keep_trace=True, git_sha=prov["git_sha"],
-                                 backend=_backend(args))
+        row, trace = run_episode(
+            config, keep_trace=True, git_sha=prov["git_sha"], backend=_backend(args)
+        )
     except ValueError as exc:
         raise UsageError(f"{config['scenario']}: the episode failed: {exc}") from None
     try:
@@ -209,9 +220,11 @@ def _episode_row(args: argparse.Namespace, config: dict, identity, table):
     except ValueError:
         after = None
     if after != identity.hash:
-        raise UsageError(f"{config['scenario']}: its files changed during the episode "
-                         f"(scenario_hash {identity.hash} before, {after} after); no row "
-                         "written: run it again")
+        raise UsageError(
+            f"{config['scenario']}: its files changed during the episode "
+            f"(scenario_hash {identity.hash} before, {after} after); no row "
+            "written: run it again"
+        )
     row["status"] = "ok"
     content = table is None or table.content_keys  # an older table keeps name keys
     row["episode_key"] = episode_key(config, identity.hash if content else None)
@@ -227,20 +240,21 @@ def _write_outputs(args: argparse.Namespace, row: dict, trace) -> None:
 
     if args.plot:
         import tempfile
+
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "trace.csv"
             write_trace(str(path), trace)
             try:
                 plot_trace(path, args.plot, summary_line(row))
             except OSError as exc:
-                raise UsageError(f"--plot {args.plot}: cannot write: {exc.strerror or exc}") \
-                    from None
+                raise UsageError(
+                    f"--plot {args.plot}: cannot write: {exc.strerror or exc}"
+                ) from None
     if args.trace:
         try:
             write_trace(args.trace, trace)
         except OSError as exc:
-            raise UsageError(f"--trace {args.trace}: cannot write: {exc.strerror or exc}") \
-                from None
+            raise UsageError(f"--trace {args.trace}: cannot write: {exc.strerror or exc}") from None
 
 
 def _backend(args: argparse.Namespace):
@@ -248,8 +262,10 @@ def _backend(args: argparse.Namespace):
     if not args.gui:
         return None
     from raqmdp.cosim.session import SumoBackend
-    return SumoBackend.watch(50.0 if args.gui_delay is None else args.gui_delay,
-                             record_dir=args.record or "")
+
+    return SumoBackend.watch(
+        50.0 if args.gui_delay is None else args.gui_delay, record_dir=args.record or ""
+    )
 
 
 def _fmt(value, unit="", digits=2) -> str:
@@ -261,12 +277,17 @@ def _fmt(value, unit="", digits=2) -> str:
 
 
 def summary_line(row: dict) -> str:
-    parts = [f"{row['scenario']} {row['planner']} seed={row['seed']}", f"status={row['status']}",
-             f"v_mean={_fmt(row['v_mean_mps'], ' m/s')}",
-             f"max|jerk|={_fmt(row['max_abs_jerk_mps3'], ' m/s^3')}",
-             f"min_gap={_fmt(row['min_gap_m'], ' m')}"]
+    parts = [
+        f"{row['scenario']} {row['planner']} seed={row['seed']}",
+        f"status={row['status']}",
+        f"v_mean={_fmt(row['v_mean_mps'], ' m/s')}",
+        f"max|jerk|={_fmt(row['max_abs_jerk_mps3'], ' m/s^3')}",
+        f"min_gap={_fmt(row['min_gap_m'], ' m')}",
+    ]
     if row.get("gap_at_merge_m") is not None:
-        parts += [f"gap@merge={_fmt(row['gap_at_merge_m'], ' m')}",
-                  f"headway@merge={_fmt(row['headway_at_merge_s'], ' s')}"]
+        parts += [
+            f"gap@merge={_fmt(row['gap_at_merge_m'], ' m')}",
+            f"headway@merge={_fmt(row['headway_at_merge_s'], ' s')}",
+        ]
     parts.append(f"decision={_fmt(row['decision_ms_median'], ' ms')} median")
     return "  ".join(parts)

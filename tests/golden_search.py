@@ -40,8 +40,11 @@ def run_case(belief, speed: float, epsilon: float, backup: str) -> dict:
     b = replace(belief, ego=EgoState(belief.ego.position_m, speed, 0.0))
     planner = RAQMDPPlanner(PlannerConfig(epsilon=epsilon, backup=backup, seed=7))
     d = planner.decide(b)
-    return {"action": int(d.action_index), "visits": d.visits.tolist(),
-            "q": [[float(x) for x in row] for row in d.q_samples]}
+    return {
+        "action": int(d.action_index),
+        "visits": d.visits.tolist(),
+        "q": [[float(x) for x in row] for row in d.q_samples],
+    }
 
 
 def cases():

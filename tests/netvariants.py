@@ -34,8 +34,10 @@ def copy_plain(name: str, library: Path, dest: Path) -> Path:
     for p in list(folder.glob("*.net.xml")) + list(folder.glob("*.sumocfg")):
         p.unlink()
     toml = folder / "scenario.toml"
-    toml.write_text("\n".join(line for line in toml.read_text().splitlines()
-                              if not line.startswith("sumocfg")) + "\n")
+    toml.write_text(
+        "\n".join(line for line in toml.read_text().splitlines() if not line.startswith("sumocfg"))
+        + "\n"
+    )
     return folder
 
 
@@ -66,7 +68,8 @@ def bend(radius_m: float) -> Callable:
     it is x, an offset y from it becomes the radial offset (R - y)."""
     return lambda x, y: (
         (radius_m - y) * math.sin(x / radius_m),
-        radius_m - (radius_m - y) * math.cos(x / radius_m))
+        radius_m - (radius_m - y) * math.cos(x / radius_m),
+    )
 
 
 def transform(folder: Path, fn: Callable, densify: bool = False) -> None:
@@ -81,14 +84,16 @@ def transform(folder: Path, fn: Callable, densify: bool = False) -> None:
         node.set("y", f"{ny:.4f}")
     edges = ET.parse(edg).getroot()
     for edge in edges.iter("edge"):
-        pts = _points(edge.get("shape")) if edge.get("shape") else \
-            [where[edge.get("from")], where[edge.get("to")]]
+        pts = (
+            _points(edge.get("shape"))
+            if edge.get("shape")
+            else [where[edge.get("from")], where[edge.get("to")]]
+        )
         if densify:
             dense = [pts[0]]
             for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
                 n = max(1, int(math.hypot(x1 - x0, y1 - y0) // DENSIFY_M))
-                dense += [(x0 + (x1 - x0) * k / n, y0 + (y1 - y0) * k / n)
-                          for k in range(1, n + 1)]
+                dense += [(x0 + (x1 - x0) * k / n, y0 + (y1 - y0) * k / n) for k in range(1, n + 1)]
             pts = dense
         if edge.get("shape") or densify:
             edge.set("shape", _text(fn(x, y) for x, y in pts))
@@ -108,12 +113,18 @@ def split(folder: Path, edge_id: str, at_m: list[float]) -> list[str]:
     length = math.hypot(x1 - x0, y1 - y0)
     cuts = [0.0] + list(at_m) + [length]
     ids = [f"{edge_id}_{chr(97 + k)}" for k in range(len(cuts) - 1)]
-    ends = [edge.get("from")] + [f"{edge_id}_cut{k}" for k in range(len(at_m))] + \
-        [edge.get("to")]
+    ends = [edge.get("from")] + [f"{edge_id}_cut{k}" for k in range(len(at_m))] + [edge.get("to")]
     for k, d in enumerate(at_m):
-        ET.SubElement(nodes, "node", {"id": ends[k + 1], "type": "priority",
-                                      "x": f"{x0 + (x1 - x0) * d / length:.4f}",
-                                      "y": f"{y0 + (y1 - y0) * d / length:.4f}"})
+        ET.SubElement(
+            nodes,
+            "node",
+            {
+                "id": ends[k + 1],
+                "type": "priority",
+                "x": f"{x0 + (x1 - x0) * d / length:.4f}",
+                "y": f"{y0 + (y1 - y0) * d / length:.4f}",
+            },
+        )
     index = list(edges).index(edge)
     edges.remove(edge)
     for k, piece in enumerate(ids):
@@ -141,7 +152,7 @@ def _split_routes(path: Path, edge_id: str, ids: list[str], cuts: list[float]) -
         edges = r.get("edges").split()
         if edge_id in edges:
             i = edges.index(edge_id)
-            r.set("edges", " ".join(edges[:i] + ids + edges[i + 1:]))
+            r.set("edges", " ".join(edges[:i] + ids + edges[i + 1 :]))
         routes[r.get("id")] = r
     added = []
     for v in list(root.iter("vehicle")):
@@ -177,8 +188,9 @@ def _split_routes(path: Path, edge_id: str, ids: list[str], cuts: list[float]) -
 LANE_WIDTH_M = 3.2  # SUMO's default lane width [m]
 
 
-def add_lane(folder: Path, edge_id: str, from_m: float, to_m: float, side: str = "left"
-             ) -> list[str]:
+def add_lane(
+    folder: Path, edge_id: str, from_m: float, to_m: float, side: str = "left"
+) -> list[str]:
     """One more lane over [from_m, to_m] of straight edge `edge_id` (split there), on the
     left or the right. SUMO lays an edge's lanes to the right of the line between its
     nodes (spreadType "right"), so a lane added on the left moves that line one lane
@@ -186,8 +198,10 @@ def add_lane(folder: Path, edge_id: str, from_m: float, to_m: float, side: str =
     ids = split(folder, edge_id, [from_m, to_m])
     edg, nod = _one(folder, ".edg.xml"), _one(folder, ".nod.xml")
     edges = ET.parse(edg).getroot()
-    xy = {n.get("id"): (float(n.get("x")), float(n.get("y")))
-          for n in ET.parse(nod).getroot().iter("node")}
+    xy = {
+        n.get("id"): (float(n.get("x")), float(n.get("y")))
+        for n in ET.parse(nod).getroot().iter("node")
+    }
     for e in edges.iter("edge"):
         if e.get("id") == ids[1]:
             e.set("numLanes", str(int(e.get("numLanes")) + 1))
@@ -216,13 +230,20 @@ def _straight_connections(folder: Path, ids: list[str], lanes: int, side: str) -
     shift = 0 if side == "left" else 1
     for i in range(lanes):
         for a, b, fa, tb in ((ids[0], ids[1], i, i + shift), (ids[1], ids[2], i + shift, i)):
-            ET.SubElement(root, "connection", {"from": a, "to": b, "fromLane": str(fa),
-                                               "toLane": str(tb)})
+            ET.SubElement(
+                root, "connection", {"from": a, "to": b, "fromLane": str(fa), "toLane": str(tb)}
+            )
     near = lanes - 1 if side == "left" else 0  # the outer lane next to the added one
-    ET.SubElement(root, "connection", {"from": ids[0], "to": ids[1], "fromLane": str(near),
-                                       "toLane": str(added)})
-    ET.SubElement(root, "connection", {"from": ids[1], "to": ids[2], "fromLane": str(added),
-                                       "toLane": str(near)})
+    ET.SubElement(
+        root,
+        "connection",
+        {"from": ids[0], "to": ids[1], "fromLane": str(near), "toLane": str(added)},
+    )
+    ET.SubElement(
+        root,
+        "connection",
+        {"from": ids[1], "to": ids[2], "fromLane": str(added), "toLane": str(near)},
+    )
     _write(con, root)
 
 

@@ -21,8 +21,11 @@ class HeadwayKeeper:
     def decide(self, belief) -> Decision:
         start = time.perf_counter()
         ego = belief.ego
-        gaps = [o.position_m - o.length_m - ego.position_m for o in belief.objects
-                if o.position_m > ego.position_m and o.lane_from_m <= ego.position_m]
+        gaps = [
+            o.position_m - o.length_m - ego.position_m
+            for o in belief.objects
+            if o.position_m > ego.position_m and o.lane_from_m <= ego.position_m
+        ]
         near = any(g < 3.0 * max(ego.speed_mps, 1.0) for g in gaps)
         index = self.brake if near else self.keep
         return Decision.of_action(self.actions, index, (time.perf_counter() - start) * 1e3)

@@ -10,8 +10,7 @@ import os
 import signal
 import time
 
-DEFAULTS = {"alpha": 0.0, "epsilon": 1.0, "sensor_range_m": 60.0, "queries": 20000,
-            "depth": 15}
+DEFAULTS = {"alpha": 0.0, "epsilon": 1.0, "sensor_range_m": 60.0, "queries": 20000, "depth": 15}
 
 
 def _noise(config: dict) -> float:
@@ -22,8 +21,13 @@ def _noise(config: dict) -> float:
 def ok_episode(config: dict) -> dict:
     """A deterministic row: the config (with defaults filled in) and made-up metrics."""
     row = {**DEFAULTS, **config}
-    row.update(status="ok", crashed=False, v_mean_mps=15.0 + 10.0 * _noise(config),
-               decisions=int(100 * _noise(config)), fake_extra_column="x")
+    row.update(
+        status="ok",
+        crashed=False,
+        v_mean_mps=15.0 + 10.0 * _noise(config),
+        decisions=int(100 * _noise(config)),
+        fake_extra_column="x",
+    )
     return row
 
 
@@ -100,9 +104,15 @@ def edit_scenario_episode(config: dict) -> dict:
     """ok_episode that edits its scenario's route file (a comment: new content, same
     traffic) while it runs, when its seed is $EDIT_AT_SEED."""
     if config["seed"] == int(os.environ.get("EDIT_AT_SEED", "-1")):
-        routes = next(iter(sorted(os.path.join(config["scenario"], name)
-                                  for name in os.listdir(config["scenario"])
-                                  if name.endswith(".rou.xml"))))
+        routes = next(
+            iter(
+                sorted(
+                    os.path.join(config["scenario"], name)
+                    for name in os.listdir(config["scenario"])
+                    if name.endswith(".rou.xml")
+                )
+            )
+        )
         with open(routes, "a") as handle:
             handle.write(f"<!-- edited during seed {config['seed']} -->\n")
     return ok_episode(config)

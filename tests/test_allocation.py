@@ -52,9 +52,11 @@ def test_racing_spends_the_queries_on_the_actions_whose_score_is_uncertain():
 def test_adaptive_split_keeps_the_weights_and_tends_to_the_even_split():
     # Depth 3: 155 nodes per tree, so 20K queries fill every tree whatever the split, and
     # eq. 3-4 must then be the even split's exactly; the weights never change.
-    belief = Belief(EgoState(0.0, 20.0), (ObjectEstimate("o", 45.0, 0.0, existence_prob=0.3),
-                                          ObjectEstimate("c", 30.0, 18.0)),
-                    covariance=np.diag([0.0, 0.0, 0.0, 4.0]))
+    belief = Belief(
+        EgoState(0.0, 20.0),
+        (ObjectEstimate("o", 45.0, 0.0, existence_prob=0.3), ObjectEstimate("c", 30.0, 18.0)),
+        covariance=np.diag([0.0, 0.0, 0.0, 4.0]),
+    )
     config = PlannerConfig(queries=20_000, depth=3, seed=5)
     even = RAQMDPPlanner(config).decide(belief)
     for fields in ({"split": "adaptive"}, {"split": "adaptive", "root_rule": "racing"}):

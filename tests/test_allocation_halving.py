@@ -5,8 +5,14 @@ import pytest
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
 from raqmdp.actions import LANE_KEEP_FIVE, ActionSpace
-from raqmdp.allocation import (HALVING, HalvingSettings, halving_first, halving_keep, halving_rest,
-                               halving_sizes)
+from raqmdp.allocation import (
+    HALVING,
+    HalvingSettings,
+    halving_first,
+    halving_keep,
+    halving_rest,
+    halving_sizes,
+)
 
 KARNIN = HalvingSettings()  # Karnin's own: equal phases, down to 2 actions
 # EV at 20 m/s, a stationary object maybe 60 m ahead (experiment 1's belief): 2 samples
@@ -44,10 +50,14 @@ def test_keep_the_better_half_by_score():
     score = np.array([-3.0, -1.0, np.nan, -2.0, -1.0])
     everything = np.ones(5, dtype=bool)
     assert halving_keep(score, everything, 2).tolist() == [False, True, False, False, True]
-    assert halving_keep(score, everything, 1, "index").tolist() == [False, True, False,
-                                                                     False, False]
-    assert halving_keep(score, everything, 1, "keep").tolist() == [False, True, False,
-                                                                    False, True]
+    assert halving_keep(score, everything, 1, "index").tolist() == [
+        False,
+        True,
+        False,
+        False,
+        False,
+    ]
+    assert halving_keep(score, everything, 1, "keep").tolist() == [False, True, False, False, True]
     assert halving_keep(score, everything, 3).tolist() == [False, True, False, True, True]
     # only the kept actions compete; untried (NaN) is never kept
     kept = np.array([True, False, True, True, False])
@@ -74,8 +84,9 @@ def test_eliminated_actions_get_no_more_root_visits():
     assert len(out_first) == 2
     # the third survives phase 2 (3 actions, 1000 queries: 166-167 more each per tree)
     # and stops there; the last two share phase 3 (500 per tree more each at most)
-    out_second = [a for a in range(5) if a not in out_first
-                  and (d.visits[:, a] <= phase1 + 167).all()]
+    out_second = [
+        a for a in range(5) if a not in out_first and (d.visits[:, a] <= phase1 + 167).all()
+    ]
     assert len(out_second) == 1
     finalists = sorted(set(range(5)) - set(out_first) - set(out_second))
     assert (per_action[finalists] >= phase1 + 166 + 249).all()
@@ -103,8 +114,12 @@ def test_deterministic_with_a_seed_and_survivors_final():
     np.testing.assert_array_equal(a.visits, b.visits)
     np.testing.assert_array_equal(a.q_samples, b.q_samples)
     assert a.action_index == b.action_index
-    last = _decide(5_000, root_rule="halving", seed=7,
-                   halving=HalvingSettings(final="survivors", first=0.4, floor=3))
+    last = _decide(
+        5_000,
+        root_rule="halving",
+        seed=7,
+        halving=HalvingSettings(final="survivors", first=0.4, floor=3),
+    )
     assert last.visits.sum() == 5_000
     finalists = np.flatnonzero(last.visits.min(axis=0) > last.visits.min(axis=0).min())
     assert last.action_index in finalists
@@ -113,22 +128,33 @@ def test_deterministic_with_a_seed_and_survivors_final():
 def test_tiny_budgets_search_every_sample():
     # phase 1 gets at least one query per tree, whatever the settings and the split
     from raqmdp.actions import ACTION_SPACES
+
     for queries in (2, 3, 7, 11):
-        for settings in (HalvingSettings(), HalvingSettings(halve="floor", final="survivors"),
-                         HALVING):
+        for settings in (
+            HalvingSettings(),
+            HalvingSettings(halve="floor", final="survivors"),
+            HALVING,
+        ):
             for split in ("even", "adaptive"):
-                d = _decide(queries, ACTION_SPACES["lane-change"], halving=settings,
-                            root_rule="halving", split=split)
+                d = _decide(
+                    queries,
+                    ACTION_SPACES["lane-change"],
+                    halving=settings,
+                    root_rule="halving",
+                    split=split,
+                )
                 assert d.visits.sum() == queries and (d.visits.sum(axis=1) >= 1).all()
 
 
 def test_racing_at_tiny_budgets_searches_every_sample():
     # fewer rounds when queries < rounds x samples: racing's first round tries every tree
     from raqmdp.actions import ACTION_SPACES
+
     for queries in (2, 3, 7, 11):
         for split in ("even", "adaptive"):
-            d = _decide(queries, ACTION_SPACES["lane-change"], root_rule="racing",
-                        split=split, rounds=8)
+            d = _decide(
+                queries, ACTION_SPACES["lane-change"], root_rule="racing", split=split, rounds=8
+            )
             assert d.visits.sum() == queries and (d.visits.sum(axis=1) >= 1).all()
 
 
@@ -143,6 +169,7 @@ def test_the_chosen_settings_are_the_committed_calibrations():
     import pandas as pd
 
     from runners.paper.halving_calibration import CANDIDATES, OUT, chosen
+
     table = pd.read_csv(OUT)
     assert len(table) == len(CANDIDATES) and table.chosen.sum() == 1
     assert chosen(table) == HALVING
@@ -151,6 +178,7 @@ def test_the_chosen_settings_are_the_committed_calibrations():
 
 def test_the_halves_are_fixed_and_disjoint():
     from runners.paper.allocation_study import halves, load_beliefs
+
     beliefs = load_beliefs()
     h = halves(beliefs)
     assert h == halves(beliefs) and set(h) == {"tuning", "held-out"}

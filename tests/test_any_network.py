@@ -25,12 +25,18 @@ import netvariants as nv
 from raqmdp.cosim.scenario import load_scenario
 from runners.sweeps.episodes import run_episode
 
-pytestmark = [pytest.mark.sumo, pytest.mark.slow,
-              pytest.mark.filterwarnings("ignore::DeprecationWarning")]
+pytestmark = [
+    pytest.mark.sumo,
+    pytest.mark.slow,
+    pytest.mark.filterwarnings("ignore::DeprecationWarning"),
+]
 
 LIBRARY = Path(__file__).resolve().parents[1] / "sumo_scenarios"
-MAIN_EDGE = {"stationary-object": "main", "stationary-object-lanes": "main",
-             "highway-ramp": "main_out"}
+MAIN_EDGE = {
+    "stationary-object": "main",
+    "stationary-object-lanes": "main",
+    "highway-ramp": "main_out",
+}
 PLANNERS = {
     "stationary-object": ("ra-qmdp", "mcts-p0", "mcts-p1", "idm", "sumo"),
     "highway-ramp": ("ra-qmdp", "mcts-noisy", "mcts-genie", "idm", "sumo"),
@@ -38,11 +44,19 @@ PLANNERS = {
 }
 VARIANTS = ("rotated", "north", "west", "curved", "split", "lane-added")
 EXACT = ("status", "crashed", "end_reason", "lane_changes", "unsafe_lane_changes")
-CLOSE = {"v_mean_mps": 0.05, "v_mean_stretch_mps": 0.05, "min_gap_m": 0.5,
-         "first_detection_gap_m": 0.5, "final_gap_m": 0.5, "gap_at_merge_m": 0.5,
-         "headway_at_merge_s": 0.05, "ev_speed_at_merge_mps": 0.05,
-         "mv_speed_at_merge_mps": 0.05, "min_time_headway_s": 0.05,
-         "max_abs_jerk_mps3": 0.5}
+CLOSE = {
+    "v_mean_mps": 0.05,
+    "v_mean_stretch_mps": 0.05,
+    "min_gap_m": 0.5,
+    "first_detection_gap_m": 0.5,
+    "final_gap_m": 0.5,
+    "gap_at_merge_m": 0.5,
+    "headway_at_merge_s": 0.05,
+    "ev_speed_at_merge_mps": 0.05,
+    "mv_speed_at_merge_mps": 0.05,
+    "min_time_headway_s": 0.05,
+    "max_abs_jerk_mps3": 0.5,
+}
 SKIP = {("highway-ramp", "curved", "sumo")}
 # the curved ramp's junction moves the merge instant by up to a step (0.05 s): the speeds
 # at that instant then differ by up to one step's change (<= 0.1 m/s at 2 m/s^2)
@@ -63,8 +77,9 @@ def build(name: str, variant: str, dest: Path) -> Path:
     elif variant == "split":
         nv.split(folder, edge, [250.0, 700.0] if edge == "main" else [300.0, 600.0])
     elif variant == "lane-added":
-        nv.add_lane(folder, edge, 800.0, 950.0) if edge == "main" else \
-            nv.add_lane(folder, edge, 500.0, 700.0)
+        nv.add_lane(folder, edge, 800.0, 950.0) if edge == "main" else nv.add_lane(
+            folder, edge, 500.0, 700.0
+        )
     nv.keep_start(folder, load_scenario(name))
     return folder
 
@@ -77,8 +92,11 @@ def variants():
 
 @pytest.fixture(scope="module")
 def originals():
-    return {(name, p): run_episode({"scenario": name, "planner": p, "seed": 1})
-            for name, planners in PLANNERS.items() for p in planners}
+    return {
+        (name, p): run_episode({"scenario": name, "planner": p, "seed": 1})
+        for name, planners in PLANNERS.items()
+        for p in planners
+    }
 
 
 def _cases():
@@ -92,8 +110,7 @@ def _cases():
 @pytest.mark.parametrize("name, variant, planner", list(_cases()))
 def test_variant_gives_the_original_row(variants, originals, name, variant, planner):
     want = originals[(name, planner)]
-    got = run_episode({"scenario": str(variants[(name, variant)]), "planner": planner,
-                       "seed": 1})
+    got = run_episode({"scenario": str(variants[(name, variant)]), "planner": planner, "seed": 1})
     _same_row(want, got, name, variant)
 
 
@@ -103,8 +120,7 @@ def test_generated_traffic_over_several_edges_gives_the_original_row(variants, v
     beyond the first edge depart on the edge that holds them."""
     keys = {"planner": "ra-qmdp", "seed": 2, "traffic_density": 10}
     want = run_episode({"scenario": "stationary-object-lanes", **keys})
-    got = run_episode({"scenario": str(variants[("stationary-object-lanes", variant)]),
-                       **keys})
+    got = run_episode({"scenario": str(variants[("stationary-object-lanes", variant)]), **keys})
     _same_row(want, got, "stationary-object-lanes", variant)
     for lane in range(3):
         assert abs(want[f"time_lane{lane}_s"] - got[f"time_lane{lane}_s"]) <= 0.05
@@ -114,8 +130,7 @@ def _same_row(want: dict, got: dict, name: str, variant: str) -> None:
     assert got["status"] == "ok", got.get("error")
     for key in EXACT:
         assert got.get(key) == want.get(key), key
-    tolerance = {**CLOSE, **(STEP_CHANGE if (name, variant) == ("highway-ramp", "curved")
-                             else {})}
+    tolerance = {**CLOSE, **(STEP_CHANGE if (name, variant) == ("highway-ramp", "curved") else {})}
     for key, tol in tolerance.items():
         a, b = want.get(key), got.get(key)
         if a is None or b is None or (isinstance(a, float) and math.isnan(a)):

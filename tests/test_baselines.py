@@ -18,8 +18,10 @@ def track(speed=20.0, var=4.0):
     return Track("mv", 103.0, speed, var, 5.0, 300.0, 0.0, 1.0, 1.0)
 
 
-@pytest.mark.parametrize("planner, weights", [
-    ("ra-qmdp", [0.1, 0.9]), ("mcts-p0", [1.0]), ("mcts-p1", [1.0]), ("mcts-noisy", [1.0])])
+@pytest.mark.parametrize(
+    "planner, weights",
+    [("ra-qmdp", [0.1, 0.9]), ("mcts-p0", [1.0]), ("mcts-p1", [1.0]), ("mcts-noisy", [1.0])],
+)
 def test_experiment1_beliefs(planner, weights):
     belief = build_belief(planner, EGO, [], CTX)
     samples = belief_samples(belief).samples
@@ -43,14 +45,21 @@ def test_no_phantom_once_detected():
 def test_experiment2_beliefs():
     ctx = BeliefContext()
     ra = belief_samples(build_belief("ra-qmdp", EGO, [track(20.0, 4.0)], ctx)).samples
-    assert [s.objects[0, 1] for s in ra] == pytest.approx([20.0, 20 + 2 * math.sqrt(2),
-                                                           20 - 2 * math.sqrt(2)])
+    assert [s.objects[0, 1] for s in ra] == pytest.approx(
+        [20.0, 20 + 2 * math.sqrt(2), 20 - 2 * math.sqrt(2)]
+    )
     noisy = belief_samples(build_belief("mcts-noisy", EGO, [track(20.0, 4.0)], ctx)).samples
     assert len(noisy) == 1 and noisy[0].objects[0, 1] == 20.0
-    truth = WorldSnapshot(1.0, VehicleTruth("ego", 100.0, 25.0, 0.0, 5.0, 0, "m"),
-                          (VehicleTruth("mv", 103.0, 23.1, 0.5, 5.0, 0, "r", 300.0),))
-    genie = belief_samples(build_belief("mcts-genie", EGO, [track(20.0, 4.0)], ctx,
-                                        truth=truth, objects_of_interest=["mv"])).samples
+    truth = WorldSnapshot(
+        1.0,
+        VehicleTruth("ego", 100.0, 25.0, 0.0, 5.0, 0, "m"),
+        (VehicleTruth("mv", 103.0, 23.1, 0.5, 5.0, 0, "r", 300.0),),
+    )
+    genie = belief_samples(
+        build_belief(
+            "mcts-genie", EGO, [track(20.0, 4.0)], ctx, truth=truth, objects_of_interest=["mv"]
+        )
+    ).samples
     assert len(genie) == 1 and genie[0].objects[0, 1] == 23.1
 
 

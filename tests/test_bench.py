@@ -7,8 +7,12 @@ import sys
 
 
 def test_bench_json_has_the_contract_keys():
-    done = subprocess.run([sys.executable, "-m", "runners.cli", "bench", "--json", "--quick",
-                           "--decisions", "2"], capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [sys.executable, "-m", "runners.cli", "bench", "--json", "--quick", "--decisions", "2"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout.strip().splitlines()[-1])
     assert report["queries"] == 20_000 and report["depth"] == 15

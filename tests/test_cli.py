@@ -13,16 +13,31 @@ from runners.sweeps.episodes import COLUMNS, TIMING_COLUMNS
 
 pytestmark = pytest.mark.sumo
 
-DESIGN_COLUMNS = COLUMNS[:COLUMNS.index("sumo_version") + 1]
-MERGE_COLUMNS = ("gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
-                 "mv_speed_at_merge_mps")
-VOLATILE = set(TIMING_COLUMNS) | {"host", "started_at", "wall_s", "git_dirty", "git_sha",
-                                  "row_crc32"}
+DESIGN_COLUMNS = COLUMNS[: COLUMNS.index("sumo_version") + 1]
+MERGE_COLUMNS = (
+    "gap_at_merge_m",
+    "headway_at_merge_s",
+    "ev_speed_at_merge_mps",
+    "mv_speed_at_merge_mps",
+)
+VOLATILE = set(TIMING_COLUMNS) | {
+    "host",
+    "started_at",
+    "wall_s",
+    "git_dirty",
+    "git_sha",
+    "row_crc32",
+}
 
 
 def raqmdp(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "runners.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "runners.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
 
 
 def rows(path: Path) -> list[dict]:
@@ -59,18 +74,39 @@ def test_run_writes_one_row_each_with_design_columns(idm_table):
 def test_same_command_twice_gives_same_row(tmp_path):
     out = tmp_path / "twice.csv"
     for _ in range(2):
-        done = raqmdp("run", "highway-ramp", "--planner", "ra-qmdp", "--seed", "3",
-                      "--queries", "2000", "--out", str(out))
+        done = raqmdp(
+            "run",
+            "highway-ramp",
+            "--planner",
+            "ra-qmdp",
+            "--seed",
+            "3",
+            "--queries",
+            "2000",
+            "--out",
+            str(out),
+        )
         assert done.returncode == 0, done.stderr
     a, b = rows(out)
-    assert {k: v for k, v in a.items() if k not in VOLATILE} == \
-        {k: v for k, v in b.items() if k not in VOLATILE}
+    assert {k: v for k, v in a.items() if k not in VOLATILE} == {
+        k: v for k, v in b.items() if k not in VOLATILE
+    }
 
 
 def test_trace_has_decisions(tmp_path):
     trace = tmp_path / "trace.csv"
-    done = raqmdp("run", "stationary-object", "--planner", "ra-qmdp", "--queries", "1000",
-                  "--sensor-range", "80", "--trace", str(trace))
+    done = raqmdp(
+        "run",
+        "stationary-object",
+        "--planner",
+        "ra-qmdp",
+        "--queries",
+        "1000",
+        "--sensor-range",
+        "80",
+        "--trace",
+        str(trace),
+    )
     assert done.returncode == 0, done.stderr
     steps = rows(trace)
     assert len(steps) > 100
@@ -80,22 +116,32 @@ def test_trace_has_decisions(tmp_path):
     first = [d for d in decisions if d["decision"] == "0"]
     assert len(first) == 5 * 2
     assert sorted({d["weight"] for d in first}) == ["0.1", "0.9"]
-    for key in ("time_s", "ev_speed_mps", "ev_accel_mps2", "action", "true_gap_m",
-                "known_gap_m", "known_headway_s"):
+    for key in (
+        "time_s",
+        "ev_speed_mps",
+        "ev_accel_mps2",
+        "action",
+        "true_gap_m",
+        "known_gap_m",
+        "known_headway_s",
+    ):
         assert key in steps[0]
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (("no-such-scenario",), "no-such-scenario"),
-    (("stationary-object", "--sensor-range", "-5"), "--sensor-range"),
-    (("stationary-object", "--sensor-range", "nan"), "--sensor-range"),
-    (("stationary-object", "--epsilon", "1.5"), "--epsilon"),
-    (("stationary-object", "--alpha", "-0.1"), "--alpha"),
-    (("stationary-object", "--queries", "0"), "--queries"),
-    (("stationary-object", "--queries", "20000000"), "--queries"),
-    (("stationary-object", "--planner", "nope"), "--planner"),
-    (("stationary-object", "--out", "/no/such/dir/x.csv"), "--out"),
-])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (("no-such-scenario",), "no-such-scenario"),
+        (("stationary-object", "--sensor-range", "-5"), "--sensor-range"),
+        (("stationary-object", "--sensor-range", "nan"), "--sensor-range"),
+        (("stationary-object", "--epsilon", "1.5"), "--epsilon"),
+        (("stationary-object", "--alpha", "-0.1"), "--alpha"),
+        (("stationary-object", "--queries", "0"), "--queries"),
+        (("stationary-object", "--queries", "20000000"), "--queries"),
+        (("stationary-object", "--planner", "nope"), "--planner"),
+        (("stationary-object", "--out", "/no/such/dir/x.csv"), "--out"),
+    ],
+)
 def test_bad_values_exit_2_with_message_and_keep_output(tmp_path, args, fragment):
     out = tmp_path / "keep.csv"
     out.write_text("scenario,planner\nprecious,row\n")
@@ -109,9 +155,9 @@ def test_bad_values_exit_2_with_message_and_keep_output(tmp_path, args, fragment
 
 def test_malformed_scenario_xml_named(tmp_path):
     import shutil
+
     folder = tmp_path / "broken"
-    shutil.copytree(Path(__file__).resolve().parents[1] / "sumo_scenarios" / "highway-ramp",
-                    folder)
+    shutil.copytree(Path(__file__).resolve().parents[1] / "sumo_scenarios" / "highway-ramp", folder)
     route = folder / "highway-ramp.rou.xml"
     route.write_text(route.read_text().replace("</routes>", "<vehicle id='x'"))
     done = raqmdp("run", str(folder), "--planner", "idm")

@@ -21,8 +21,7 @@ DASK = Path(sys.executable).with_name("dask")
 
 def documented(kind: str) -> list[str]:
     """The words of the `dask <kind>` command in docs/sweeps.md."""
-    lines = [line for line in DOCS.read_text().splitlines()
-             if line.startswith(f"dask {kind} ")]
+    lines = [line for line in DOCS.read_text().splitlines() if line.startswith(f"dask {kind} ")]
     assert len(lines) == 1, lines
     return shlex.split(lines[0])
 
@@ -38,8 +37,11 @@ def listening(proc: subprocess.Popen) -> set[tuple[str, int]]:
     root = psutil.Process(proc.pid)
     for p in [root, *root.children(recursive=True)]:
         try:
-            found |= {(c.laddr.ip, c.laddr.port) for c in p.net_connections(kind="inet")
-                      if c.status == psutil.CONN_LISTEN}
+            found |= {
+                (c.laddr.ip, c.laddr.port)
+                for c in p.net_connections(kind="inet")
+                if c.status == psutil.CONN_LISTEN
+            }
         except psutil.Error:
             pass
     return found
@@ -54,13 +56,21 @@ def test_the_documented_dask_commands_listen_on_127_0_0_1_only(tmp_path):
         text = " ".join(words).replace("8786", str(port)).replace("8787", str(dashboard))
         return [str(DASK), *shlex.split(text)[1:]]
 
-    scheduler = subprocess.Popen(ported(documented("scheduler")), cwd=tmp_path,
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen(
+        ported(documented("scheduler")),
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     worker = None
     try:
         time.sleep(1.0)
-        worker = subprocess.Popen(ported(documented("worker")), cwd=tmp_path,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        worker = subprocess.Popen(
+            ported(documented("worker")),
+            cwd=tmp_path,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         nworkers = int(re.search(r"--nworkers (\d+)", " ".join(documented("worker")))[1])
         deadline = time.monotonic() + 60
         while True:

@@ -33,6 +33,7 @@ def _check_all() -> list[str]:
 
     import raqmdp.envs
     from gymnasium.utils.env_checker import check_env
+
     checked = []
     for env_id in raqmdp.envs.ENV_IDS:
         env = gym.make(env_id)
@@ -47,6 +48,7 @@ def _check_all() -> list[str]:
 def test_every_shipped_scenario_has_an_id():
     import raqmdp.envs
     from raqmdp.cosim.scenario import scenarios_dir
+
     names = sorted(p.name for p in scenarios_dir().iterdir() if (p / "scenario.toml").is_file())
     assert raqmdp.envs.ENV_IDS == tuple(f"raqmdp/{n}-v0" for n in names)
     assert "raqmdp/highway-ramp-v0" in gym.registry
@@ -55,11 +57,13 @@ def test_every_shipped_scenario_has_an_id():
 @pytest.mark.sumo
 def test_check_env_passes_for_every_registered_id():
     import raqmdp.envs
+
     assert _in_process(_check_all) == list(raqmdp.envs.ENV_IDS)
 
 
 def _episode(env_id: str, seed: int, policy: int | None) -> list:
     import raqmdp.envs  # noqa: F401
+
     env = gym.make(env_id)
     obs, _ = env.reset(seed=seed)
     out = [obs]
@@ -76,16 +80,19 @@ def _episode(env_id: str, seed: int, policy: int | None) -> list:
 @pytest.mark.sumo
 def test_reset_with_a_seed_reproduces_the_episode_and_another_seed_differs():
     def flat(run):
-        return [np.concatenate([o["ego"].ravel(), o["tracks"].ravel()]) if isinstance(o, dict)
-                else np.concatenate([o[0]["ego"].ravel(), o[0]["tracks"].ravel(), [o[1]]])
-                for o in run[:-4]]
+        return [
+            np.concatenate([o["ego"].ravel(), o["tracks"].ravel()])
+            if isinstance(o, dict)
+            else np.concatenate([o[0]["ego"].ravel(), o[0]["tracks"].ravel(), [o[1]]])
+            for o in run[:-4]
+        ]
+
     a = _in_process(_episode, "raqmdp/highway-ramp-v0", 4, None)
     b = _in_process(_episode, "raqmdp/highway-ramp-v0", 4, None)
     c = _in_process(_episode, "raqmdp/highway-ramp-v0", 5, None)
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(flat(a), flat(b)))
     assert a[-4] == b[-4]
-    assert not (len(a) == len(c) and all(np.array_equal(x, y)
-                                         for x, y in zip(flat(a), flat(c))))
+    assert not (len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(flat(a), flat(c))))
     assert a[-2] != a[-1]  # terminated xor truncated
     assert a[-4]["end_reason"] == a[-3]
 
@@ -99,8 +106,7 @@ def _ra_qmdp_rows(config: dict) -> tuple[dict, dict]:
     want = run_episode(dict(config))
     given, episode, paths = prepare_episode(dict(config))
     planner = make_planner(episode)
-    env = gym.make("raqmdp/" + config["scenario"] + "-v0", episode=episode,
-                   expose_belief=True)
+    env = gym.make("raqmdp/" + config["scenario"] + "-v0", episode=episode, expose_belief=True)
     obs, info = env.reset(seed=config["seed"])
     while True:
         action = planner.decide(info["belief"]).action_index
@@ -112,15 +118,17 @@ def _ra_qmdp_rows(config: dict) -> tuple[dict, dict]:
 
 
 @pytest.mark.sumo
-@pytest.mark.parametrize("scenario, seed", [("highway-ramp", 2), ("stationary-object", 1),
-                                            ("stationary-object-lanes", 1)])
+@pytest.mark.parametrize(
+    "scenario, seed",
+    [("highway-ramp", 2), ("stationary-object", 1), ("stationary-object-lanes", 1)],
+)
 def test_ra_qmdp_through_the_environment_gives_the_run_row(scenario, seed):
-    config = {"scenario": scenario, "planner": "ra-qmdp", "seed": seed, "queries": 300,
-              "depth": 8}
+    config = {"scenario": scenario, "planner": "ra-qmdp", "seed": seed, "queries": 300, "depth": 8}
     want, got = _in_process(_ra_qmdp_rows, config)
     assert want["decisions"] > 0
-    assert {k: v for k, v in got.items() if k not in TIMING} == \
-        {k: v for k, v in want.items() if k not in TIMING}
+    assert {k: v for k, v in got.items() if k not in TIMING} == {
+        k: v for k, v in want.items() if k not in TIMING
+    }
 
 
 def test_observation_orders_tracks_by_distance_and_pads_with_zeros():
@@ -139,21 +147,26 @@ def test_the_reward_is_the_cost_kernels_sum():
     from raqmdp.costs import brake_cost_k, jerk_cost_k, speed_cost_k
     from raqmdp.envs.reward import interval_cost
     from raqmdp.params import kernel_params
+
     p = kernel_params()
     ego = SimpleNamespace(position_m=100.0, speed_mps=15.0, road_lane=0)
-    far = SimpleNamespace(position_m=900.0, speed_mps=15.0, length_m=5.0, road_lane=0,
-                          road_from_m=-math.inf)
+    far = SimpleNamespace(
+        position_m=900.0, speed_mps=15.0, length_m=5.0, road_lane=0, road_from_m=-math.inf
+    )
     world = SimpleNamespace(ego=ego, others=(far,))
     cost, accel = interval_cost(p, 17.0, 0.0, world, {0}, 5.0, False, False)
     assert accel == pytest.approx(-2.0 / p.dt)
-    assert cost == pytest.approx(speed_cost_k(15.0, p) + brake_cost_k(accel, p)
-                                 + jerk_cost_k(accel, 0.0, p))
+    assert cost == pytest.approx(
+        speed_cost_k(15.0, p) + brake_cost_k(accel, p) + jerk_cost_k(accel, 0.0, p)
+    )
     near = SimpleNamespace(**{**far.__dict__, "position_m": 104.0})  # overlapping: a crash
-    crash, _ = interval_cost(p, 17.0, 0.0, SimpleNamespace(ego=ego, others=(near,)), {0},
-                             5.0, False, False)
+    crash, _ = interval_cost(
+        p, 17.0, 0.0, SimpleNamespace(ego=ego, others=(near,)), {0}, 5.0, False, False
+    )
     assert crash >= cost + p.w_crash
-    other_lane, _ = interval_cost(p, 17.0, 0.0, SimpleNamespace(ego=ego, others=(near,)),
-                                  {1}, 5.0, False, False)
+    other_lane, _ = interval_cost(
+        p, 17.0, 0.0, SimpleNamespace(ego=ego, others=(near,)), {1}, 5.0, False, False
+    )
     assert other_lane == pytest.approx(cost)
     changed, _ = interval_cost(p, 17.0, 0.0, world, {0}, 5.0, True, False)
     assert changed == pytest.approx(cost + p.w_lane_change)
@@ -163,6 +176,7 @@ def test_a_planner_without_a_belief_is_refused():
     from raqmdp.cosim.episode import EpisodeConfig
     from raqmdp.cosim.scenario import load_scenario
     from raqmdp.envs import ScenarioEnv
+
     with pytest.raises(ValueError, match="planner = 'idm'"):
         ScenarioEnv(episode=EpisodeConfig(load_scenario("highway-ramp"), planner="idm"))
 
@@ -170,6 +184,7 @@ def test_a_planner_without_a_belief_is_refused():
 def _run_example(out: str) -> int:
     import importlib.util
     from pathlib import Path
+
     path = Path(__file__).resolve().parents[1] / "examples" / "gym_policies.py"
     spec = importlib.util.spec_from_file_location("gym_policies", path)
     module = importlib.util.module_from_spec(spec)
@@ -180,6 +195,7 @@ def _run_example(out: str) -> int:
 @pytest.mark.sumo
 def test_the_example_writes_one_table_row_per_policy_and_seed(tmp_path):
     import pandas as pd
+
     out = tmp_path / "gym.csv"
     assert _in_process(_run_example, str(out)) == 0
     table = pd.read_csv(out)
@@ -190,6 +206,7 @@ def test_the_example_writes_one_table_row_per_policy_and_seed(tmp_path):
 
 def _right_from_the_right_lane() -> list:
     import raqmdp.envs  # noqa: F401
+
     env = gym.make("raqmdp/highway-ramp-lanes-v0")
     obs, _ = env.reset(seed=0)
     right = next(i for i, a in enumerate(env.unwrapped.actions.actions) if a.lane_offset == -1)

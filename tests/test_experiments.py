@@ -15,16 +15,19 @@ CONFIGS = {
     "p0_r40": {**E1, "planner": "mcts-p0", "sensor_range_m": 40.0, "seed": 0},
     "p1_r80": {**E1, "planner": "mcts-p1", "sensor_range_m": 80.0, "seed": 0},
     "ra_r80": {**E1, "planner": "ra-qmdp", "alpha": 0.01, "sensor_range_m": 80.0, "seed": 0},
-    **{f"ra_a{a}_s{s}": {**E1, "planner": "ra-qmdp", "alpha": a, "sensor_range_m": 60.0,
-                         "seed": s} for a in (0.0, 0.01) for s in (0, 1)},
-    **{f"e2_{p}": {**E2, "planner": p, "seed": 1}
-       for p in ("mcts-genie", "mcts-noisy", "ra-qmdp")},
+    **{
+        f"ra_a{a}_s{s}": {**E1, "planner": "ra-qmdp", "alpha": a, "sensor_range_m": 60.0, "seed": s}
+        for a in (0.0, 0.01)
+        for s in (0, 1)
+    },
+    **{f"e2_{p}": {**E2, "planner": p, "seed": 1} for p in ("mcts-genie", "mcts-noisy", "ra-qmdp")},
     "e2_genie_ahead": {**E2, "planner": "mcts-genie", "seed": 1, "ego_start_offset_m": -10.0},
 }
 
 
 def _run(config):
     from runners.sweeps.episodes import run_episode
+
     return run_episode(config)
 
 
@@ -57,8 +60,9 @@ def test_alpha_001_drives_slower_than_alpha_0_at_60m(rows):
 
 
 def test_mv_speed_at_merge_independent_of_planner(rows):
-    speeds = [rows[f"e2_{p}"]["mv_speed_at_merge_mps"]
-              for p in ("mcts-genie", "mcts-noisy", "ra-qmdp")]
+    speeds = [
+        rows[f"e2_{p}"]["mv_speed_at_merge_mps"] for p in ("mcts-genie", "mcts-noisy", "ra-qmdp")
+    ]
     assert max(speeds) - min(speeds) < 1e-6
     assert speeds[0] == pytest.approx(25.46, abs=0.3)  # the paper's MV speed at the merge
 
@@ -66,6 +70,7 @@ def test_mv_speed_at_merge_independent_of_planner(rows):
 def test_paper_realization_noisy_merges_closer_than_genie(rows):
     from raqmdp.cosim.scenario import load_scenario
     from raqmdp.perception import SensorParams, paper_realization_seed
+
     assert paper_realization_seed(SensorParams(**load_scenario("highway-ramp").sensor)) == 1
     assert rows["e2_mcts-noisy"]["headway_at_merge_s"] < rows["e2_mcts-genie"]["headway_at_merge_s"]
 

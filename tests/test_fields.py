@@ -16,8 +16,9 @@ from runners.sweeps.table import BASE_COLUMNS
 def test_every_field_has_one_declaration_a_flag_help_and_a_column():
     names = [f.name for f in DECLARATIONS]
     assert len(names) == len(set(names)) and list(FIELDS) == names == list(CONFIG_COLUMNS)
-    run = next(a for a in build_parser()._subparsers._group_actions[0].choices.items()
-               if a[0] == "run")[1]
+    run = next(
+        a for a in build_parser()._subparsers._group_actions[0].choices.items() if a[0] == "run"
+    )[1]
     flags = {o: a for a in run._actions for o in a.option_strings}
     for f in DECLARATIONS:
         assert f.help and f.allowed and f.target
@@ -55,19 +56,48 @@ def _rows(path):
 def test_run_from_a_table_row_reruns_it_exactly(tmp_path):
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     cli = [sys.executable, "-m", "runners.cli", "run"]
-    done = subprocess.run(cli + ["stationary-object", "--planner", "ra-qmdp", "--queries", "800",
-                                 "--sensor-range-m", "70", "--seed", "3", "--out", str(a)],
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        cli
+        + [
+            "stationary-object",
+            "--planner",
+            "ra-qmdp",
+            "--queries",
+            "800",
+            "--sensor-range-m",
+            "70",
+            "--seed",
+            "3",
+            "--out",
+            str(a),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     key = _rows(a)[0]["episode_key"]
-    done = subprocess.run(cli + ["--from", str(a), "--key", key, "--out", str(b)],
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        cli + ["--from", str(a), "--key", key, "--out", str(b)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     first, again = _rows(a)[0], _rows(b)[0]
-    skip = {"episode_key", "decision_ms_median", "decision_ms_max", "started_at", "wall_s",
-            "host", "row_crc32"}  # the CRC covers the timing columns
-    assert {k: v for k, v in first.items() if k not in skip} == \
-        {k: v for k, v in again.items() if k not in skip}
-    missing = subprocess.run(cli + ["--from", str(a), "--key", "nope"], capture_output=True,
-                             text=True, timeout=300)
+    skip = {
+        "episode_key",
+        "decision_ms_median",
+        "decision_ms_max",
+        "started_at",
+        "wall_s",
+        "host",
+        "row_crc32",
+    }  # the CRC covers the timing columns
+    assert {k: v for k, v in first.items() if k not in skip} == {
+        k: v for k, v in again.items() if k not in skip
+    }
+    missing = subprocess.run(
+        cli + ["--from", str(a), "--key", "nope"], capture_output=True, text=True, timeout=300
+    )
     assert missing.returncode == 2 and "no such episode" in missing.stderr

@@ -23,10 +23,19 @@ def _by_range() -> pd.DataFrame:
     for i, planner in enumerate(exp1.PLANNERS):
         for r in RANGES:
             v, jerk = 10.0 + 0.1 * r + i, 4.0 + i + (r % 7) / 3
-            rows.append({"planner": planner, "sensor_range_m": r, "v_mean_mps": v,
-                         "v_mean_lo": v - 1, "v_mean_hi": v + 1, "max_abs_jerk_mps3": jerk,
-                         "jerk_lo": jerk - 1, "jerk_hi": jerk + 1,
-                         "crash_share": 1.0 if planner == "mcts-p0" and r < 53 else 0.0})
+            rows.append(
+                {
+                    "planner": planner,
+                    "sensor_range_m": r,
+                    "v_mean_mps": v,
+                    "v_mean_lo": v - 1,
+                    "v_mean_hi": v + 1,
+                    "max_abs_jerk_mps3": jerk,
+                    "jerk_lo": jerk - 1,
+                    "jerk_hi": jerk + 1,
+                    "crash_share": 1.0 if planner == "mcts-p0" and r < 53 else 0.0,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -68,9 +77,17 @@ def _episodes() -> pd.DataFrame:
         values = rng.normal(1.0, 0.2, 30)
         values[0] = 5.0  # an outlier
         for seed, value in enumerate(values):
-            rows.append({"planner": planner, "seed": seed, "ego_start_offset_m": 0.0,
-                         "status": "ok", "headway_at_merge_s": value,
-                         "gap_at_merge_m": 20 * value, "max_abs_jerk_mps3": 4 * value})
+            rows.append(
+                {
+                    "planner": planner,
+                    "seed": seed,
+                    "ego_start_offset_m": 0.0,
+                    "status": "ok",
+                    "headway_at_merge_s": value,
+                    "gap_at_merge_m": 20 * value,
+                    "max_abs_jerk_mps3": 4 * value,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -80,8 +97,11 @@ def test_distributions_draw_each_episode_once():
         for ax in fig.axes[:3]:
             dots = sum(len(c.get_offsets()) for c in ax.collections)
             assert dots == 30 * len(exp2.PLANNERS)  # every episode, the outlier included
-            markers = [ln for ln in ax.get_lines()
-                       if ln.get_marker() not in ("None", "", None) and len(ln.get_xdata())]
+            markers = [
+                ln
+                for ln in ax.get_lines()
+                if ln.get_marker() not in ("None", "", None) and len(ln.get_xdata())
+            ]
             # only the mean of each box carries a marker: no flier drawn a second time
             assert all(len(ln.get_xdata()) == 1 for ln in markers)
             assert len(markers) == len(exp2.PLANNERS)
@@ -90,14 +110,21 @@ def test_distributions_draw_each_episode_once():
 
 
 def _trace(ev_speed: float, mv_estimate_offset: float = 0.0) -> list[dict]:
-    return [{"time_s": 0.05 * k, "ev_speed_mps": ev_speed, "mv_speed_mps": 20.0 + 0.01 * k,
-             "mv_speed_estimate_mps": 19.0 + 0.01 * k + mv_estimate_offset,
-             "mv_speed_std_mps": 1.0, "mv_gap_m": -2.0 + 0.1 * k} for k in range(50)]
+    return [
+        {
+            "time_s": 0.05 * k,
+            "ev_speed_mps": ev_speed,
+            "mv_speed_mps": 20.0 + 0.01 * k,
+            "mv_speed_estimate_mps": 19.0 + 0.01 * k + mv_estimate_offset,
+            "mv_speed_std_mps": 1.0,
+            "mv_gap_m": -2.0 + 0.1 * k,
+        }
+        for k in range(50)
+    ]
 
 
 def test_merge_figure_shows_the_merging_vehicle_and_the_gap():
-    traces = {"mcts-genie": _trace(20.0), "mcts-noisy": _trace(21.0),
-              "ra-qmdp": _trace(19.0)}
+    traces = {"mcts-genie": _trace(20.0), "mcts-noisy": _trace(21.0), "ra-qmdp": _trace(19.0)}
     fig = merge_figure(traces, exp2.LABELS, "test")
     try:
         speed_ax, gap_ax = fig.axes
@@ -125,6 +152,7 @@ def test_an_episode_without_a_ttc_goes_to_the_none_column_not_to_a_value():
     import pandas as pd
 
     from runners.paper.exp3 import NONE_JITTER, ttc_positions
+
     ttc = pd.Series([3.0, float("nan"), 12.5, float("nan")])
     x = ttc_positions(ttc, none_x=30.0, seed=1)
     assert x[0] == 3.0 and x[2] == 12.5
@@ -136,8 +164,14 @@ def test_allocation_figure_has_a_title_and_a_log_regret_axis():
     import pandas as pd
 
     from runners.paper.allocation_study import RULES, allocation_figure
-    table = pd.DataFrame([{"rule": r, "queries": q, "agreement": 0.8, "regret_mean": v}
-                          for r in RULES for q, v in ((2000, 0.5), (20000, 0.0))])
+
+    table = pd.DataFrame(
+        [
+            {"rule": r, "queries": q, "agreement": 0.8, "regret_mean": v}
+            for r in RULES
+            for q, v in ((2000, 0.5), (20000, 0.0))
+        ]
+    )
     fig = allocation_figure(table, 7)
     assert "7 recorded beliefs" in fig._suptitle.get_text()
     assert fig.axes[1].get_yscale() == "symlog"

@@ -15,8 +15,7 @@ def test_every_case_is_stored():
     assert sorted(GOLDEN) == sorted(key for key, *_ in CASES) and len(GOLDEN) == 54
 
 
-@pytest.mark.parametrize("key, belief, speed, epsilon, backup", CASES,
-                         ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("key, belief, speed, epsilon, backup", CASES, ids=[c[0] for c in CASES])
 def test_search_reproduces_the_golden_case(key, belief, speed, epsilon, backup):
     got, want = run_case(belief, speed, epsilon, backup), GOLDEN[key]
     assert got["visits"] == want["visits"]

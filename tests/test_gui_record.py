@@ -18,18 +18,32 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytestmark = [pytest.mark.sumo, pytest.mark.skipif(
-    shutil.which("Xvfb") is None, reason="Xvfb is not installed (.ci/run installs it)")]
+pytestmark = [
+    pytest.mark.sumo,
+    pytest.mark.skipif(
+        shutil.which("Xvfb") is None, reason="Xvfb is not installed (.ci/run installs it)"
+    ),
+]
 
-COMPARED = ("crashed", "v_mean_mps", "min_gap_m", "max_abs_jerk_mps3", "decisions",
-            "end_reason", "sim_time_s")
+COMPARED = (
+    "crashed",
+    "v_mean_mps",
+    "min_gap_m",
+    "max_abs_jerk_mps3",
+    "decisions",
+    "end_reason",
+    "sim_time_s",
+)
 
 
 @pytest.fixture
 def display():
     number = next(n for n in range(99, 199) if not Path(f"/tmp/.X{n}-lock").exists())
-    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1280x800x24"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(
+        ["Xvfb", f":{number}", "-screen", "0", "1280x800x24"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     for _ in range(100):  # until the server is up (its socket exists); not a timing check
         if Path(f"/tmp/.X11-unix/X{number}").exists():
             break
@@ -40,9 +54,14 @@ def display():
 
 
 def _run(argv: list[str], env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "runners.cli", *argv], capture_output=True,
-                          text=True, env=env, cwd=Path(__file__).resolve().parents[1],
-                          timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "runners.cli", *argv],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=Path(__file__).resolve().parents[1],
+        timeout=600,
+    )
 
 
 def _has(frame: np.ndarray, rgb: tuple[float, float, float]) -> int:
@@ -55,14 +74,26 @@ def test_gui_record_writes_frames_that_show_the_vehicles_and_an_mp4(display, tmp
     episode = ["run", "highway-ramp", "--seed", "2", "--queries", "300", "--depth", "8"]
     record = tmp_path / "rec"
     env = {**os.environ, "DISPLAY": display}
-    watched = _run([*episode, "--gui", "--gui-delay", "0", "--record", str(record),
-                    "--out", str(tmp_path / "gui.csv")], env)
+    watched = _run(
+        [
+            *episode,
+            "--gui",
+            "--gui-delay",
+            "0",
+            "--record",
+            str(record),
+            "--out",
+            str(tmp_path / "gui.csv"),
+        ],
+        env,
+    )
     assert watched.returncode == 0, watched.stderr[-2000:]
     plain = _run([*episode, "--out", str(tmp_path / "plain.csv")])
     assert plain.returncode == 0, plain.stderr[-2000:]
     frames = sorted(record.glob("frame_*.png"))
-    (gui_row,), (plain_row,) = (list(csv.DictReader(open(tmp_path / f)))
-                                for f in ("gui.csv", "plain.csv"))
+    (gui_row,), (plain_row,) = (
+        list(csv.DictReader(open(tmp_path / f))) for f in ("gui.csv", "plain.csv")
+    )
     assert {k: gui_row[k] for k in COMPARED} == {k: plain_row[k] for k in COMPARED}
     assert len(frames) >= int(plain_row["decisions"]) - 1  # the last may not be drawn
     assert (record / "episode.mp4").stat().st_size > 1000
@@ -79,6 +110,7 @@ def test_gui_record_writes_frames_that_show_the_vehicles_and_an_mp4(display, tmp
 
 def test_record_without_gui_exits_2_naming_the_flag(capsys):
     from runners import cli
+
     assert cli.main(["run", "highway-ramp", "--record", "somewhere"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--record somewhere: only with --gui" in err and len(err.splitlines()) == 1
@@ -88,9 +120,26 @@ def test_the_phantom_is_marked_while_the_object_is_unseen_and_removed_after(disp
     import matplotlib.image
 
     record = tmp_path / "rec"
-    done = _run(["run", "stationary-object", "--seed", "1", "--queries", "300", "--depth",
-                 "8", "--sensor-range-m", "40", "--gui", "--gui-delay", "0",
-                 "--record", str(record)], {**os.environ, "DISPLAY": display})
+    done = _run(
+        [
+            "run",
+            "stationary-object",
+            "--seed",
+            "1",
+            "--queries",
+            "300",
+            "--depth",
+            "8",
+            "--sensor-range-m",
+            "40",
+            "--gui",
+            "--gui-delay",
+            "0",
+            "--record",
+            str(record),
+        ],
+        {**os.environ, "DISPLAY": display},
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     frames = sorted(record.glob("frame_*.png"))
     magenta = [_has(matplotlib.image.imread(p), (1.0, 0.0, 1.0)) for p in frames[1:]]

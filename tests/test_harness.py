@@ -35,21 +35,32 @@ TELLING = (b'"', b",", b"\n", b"\r", b"\x00", b"\xff", b"x", b"0")
 
 # --- table corruption -----------------------------------------------------------------
 
+
 def new_table(path: Path) -> bytes:
     """A table of this version (row_crc32), as a sweep writes it, without the sweep."""
     with EpisodeTable.open(path) as table:
         for seed in range(3):
-            table.append({"scenario": "stationary-object", "planner": "idm", "seed": seed,
-                          "episode_key": f"k{seed}", "status": "ok", "v_mean_mps": 12.5,
-                          "fake_extra_column": "x", "wall_s": 1.25})
+            table.append(
+                {
+                    "scenario": "stationary-object",
+                    "planner": "idm",
+                    "seed": seed,
+                    "episode_key": f"k{seed}",
+                    "status": "ok",
+                    "v_mean_mps": 12.5,
+                    "fake_extra_column": "x",
+                    "wall_s": 1.25,
+                }
+            )
     return path.read_bytes()
 
 
 def old_table(path: Path) -> bytes:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["scenario", "planner", "seed", "episode_key", "status", "error",
-                     "v_mean_mps", "wall_s"])
+    writer.writerow(
+        ["scenario", "planner", "seed", "episode_key", "status", "error", "v_mean_mps", "wall_s"]
+    )
     for i in range(3):
         writer.writerow(["stationary-object", "idm", i, f"k{i}", "ok", "", "12.5", "1.25"])
     path.write_bytes(buffer.getvalue().encode())
@@ -71,8 +82,8 @@ def last_line_cases(data: bytes):
     for offset in range(start, len(data)):
         yield f"cut@{offset}", data[:offset], "torn"
         for byte in TELLING:
-            if data[offset:offset + 1] != byte and offset < len(data) - 1:
-                yield f"{byte!r}@{offset}", data[:offset] + byte + data[offset + 1:], "damaged"
+            if data[offset : offset + 1] != byte and offset < len(data) - 1:
+                yield f"{byte!r}@{offset}", data[:offset] + byte + data[offset + 1 :], "damaged"
 
 
 def header_cases(data: bytes):
@@ -81,8 +92,7 @@ def header_cases(data: bytes):
         yield f"header-cut@{offset}", data[:offset], "header-cut"
     for offset in range(0, end, 7):
         for byte in (b'"', b"\x00", b"\xff"):
-            yield f"header{byte!r}@{offset}", data[:offset] + byte + data[offset + 1:], \
-                "damaged"
+            yield f"header{byte!r}@{offset}", data[:offset] + byte + data[offset + 1 :], "damaged"
 
 
 def corruption_failures(path: Path, data: bytes, checked: bool) -> tuple[int, list[str]]:
@@ -96,15 +106,32 @@ def corruption_failures(path: Path, data: bytes, checked: bool) -> tuple[int, li
         keys, error = opened(path)
         after = path.read_bytes()
         if expect == "torn":  # cut: the complete rows stay, exactly
-            ok = keys == complete_keys and after == data[:start] or \
-                content == data[:-1] and keys == all_keys and after == data or \
-                not checked and keys == all_keys and after == content + b"\n"  # (*)
+            ok = (
+                keys == complete_keys
+                and after == data[:start]
+                or content == data[:-1]
+                and keys == all_keys
+                and after == data
+                or not checked
+                and keys == all_keys
+                and after == content + b"\n"
+            )  # (*)
         elif expect == "header-cut":  # a new table, or the header with its newline
-            ok = keys == set() and after in (b"", content + b"\n") or \
-                not checked and error is not None and after == content
+            ok = (
+                keys == set()
+                and after in (b"", content + b"\n")
+                or not checked
+                and error is not None
+                and after == content
+            )
         else:  # damaged: refused untouched, or (old tables only) read untouched
-            ok = error is not None and after == content or \
-                not checked and keys is not None and after == content
+            ok = (
+                error is not None
+                and after == content
+                or not checked
+                and keys is not None
+                and after == content
+            )
         # (*) an old table (no row_crc32) cannot tell a last line cut inside its last
         # field from a complete one: it keeps it (docs/sweeps.md says so)
         if not ok:
@@ -123,7 +150,8 @@ TABLES = (("new", new_table, True), ("old", old_table, False))
 
 
 def test_table_corruption_at_every_byte_of_the_last_line_and_in_the_header(
-        tmp_path, monkeypatch, caplog):
+    tmp_path, monkeypatch, caplog
+):
     monkeypatch.setattr(os, "fsync", lambda fd: None)  # durability is not under test here
     caplog.set_level(logging.ERROR, logger="runners.sweeps.table")  # a warning per repair
     for name, make, checked in TABLES:
@@ -134,17 +162,28 @@ def test_table_corruption_at_every_byte_of_the_last_line_and_in_the_header(
 
 # --- every flag of raqmdp run with bad values ----------------------------------------
 
-BAD_VALUES = {"nan": "nan", "inf": "inf", "-inf": "-inf", "empty": "", "huge": "1e308",
-              "2**64": str(2**64), "wrong-type": "{x}"}
+BAD_VALUES = {
+    "nan": "nan",
+    "inf": "inf",
+    "-inf": "-inf",
+    "empty": "",
+    "huge": "1e308",
+    "2**64": str(2**64),
+    "wrong-type": "{x}",
+}
 PATH_FLAGS = {"--out", "--trace", "--plot", "--sumo-output-dir"}  # any name is a name
 NO_VALUE = {"--gui", "-v", "--verbose", "-q", "--quiet", "-h", "--help"}
 
 
 def run_flags() -> list[str]:
     run = build_parser()._subparsers._group_actions[0].choices["run"]
-    return sorted({next(o for o in a.option_strings if o.startswith("--"))
-                   for a in run._actions
-                   if a.option_strings and not set(a.option_strings) & NO_VALUE})
+    return sorted(
+        {
+            next(o for o in a.option_strings if o.startswith("--"))
+            for a in run._actions
+            if a.option_strings and not set(a.option_strings) & NO_VALUE
+        }
+    )
 
 
 def flag_cases() -> list[tuple[str, str, str]]:
@@ -161,18 +200,24 @@ def flag_cases() -> list[tuple[str, str, str]]:
 def no_sumo(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("an episode started")
+
     monkeypatch.setattr("runners.sweeps.episodes.run_episode", refuse)
 
 
-def test_every_run_flag_with_bad_values_is_one_line_exit_2_before_sumo(tmp_path, capfd,
-                                                                       no_sumo):
+def test_every_run_flag_with_bad_values_is_one_line_exit_2_before_sumo(tmp_path, capfd, no_sumo):
     out = tmp_path / "t.csv"
     before = new_table(out)
     names = sorted(os.listdir(tmp_path))
     failures = []
     for flag, kind, value in flag_cases():
-        args = ["run", value if flag == "SCENARIO" else "stationary-object", "--planner",
-                "idm", "--out", str(out)]
+        args = [
+            "run",
+            value if flag == "SCENARIO" else "stationary-object",
+            "--planner",
+            "idm",
+            "--out",
+            str(out),
+        ]
         if flag != "SCENARIO":
             args += [flag, value]
         if flag == "--key":
@@ -197,8 +242,23 @@ def test_an_in_bound_huge_sensor_range_gives_a_correct_row(tmp_path, capsys):
     """10 km sees the object from the first step: the speed before detection does not
     apply (v_mean_mps empty), the stretch's speed does; nothing overflows."""
     out = tmp_path / "t.csv"
-    assert main(["run", "stationary-object", "--planner", "ra-qmdp", "--queries", "500",
-                 "--sensor-range-m", "10000", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "stationary-object",
+                "--planner",
+                "ra-qmdp",
+                "--queries",
+                "500",
+                "--sensor-range-m",
+                "10000",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     (row,) = csv.DictReader(open(out, newline=""))
     assert row["status"] == "ok" and float(row["sensor_range_m"]) == 10000.0
     assert row["first_detection_gap_m"] == "400.0" and row["v_mean_mps"] == ""
@@ -223,9 +283,13 @@ def spelled(tmp_path: Path, name: str, kind: str, suffix: str) -> Path:
         else:
             os.link(folder / name, link)
         return link
-    return {"plain": folder / name, "dot": Path(f"{folder}/./{name}"),
-            "dotdot": folder / "sub" / ".." / name, "case": folder / name.lower(),
-            "folder-symlink": tmp_path / "link-w" / name}[kind]
+    return {
+        "plain": folder / name,
+        "dot": Path(f"{folder}/./{name}"),
+        "dotdot": folder / "sub" / ".." / name,
+        "case": folder / name.lower(),
+        "folder-symlink": tmp_path / "link-w" / name,
+    }[kind]
 
 
 def alias_args(tmp_path: Path, role: str, kind: str) -> list[str]:
@@ -236,8 +300,12 @@ def alias_args(tmp_path: Path, role: str, kind: str) -> list[str]:
     (tmp_path / "link-w").symlink_to(folder)
     table = folder / TABLE_NAME.get(role, "T.csv")
     if role == "plot-trace":
-        return ["--trace", str(folder / "T.csv"),
-                "--plot", str(spelled(tmp_path, "T.csv", kind, ".csv"))]
+        return [
+            "--trace",
+            str(folder / "T.csv"),
+            "--plot",
+            str(spelled(tmp_path, "T.csv", kind, ".csv")),
+        ]
     new_table(table)
     out = ["--out", str(table)]
     if role in ("decisions", "vehicles"):
@@ -252,8 +320,12 @@ def alias_args(tmp_path: Path, role: str, kind: str) -> list[str]:
 
 
 def alias_cases() -> list[tuple[str, str]]:
-    return [(role, kind) for role in ROLES for kind in KINDS
-            if not (role == "plot-trace" and kind == "hardlink")]  # no file to link yet
+    return [
+        (role, kind)
+        for role in ROLES
+        for kind in KINDS
+        if not (role == "plot-trace" and kind == "hardlink")
+    ]  # no file to link yet
 
 
 @pytest.mark.parametrize("role, kind", alias_cases())
@@ -269,14 +341,20 @@ def test_every_output_aliasing_the_table_is_refused(tmp_path, capfd, no_sumo, ro
 
 # --- the counts in docs/sweeps.md -----------------------------------------------------
 
+
 def harness_counts(tmp_path: Path) -> dict[str, int]:
     corruption = 0
     for name, make, _ in TABLES:
         data = make(tmp_path / f"{name}.csv")
         corruption += len([*last_line_cases(data), *header_cases(data)])
     from tests.test_scenario_edits import SEEDS  # one case per episode edited
-    return {"table corruption": corruption, "bad flag values": len(flag_cases()),
-            "output aliases": len(alias_cases()), "scenario edits": SEEDS}
+
+    return {
+        "table corruption": corruption,
+        "bad flag values": len(flag_cases()),
+        "output aliases": len(alias_cases()),
+        "scenario edits": SEEDS,
+    }
 
 
 def test_the_documented_counts_are_the_harness_counts(tmp_path):

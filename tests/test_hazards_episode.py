@@ -19,13 +19,11 @@ from raqmdp.cosim.scenario import load_scenario
 from runners.sweeps.episodes import run_episode
 
 LIBRARY = Path(__file__).resolve().parents[1] / "sumo_scenarios"
-HAZARDS = ("highway-ramp-occluded", "hazard-curve", "hazard-merge-late",
-           "hazard-dense-trucks")
+HAZARDS = ("highway-ramp-occluded", "hazard-curve", "hazard-merge-late", "hazard-dense-trucks")
 
 
 def _episode(scenario: str, planner: str = "idm"):
-    return run_episode({"scenario": scenario, "planner": planner, "seed": 1},
-                       keep_trace=True)
+    return run_episode({"scenario": scenario, "planner": planner, "seed": 1}, keep_trace=True)
 
 
 def _first_sight(trace, vehicle: str) -> tuple[float, float]:
@@ -49,8 +47,7 @@ def _copy(tmp_path: Path, name: str, file: str, old: str, new: str) -> str:
 
 
 def _without_line_of_sight(tmp_path: Path, name: str) -> str:
-    return _copy(tmp_path, name, "scenario.toml", "line_of_sight = true",
-                 "line_of_sight = false")
+    return _copy(tmp_path, name, "scenario.toml", "line_of_sight = true", "line_of_sight = false")
 
 
 @pytest.mark.parametrize("name", HAZARDS)
@@ -63,6 +60,7 @@ def test_every_hazard_loads_with_its_occluders_and_line_of_sight(name):
 
 # ---- highway-ramp-occluded: the same first sight and rows as highway-ramp's number ----
 
+
 @pytest.mark.parametrize("planner", ["mcts-genie", "mcts-noisy", "ra-qmdp"])
 @pytest.mark.sumo
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -70,8 +68,9 @@ def test_the_embankment_gives_highway_ramps_first_sight_and_rows(planner):
     """Seed 1: the merger is first tracked in the same frame at the same s (its start,
     195 m), and the rows agree: crash and end reason exactly, min gap within 0.05 m,
     v_mean within 0.05 m/s (measured: identical but ra-qmdp's v_mean, 0.014 m/s apart)."""
-    (number, t_number), (sight, t_sight) = (_episode(s, planner) for s in
-                                            ("highway-ramp", "highway-ramp-occluded"))
+    (number, t_number), (sight, t_sight) = (
+        _episode(s, planner) for s in ("highway-ramp", "highway-ramp-occluded")
+    )
     assert _first_sight(t_number, "merger") == _first_sight(t_sight, "merger")
     assert _first_sight(t_sight, "merger")[1] == pytest.approx(195.0, abs=0.5)
     assert sight["status"] == number["status"] == "ok"
@@ -97,6 +96,7 @@ def test_a_merger_from_further_up_the_ramp_comes_out_where_the_number_shows_it(t
 
 
 # ---- hazard-curve: the trees on the inside of the curve, not the range, hide the car ----
+
 
 @pytest.mark.sumo
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -125,6 +125,7 @@ def test_ra_qmdp_slows_for_the_hidden_lane_before_it_sees_the_car():
 
 # ---- hazard-merge-late: the merger comes out from behind the embankment late ----
 
+
 @pytest.mark.parametrize("planner", ["idm", "ra-qmdp"])
 @pytest.mark.sumo
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -147,6 +148,7 @@ def test_without_the_line_of_sight_the_merger_is_seen_from_its_start(tmp_path):
 
 
 # ---- hazard-dense-trucks: a truck hides the lane the ego would pass it in ----
+
 
 def _untracked_beside(trace, within_m: float = 150.0) -> int:
     """Frames x vehicles on the right lane (0) within `within_m` (R) of the EV's front,

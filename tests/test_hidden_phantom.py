@@ -22,19 +22,25 @@ EGO = EgoState(100.0, 25.0)
 
 
 def phantoms(belief):
-    return [(o.id, o.position_m, o.existence_prob, o.lane) for o in belief.objects
-            if o.id.startswith("phantom")]
+    return [
+        (o.id, o.position_m, o.existence_prob, o.lane)
+        for o in belief.objects
+        if o.id.startswith("phantom")
+    ]
 
 
-@pytest.mark.parametrize("hidden, front", [
-    (130.0, 135.0),  # hidden 30 m ahead, nearer than R: rear at 130
-    (math.inf, 165.0),  # seen to the range: at R as before
-    (200.0, 165.0),  # hidden only beyond R: at R
-    (95.0, 105.0)])  # hidden from behind the EV's front: rear at the front (gap 0)
+@pytest.mark.parametrize(
+    "hidden, front",
+    [
+        (130.0, 135.0),  # hidden 30 m ahead, nearer than R: rear at 130
+        (math.inf, 165.0),  # seen to the range: at R as before
+        (200.0, 165.0),  # hidden only beyond R: at R
+        (95.0, 105.0),
+    ],
+)  # hidden from behind the EV's front: rear at the front (gap 0)
 def test_the_phantom_stands_where_the_view_is_first_blocked(hidden, front):
     context = BeliefContext(sensor_range_m=60.0, hidden_from_m=(hidden,))
-    assert phantoms(build_belief("ra-qmdp", EGO, [], context)) == [
-        ("phantom", front, 0.1, 0)]
+    assert phantoms(build_belief("ra-qmdp", EGO, [], context)) == [("phantom", front, 0.1, 0)]
     assert phantoms(build_belief("mcts-p1", EGO, [], context)) == [("phantom", front, 1.0, 0)]
     for planner in ("mcts-p0", "mcts-noisy"):
         assert phantoms(build_belief(planner, EGO, [], context)) == []
@@ -57,21 +63,37 @@ def test_an_unlimited_range_still_gets_a_phantom_where_the_view_is_blocked():
 
 def test_each_lane_gets_its_own_hidden_phantom():
     ego = EgoState(100.0, 25.0, lane=1)
-    context = BeliefContext(sensor_range_m=100.0, phantom_lanes=(0, 1, 2), road=Road.straight(3),
-                            hidden_from_m=(math.inf, 150.0, 120.0))
+    context = BeliefContext(
+        sensor_range_m=100.0,
+        phantom_lanes=(0, 1, 2),
+        road=Road.straight(3),
+        hidden_from_m=(math.inf, 150.0, 120.0),
+    )
     assert phantoms(build_belief("ra-qmdp", ego, [], context)) == [
-        ("phantom@lane0", 205.0, 0.1, 0), ("phantom", 155.0, 0.1, 1),
-        ("phantom@lane2", 125.0, 0.1, 2)]
+        ("phantom@lane0", 205.0, 0.1, 0),
+        ("phantom", 155.0, 0.1, 1),
+        ("phantom@lane2", 125.0, 0.1, 2),
+    ]
     # a tracked vehicle ahead in a lane whose view is blocked: the prior stands beyond
     # its front (what it may hide), not inside it
     truck = Track("truck", 130.0, 20.0, 0.0, 12.0, -math.inf, 0.0, 1.0, 1.0, lane=2)
     assert phantoms(build_belief("ra-qmdp", ego, [truck], context))[2] == (
-        "phantom@lane2", 135.0, 0.1, 2)
+        "phantom@lane2",
+        135.0,
+        0.1,
+        2,
+    )
     # ... and none where nothing hides the view past it
-    seen = BeliefContext(sensor_range_m=100.0, phantom_lanes=(0, 1, 2),
-                         road=Road.straight(3), hidden_from_m=(math.inf, 150.0, math.inf))
+    seen = BeliefContext(
+        sensor_range_m=100.0,
+        phantom_lanes=(0, 1, 2),
+        road=Road.straight(3),
+        hidden_from_m=(math.inf, 150.0, math.inf),
+    )
     assert [p[0] for p in phantoms(build_belief("ra-qmdp", ego, [truck], seen))] == [
-        "phantom@lane0", "phantom"]
+        "phantom@lane0",
+        "phantom",
+    ]
 
 
 def test_the_spread_model_starts_at_the_hidden_point():
@@ -88,8 +110,9 @@ def test_the_truth_never_enters_the_prior():
     hidden = VehicleTruth("stopped", 145.0, 0.0, 0.0, 4.5, 0, "e")
     world = WorldSnapshot(0.0, VehicleTruth("ego", 100.0, 25.0, 0.0, 5.0, 0, "e"), (hidden,))
     context = BeliefContext(sensor_range_m=60.0, hidden_from_m=(130.0,))
-    with_truth = build_belief("ra-qmdp", EGO, [], context, truth=world,
-                              objects_of_interest=["stopped"])
+    with_truth = build_belief(
+        "ra-qmdp", EGO, [], context, truth=world, objects_of_interest=["stopped"]
+    )
     assert with_truth == build_belief("ra-qmdp", EGO, [], context)
     assert [o.id for o in with_truth.objects] == ["phantom"]
 

@@ -44,12 +44,20 @@ def copy_scenario(tmp_path, name="copy"):
 
 # --- exact config columns -------------------------------------------------------------
 
+
 def test_config_columns_keep_full_precision():
     from raqmdp.cosim.episode import EpisodeResult
 
-    episode = build_config({"scenario": "stationary-object", "planner": "ra-qmdp",
-                            "alpha": 1e-7, "epsilon": 0.1 + 0.2, "sensor_range_m": 60.0000001,
-                            "seed": 0})
+    episode = build_config(
+        {
+            "scenario": "stationary-object",
+            "planner": "ra-qmdp",
+            "alpha": 1e-7,
+            "epsilon": 0.1 + 0.2,
+            "sensor_range_m": 60.0000001,
+            "seed": 0,
+        }
+    )
     row = row_from_result(episode, EpisodeResult("ok", {"v_mean_mps": 1.23456789}))
     assert row["alpha"] == 1e-7 and row["epsilon"] == 0.1 + 0.2
     assert row["sensor_range_m"] == 60.0000001
@@ -58,14 +66,27 @@ def test_config_columns_keep_full_precision():
 
 def test_full_precision_survives_the_table(tmp_path):
     out = tmp_path / "t.csv"
-    run_configs([{"scenario": "stationary-object", "planner": "ra-qmdp", "alpha": 1e-7,
-                  "epsilon": 0.1 + 0.2, "seed": 0}], out, workers=1,
-                episode_fn=FIX + "ok_episode", progress=False)
+    run_configs(
+        [
+            {
+                "scenario": "stationary-object",
+                "planner": "ra-qmdp",
+                "alpha": 1e-7,
+                "epsilon": 0.1 + 0.2,
+                "seed": 0,
+            }
+        ],
+        out,
+        workers=1,
+        episode_fn=FIX + "ok_episode",
+        progress=False,
+    )
     (row,) = read_rows(out)
     assert float(row["alpha"]) == 1e-7 and float(row["epsilon"]) == 0.1 + 0.2
 
 
 # --- scenario identity ----------------------------------------------------------------
+
 
 def test_four_spellings_of_one_folder_give_one_key(tmp_path, monkeypatch):
     folder = copy_scenario(tmp_path, "road")
@@ -75,8 +96,7 @@ def test_four_spellings_of_one_folder_give_one_key(tmp_path, monkeypatch):
     assert len(ids) == 1 and next(iter(ids)).folder == str(folder)
     configs = [{"scenario": s, "planner": "idm", "seed": 0} for s in spellings]
     out = tmp_path / "t.csv"
-    summary = run_configs(configs, out, workers=1, episode_fn=FIX + "ok_episode",
-                          progress=False)
+    summary = run_configs(configs, out, workers=1, episode_fn=FIX + "ok_episode", progress=False)
     assert summary.total == 1 and summary.ran == 1
     (row,) = read_rows(out)
     assert row["scenario_dir"] == str(folder) and row["scenario_hash"] == ids.pop().hash
@@ -100,8 +120,11 @@ def test_a_file_outside_the_scenario_folder_is_refused(tmp_path, monkeypatch, ab
     outside = str(tmp_path / "x.rou.xml") if absolute else "../x.rou.xml"
     cfg = folder / "stationary-object.sumocfg"
     cfg.write_text(cfg.read_text().replace(f'value="{ROUTES}"', f'value="{outside}"'))
-    with pytest.raises(ValueError, match=r"sumocfg: input.route-files: '.*x.rou.xml' is "
-                                         r"outside the scenario folder"):
+    with pytest.raises(
+        ValueError,
+        match=r"sumocfg: input.route-files: '.*x.rou.xml' is "
+        r"outside the scenario folder",
+    ):
         identify(folder)
     monkeypatch.setenv("RAQMDP_ALLOW_OUTSIDE_FILES", "1")
     assert identify(folder).hash
@@ -130,18 +153,24 @@ def test_an_ego_departing_after_the_wait_is_refused(tmp_path, capsys):
 
 # --- sizes and values -----------------------------------------------------------------
 
+
 def test_a_huge_grid_is_refused_before_it_is_expanded():
     with pytest.raises(GridError, match="at most 1000000"):
         parse_grid({"scenario": "s", "planner": "idm", "seeds": 10**9}, "g.toml")
     with pytest.raises(GridError, match="1200000 episodes"):
-        parse_grid({"scenario": "s", "planner": ["idm", "ra-qmdp"],
-                    "seeds": list(range(600_000))}, "g.toml")
+        parse_grid(
+            {"scenario": "s", "planner": ["idm", "ra-qmdp"], "seeds": list(range(600_000))},
+            "g.toml",
+        )
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (["--alpha", "1e308"], "--alpha"),
-    (["--alpha", "inf"], "--alpha"),
-])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["--alpha", "1e308"], "--alpha"),
+        (["--alpha", "inf"], "--alpha"),
+    ],
+)
 def test_run_refuses_values_the_planner_cannot_take(tmp_path, capsys, args, fragment):
     code = main(["run", "stationary-object", "--planner", "ra-qmdp", *args])
     assert code == 2 and fragment in one_line(capsys)
@@ -149,8 +178,7 @@ def test_run_refuses_values_the_planner_cannot_take(tmp_path, capsys, args, frag
 
 def test_a_grid_alpha_beyond_the_bound_is_refused():
     with pytest.raises(GridError, match=r"'alpha'.*1e\+308; allowed: a number in \[0, 1e\+06\]$"):
-        parse_grid({"scenario": "s", "planner": "ra-qmdp", "alpha": 1e308, "seeds": 1},
-                   "g.toml")
+        parse_grid({"scenario": "s", "planner": "ra-qmdp", "alpha": 1e308, "seeds": 1}, "g.toml")
 
 
 def test_run_on_a_locked_table_exits_2_before_running(tmp_path, capsys):
@@ -180,15 +208,19 @@ def test_run_on_a_full_disk_exits_2_and_keeps_the_table(tmp_path, monkeypatch, c
     import errno
 
     out = tmp_path / "t.csv"
-    run_configs([{"scenario": "stationary-object", "planner": "idm", "seed": 0}], out,
-                workers=1, episode_fn=FIX + "ok_episode", progress=False)
+    run_configs(
+        [{"scenario": "stationary-object", "planner": "idm", "seed": 0}],
+        out,
+        workers=1,
+        episode_fn=FIX + "ok_episode",
+        progress=False,
+    )
     before = out.read_bytes()
 
     def full(fd, data):
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr("runners.sweeps.table._os_write", full)
-    code = main(["run", "stationary-object", "--planner", "idm", "--seed", "1",
-                 "--out", str(out)])
+    code = main(["run", "stationary-object", "--planner", "idm", "--seed", "1", "--out", str(out)])
     assert code == 2 and "No space left" in one_line(capsys)
     assert out.read_bytes() == before

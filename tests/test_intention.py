@@ -14,25 +14,33 @@ from raqmdp.perception import SensorParams
 from raqmdp.perception.intention import IntentionEstimator, IntentionModel, hypothesis_accels
 from raqmdp.unscented import SamplingConfig, belief_samples
 from raqmdp.world import NEVER_IN_LANE
-from runners.checks.intention_calibration import (CONFIG, PROBES, expected_calibration_error,
-                                                  reliability)
+from runners.checks.intention_calibration import (
+    CONFIG,
+    PROBES,
+    expected_calibration_error,
+    reliability,
+)
 
 DATA = Path(__file__).parent / "data" / "intention_calibration.json"
 MERGE_X = 300.0
 
 
 def merger_belief(speed_var=4.0):
-    objects = (ObjectEstimate("lead", 260.0, 22.0),
-               ObjectEstimate("merger", 200.0, 20.0, lane_from_m=MERGE_X))
+    objects = (
+        ObjectEstimate("lead", 260.0, 22.0),
+        ObjectEstimate("merger", 200.0, 20.0, lane_from_m=MERGE_X),
+    )
     return Belief(EgoState(192.0, 20.0), objects, np.diag([0.0, 0.0, 0.0, speed_var]))
 
 
 # ------------------------------------------------------------------ belief crossing
 
+
 @pytest.mark.parametrize("p", [0.0, 0.3, 0.5, 0.97, 1.0])
 def test_crossed_belief_weights_sum_to_one(p):
-    samples = belief_samples(with_intention(merger_belief(), "merger", p),
-                             SamplingConfig(w0=0.5)).samples
+    samples = belief_samples(
+        with_intention(merger_belief(), "merger", p), SamplingConfig(w0=0.5)
+    ).samples
     assert sum(s.weight for s in samples) == pytest.approx(1.0, abs=1e-12)
     # goes: the merger at the merge point, its 3 speed sigma points, weights (1 - p) W_i;
     # yields: one sample (its sigma points differ only in the absent goes alternative)
@@ -43,7 +51,8 @@ def test_crossed_belief_weights_sum_to_one(p):
     assert len(goes) == (3 if p < 1.0 else 0) and len(yields) == (1 if p > 0.0 else 0)
     if goes:
         assert sorted(s.weight for s in goes) == pytest.approx(
-            sorted([(1 - p) * 0.25, (1 - p) * 0.25, (1 - p) * 0.5]))
+            sorted([(1 - p) * 0.25, (1 - p) * 0.25, (1 - p) * 0.5])
+        )
 
 
 def test_yield_alternative_never_enters_the_lane():
@@ -67,8 +76,11 @@ def test_crossing_leaves_a_merged_or_missing_merger_alone():
 def test_a_belief_without_intention_samples_as_before():
     """The merge of same-sample points changes nothing for an existence-only belief."""
     phantom = ObjectEstimate("phantom", 80.0, 0.0, existence_prob=0.1)
-    belief = Belief(EgoState(0.0, 20.0), (ObjectEstimate("a", 40.0, 20.0), phantom),
-                    np.diag([1.0, 2.0, 0.0, 0.0]))
+    belief = Belief(
+        EgoState(0.0, 20.0),
+        (ObjectEstimate("a", 40.0, 20.0), phantom),
+        np.diag([1.0, 2.0, 0.0, 0.0]),
+    )
     samples = belief_samples(belief).samples
     assert len(samples) == 10  # 5 sigma points x (present, absent)
     assert sum(s.weight for s in samples) == pytest.approx(1.0)
@@ -88,6 +100,7 @@ def test_baselines_take_the_true_or_most_likely_intention():
 
 
 # ------------------------------------------------------------------ the estimate
+
 
 class _Track:
     def __init__(self, time_s, x, z):
@@ -151,6 +164,7 @@ def test_the_recorded_calibration_data_is_this_code_s():
 
 # ------------------------------------------------------------------ scenario and keys
 
+
 def test_yielders_are_seeded_and_seed_matched_across_shares():
     from raqmdp.cosim.intention import merger_yields, yield_draw
 
@@ -192,8 +206,9 @@ def test_the_type_is_set_in_a_copy_not_in_the_users_folder():
         assert runtime.yields is (share == 1.0)
         if share == 1.0:  # the go type is the file's own: no copy needed for it
             assert all(scenario.folder not in p.parents for p in variant.routes)
-        merger = next(e for e in parse_xml(variant.routes[0]).iter("vehicle")
-                      if e.get("id") == "merger")
+        merger = next(
+            e for e in parse_xml(variant.routes[0]).iter("vehicle") if e.get("id") == "merger"
+        )
         assert merger.get("type") == expected
     assert before == {p: p.read_bytes() for p in scenario.folder.iterdir() if p.is_file()}
 
@@ -203,8 +218,7 @@ def test_sumo_merger_types_behave_as_documented():
     as in highway-ramp); the yield type brakes and lets the EV pass first."""
     from runners.sweeps.episodes import run_episode
 
-    base = {"scenario": "highway-ramp-yield", "planner": "ra-qmdp", "seed": 1,
-            "queries": 2000}
+    base = {"scenario": "highway-ramp-yield", "planner": "ra-qmdp", "seed": 1, "queries": 2000}
     go = run_episode({**base, "yield_share": 0.0})
     stay = run_episode({**base, "yield_share": 1.0})
     assert go["mv_yields"] is False and stay["mv_yields"] is True
@@ -219,7 +233,8 @@ def test_the_crossed_belief_keeps_its_road():
     from raqmdp.road import Road
 
     road = Road(((0.0, 1300.0), (0.0, 1300.0)), merge_x_m=300.0, merge_lane=0)
-    belief = Belief(EgoState(192.0, 20.0), (ObjectEstimate("mv", 195.0, 20.0, 5.0, 300.0),),
-                    road=road)
+    belief = Belief(
+        EgoState(192.0, 20.0), (ObjectEstimate("mv", 195.0, 20.0, 5.0, 300.0),), road=road
+    )
     for p in (0.3, 1.0):
         assert with_intention(belief, "mv", p).road == road

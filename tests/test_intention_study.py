@@ -18,18 +18,30 @@ def test_the_grid_is_the_studys_design():
 def test_tables_come_from_the_rows(tmp_path):
     rng = np.random.default_rng(0)
     rows = []
-    for (planner, intention) in intention_study.NAMES:
+    for planner, intention in intention_study.NAMES:
         for share in intention_study.shares():
             for seed in range(6):
                 yields = seed < 6 * share
-                rows.append({"planner": planner, "intention": intention, "yield_share": share,
-                             "seed": seed, "status": "ok", "crashed": seed == 0 and share == 0,
-                             "v_mean_mps": 20.0 + share, "headway_at_merge_s": 1.0 + share,
-                             "gap_at_merge_m": 20.0, "min_time_headway_s": 0.8,
-                             "mv_yields": yields, "mv_merged_behind": yields,
-                             "p_yield_1s": rng.random(), "p_yield_2s": rng.random(),
-                             "p_yield_3s": rng.random(),
-                             "episode_key": f"{planner}{intention}{share}{seed}"})
+                rows.append(
+                    {
+                        "planner": planner,
+                        "intention": intention,
+                        "yield_share": share,
+                        "seed": seed,
+                        "status": "ok",
+                        "crashed": seed == 0 and share == 0,
+                        "v_mean_mps": 20.0 + share,
+                        "headway_at_merge_s": 1.0 + share,
+                        "gap_at_merge_m": 20.0,
+                        "min_time_headway_s": 0.8,
+                        "mv_yields": yields,
+                        "mv_merged_behind": yields,
+                        "p_yield_1s": rng.random(),
+                        "p_yield_2s": rng.random(),
+                        "p_yield_3s": rng.random(),
+                        "episode_key": f"{planner}{intention}{share}{seed}",
+                    }
+                )
     df = pd.DataFrame(rows)
     df["variant"] = [intention_study.NAMES[(p, i)] for p, i in zip(df.planner, df.intention)]
     table = intention_study.write(df, tmp_path)

@@ -28,8 +28,14 @@ print(json.dumps(out))
 def _probe(env_extra: dict) -> dict:
     env = {**os.environ, "PYTHONPATH": str(ROOT), **env_extra}
     env.pop("NUMBA_CACHE_DIR", None) if "NUMBA_CACHE_DIR" not in env_extra else None
-    done = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True,
-                          text=True, timeout=120, check=True)
+    done = subprocess.run(
+        [sys.executable, "-c", PROBE],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -60,8 +66,16 @@ def test_a_foreign_folder_in_the_users_numba_cache_dir_survives(tmp_path):
 def test_the_key_covers_the_kernels_and_what_they_import_only():
     names = {str(p.relative_to(jit.PACKAGE)) for p in jit.kernel_modules()}
     # modules that define kernels, and the modules whose constants they inline
-    assert {"mcts.py", "rollout.py", "road.py", "costs.py", "models.py", "jit.py",
-            "perception/occlusion.py", "params.py"} <= names
+    assert {
+        "mcts.py",
+        "rollout.py",
+        "road.py",
+        "costs.py",
+        "models.py",
+        "jit.py",
+        "perception/occlusion.py",
+        "params.py",
+    } <= names
     assert not any(n.startswith(("cosim/", "envs/")) for n in names)
     assert "planner.py" not in names
 
@@ -100,8 +114,9 @@ def test_a_sweep_compiles_once_before_its_workers_on_a_cold_cache(monkeypatch):
 
     decided = []
     real = RAQMDPPlanner.decide
-    monkeypatch.setattr(RAQMDPPlanner, "decide",
-                        lambda self, belief: decided.append(belief) or real(self, belief))
+    monkeypatch.setattr(
+        RAQMDPPlanner, "decide", lambda self, belief: decided.append(belief) or real(self, belief)
+    )
     monkeypatch.setattr(jit, "is_cold", lambda: False)
     assert sweep.warm_kernels() is False and decided == []
     monkeypatch.setattr(jit, "is_cold", lambda: True)
@@ -120,7 +135,12 @@ def test_an_empty_cache_folder_is_cold(tmp_path):
     import sys
 
     env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    done = subprocess.run([sys.executable, "-c", "from raqmdp import jit; print(jit.is_cold())"],
-                          capture_output=True, text=True, env=env, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", "from raqmdp import jit; print(jit.is_cold())"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "True"

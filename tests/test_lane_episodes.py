@@ -14,8 +14,10 @@ def episode(scenario, **keys):
 
 @pytest.fixture(scope="module")
 def free_lanes():
-    return {actions: episode("stationary-object-lanes", actions=actions)
-            for actions in ("lane-change", "lane-keep")}
+    return {
+        actions: episode("stationary-object-lanes", actions=actions)
+        for actions in ("lane-change", "lane-keep")
+    }
 
 
 def test_passes_the_object_by_a_lane_change_when_a_lane_is_free(free_lanes):

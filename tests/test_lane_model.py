@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 
 from raqmdp import PlannerConfig, RAQMDPPlanner
-from raqmdp.actions import (LANE_CHANGE_SEVEN, LANE_CHANGE_YIELD, LANE_KEEP_FIVE, Action,
-                            ActionSpace, HighLevel)
+from raqmdp.actions import (
+    LANE_CHANGE_SEVEN,
+    LANE_CHANGE_YIELD,
+    LANE_KEEP_FIVE,
+    Action,
+    ActionSpace,
+    HighLevel,
+)
 from raqmdp.baselines import BeliefContext, build_belief
 from raqmdp.belief import Belief, EgoState, ObjectEstimate
 from raqmdp.costs import TERMS
@@ -38,8 +44,12 @@ def test_action_space_checks_its_lane_changes():
     with pytest.raises(ValueError, match="lane_change_s"):
         ActionSpace(LANE_KEEP_FIVE.actions, lane_change_s=0.0)
     table = LANE_CHANGE_YIELD.table()
-    assert table.shape == (8, 4) and list(table[LEFT, 2:]) == [1.0, 1.0] \
-        and list(table[RIGHT, 2:]) == [-1.0, 1.0] and list(table[YIELD, 2:]) == [0.0, 2.0]
+    assert (
+        table.shape == (8, 4)
+        and list(table[LEFT, 2:]) == [1.0, 1.0]
+        and list(table[RIGHT, 2:]) == [-1.0, 1.0]
+        and list(table[YIELD, 2:]) == [0.0, 2.0]
+    )
 
 
 def test_a_lane_that_does_not_exist_is_not_offered():
@@ -75,29 +85,52 @@ def test_vehicles_of_other_lanes_only_count_where_the_ev_is():
     # during the change both lanes count; after it only the new one
     objs, start = lane_rows(np.array([[200.0, 0.0, 5.0, -BIG, 0.0]]), 2)  # ahead in lane 0
     lane, target, rem = 0, 1, 1
-    x1, v1, a1, lane, target, rem, cost, _ = step_k(100.0, 25.0, 0.0, lane, target, rem, 0.0,
-                                                    -1.0, 1.0, 0, 0, objs, start, 5.0, p)
+    x1, v1, a1, lane, target, rem, cost, _ = step_k(
+        100.0, 25.0, 0.0, lane, target, rem, 0.0, -1.0, 1.0, 0, 0, objs, start, 5.0, p
+    )
     assert (lane, target, rem) == (1, 1, 0)
 
 
 def test_step_terms_add_up_to_the_step_cost():
     p = kernel_params()
-    objs, start = lane_rows(np.array([[130.0, 20.0, 5.0, -BIG, 0.0],
-                                      [104.0, 26.0, 5.0, -BIG, 1.0]]), 2)
+    objs, start = lane_rows(
+        np.array([[130.0, 20.0, 5.0, -BIG, 0.0], [104.0, 26.0, 5.0, -BIG, 1.0]]), 2
+    )
     for lo, hi, kind, offset in ((-8.0, -2.0, 0, 0), (-2.0, 1.0, 1, 1), (1.0, 2.0, 0, 0)):
         full = step_k(100.0, 24.0, 1.5, 0, 0, 0, 0.0, lo, hi, kind, offset, objs, start, 5.0, p)
-        terms = step_terms_k(100.0, 24.0, 1.5, 0, 0, 0, 0.0, lo, hi, kind, offset, objs,
-                             start, 5.0, p)
+        terms = step_terms_k(
+            100.0, 24.0, 1.5, 0, 0, 0, 0.0, lo, hi, kind, offset, objs, start, 5.0, p
+        )
         assert len(terms) == len(TERMS)
         assert terms.sum() == pytest.approx(full[6], rel=1e-12)
         assert (terms[TERMS.index("lane_change")] > 0) == (kind == 1)
 
 
 def test_single_lane_objects_of_four_columns_still_search():
-    q4, n4, _ = search(0.0, 20.0, 0.0, np.array([[60.0, 0.0, 5.0, -BIG]]), 5.0,
-                       LANE_KEEP_FIVE, 15, 2000, np.ones(2000), kernel_params())
-    q5, n5, _ = search(0.0, 20.0, 0.0, np.array([[60.0, 0.0, 5.0, -BIG, 0.0]]), 5.0,
-                       LANE_KEEP_FIVE.bounds(), 15, 2000, np.ones(2000), kernel_params())
+    q4, n4, _ = search(
+        0.0,
+        20.0,
+        0.0,
+        np.array([[60.0, 0.0, 5.0, -BIG]]),
+        5.0,
+        LANE_KEEP_FIVE,
+        15,
+        2000,
+        np.ones(2000),
+        kernel_params(),
+    )
+    q5, n5, _ = search(
+        0.0,
+        20.0,
+        0.0,
+        np.array([[60.0, 0.0, 5.0, -BIG, 0.0]]),
+        5.0,
+        LANE_KEEP_FIVE.bounds(),
+        15,
+        2000,
+        np.ones(2000),
+        kernel_params(),
+    )
     assert (n4 == n5).all() and np.array_equal(q4, q5)
 
 
@@ -125,14 +158,17 @@ def test_lane_keep_only_never_changes():
     assert d.action.high_level is HighLevel.LANE_KEEP and len(d.q_mean) == 5
 
 
-def hidden_lane_belief(lead_gap_m: float, lead_speed: float, range_m: float = 60.0,
-                       p: float = 0.1) -> Belief:
+def hidden_lane_belief(
+    lead_gap_m: float, lead_speed: float, range_m: float = 60.0, p: float = 0.1
+) -> Belief:
     """The EV at 27 m/s behind a slower lead in lane 0; lane 1 is empty within the sensor
     range, so a stationary object may stand at R in it (the phantom, probability p)."""
-    lead = Track("lead", 100.0 + lead_gap_m + 5.0, lead_speed, 0.0, 5.0, -math.inf, 0.0,
-                 1.0, 1.0, lane=0)
-    context = BeliefContext(sensor_range_m=range_m, detection_at_range=p,
-                            phantom_lanes=(0, 1), road=TWO)
+    lead = Track(
+        "lead", 100.0 + lead_gap_m + 5.0, lead_speed, 0.0, 5.0, -math.inf, 0.0, 1.0, 1.0, lane=0
+    )
+    context = BeliefContext(
+        sensor_range_m=range_m, detection_at_range=p, phantom_lanes=(0, 1), road=TWO
+    )
     return build_belief("ra-qmdp", EgoState(100.0, 27.0), [lead], context)
 
 
@@ -176,21 +212,24 @@ def test_beliefs_hold_the_planners_lanes_only():
 
 
 def test_phantoms_in_three_lanes_cross_to_eight_realizations():
-    context = BeliefContext(sensor_range_m=80.0, phantom_lanes=(0, 1, 2),
-                            road=Road.straight(3))
+    context = BeliefContext(sensor_range_m=80.0, phantom_lanes=(0, 1, 2), road=Road.straight(3))
     belief = build_belief("ra-qmdp", EgoState(100.0, 25.0, lane=1), [], context)
     samples = belief_samples(belief).samples
     assert len(samples) == 8
     assert sum(s.weight for s in samples) == pytest.approx(1.0)
-    assert max(s.weight for s in samples) == pytest.approx(0.9 ** 3)
+    assert max(s.weight for s in samples) == pytest.approx(0.9**3)
 
 
 def test_beliefs_keep_the_two_nearest_per_lane_ahead_and_behind():
     ego = EgoState(100.0, 25.0, lane=0)
-    tracks = [Track(f"a{k}", 100.0 + 20.0 * (k + 1), 25.0, 0.0, 5.0, -math.inf, 0.0, 1.0,
-                    1.0, lane=0) for k in range(4)]
-    tracks += [Track(f"b{k}", 100.0 - 20.0 * (k + 1), 25.0, 0.0, 5.0, -math.inf, 0.0, 1.0,
-                     1.0, lane=1) for k in range(3)]
+    tracks = [
+        Track(f"a{k}", 100.0 + 20.0 * (k + 1), 25.0, 0.0, 5.0, -math.inf, 0.0, 1.0, 1.0, lane=0)
+        for k in range(4)
+    ]
+    tracks += [
+        Track(f"b{k}", 100.0 - 20.0 * (k + 1), 25.0, 0.0, 5.0, -math.inf, 0.0, 1.0, 1.0, lane=1)
+        for k in range(3)
+    ]
     belief = build_belief("ra-qmdp", ego, tracks, BeliefContext())
     assert sorted(o.id for o in belief.objects) == ["a0", "a1", "b0", "b1"]
     every = build_belief("ra-qmdp", ego, tracks, BeliefContext(nearest_per_lane=0))
@@ -199,6 +238,7 @@ def test_beliefs_keep_the_two_nearest_per_lane_ahead_and_behind():
 
 def test_sigma_directions_are_capped_at_the_largest_offsets():
     from raqmdp.unscented import SamplingConfig, reduced_sigma_points
+
     cov = np.diag([0.0, 4.0, 0.0, 1.0, 0.0, 0.25, 0.0, 9.0])
     points, weights, n_used, dropped = reduced_sigma_points(np.zeros(8), cov, 0.5, 0.1, 2)
     assert n_used == 2 and len(points) == 5 and weights.sum() == pytest.approx(1.0)
@@ -216,8 +256,11 @@ def test_a_track_is_lost_beyond_the_tracking_range_and_found_again():
     perception = Perception(params, perception_rng(0), {"obj"})
 
     def seen(car_x):
-        world = WorldSnapshot(0.0, VehicleTruth("ego", 100.0, 20.0, 0.0, 5.0, 0, "e"),
-                              (VehicleTruth("car", car_x, 20.0, 0.0, 5.0, 1, "e", road_lane=1),))
+        world = WorldSnapshot(
+            0.0,
+            VehicleTruth("ego", 100.0, 20.0, 0.0, 5.0, 0, "e"),
+            (VehicleTruth("car", car_x, 20.0, 0.0, 5.0, 1, "e", road_lane=1),),
+        )
         return [t.id for t in perception.observe(world)]
 
     assert seen(130.0) == ["car"]  # 25 m ahead
@@ -228,6 +271,7 @@ def test_a_track_is_lost_beyond_the_tracking_range_and_found_again():
 
 def test_the_kernel_cache_follows_every_module_of_the_package(tmp_path):
     from raqmdp.jit import source_key
+
     a, b = tmp_path / "mcts.py", tmp_path / "road.py"
     a.write_text("x = 1\n")
     b.write_text("y = 1\n")
@@ -241,8 +285,11 @@ def test_the_racing_root_never_expands_an_action_the_road_does_not_offer():
     (a lane change mid-change or off the road) must stay untried, with no stray Q."""
     ego = EgoState(100.0, 25.0, lane=1, target_lane=0, lane_change_steps=2)
     belief = Belief(ego, (ObjectEstimate("car", 160.0, 20.0, 5.0, lane=1),), road=TWO)
-    for rule in ({"root_rule": "racing"}, {"split": "adaptive"},
-                 {"root_rule": "racing", "split": "adaptive"}):
+    for rule in (
+        {"root_rule": "racing"},
+        {"split": "adaptive"},
+        {"root_rule": "racing", "split": "adaptive"},
+    ):
         d = decide(belief, **rule)
         assert np.isnan(d.q_samples[:, [LEFT, RIGHT]]).all()
         assert (d.visits[:, [LEFT, RIGHT]] == 0).all()

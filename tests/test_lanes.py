@@ -15,15 +15,18 @@ import pytest
 
 from raqmdp.cosim.kinds import KINDS, PASSED_OBJECT_M, scenario_kind
 from raqmdp.cosim.metrics import UNSAFE_TTC_S, EpisodeMetrics
-from raqmdp.cosim.scenario import ScenarioError, check_route_order, load_scenario, \
-    with_overrides
+from raqmdp.cosim.scenario import ScenarioError, check_route_order, load_scenario, with_overrides
 from raqmdp.cosim.traffic import MIN_SPACING_M, place, with_traffic
 from raqmdp.models import safe_distance
 from raqmdp.world import VehicleTruth, WorldSnapshot
 
 LIBRARY = Path(__file__).resolve().parents[1] / "sumo_scenarios"
-NEW = ("stationary-object-lanes", "stationary-object-lanes-blocked", "dense-highway",
-       "highway-ramp-lanes")
+NEW = (
+    "stationary-object-lanes",
+    "stationary-object-lanes-blocked",
+    "dense-highway",
+    "highway-ramp-lanes",
+)
 
 
 def _copy(name: str, tmp_path: Path) -> Path:
@@ -39,6 +42,7 @@ def _edit(path: Path, old: str, new: str) -> None:
 
 
 # ---------------------------------------------------------------------------- loading
+
 
 def test_new_scenarios_load_with_lanes_kinds_and_actions():
     got = {n: load_scenario(n) for n in NEW}
@@ -57,34 +61,69 @@ def test_new_scenarios_load_with_lanes_kinds_and_actions():
         assert (s.actions, s.traffic, s.lanes) == ("lane-keep", None, 2)
 
 
-@pytest.mark.parametrize("name, old, new, field", [
-    ("stationary-object-lanes", 'actions = "lane-change"', 'actions = "teleport"',
-     "planner.actions"),
-    ("stationary-object-lanes", 'actions = "lane-change"', "actions = 3", "planner.actions"),
-    ("stationary-object-lanes", 'actions = "lane-change"', 'action = "lane-change"',
-     "planner.action"),
-    ("stationary-object-lanes", "density_per_km = 0.0", "density_per_km = -5.0",
-     "traffic.density_per_km"),
-    ("stationary-object-lanes", "density_per_km = 0.0", 'density_per_km = "dense"',
-     "traffic.density_per_km"),
-    ("stationary-object-lanes", "lanes = [0, 2]", "lanes = [0, 3]", "traffic.lanes"),
-    ("stationary-object-lanes", "lanes = [0, 2]", "lanes = [0, 0]", "traffic.lanes"),
-    ("stationary-object-lanes", 'vtype = "idm"', 'vtype = "truck"', "traffic.vtype"),
-    ("stationary-object-lanes", 'route = "main"', 'route = "side"', "traffic.route"),
-    ("stationary-object-lanes", "to_m = 1190.0", "to_m = 5.0", "traffic.to_m"),
-    ("stationary-object-lanes", "to_m = 1190.0", "to_m = 1500.0", "traffic.to_m"),
-    ("stationary-object-lanes", "inflow_speed_mps = 29.17", "inflow_speed_mps = -1",
-     "traffic.inflow_speed_mps"),
-    ("stationary-object-lanes", "max_time_s = 60.0", "max_time_s = 60.0\nend_x_m = 900.0",
-     "episode.end_x_m"),
-    ("stationary-object-lanes", 'role = "stationary-object"', 'role = "merging-vehicle"',
-     "objects[0].role"),
-    ("dense-highway", "end_s_m = 3900.0", "", "episode.end_s_m"),
-    ("dense-highway", "end_s_m = 3900.0", "end_s_m = -1.0", "episode.end_s_m"),
-    ("dense-highway", "end_s_m = 3900.0", "end_x_m = -1.0", "episode.end_x_m"),
-    ("dense-highway", "max_time_s = 240.0", "max_time_s = 240.0\nend_after_merge_s = 5.0",
-     "episode.end_after_merge_s"),
-])
+@pytest.mark.parametrize(
+    "name, old, new, field",
+    [
+        (
+            "stationary-object-lanes",
+            'actions = "lane-change"',
+            'actions = "teleport"',
+            "planner.actions",
+        ),
+        ("stationary-object-lanes", 'actions = "lane-change"', "actions = 3", "planner.actions"),
+        (
+            "stationary-object-lanes",
+            'actions = "lane-change"',
+            'action = "lane-change"',
+            "planner.action",
+        ),
+        (
+            "stationary-object-lanes",
+            "density_per_km = 0.0",
+            "density_per_km = -5.0",
+            "traffic.density_per_km",
+        ),
+        (
+            "stationary-object-lanes",
+            "density_per_km = 0.0",
+            'density_per_km = "dense"',
+            "traffic.density_per_km",
+        ),
+        ("stationary-object-lanes", "lanes = [0, 2]", "lanes = [0, 3]", "traffic.lanes"),
+        ("stationary-object-lanes", "lanes = [0, 2]", "lanes = [0, 0]", "traffic.lanes"),
+        ("stationary-object-lanes", 'vtype = "idm"', 'vtype = "truck"', "traffic.vtype"),
+        ("stationary-object-lanes", 'route = "main"', 'route = "side"', "traffic.route"),
+        ("stationary-object-lanes", "to_m = 1190.0", "to_m = 5.0", "traffic.to_m"),
+        ("stationary-object-lanes", "to_m = 1190.0", "to_m = 1500.0", "traffic.to_m"),
+        (
+            "stationary-object-lanes",
+            "inflow_speed_mps = 29.17",
+            "inflow_speed_mps = -1",
+            "traffic.inflow_speed_mps",
+        ),
+        (
+            "stationary-object-lanes",
+            "max_time_s = 60.0",
+            "max_time_s = 60.0\nend_x_m = 900.0",
+            "episode.end_x_m",
+        ),
+        (
+            "stationary-object-lanes",
+            'role = "stationary-object"',
+            'role = "merging-vehicle"',
+            "objects[0].role",
+        ),
+        ("dense-highway", "end_s_m = 3900.0", "", "episode.end_s_m"),
+        ("dense-highway", "end_s_m = 3900.0", "end_s_m = -1.0", "episode.end_s_m"),
+        ("dense-highway", "end_s_m = 3900.0", "end_x_m = -1.0", "episode.end_x_m"),
+        (
+            "dense-highway",
+            "max_time_s = 240.0",
+            "max_time_s = 240.0\nend_after_merge_s = 5.0",
+            "episode.end_after_merge_s",
+        ),
+    ],
+)
 def test_bad_lane_fields_name_file_and_field(tmp_path, name, old, new, field):
     folder = _copy(name, tmp_path)
     _edit(folder / "scenario.toml", old, new)
@@ -108,6 +147,7 @@ def test_every_kind_is_registered_once():
 
 
 # ---------------------------------------------------------------------------- traffic
+
 
 def _dense(density=20.0):
     return with_overrides(load_scenario("dense-highway"), traffic_density=density)
@@ -139,10 +179,8 @@ def test_traffic_route_file_is_a_sorted_copy(tmp_path):
     check_route_order(got.routes[0])  # sorted by depart, as SUMO needs
     root = ET.parse(got.routes[0]).getroot()
     ids = [e.get("id") for e in root if e.tag in ("vehicle", "flow")]
-    assert ids[0] == "ego" and sum(i.startswith("traffic.") for i in ids) == len(
-        place(scenario, 3))
-    assert {i for i in ids if i.startswith("inflow.")} == {"inflow.0", "inflow.1",
-                                                          "inflow.2"}
+    assert ids[0] == "ego" and sum(i.startswith("traffic.") for i in ids) == len(place(scenario, 3))
+    assert {i for i in ids if i.startswith("inflow.")} == {"inflow.0", "inflow.1", "inflow.2"}
     assert with_traffic(scenario, 3).routes == got.routes  # keyed by content
     source = (LIBRARY / "dense-highway" / "dense-highway.rou.xml").read_text()
     assert "traffic.0." not in source  # the user's folder is never written
@@ -165,8 +203,7 @@ def test_traffic_density_errors_name_the_field():
     assert info.value.field == "traffic_density"
     with pytest.raises(ScenarioError, match="no \\[traffic\\] table"):
         with_overrides(load_scenario("stationary-object"), traffic_density=10.0)
-    assert with_overrides(load_scenario("stationary-object"), traffic_density=0.0).traffic \
-        is None
+    assert with_overrides(load_scenario("stationary-object"), traffic_density=0.0).traffic is None
     with pytest.raises(ScenarioError, match="at most 100"):
         place(_dense(150.0), 1)
 
@@ -179,8 +216,7 @@ def test_traffic_density_key_is_a_checked_config_field():
     for bad in (-1.0, "dense", True, math.inf):
         with pytest.raises(ValueError, match="traffic_density"):
             checked_config({"scenario": "dense-highway", "traffic_density": bad})
-    episode = build_config({"scenario": "dense-highway", "planner": "idm",
-                            "traffic_density": 12.5})
+    episode = build_config({"scenario": "dense-highway", "planner": "idm", "traffic_density": 12.5})
     assert episode.scenario.traffic.density_per_km == 12.5
     assert config_columns(episode)["traffic_density"] == 12.5
     plain = build_config({"scenario": "stationary-object", "planner": "idm"})
@@ -188,6 +224,7 @@ def test_traffic_density_key_is_a_checked_config_field():
 
 
 # ---------------------------------------------------------------------------- kinds
+
 
 def vt(vid, x, v, lane=0, road_from=-math.inf):
     return VehicleTruth(vid, x, v, 0.0, 5.0, lane, "e", -math.inf, lane, road_from)
@@ -215,38 +252,42 @@ def test_stationary_kind_ends_stopped_for_a_second_or_passed():
     assert end.check(stopped(11.05), m, seen.get) == "stopped behind the object"
     end = kind.end_condition(_S(("obj",)))
     beside = 505.0 + PASSED_OBJECT_M + 5.0  # EV rear exactly PASSED_OBJECT_M beyond
-    assert end.check(WorldSnapshot(5.0, vt("ego", beside - 0.01, 20.0, lane=2), (obj,)), m,
-                     seen.get) is None
-    assert end.check(WorldSnapshot(5.05, vt("ego", beside, 20.0, lane=2), (obj,)), m,
-                     seen.get) == "passed the object"
+    assert (
+        end.check(WorldSnapshot(5.0, vt("ego", beside - 0.01, 20.0, lane=2), (obj,)), m, seen.get)
+        is None
+    )
+    assert (
+        end.check(WorldSnapshot(5.05, vt("ego", beside, 20.0, lane=2), (obj,)), m, seen.get)
+        == "passed the object"
+    )
 
 
 def test_highway_kind_ends_at_the_end_of_the_stretch_and_ramp_after_the_merge():
     end = KINDS["highway"].end_condition(_S(end_s_m=900.0))
     m = EpisodeMetrics(0.05, kind=KINDS["highway"])
     assert end.check(WorldSnapshot(1.0, vt("ego", 899.9, 25.0), ()), m, None) is None
-    assert end.check(WorldSnapshot(1.05, vt("ego", 900.0, 25.0), ()), m, None) == \
-        "reached the end of the stretch"
+    assert (
+        end.check(WorldSnapshot(1.05, vt("ego", 900.0, 25.0), ()), m, None)
+        == "reached the end of the stretch"
+    )
     ramp = KINDS["highway-ramp"]
     end = ramp.end_condition(_S(end_after_merge_s=2.0))
     m = EpisodeMetrics(0.05, kind=ramp, merge_x_m=100.0, merging_id="mv")
     for t, ego_x, mv_x in ((0.0, 90.0, 99.0), (0.05, 101.0, 110.0)):
-        m.on_step(WorldSnapshot(t, vt("ego", ego_x, 20.0), (vt("mv", mv_x, 20.0, 0, 100.0),)),
-                  0.0)
+        m.on_step(WorldSnapshot(t, vt("ego", ego_x, 20.0), (vt("mv", mv_x, 20.0, 0, 100.0),)), 0.0)
     assert m.merge_instant_s == 0.05
     assert end.check(WorldSnapshot(2.0, vt("ego", 140.0, 20.0), ()), m, None) is None
-    assert end.check(WorldSnapshot(2.1, vt("ego", 141.0, 20.0), ()), m, None) == \
-        "after the merge"
+    assert end.check(WorldSnapshot(2.1, vt("ego", 141.0, 20.0), ()), m, None) == "after the merge"
 
 
 # ---------------------------------------------------------------------------- metrics
+
 
 def test_lane_change_time_per_lane_and_gap_in_the_current_lane_only():
     m = EpisodeMetrics(0.05, kind=KINDS["highway"])
     slow_left = vt("left", 130.0, 20.0, lane=2)  # 25 m bumper gap ahead once the EV is there
     for k in range(4):  # 4 steps on lane 1, nobody there
-        m.on_step(WorldSnapshot(k * 0.05, vt("ego", 100.0 + k, 25.0, lane=1), (slow_left,)),
-                  0.0)
+        m.on_step(WorldSnapshot(k * 0.05, vt("ego", 100.0 + k, 25.0, lane=1), (slow_left,)), 0.0)
     assert m.summary()["min_gap_m"] is None  # the vehicle on lane 2 does not count
     for k in range(4, 10):  # 6 steps on lane 2, behind it
         m.on_step(WorldSnapshot(k * 0.05, vt("ego", 100.0, 25.0, lane=2), (slow_left,)), 0.0)
@@ -298,14 +339,16 @@ def test_aborted_lane_change_is_a_command_not_completed_in_time():
 
 def test_merge_gap_only_when_the_ev_is_on_the_mvs_lane():
     m = EpisodeMetrics(0.05, kind=KINDS["highway-ramp"], merge_x_m=100.0, merging_id="mv")
-    m.on_step(WorldSnapshot(0.0, vt("ego", 101.0, 20.0, lane=1),
-                            (vt("mv", 102.0, 22.0, 0, 100.0),)), 0.0)
+    m.on_step(
+        WorldSnapshot(0.0, vt("ego", 101.0, 20.0, lane=1), (vt("mv", 102.0, 22.0, 0, 100.0),)), 0.0
+    )
     s = m.summary()
     assert m.merged and s["gap_at_merge_m"] is None and s["ev_speed_at_merge_mps"] == 20.0
     assert s["min_gap_m"] is None  # the MV beside the EV, on lane 0, does not count
 
 
 # ---------------------------------------------------------------------------- SUMO
+
 
 def _in_own_process(function, *args):
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
@@ -333,7 +376,8 @@ def test_each_new_scenario_runs_with_idm_and_sumo():
         assert not metrics["crashed"], (name, planner)
         assert 2.9 <= metrics["sim_time_s"] <= 3.1
         assert sum(metrics[f"time_lane{i}_s"] for i in range(3)) == pytest.approx(
-            metrics["sim_time_s"] + 0.05)
+            metrics["sim_time_s"] + 0.05
+        )
         assert metrics["v_mean_stretch_mps"] > 5.0  # moving (idm yields hard to the MV)
     # the idm planner keeps its lane; the SUMO-driven one is free to change
     assert all(m["lane_changes"] == 0 for (_, p), (_, _, m) in got.items() if p == "idm")
@@ -342,8 +386,7 @@ def test_each_new_scenario_runs_with_idm_and_sumo():
 def _dense_lane_changes(seeds):
     from raqmdp.cosim.episode import EpisodeConfig, run_episode
 
-    scenario = with_overrides(load_scenario("dense-highway"), max_time_s=12.0,
-                              traffic_density=10.0)
+    scenario = with_overrides(load_scenario("dense-highway"), max_time_s=12.0, traffic_density=10.0)
     return [run_episode(EpisodeConfig(scenario, "sumo", seed=s)).metrics for s in seeds]
 
 
@@ -357,15 +400,21 @@ def _inserted_and_limits(density, seed):
     from raqmdp.cosim.session import SUMO_EGO_TYPE, SumoSession
     from raqmdp.params import IDMParams
 
-    scenario = with_traffic(with_overrides(load_scenario("dense-highway"),
-                                           traffic_density=density), seed)
+    scenario = with_traffic(
+        with_overrides(load_scenario("dense-highway"), traffic_density=density), seed
+    )
     with SumoSession(scenario, seed=seed) as sim:
         sim.step()
         present = len(sim.snapshot().others)
         sim.let_sumo_drive_ego(IDMParams())
         vehicle = sim._sim().vehicle
-        limits = (vehicle.getTypeID("ego"), vehicle.getAccel("ego"), vehicle.getDecel("ego"),
-                  vehicle.getEmergencyDecel("ego"), vehicle.getMaxSpeed("ego"))
+        limits = (
+            vehicle.getTypeID("ego"),
+            vehicle.getAccel("ego"),
+            vehicle.getDecel("ego"),
+            vehicle.getEmergencyDecel("ego"),
+            vehicle.getMaxSpeed("ego"),
+        )
         return present, len(place(scenario, seed)), limits, SUMO_EGO_TYPE
 
 
@@ -396,8 +445,9 @@ def _lanes_of_others(name, density, seconds):
 @pytest.mark.parametrize("name", ["stationary-object-lanes", "stationary-object-lanes-blocked"])
 def test_stationary_lanes_traffic_keeps_its_lane(name):
     first, lanes = _in_own_process(_lanes_of_others, name, 20.0, 15.0)
-    assert all(len(seen) == 1 for seen in lanes.values()), \
-        {v: s for v, s in lanes.items() if len(s) > 1}
+    assert all(len(seen) == 1 for seen in lanes.values()), {
+        v: s for v, s in lanes.items() if len(s) > 1
+    }
     assert all(seen <= {0, 2} for v, seen in lanes.items() if v != "obstacle")
     queue = {v for v in first if v.startswith("queue.")}
     assert len(queue) == (42 if name.endswith("blocked") else 0)  # all standing at once
@@ -418,13 +468,24 @@ def test_the_new_followers_braking_after_a_lane_change():
     far_behind = vt("far", 40.0, 27.0, lane=2)  # not the new follower: never counted
     for k, (a_near, a_far) in enumerate([(0.0, -6.0), (-2.5, -6.0), (-4.0, -6.0)]):
         t = 0.05 * (k + 1)
-        m.on_step(WorldSnapshot(t, vt("ego", 101.0 + k, 25.0, lane=2),
-                                (replace(behind, accel_mps2=a_near),
-                                 replace(far_behind, accel_mps2=a_far))), 0.0)
+        m.on_step(
+            WorldSnapshot(
+                t,
+                vt("ego", 101.0 + k, 25.0, lane=2),
+                (replace(behind, accel_mps2=a_near), replace(far_behind, accel_mps2=a_far)),
+            ),
+            0.0,
+        )
     assert m.summary()["max_follower_brake_mps2"] == 4.0
     late = FOLLOWER_WATCH_S + 1.0  # after the watch: its braking no longer counts
-    m.on_step(WorldSnapshot(late, vt("ego", 120.0, 25.0, lane=2),
-                            (replace(behind, accel_mps2=-7.0),)), 0.0)
-    m.on_step(WorldSnapshot(late + 0.05, vt("ego", 121.0, 25.0, lane=2),
-                            (replace(behind, accel_mps2=-7.0),)), 0.0)
+    m.on_step(
+        WorldSnapshot(late, vt("ego", 120.0, 25.0, lane=2), (replace(behind, accel_mps2=-7.0),)),
+        0.0,
+    )
+    m.on_step(
+        WorldSnapshot(
+            late + 0.05, vt("ego", 121.0, 25.0, lane=2), (replace(behind, accel_mps2=-7.0),)
+        ),
+        0.0,
+    )
     assert m.summary()["max_follower_brake_mps2"] == 4.0

@@ -70,8 +70,13 @@ print('ok', len(imported))
 
 
 def test_planner_and_perception_run_with_the_simulator_unavailable():
-    done = subprocess.run([sys.executable, "-c", CODE % (SIMULATOR_PACKAGES,)],
-                          capture_output=True, text=True, timeout=300, cwd=REPO)
+    done = subprocess.run(
+        [sys.executable, "-c", CODE % (SIMULATOR_PACKAGES,)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=REPO,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.split()[0] == "ok"
 
@@ -85,37 +90,54 @@ def simulator_imports(source: str) -> list[str]:
             names = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             names = [node.module]
-        elif isinstance(node, ast.Call) and node.args \
-                and isinstance(node.args[0], ast.Constant) \
-                and isinstance(node.args[0].value, str):
+        elif (
+            isinstance(node, ast.Call)
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and isinstance(node.args[0].value, str)
+        ):
             func = node.func
-            called = func.attr if isinstance(func, ast.Attribute) else \
-                func.id if isinstance(func, ast.Name) else ""
+            called = (
+                func.attr
+                if isinstance(func, ast.Attribute)
+                else func.id
+                if isinstance(func, ast.Name)
+                else ""
+            )
             if called in ("import_module", "__import__"):
                 names = [node.args[0].value]
         found += [n for n in names if n.split(".")[0] in SIMULATOR_PACKAGES]
     return found
 
 
-@pytest.mark.parametrize("source", [
-    "import libsumo",
-    "import traci.constants as tc",
-    "from libsumo import vehicle",
-    "from sumolib.net import readNet",
-    "def f():\n    import sumo\n    return sumo.SUMO_HOME",
-    "import importlib\nsim = importlib.import_module('libsumo')",
-    "from importlib import import_module\nimport_module('traci')",
-    "lib = __import__('libsumo')",
-    "try:\n    import libsumo\nexcept ImportError:\n    libsumo = None",
-])
+@pytest.mark.parametrize(
+    "source",
+    [
+        "import libsumo",
+        "import traci.constants as tc",
+        "from libsumo import vehicle",
+        "from sumolib.net import readNet",
+        "def f():\n    import sumo\n    return sumo.SUMO_HOME",
+        "import importlib\nsim = importlib.import_module('libsumo')",
+        "from importlib import import_module\nimport_module('traci')",
+        "lib = __import__('libsumo')",
+        "try:\n    import libsumo\nexcept ImportError:\n    libsumo = None",
+    ],
+)
 def test_the_scan_finds_every_spelling(source):
     assert simulator_imports(source) != []
 
 
-@pytest.mark.parametrize("source", [
-    "import sumo_scenarios", "from .session import SumoSession", "import numpy as np",
-    "from . import libsumo_free", "x = 'import libsumo'",
-])
+@pytest.mark.parametrize(
+    "source",
+    [
+        "import sumo_scenarios",
+        "from .session import SumoSession",
+        "import numpy as np",
+        "from . import libsumo_free",
+        "x = 'import libsumo'",
+    ],
+)
 def test_the_scan_ignores_what_is_not_a_simulator_import(source):
     assert simulator_imports(source) == []
 
@@ -125,8 +147,11 @@ def test_only_cosim_imports_the_simulator():
     files = [p for p in (REPO / "raqmdp").rglob("*.py") if cosim not in p.parents]
     files += list((REPO / "runners").rglob("*.py"))
     assert len(files) > 20
-    offenders = {str(p.relative_to(REPO)): found for p in files
-                 if (found := simulator_imports(p.read_text()))}
+    offenders = {
+        str(p.relative_to(REPO)): found
+        for p in files
+        if (found := simulator_imports(p.read_text()))
+    }
     assert offenders == {}
     # and the scan sees the imports that cosim does have
     assert "libsumo" in simulator_imports((cosim / "session.py").read_text())

@@ -20,8 +20,20 @@ ROAD_OFFSET_M = 500.0
 
 
 def truth(vid, y, x=0.0, speed=20.0, length=4.5, width=1.8, lane=0, angle=0.0):
-    return VehicleTruth(vid, y + ROAD_OFFSET_M, speed, 0.0, length, lane, "e", road_lane=lane,
-                        x_m=x, y_m=y, angle_deg=angle, width_m=width)
+    return VehicleTruth(
+        vid,
+        y + ROAD_OFFSET_M,
+        speed,
+        0.0,
+        length,
+        lane,
+        "e",
+        road_lane=lane,
+        x_m=x,
+        y_m=y,
+        angle_deg=angle,
+        width_m=width,
+    )
 
 
 def world(t, *vehicles, ego=None):
@@ -39,10 +51,21 @@ def truck_leaving_frames(n=60, start=10, frames_to_move=20):
     for k in range(n):
         y = k * 1.0  # 20 m/s, 0.05 s
         shift = min(max(k - start, 0) / frames_to_move, 1.0) * 3.5
-        out.append(world(0.05 * k, truth("car", 60.0 + y),
-                         truth("truck", 32.0 + y, x=shift, length=12.0, width=2.5,
-                               lane=0 if shift < 1.75 else 1),
-                         ego=truth("ego", y, length=5.0)))
+        out.append(
+            world(
+                0.05 * k,
+                truth("car", 60.0 + y),
+                truth(
+                    "truck",
+                    32.0 + y,
+                    x=shift,
+                    length=12.0,
+                    width=2.5,
+                    lane=0 if shift < 1.75 else 1,
+                ),
+                ego=truth("ego", y, length=5.0),
+            )
+        )
     return out
 
 
@@ -67,8 +90,14 @@ def test_without_line_of_sight_the_geometry_is_ignored():
     frames = truck_leaving_frames(n=5)
     seen = Perception(SensorParams(range_m=math.inf), perception_rng(1))
     assert "car" in [t.id for t in seen.observe(frames[0])]
-    nan = [WorldSnapshot(f.time_s, truth_without_geometry(f.ego),
-                         tuple(truth_without_geometry(v) for v in f.others)) for f in frames]
+    nan = [
+        WorldSnapshot(
+            f.time_s,
+            truth_without_geometry(f.ego),
+            tuple(truth_without_geometry(v) for v in f.others),
+        )
+        for f in frames
+    ]
     a = Perception(SensorParams(range_m=60.0, speed_white_std_mps=0.5), perception_rng(4))
     b = Perception(SensorParams(range_m=60.0, speed_white_std_mps=0.5), perception_rng(4))
     for with_geometry, without in zip(frames, nan):
@@ -76,8 +105,16 @@ def test_without_line_of_sight_the_geometry_is_ignored():
 
 
 def truth_without_geometry(v):
-    return VehicleTruth(v.id, v.position_m, v.speed_mps, v.accel_mps2, v.length_m,
-                        v.lane_index, v.edge_id, road_lane=v.road_lane)
+    return VehicleTruth(
+        v.id,
+        v.position_m,
+        v.speed_mps,
+        v.accel_mps2,
+        v.length_m,
+        v.lane_index,
+        v.edge_id,
+        road_lane=v.road_lane,
+    )
 
 
 def test_a_hidden_vehicle_draws_no_detection_number():
@@ -101,10 +138,21 @@ def truck_cutting_in_frames(n=260, car_speed=30.0):
     for k in range(n):
         y = k * 1.0
         shift = 3.5 - min(max(k - 10, 0) / 20, 1.0) * 3.5
-        out.append(world(0.05 * k, truth("car", 60.0 + car_speed * 0.05 * k, speed=car_speed),
-                         truth("truck", 32.0 + y, x=shift, length=12.0, width=2.5,
-                               lane=1 if shift > 1.75 else 0),
-                         ego=truth("ego", y, length=5.0)))
+        out.append(
+            world(
+                0.05 * k,
+                truth("car", 60.0 + car_speed * 0.05 * k, speed=car_speed),
+                truth(
+                    "truck",
+                    32.0 + y,
+                    x=shift,
+                    length=12.0,
+                    width=2.5,
+                    lane=1 if shift > 1.75 else 0,
+                ),
+                ego=truth("ego", y, length=5.0),
+            )
+        )
     return out
 
 
@@ -130,7 +178,8 @@ def test_a_hidden_track_coasts_and_is_lost_beyond_the_tracking_range():
         assert track.speed_var_mps2 > history[k - 1].speed_var_mps2 or k == hidden_from
     dt = frames[lost - 1].time_s - seen_last.last_seen_s
     assert history[lost - 1].position_m == pytest.approx(
-        seen_last.position_m + seen_last.speed_mps * dt, abs=0.5 * 2.0 * dt * dt + 1e-6)
+        seen_last.position_m + seen_last.speed_mps * dt, abs=0.5 * 2.0 * dt * dt + 1e-6
+    )
     assert history[lost] is None and all(h is None for h in history[lost:])
     assert not perception.sensor.tracking("car")
 
@@ -163,9 +212,16 @@ def test_line_of_sight_needs_world_frame_geometry():
         Perception(los(), perception_rng(0)).observe(snapshot)
 
 
-@pytest.mark.parametrize("field, value", [
-    ("line_of_sight", 1), ("min_visible_share", 0.0), ("min_visible_share", 1.5),
-    ("mount_x_m", math.inf), ("mount_y_m", math.nan)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("line_of_sight", 1),
+        ("min_visible_share", 0.0),
+        ("min_visible_share", 1.5),
+        ("mount_x_m", math.inf),
+        ("mount_y_m", math.nan),
+    ],
+)
 def test_bad_line_of_sight_fields_are_refused(field, value):
     with pytest.raises(ValueError, match=field):
         SensorParams(range_m=60.0, **{field: value})
@@ -179,8 +235,9 @@ def test_the_lanes_are_hidden_only_by_what_the_sensor_sees():
     # s = 590 (y = 90). The unseen car would hide it from y = 76.4 (the line to (5.6, y)
     # meets its rear y = 60 at x = 5.6 * 60 / y <= 4.4), s = 580, but what the sensor does
     # not see cannot block.
-    snapshot = world(0.0, truth("truck", 32.0, length=12.0, width=2.5),
-                     truth("car", 64.5, x=3.5, lane=1))
+    snapshot = world(
+        0.0, truth("truck", 32.0, length=12.0, width=2.5), truth("car", 64.5, x=3.5, lane=1)
+    )
     perception = Perception(los(), perception_rng(0))
     perception.observe(snapshot)
     sight = perception.sensor.sight
@@ -191,7 +248,9 @@ def test_the_lanes_are_hidden_only_by_what_the_sensor_sees():
     xy = np.stack([np.column_stack([np.full_like(ys, x), ys]) for x in (0.0, 5.6)])
     s = np.tile(ys + ROAD_OFFSET_M, (2, 1))
     assert perception.lane_hidden_from_m(xy, s).tolist() == [525.0, 590.0]
-    with_car = np.vstack([blockers, np.column_stack([sight.outlines[2],
-                                                     np.roll(sight.outlines[2], -1, 0)])])
+    with_car = np.vstack(
+        [blockers, np.column_stack([sight.outlines[2], np.roll(sight.outlines[2], -1, 0)])]
+    )
     from raqmdp.perception.occlusion import lane_hidden_from_m
+
     assert lane_hidden_from_m(sight.sensor_xy, with_car, xy, s)[1] == 580.0

@@ -17,8 +17,7 @@ LIBRARY = Path(__file__).resolve().parents[1] / "sumo_scenarios"
 
 
 def _episode(scenario: str, planner: str = "idm"):
-    return run_episode({"scenario": scenario, "planner": planner, "seed": 1},
-                       keep_trace=True)
+    return run_episode({"scenario": scenario, "planner": planner, "seed": 1}, keep_trace=True)
 
 
 @pytest.fixture(scope="module")

@@ -47,8 +47,9 @@ def test_gap_headway_and_crash():
 def test_other_lane_vehicle_ignored_and_merge_instant():
     m = EpisodeMetrics(step_s=0.05, merge_x_m=100.0, merging_id="mv")
     mv_before = vt("mv", 95.0, 25.0, lane_from=100.0)
-    m.on_step(WorldSnapshot(0.0, vt("ego", 80.0, 20.0),
-                            (mv_before, vt("x", 81.0, 20.0, math.inf))), 0.0)
+    m.on_step(
+        WorldSnapshot(0.0, vt("ego", 80.0, 20.0), (mv_before, vt("x", 81.0, 20.0, math.inf))), 0.0
+    )
     assert m.summary()["min_gap_m"] is None  # nothing shares the lane yet
     m.on_step(WorldSnapshot(0.05, vt("ego", 90.0, 20.0), (vt("mv", 101.0, 25.4, 100.0),)), 0.0)
     assert m.mv_speed_at_merge_mps == 25.4 and m.merge_instant_s is None

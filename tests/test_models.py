@@ -10,8 +10,17 @@ from raqmdp.models import advance
 from raqmdp.params import IDMParams
 
 
-@pytest.mark.parametrize("v, expected", [(18.93, 51.99), (19.17, 53.19), (23.17, 75.86),
-                                         (13.67, 28.58), (16.42, 39.95), (16.48, 40.22)])
+@pytest.mark.parametrize(
+    "v, expected",
+    [
+        (18.93, 51.99),
+        (19.17, 53.19),
+        (23.17, 75.86),
+        (13.67, 28.58),
+        (16.42, 39.95),
+        (16.48, 40.22),
+    ],
+)
 def test_safe_distance_matches_paper_table(v, expected):
     # The paper's Table 2 column s*(v_mean, 0).
     assert raqmdp.safe_distance(v, 0.0) == pytest.approx(expected, abs=0.1)

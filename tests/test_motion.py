@@ -6,8 +6,7 @@ import pytest
 
 from raqmdp import LANE_KEEP_FIVE, Action, HighLevel
 from raqmdp.cosim.motion import MotionConfig, MotionPlanner
-from raqmdp.models import (advance, idm_acceleration, lane_keep_acceleration,
-                           reference_acceleration)
+from raqmdp.models import advance, idm_acceleration, lane_keep_acceleration, reference_acceleration
 from raqmdp.params import StopParams
 
 MP = MotionPlanner()
@@ -35,9 +34,16 @@ def test_lower_bound_respected_on_free_road():
     assert settle(ACCEL, 10.0) == pytest.approx(idm_acceleration(10.0), abs=1e-9)
 
 
-@pytest.mark.parametrize("v, gap, lead", [(20.0, math.inf, 0.0), (20.0, 60.0, 0.0),
-                                          (12.0, 30.0, 0.0), (25.0, 40.0, 20.0),
-                                          (3.0, 6.0, 0.0)])
+@pytest.mark.parametrize(
+    "v, gap, lead",
+    [
+        (20.0, math.inf, 0.0),
+        (20.0, 60.0, 0.0),
+        (12.0, 30.0, 0.0),
+        (25.0, 40.0, 20.0),
+        (3.0, 6.0, 0.0),
+    ],
+)
 def test_without_override_the_command_is_the_trees_model(v, gap, lead):
     # One acceleration model for plan and execution: once the jerk limit has settled, the
     # motion planner applies what the tree's LaneKeep [lo, hi] applies, unless the safety

@@ -15,9 +15,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from raqmdp.perception.occlusion import (DEFAULT_SAMPLES_PER_EDGE, NO_EGO, lane_hidden_from_m,
-                                         outline_segments, sensor_point, vehicle_outlines,
-                                         visible_shares)
+from raqmdp.perception.occlusion import (
+    DEFAULT_SAMPLES_PER_EDGE,
+    NO_EGO,
+    lane_hidden_from_m,
+    outline_segments,
+    sensor_point,
+    vehicle_outlines,
+    visible_shares,
+)
 
 CAR_L, CAR_W = 4.5, 1.8
 TRUCK_L, TRUCK_W = 12.0, 2.5
@@ -39,8 +45,9 @@ def test_outline_corners_follow_sumo_position_and_heading():
     np.testing.assert_allclose(east, [[10, 21], [10, 19], [5, 19], [5, 21]], atol=1e-12)
     south_west = vehicle_outlines(0.0, 0.0, 225.0, math.sqrt(2), math.sqrt(2))[0]
     # heading (-1, -1)/sqrt 2, left (1, -1)/sqrt 2: front corners (0.5, -0.5), (-0.5, 0.5)
-    np.testing.assert_allclose(south_west, [[0.5, -0.5], [-0.5, 0.5], [0.5, 1.5],
-                                            [1.5, 0.5]], atol=1e-12)
+    np.testing.assert_allclose(
+        south_west, [[0.5, -0.5], [-0.5, 0.5], [0.5, 1.5], [1.5, 0.5]], atol=1e-12
+    )
     segs = outline_segments(north[None])
     np.testing.assert_allclose(segs[1], [1, 0, 1, -5])
     np.testing.assert_allclose(segs[3], [-1, -5, -1, 0])
@@ -56,13 +63,14 @@ def test_a_car_directly_behind_a_truck_is_hidden():
     # Truck y in [20, 32], car rear at y = 35.5, x in [-0.9, 0.9]: every line from the
     # origin to the rear edge crosses y = 20 at |x| <= 0.9 * 20 / 35.5 = 0.51 < 1.25.
     ego = (0.0, 0.0, 0.0, 5.0, CAR_W)
-    out = shares([ego, (0.0, 32.0, 0.0, TRUCK_L, TRUCK_W), (0.0, 40.0, 0.0, CAR_L, CAR_W)],
-                 ego=0)
+    out = shares([ego, (0.0, 32.0, 0.0, TRUCK_L, TRUCK_W), (0.0, 40.0, 0.0, CAR_L, CAR_W)], ego=0)
     assert out.tolist() == [1.0, 1.0, 0.0]
     # the same car with the truck gone, or the truck behind it, is fully seen
     assert shares([ego, (0.0, 40.0, 0.0, CAR_L, CAR_W)], ego=0)[1] == 1.0
-    assert shares([ego, (0.0, 60.0, 0.0, TRUCK_L, TRUCK_W), (0.0, 40.0, 0.0, CAR_L, CAR_W)],
-                  ego=0)[2] == 1.0
+    assert (
+        shares([ego, (0.0, 60.0, 0.0, TRUCK_L, TRUCK_W), (0.0, 40.0, 0.0, CAR_L, CAR_W)], ego=0)[2]
+        == 1.0
+    )
 
 
 def test_the_ev_and_the_target_never_hide_the_target():
@@ -95,8 +103,11 @@ def test_a_wall_beside_the_road_hides_nothing():
     # every target's corners have 0 < y and x < 4.4 (the third, heading 10 degrees, has
     # corners within x in [2.6, 4.4]), so no line from the origin reaches either wall.
     # The targets are in three lanes and do not hide one another.
-    vehicles = [(0.0, 40.0, 0.0, CAR_L, CAR_W), (-3.5, 80.0, 0.0, TRUCK_L, TRUCK_W),
-                (3.5, 25.0, 10.0, CAR_L, CAR_W)]
+    vehicles = [
+        (0.0, 40.0, 0.0, CAR_L, CAR_W),
+        (-3.5, 80.0, 0.0, TRUCK_L, TRUCK_W),
+        (3.5, 25.0, 10.0, CAR_L, CAR_W),
+    ]
     assert scene(vehicles)[2, :, 0].max() < 4.4
     walls = [[5.0, 0.0, 5.0, 200.0], [-10.0, -3.0, 10.0, -3.0]]
     assert shares(vehicles, walls).tolist() == [1.0, 1.0, 1.0]
@@ -124,8 +135,9 @@ def partly_hidden_scene():
     return [(0.0, 32.0, 0.0, TRUCK_L, TRUCK_W), (3.5, 64.5, 0.0, CAR_L, CAR_W)]
 
 
-PARTLY_EXPECTED = ((math.atan(4.4 / 60) - math.atan(3.75 / 60))
-                   / (math.atan(4.4 / 60) - math.atan(2.6 / 64.5)))
+PARTLY_EXPECTED = (math.atan(4.4 / 60) - math.atan(3.75 / 60)) / (
+    math.atan(4.4 / 60) - math.atan(2.6 / 64.5)
+)
 
 
 def test_a_partly_hidden_car_has_its_seen_angular_share():
@@ -133,12 +145,14 @@ def test_a_partly_hidden_car_has_its_seen_angular_share():
     # the sampling decides a piece by its midpoint: within one rear piece (0.225 m at
     # 60 m, 0.00375 rad of a 0.0329 rad silhouette: 0.114) of the exact share
     piece = (math.atan(4.4 / 60) - math.atan(4.175 / 60)) / (
-        math.atan(4.4 / 60) - math.atan(2.6 / 64.5))
+        math.atan(4.4 / 60) - math.atan(2.6 / 64.5)
+    )
     share = shares(partly_hidden_scene())[1]
     assert abs(share - PARTLY_EXPECTED) <= piece
     # the boundary 3.75 lies in the piece [3.725, 3.95], whose midpoint 3.8375 is seen
     sampled = (math.atan(4.4 / 60) - math.atan(3.725 / 60)) / (
-        math.atan(4.4 / 60) - math.atan(2.6 / 64.5))
+        math.atan(4.4 / 60) - math.atan(2.6 / 64.5)
+    )
     assert share == pytest.approx(sampled, abs=1e-12)
     # finer sampling converges on the exact share
     fine = visible_shares((0.0, 0.0), scene(partly_hidden_scene()), samples_per_edge=400)[1]
@@ -157,8 +171,9 @@ def rotate(vehicles, segments, sensor, angle_deg, shift):
     def turn(x, y):
         return x * c + y * s + shift[0], -x * s + y * c + shift[1]
 
-    moved = [(*turn(x, y), (h + angle_deg) % 360.0, length, width)
-             for x, y, h, length, width in vehicles]
+    moved = [
+        (*turn(x, y), (h + angle_deg) % 360.0, length, width) for x, y, h, length, width in vehicles
+    ]
     segs = [(*turn(x0, y0), *turn(x1, y1)) for x0, y0, x1, y1 in segments]
     return moved, segs, turn(*sensor)
 
@@ -169,20 +184,26 @@ ROTATION_SCENE = (
     # its rear (y = 35.5) is hidden for x*20/35.5 <= -1.9, x <= -3.3725, its right side
     # (x = -2.6) is seen; seen / silhouette angle = (atan(3.3725/35.5) - atan(2.6/40))
     # / (atan(4.4/35.5) - atan(2.6/40)) = 0.510
-    [(0.0, 0.0, 0.0, 5.0, CAR_W), *partly_hidden_scene(), (0.0, 48.0, 0.0, CAR_L, CAR_W),
-     (-3.5, 40.0, 0.0, CAR_L, CAR_W)],
+    [
+        (0.0, 0.0, 0.0, 5.0, CAR_W),
+        *partly_hidden_scene(),
+        (0.0, 48.0, 0.0, CAR_L, CAR_W),
+        (-3.5, 40.0, 0.0, CAR_L, CAR_W),
+    ],
     [[-20.0, 20.0, -1.9, 20.0], [-20.0, 20.0, -20.0, 60.0]],
     (0.0, 0.0),
 )
-LEFT_EXPECTED = ((math.atan(3.3725 / 35.5) - math.atan(2.6 / 40))
-                 / (math.atan(4.4 / 35.5) - math.atan(2.6 / 40)))
+LEFT_EXPECTED = (math.atan(3.3725 / 35.5) - math.atan(2.6 / 40)) / (
+    math.atan(4.4 / 35.5) - math.atan(2.6 / 40)
+)
 
 
 def test_the_rotation_scene_by_hand():
     vehicles, segments, sensor = ROTATION_SCENE
     base = shares(vehicles, segments, sensor, ego=0)
     sampled = (math.atan(4.4 / 60) - math.atan(3.725 / 60)) / (
-        math.atan(4.4 / 60) - math.atan(2.6 / 64.5))
+        math.atan(4.4 / 60) - math.atan(2.6 / 64.5)
+    )
     assert LEFT_EXPECTED == pytest.approx(0.510, abs=1e-3)
     piece = 0.225 / 35.5 / (math.atan(4.4 / 35.5) - math.atan(2.6 / 40))  # 0.108
     assert base[:4].tolist() == [1.0, 1.0, pytest.approx(sampled, abs=1e-12), 0.0]
@@ -245,12 +266,23 @@ def random_scene(seed, n_vehicles=12, n_segments=8):
     for _ in range(n_vehicles - 1):
         lane = rng.choice([-3.5, 0.0, 3.5]) + rng.uniform(-0.5, 0.5)
         truck = rng.random() < 0.3
-        rows.append((lane, rng.uniform(-40, 120), rng.uniform(-8, 8),
-                     TRUCK_L if truck else CAR_L, TRUCK_W if truck else CAR_W))
-    segments = np.column_stack([rng.uniform(-20, 20, n_segments),
-                                rng.uniform(-20, 120, n_segments),
-                                rng.uniform(-20, 20, n_segments),
-                                rng.uniform(-20, 120, n_segments)])
+        rows.append(
+            (
+                lane,
+                rng.uniform(-40, 120),
+                rng.uniform(-8, 8),
+                TRUCK_L if truck else CAR_L,
+                TRUCK_W if truck else CAR_W,
+            )
+        )
+    segments = np.column_stack(
+        [
+            rng.uniform(-20, 20, n_segments),
+            rng.uniform(-20, 120, n_segments),
+            rng.uniform(-20, 20, n_segments),
+            rng.uniform(-20, 120, n_segments),
+        ]
+    )
     return rows, segments, (rng.uniform(-0.5, 0.5), rng.uniform(-2.0, 0.0))
 
 
@@ -259,23 +291,28 @@ def test_the_kernel_matches_the_numpy_reference(seed):
     rows, segments, sensor = random_scene(seed)
     outlines = scene(rows)
     got = visible_shares(sensor, outlines, segments, ego_index=0)
-    np.testing.assert_allclose(got, reference_shares(sensor, outlines, segments, 0),
-                               atol=1e-12)
+    np.testing.assert_allclose(got, reference_shares(sensor, outlines, segments, 0), atol=1e-12)
     assert 0.0 < got[1:].mean() < 1.0  # the scenes do hide something (and not all)
 
 
 def test_the_kernel_matches_the_reference_on_the_hand_scenes():
     vehicles, segments, sensor = ROTATION_SCENE
     outlines = scene(vehicles)
-    np.testing.assert_allclose(visible_shares(sensor, outlines, segments, 0),
-                               reference_shares(sensor, outlines, segments, 0), atol=1e-12)
+    np.testing.assert_allclose(
+        visible_shares(sensor, outlines, segments, 0),
+        reference_shares(sensor, outlines, segments, 0),
+        atol=1e-12,
+    )
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1), angle_deg=st.floats(0.0, 360.0),
-       shift_x=st.floats(-5e3, 5e3), shift_y=st.floats(-5e3, 5e3))
-def test_shares_do_not_change_when_the_world_is_turned_and_moved(seed, angle_deg, shift_x,
-                                                                shift_y):
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    angle_deg=st.floats(0.0, 360.0),
+    shift_x=st.floats(-5e3, 5e3),
+    shift_y=st.floats(-5e3, 5e3),
+)
+def test_shares_do_not_change_when_the_world_is_turned_and_moved(seed, angle_deg, shift_x, shift_y):
     rows, segments, sensor = random_scene(seed, n_vehicles=8, n_segments=5)
     base = shares(rows, segments, sensor, ego=0)
     moved = rotate(rows, segments.tolist(), sensor, angle_deg, (shift_x, shift_y))
@@ -324,7 +361,6 @@ def test_a_lane_is_hidden_from_where_a_truck_or_wall_cuts_the_view():
     # without the truck, a wall across lane 2 at y = 100 (x in [-6, -2]) hides it from
     # the first point beyond, y = 105 (the line to (-3.5, 105) crosses y = 100 at -3.33)
     across = [[-6.0, 100.0, -2.0, 100.0]]
-    assert lane_hidden_from_m((0.0, 0.0), across, xy, s).tolist() == [math.inf, math.inf,
-                                                                       1105.0]
+    assert lane_hidden_from_m((0.0, 0.0), across, xy, s).tolist() == [math.inf, math.inf, 1105.0]
     with pytest.raises(ValueError, match="lane_xy"):
         lane_hidden_from_m((0.0, 0.0), truck, xy[0], s[0])

@@ -65,8 +65,12 @@ metric_window = "before-detection"
 def _folder(tmp_path: Path, scenario: str = SCENARIO) -> Path:
     folder = tmp_path / "my-road"
     folder.mkdir()
-    for name, text in (("my.nod.xml", NODES), ("my.edg.xml", EDGES), ("my.rou.xml", ROUTES),
-                       ("scenario.toml", scenario)):
+    for name, text in (
+        ("my.nod.xml", NODES),
+        ("my.edg.xml", EDGES),
+        ("my.rou.xml", ROUTES),
+        ("scenario.toml", scenario),
+    ):
         (folder / name).write_text(text)
     return folder
 
@@ -87,11 +91,26 @@ def test_a_network_from_scratch_loads_as_declared(tmp_path, monkeypatch):
 def test_a_network_from_scratch_runs_with_no_python(tmp_path):
     folder = _folder(tmp_path)
     out = tmp_path / "rows.csv"
-    done = subprocess.run([sys.executable, "-m", "runners.cli", "run", str(folder),
-                           "--planner", "ra-qmdp", "--seed", "1", "--out", str(out)],
-                          capture_output=True, text=True, timeout=300,
-                          env={"RAQMDP_CACHE_DIR": str(tmp_path / "cache"),
-                               "PATH": "/usr/bin:/bin"}, cwd=Path(__file__).parents[1])
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "runners.cli",
+            "run",
+            str(folder),
+            "--planner",
+            "ra-qmdp",
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={"RAQMDP_CACHE_DIR": str(tmp_path / "cache"), "PATH": "/usr/bin:/bin"},
+        cwd=Path(__file__).parents[1],
+    )
     assert done.returncode == 0, done.stderr
     with open(out, newline="") as handle:
         (row,) = list(csv.DictReader(handle))
@@ -101,8 +120,11 @@ def test_a_network_from_scratch_runs_with_no_python(tmp_path):
 
 
 def test_three_missing_fields_are_named_in_one_message(tmp_path):
-    text = SCENARIO.replace('id = "me"\n', "").replace("range_m = 80.0\n", "") \
+    text = (
+        SCENARIO.replace('id = "me"\n', "")
+        .replace("range_m = 80.0\n", "")
         .replace("max_time_s = 40.0\n", "")
+    )
     with pytest.raises(ScenarioError) as info:
         load_scenario(_folder(tmp_path, text))
     fields = [field for field, _ in info.value.problems]
@@ -121,13 +143,17 @@ def test_missing_tables_report_their_fields(tmp_path):
 
 
 def test_the_cli_prints_every_problem_on_one_line_and_exits_2(tmp_path):
-    text = SCENARIO.replace("range_m = 80.0\n", "range_m = -1\n") \
-        .replace('end = ["stopped-behind-object", "passed-object"]',
-                 'end = ["after-merge"]')
+    text = SCENARIO.replace("range_m = 80.0\n", "range_m = -1\n").replace(
+        'end = ["stopped-behind-object", "passed-object"]', 'end = ["after-merge"]'
+    )
     folder = _folder(tmp_path, text)
-    done = subprocess.run([sys.executable, "-m", "runners.cli", "run", str(folder),
-                           "--planner", "idm"], capture_output=True, text=True, timeout=120,
-                          cwd=Path(__file__).parents[1])
+    done = subprocess.run(
+        [sys.executable, "-m", "runners.cli", "run", str(folder), "--planner", "idm"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=Path(__file__).parents[1],
+    )
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in done.stderr

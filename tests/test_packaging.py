@@ -28,8 +28,13 @@ def _pyproject_version() -> str:
 
 
 def test_version_flag_prints_the_pyproject_version():
-    done = subprocess.run([sys.executable, "-m", "runners.cli", "--version"], cwd=REPO,
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "runners.cli", "--version"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == f"raqmdp {_pyproject_version()}"
 
@@ -51,14 +56,30 @@ def wheel(tmp_path_factory) -> Path:
     source = tmp_path_factory.mktemp("source")
     for name in SOURCES:
         if (REPO / name).is_dir():
-            shutil.copytree(REPO / name, source / name,
-                            ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+            shutil.copytree(
+                REPO / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc")
+            )
         else:
             shutil.copy2(REPO / name, source / name)
     out = tmp_path_factory.mktemp("dist")
-    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
-                           "--no-build-isolation", "--no-index", "-q", "-w", str(out),
-                           str(source)], capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "-q",
+            "-w",
+            str(out),
+            str(source),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     (found,) = out.glob("raqmdp-*.whl")
     return found
@@ -81,16 +102,34 @@ def test_wheel_has_one_top_level_name_and_the_scenarios(wheel):
 @pytest.mark.slow
 def test_installed_wheel_runs_a_bundled_scenario_from_another_folder(wheel, tmp_path):
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True,
-                   timeout=300)
+    subprocess.run(
+        [sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=300
+    )
     python = venv / "bin" / "python"
-    done = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",
-                           "-q", "--no-deps", "--no-index", str(wheel)],
-                          capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "--python",
+            str(python),
+            "install",
+            "-q",
+            "--no-deps",
+            "--no-index",
+            str(wheel),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
-    site = subprocess.run([str(python), "-c", "import sysconfig; "
-                           "print(sysconfig.get_paths()['purelib'])"],
-                          capture_output=True, text=True, check=True).stdout.strip()
+    site = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     # The dependencies, after the install: this interpreter's site-packages, last on the
     # path (lines of a .pth are appended; the .pth files found there are not run, so the
     # source tree's editable finder stays out).
@@ -99,22 +138,46 @@ def test_installed_wheel_runs_a_bundled_scenario_from_another_folder(wheel, tmp_
     elsewhere.mkdir()
     raqmdp = venv / "bin" / "raqmdp"
 
-    version = subprocess.run([str(raqmdp), "--version"], cwd=elsewhere, capture_output=True,
-                             text=True, timeout=120)
+    version = subprocess.run(
+        [str(raqmdp), "--version"], cwd=elsewhere, capture_output=True, text=True, timeout=120
+    )
     assert version.returncode == 0, version.stderr
     assert version.stdout.strip() == f"raqmdp {_pyproject_version()}"
 
-    where = subprocess.run([str(python), "-c", "import raqmdp, raqmdp.runners.cli, sys; "
-                            "print(raqmdp.__file__); print('runners' in sys.modules)"],
-                           cwd=elsewhere, capture_output=True, text=True, timeout=120)
+    where = subprocess.run(
+        [
+            str(python),
+            "-c",
+            "import raqmdp, raqmdp.runners.cli, sys; "
+            "print(raqmdp.__file__); print('runners' in sys.modules)",
+        ],
+        cwd=elsewhere,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     file, runners_loaded = where.stdout.split()
     assert Path(file).resolve().is_relative_to(venv.resolve()), file
     assert runners_loaded == "False"
 
     out = elsewhere / "episodes.csv"
-    done = subprocess.run([str(raqmdp), "run", "stationary-object", "--planner", "idm",
-                           "--queries", "50", "--out", str(out)], cwd=elsewhere,
-                          capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            str(raqmdp),
+            "run",
+            "stationary-object",
+            "--planner",
+            "idm",
+            "--queries",
+            "50",
+            "--out",
+            str(out),
+        ],
+        cwd=elsewhere,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert "status=ok" in done.stdout
     (row,) = list(csv.DictReader(out.open()))
@@ -123,6 +186,7 @@ def test_installed_wheel_runs_a_bundled_scenario_from_another_folder(wheel, tmp_
     assert row["git_sha"] == ""  # an installed copy has no revision of its own
 
     from runners.sweeps.scenarios import identify
+
     assert row["scenario_hash"] == identify("stationary-object").hash  # the same files
 
 
@@ -134,9 +198,16 @@ def test_runners_import_each_other_relatively():
     absolute = []
     for path in sorted((REPO / "runners").rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
-                     else [node.module or ""] if isinstance(node, ast.ImportFrom)
-                     and node.level == 0 else [])
-            absolute += [f"{path.relative_to(REPO)}: {n}" for n in names
-                         if n == "runners" or n.startswith("runners.")]
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and node.level == 0
+                else []
+            )
+            absolute += [
+                f"{path.relative_to(REPO)}: {n}"
+                for n in names
+                if n == "runners" or n.startswith("runners.")
+            ]
     assert not absolute, absolute

@@ -12,23 +12,37 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from raqmdp.perception import (Perception, SensorParams, SpeedFilter, SpeedNoise,
-                               TrackerParams, detection_probability, paper_realization_seed,
-                               perception_rng)
+from raqmdp.perception import (
+    Perception,
+    SensorParams,
+    SpeedFilter,
+    SpeedNoise,
+    TrackerParams,
+    detection_probability,
+    paper_realization_seed,
+    perception_rng,
+)
 from raqmdp.perception.sensor import Sensor
 from raqmdp.world import VehicleTruth, WorldSnapshot
 
 DT = 0.05
-NOISY = SensorParams(range_m=math.inf, speed_bias_std_mps=1.0, speed_bias_corr_s=2.0,
-                     speed_white_std_mps=1.0)
+NOISY = SensorParams(
+    range_m=math.inf, speed_bias_std_mps=1.0, speed_bias_corr_s=2.0, speed_white_std_mps=1.0
+)
 # the highway-ramp scenario's [sensor] noise: bias std 2.5 -> 0.5 m/s, time constant 2 s
-DECAYING = SensorParams(range_m=math.inf, speed_bias_std_mps=2.5,
-                        speed_bias_final_std_mps=0.5, speed_noise_decay_s=2.0,
-                        speed_bias_corr_s=1.0, speed_white_std_mps=0.5)
+DECAYING = SensorParams(
+    range_m=math.inf,
+    speed_bias_std_mps=2.5,
+    speed_bias_final_std_mps=0.5,
+    speed_noise_decay_s=2.0,
+    speed_bias_corr_s=1.0,
+    speed_white_std_mps=0.5,
+)
 
 
-def vehicle(vehicle_id: str, position_m: float, speed_mps: float = 0.0,
-            lane_from_m: float = -math.inf) -> VehicleTruth:
+def vehicle(
+    vehicle_id: str, position_m: float, speed_mps: float = 0.0, lane_from_m: float = -math.inf
+) -> VehicleTruth:
     return VehicleTruth(vehicle_id, position_m, speed_mps, 0.0, 5.0, 0, "e", lane_from_m)
 
 
@@ -45,8 +59,9 @@ def idm_free_speeds(v0_mps: float = 20.0, duration_s: float = 10.0) -> np.ndarra
     return np.array(speeds)
 
 
-def track_speeds(params: SensorParams, speeds: np.ndarray, seed: int,
-                 tracker: TrackerParams | None = None) -> tuple[np.ndarray, np.ndarray]:
+def track_speeds(
+    params: SensorParams, speeds: np.ndarray, seed: int, tracker: TrackerParams | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Feed an always-visible MV with these speeds; estimate and variance every frame."""
     perception = Perception(params, perception_rng(seed), {"mv"}, tracker)
     est, var = np.empty(len(speeds)), np.empty(len(speeds))
@@ -59,6 +74,7 @@ def track_speeds(params: SensorParams, speeds: np.ndarray, seed: int,
 
 
 # --- detection curve -------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("range_m", [20.0, 60.0, 150.0])
 @pytest.mark.parametrize("width_m", [0.5, 3.0, 10.0])
@@ -80,8 +96,12 @@ def test_detection_probability_limits_and_shape():
 
 
 @settings(max_examples=200, deadline=None)
-@given(range_m=st.floats(1.0, 500.0), width_m=st.floats(0.1, 30.0),
-       d1=st.floats(-100.0, 1000.0), delta=st.floats(1e-3, 100.0))
+@given(
+    range_m=st.floats(1.0, 500.0),
+    width_m=st.floats(0.1, 30.0),
+    d1=st.floats(-100.0, 1000.0),
+    delta=st.floats(1e-3, 100.0),
+)
 def test_detection_probability_is_monotone_decreasing(range_m, width_m, d1, delta):
     params = SensorParams(range_m=range_m, detection_width_m=width_m)
     p1, p2 = detection_probability([d1, d1 + delta], params)
@@ -90,14 +110,27 @@ def test_detection_probability_is_monotone_decreasing(range_m, width_m, d1, delt
         assert p2 < p1
 
 
-@pytest.mark.parametrize("field, value", [
-    ("range_m", 0.0), ("range_m", -5.0), ("range_m", math.nan), ("detection_width_m", 0.0),
-    ("position_noise_m", -1.0), ("visible_from_m", math.inf), ("speed_bias_std_mps", -0.1),
-    ("speed_bias_corr_s", 0.0), ("speed_white_std_mps", math.inf), ("frame_s", 0.0),
-    ("speed_bias_final_std_mps", -0.1), ("speed_bias_final_std_mps", math.inf),
-    ("speed_bias_final_std_mps", math.nan), ("speed_noise_decay_s", 0.0),
-    ("speed_noise_decay_s", -1.0), ("speed_noise_decay_s", math.nan),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("range_m", 0.0),
+        ("range_m", -5.0),
+        ("range_m", math.nan),
+        ("detection_width_m", 0.0),
+        ("position_noise_m", -1.0),
+        ("visible_from_m", math.inf),
+        ("speed_bias_std_mps", -0.1),
+        ("speed_bias_corr_s", 0.0),
+        ("speed_white_std_mps", math.inf),
+        ("frame_s", 0.0),
+        ("speed_bias_final_std_mps", -0.1),
+        ("speed_bias_final_std_mps", math.inf),
+        ("speed_bias_final_std_mps", math.nan),
+        ("speed_noise_decay_s", 0.0),
+        ("speed_noise_decay_s", -1.0),
+        ("speed_noise_decay_s", math.nan),
+    ],
+)
 def test_sensor_params_reject_bad_values_naming_the_field(field, value):
     kwargs = {"range_m": 60.0, field: value}
     with pytest.raises(ValueError, match=field):
@@ -118,30 +151,43 @@ def test_bias_std_decays_with_the_track_age():
     ages = np.linspace(0.0, 20.0, 401)
     assert np.all(np.diff([p.speed_bias_std_at(a) for a in ages]) < 0)
     # defaults (T = inf) and sigma_inf = sigma_0: exactly the constant sigma_0
-    for constant in (SensorParams(range_m=math.inf, speed_bias_std_mps=2.5),
-                     SensorParams(range_m=math.inf, speed_bias_std_mps=2.5,
-                                  speed_bias_final_std_mps=0.5),
-                     SensorParams(range_m=math.inf, speed_bias_std_mps=0.3,
-                                  speed_bias_final_std_mps=0.3, speed_noise_decay_s=1.0)):
+    for constant in (
+        SensorParams(range_m=math.inf, speed_bias_std_mps=2.5),
+        SensorParams(range_m=math.inf, speed_bias_std_mps=2.5, speed_bias_final_std_mps=0.5),
+        SensorParams(
+            range_m=math.inf,
+            speed_bias_std_mps=0.3,
+            speed_bias_final_std_mps=0.3,
+            speed_noise_decay_s=1.0,
+        ),
+    ):
         assert not constant.speed_noise_decays
-        assert all(constant.speed_bias_std_at(a) == constant.speed_bias_std_mps
-                   for a in (0.0, 1.0, 1e6))
+        assert all(
+            constant.speed_bias_std_at(a) == constant.speed_bias_std_mps for a in (0.0, 1.0, 1e6)
+        )
     # a std that grows (sigma_inf > sigma_0) is allowed: the model is the same
-    growing = SensorParams(range_m=math.inf, speed_bias_final_std_mps=1.0,
-                           speed_noise_decay_s=1.0)
+    growing = SensorParams(range_m=math.inf, speed_bias_final_std_mps=1.0, speed_noise_decay_s=1.0)
     assert growing.speed_bias_std_at(0.0) == 0.0
     assert growing.speed_bias_std_at(1.0) == pytest.approx(1.0 - math.exp(-1.0))
 
 
 def test_scenario_sensor_defaults_are_the_sensor_params_defaults():
     from raqmdp.cosim.scenario import SENSOR_DEFAULTS, load_scenario
-    defaults = {f.name: f.default for f in dataclasses.fields(SensorParams)
-                if f.name not in ("range_m", "frame_s")}
+
+    defaults = {
+        f.name: f.default
+        for f in dataclasses.fields(SensorParams)
+        if f.name not in ("range_m", "frame_s")
+    }
     assert {k: v for k, v in SENSOR_DEFAULTS.items() if k != "range_m"} == defaults
     ramp = SensorParams(**load_scenario("highway-ramp").sensor)
-    assert (ramp.speed_bias_std_mps, ramp.speed_bias_final_std_mps,
-            ramp.speed_noise_decay_s, ramp.speed_bias_corr_s,
-            ramp.speed_white_std_mps) == (2.5, 0.5, 2.0, 1.0, 0.5)
+    assert (
+        ramp.speed_bias_std_mps,
+        ramp.speed_bias_final_std_mps,
+        ramp.speed_noise_decay_s,
+        ramp.speed_bias_corr_s,
+        ramp.speed_white_std_mps,
+    ) == (2.5, 0.5, 2.0, 1.0, 0.5)
     assert dataclasses.replace(ramp, visible_from_m=-math.inf) == DECAYING
 
 
@@ -160,6 +206,7 @@ def test_empirical_detection_frequency_at_range_is_one_tenth():
 
 # --- noise and seeding -----------------------------------------------------------------
 
+
 def test_bias_is_a_stationary_ar1_with_the_stated_correlation():
     stream = SpeedNoise(perception_rng(3), corr_s=2.0)
     for _ in range(40_000):
@@ -173,14 +220,21 @@ def test_bias_is_a_stationary_ar1_with_the_stated_correlation():
 def test_speed_measurement_is_truth_plus_scaled_bias_draws():
     params = SensorParams(range_m=math.inf, speed_bias_std_mps=1.5)
     sensor = Sensor(params, perception_rng(5), {"mv"})
-    errors = [sensor.measure(snapshot(k * DT, vehicle("mv", 50.0, 20.0)))[0].speed_mps - 20.0
-              for k in range(30)]
+    errors = [
+        sensor.measure(snapshot(k * DT, vehicle("mv", 50.0, 20.0)))[0].speed_mps - 20.0
+        for k in range(30)
+    ]
     np.testing.assert_allclose(errors, 1.5 * sensor.standardized_bias_draws("mv"), atol=1e-12)
 
 
 def test_decaying_bias_is_age_scaled_standardized_draws_also_after_a_hidden_gap():
-    params = SensorParams(range_m=math.inf, visible_from_m=0.0, speed_bias_std_mps=2.5,
-                          speed_bias_final_std_mps=0.5, speed_noise_decay_s=2.0)
+    params = SensorParams(
+        range_m=math.inf,
+        visible_from_m=0.0,
+        speed_bias_std_mps=2.5,
+        speed_bias_final_std_mps=0.5,
+        speed_noise_decay_s=2.0,
+    )
     sensor = Sensor(params, perception_rng(5), {"mv"})
     ages, errors = [], []
     for k in range(60):
@@ -193,23 +247,32 @@ def test_decaying_bias_is_age_scaled_standardized_draws_also_after_a_hidden_gap(
     sigma = np.array([params.speed_bias_std_at(a) for a in ages])
     np.testing.assert_allclose(errors, sigma * u, atol=1e-12)
     # same seed, no decay: the same standardized draws (paper_realization_seed is unchanged)
-    flat = Sensor(SensorParams(range_m=math.inf, visible_from_m=0.0,
-                               speed_bias_std_mps=2.5), perception_rng(5), {"mv"})
+    flat = Sensor(
+        SensorParams(range_m=math.inf, visible_from_m=0.0, speed_bias_std_mps=2.5),
+        perception_rng(5),
+        {"mv"},
+    )
     for k in range(60):
         flat.measure(snapshot(0.5 + k * DT, vehicle("mv", -50.0 if 20 <= k < 40 else 50.0)))
     np.testing.assert_array_equal(flat.standardized_bias_draws("mv"), u)
 
 
 def test_same_seed_same_episode_different_seed_different_noise():
-    params = SensorParams(range_m=60.0, position_noise_m=0.3, speed_bias_std_mps=1.0,
-                          speed_white_std_mps=0.5)
+    params = SensorParams(
+        range_m=60.0, position_noise_m=0.3, speed_bias_std_mps=1.0, speed_white_std_mps=0.5
+    )
 
     def run(seed):
         perception = Perception(params, perception_rng(seed), {"obj", "mv"})
         out = []
         for k in range(200):
-            world = snapshot(k * DT, vehicle("obj", 120.0), vehicle("mv", 40.0, 20.0),
-                             vehicle("car", 30.0, 21.0), ego_m=k * DT * 20.0)
+            world = snapshot(
+                k * DT,
+                vehicle("obj", 120.0),
+                vehicle("mv", 40.0, 20.0),
+                vehicle("car", 30.0, 21.0),
+                ego_m=k * DT * 20.0,
+            )
             out.append(perception.observe(world))
         return out
 
@@ -236,17 +299,17 @@ def test_paper_realization_seed_is_the_first_qualifying_seed_of_the_sensor_strea
 
 # --- speed tracker ---------------------------------------------------------------------
 
+
 def test_tracker_variance_starts_at_measurement_variance_and_falls():
     est, var = track_speeds(NOISY, np.full(101, 20.0), seed=0)
-    assert var[0] == pytest.approx(1.0 ** 2 + 1.0 ** 2)
+    assert var[0] == pytest.approx(1.0**2 + 1.0**2)
     assert np.all(np.diff(var[:11]) < 0)  # falls over the first half second
     assert np.all(np.diff(var) < 1e-3 * var[0])  # and never rises noticeably
     assert var[20] < 0.6 * var[0] and var[80] < var[20]
 
 
 def test_tracker_converges_to_a_constant_speed():
-    low_noise = SensorParams(range_m=math.inf, speed_bias_std_mps=0.2,
-                             speed_white_std_mps=0.5)
+    low_noise = SensorParams(range_m=math.inf, speed_bias_std_mps=0.2, speed_white_std_mps=0.5)
     for seed in range(10):
         est, var = track_speeds(low_noise, np.full(101, 22.0), seed)
         assert abs(est[-1] - 22.0) < 0.5  # after 5 s
@@ -258,7 +321,7 @@ def test_tracker_converges_to_a_constant_speed():
         sds.append(math.sqrt(var[-1]))
     errors = np.array(errors)
     assert abs(errors.mean()) < 3 * sds[0] / math.sqrt(len(errors))
-    assert 0.6 < math.sqrt(np.mean(errors ** 2)) / sds[0] < 1.4
+    assert 0.6 < math.sqrt(np.mean(errors**2)) / sds[0] < 1.4
 
 
 def noise_free_lag(speeds, sensor):
@@ -289,14 +352,18 @@ def test_tracker_follows_an_accelerating_idm_vehicle():
 
 @pytest.mark.parametrize("bias_std, final_std", [(1.3, 1.3), (1.3, 0.2), (0.0, 1.0)])
 def test_filter_initialisation_is_the_diffuse_prior_posterior(bias_std, final_std):
-    sensor = SensorParams(range_m=math.inf, speed_bias_std_mps=bias_std,
-                          speed_bias_final_std_mps=final_std, speed_noise_decay_s=1.5,
-                          speed_white_std_mps=0.7)
+    sensor = SensorParams(
+        range_m=math.inf,
+        speed_bias_std_mps=bias_std,
+        speed_bias_final_std_mps=final_std,
+        speed_noise_decay_s=1.5,
+        speed_white_std_mps=0.7,
+    )
     tp = TrackerParams(initial_accel_std_mps2=1.5)
     z0 = 21.0
-    prior_cov = np.diag([1e10, 1.5 ** 2, bias_std ** 2])  # at age 0 the bias std is sigma_0
+    prior_cov = np.diag([1e10, 1.5**2, bias_std**2])  # at age 0 the bias std is sigma_0
     h = np.array([1.0, 0.0, 1.0])
-    s = h @ prior_cov @ h + 0.7 ** 2
+    s = h @ prior_cov @ h + 0.7**2
     gain = prior_cov @ h / s
     mean = gain * z0
     cov = prior_cov - np.outer(gain, h @ prior_cov)
@@ -306,13 +373,21 @@ def test_filter_initialisation_is_the_diffuse_prior_posterior(bias_std, final_st
 
 
 BATCH_SENSORS = {
-    "constant": SensorParams(range_m=math.inf, speed_bias_std_mps=1.0,
-                             speed_white_std_mps=0.8),
-    "decaying": SensorParams(range_m=math.inf, speed_bias_std_mps=2.5,
-                             speed_bias_final_std_mps=0.5, speed_noise_decay_s=0.6,
-                             speed_bias_corr_s=1.0, speed_white_std_mps=0.5),
-    "growing from 0": SensorParams(range_m=math.inf, speed_bias_final_std_mps=1.5,
-                                   speed_noise_decay_s=0.4, speed_white_std_mps=0.8),
+    "constant": SensorParams(range_m=math.inf, speed_bias_std_mps=1.0, speed_white_std_mps=0.8),
+    "decaying": SensorParams(
+        range_m=math.inf,
+        speed_bias_std_mps=2.5,
+        speed_bias_final_std_mps=0.5,
+        speed_noise_decay_s=0.6,
+        speed_bias_corr_s=1.0,
+        speed_white_std_mps=0.5,
+    ),
+    "growing from 0": SensorParams(
+        range_m=math.inf,
+        speed_bias_final_std_mps=1.5,
+        speed_noise_decay_s=0.4,
+        speed_white_std_mps=0.8,
+    ),
 }
 
 
@@ -345,8 +420,15 @@ def test_filter_matches_the_batch_gaussian_conditioning(name):
     for dt in dts:
         phi = math.exp(-dt / tau)
         blocks_f.append(np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, phi]]))
-        blocks_q.append(np.array([[q * dt ** 3 / 3, q * dt ** 2 / 2, 0.0],
-                                  [q * dt ** 2 / 2, q * dt, 0.0], [0.0, 0.0, 1.0 - phi ** 2]]))
+        blocks_q.append(
+            np.array(
+                [
+                    [q * dt**3 / 3, q * dt**2 / 2, 0.0],
+                    [q * dt**2 / 2, q * dt, 0.0],
+                    [0.0, 0.0, 1.0 - phi**2],
+                ]
+            )
+        )
 
     def product(first: int, last: int) -> np.ndarray:  # F_last .. F_first (I if empty)
         m = np.eye(3)
@@ -358,19 +440,19 @@ def test_filter_matches_the_batch_gaussian_conditioning(name):
     dim = 3 * (n + 1)
     a = np.zeros((3 * n, dim))  # rows: x_1..x_n; columns: x_0, w_1..w_n
     for k in range(1, n + 1):
-        a[3 * (k - 1):3 * k, 0:3] = product(1, k)
+        a[3 * (k - 1) : 3 * k, 0:3] = product(1, k)
         for j in range(1, k + 1):
-            a[3 * (k - 1):3 * k, 3 * j:3 * j + 3] = product(j + 1, k)
+            a[3 * (k - 1) : 3 * k, 3 * j : 3 * j + 3] = product(j + 1, k)
     cov_in = np.zeros((dim, dim))
     cov_in[:3, :3] = p0
     for j, qj in enumerate(blocks_q):
-        cov_in[3 * (j + 1):3 * (j + 2), 3 * (j + 1):3 * (j + 2)] = qj
+        cov_in[3 * (j + 1) : 3 * (j + 2), 3 * (j + 1) : 3 * (j + 2)] = qj
     mean_in = np.concatenate([m0, np.zeros(3 * n)])
     x_mean, x_cov = a @ mean_in, a @ cov_in @ a.T
     h = np.zeros((n, 3 * n))
     for k in range(n):
         h[k, 3 * k], h[k, 3 * k + 2] = 1.0, sig[k + 1]
-    r = sensor.speed_white_std_mps ** 2
+    r = sensor.speed_white_std_mps**2
     s = h @ x_cov @ h.T + r * np.eye(n)
     gain = x_cov @ h.T @ np.linalg.inv(s)
     post_mean = x_mean + gain @ (z[1:] - h @ x_mean)
@@ -404,14 +486,15 @@ def test_tracker_variance_falls_with_the_decaying_noise():
     _, var = track_speeds(DECAYING, speeds, seed=0)
     sd = np.sqrt(var)
     sigma_b = np.array([DECAYING.speed_bias_std_at(k * DT) for k in range(101)])
-    assert var[0] == pytest.approx(2.5 ** 2 + 0.5 ** 2)
+    assert var[0] == pytest.approx(2.5**2 + 0.5**2)
     assert np.all(np.diff(var) < 0)  # falls at every frame over the first 5 s
     assert sd[20] < 0.7 * sd[0] and sd[40] < 0.5 * sd[0] and sd[100] < 0.3 * sd[0]
     # the bias cannot be told from a speed change: sigma_N follows sigma_b(age) down
     assert np.all(np.abs(sd[10:] / sigma_b[10:] - 1.0) < 0.05)
     # without the decay (T = inf) the same bias keeps sigma_N near sigma_0
-    _, flat = track_speeds(dataclasses.replace(DECAYING, speed_noise_decay_s=math.inf),
-                           speeds, seed=0)
+    _, flat = track_speeds(
+        dataclasses.replace(DECAYING, speed_noise_decay_s=math.inf), speeds, seed=0
+    )
     assert math.sqrt(flat[100]) > 2.0
 
 
@@ -423,7 +506,7 @@ def test_decaying_tracker_reports_an_honest_variance_on_an_idm_vehicle():
         est, var = track_speeds(DECAYING, speeds, seed)
         errors.append(est - speeds)
     errors = np.array(errors)
-    ratio = np.sqrt(np.mean(errors ** 2, axis=0) / var)
+    ratio = np.sqrt(np.mean(errors**2, axis=0) / var)
     assert np.all((0.8 < ratio) & (ratio < 1.2)), ratio
     lag = noise_free_lag(speeds, DECAYING)
     for k in (10, 20, 40, 60, 100):  # 0.5, 1, 2, 3, 5 s
@@ -432,6 +515,7 @@ def test_decaying_tracker_reports_an_honest_variance_on_an_idm_vehicle():
 
 
 # --- Perception facade -----------------------------------------------------------------
+
 
 def test_field_of_view_hides_an_object_until_visible_from():
     params = SensorParams(range_m=math.inf, visible_from_m=0.0)
@@ -490,8 +574,7 @@ def test_other_vehicles_pass_through_exactly_on_request():
     perception = Perception(params, perception_rng(0), {"obj"}, exact_others=True)
     world = snapshot(0.0, vehicle("car", 300.0, 23.0), vehicle("obj", 400.0))
     (car,) = perception.observe(world)
-    assert (car.id, car.position_m, car.speed_mps, car.speed_var_mps2) == ("car", 300.0,
-                                                                           23.0, 0.0)
+    assert (car.id, car.position_m, car.speed_mps, car.speed_var_mps2) == ("car", 300.0, 23.0, 0.0)
     assert perception.detected("car") and not perception.detected("obj")
     assert perception.undetected_objects_of_interest() == ("obj",)
 
@@ -503,8 +586,10 @@ def test_object_behind_the_ev_is_detected_when_visible():
 
 
 def test_perception_imports_without_libsumo_or_pandas():
-    code = ("import sys; sys.modules['libsumo'] = None; sys.modules['pandas'] = None; "
-            "import raqmdp.perception")
+    code = (
+        "import sys; sys.modules['libsumo'] = None; sys.modules['pandas'] = None; "
+        "import raqmdp.perception"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -519,10 +604,10 @@ def test_every_vehicle_goes_through_the_sensor_model():
         for k in range(200):
             t = 0.05 * k
             cars = (vehicle("car", 200.0, 0.0),) if with_car else ()
-            tracks = perception.observe(snapshot(t, vehicle("obj", 150.0), *cars,
-                                                 ego_m=1.0 * k))
-            seen.append(tuple((tr.id, tr.position_m, tr.speed_mps) for tr in tracks
-                              if tr.id == "obj"))
+            tracks = perception.observe(snapshot(t, vehicle("obj", 150.0), *cars, ego_m=1.0 * k))
+            seen.append(
+                tuple((tr.id, tr.position_m, tr.speed_mps) for tr in tracks if tr.id == "obj")
+            )
             car_meas.append(next((tr for tr in tracks if tr.id == "car"), None))
         return seen, car_meas
 

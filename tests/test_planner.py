@@ -47,8 +47,7 @@ def test_queries_split_evenly():
 def phantom_belief(speed_mps=20.0, range_m=60.0):
     """Experiment 1: an undetected stationary object at R with probability 0.1."""
     ego = EgoState(100.0, speed_mps, 0.0)
-    return Belief(ego, (ObjectEstimate("phantom", 100.0 + range_m + 5.0, 0.0, 5.0, IN_LANE,
-                                       0.1),))
+    return Belief(ego, (ObjectEstimate("phantom", 100.0 + range_m + 5.0, 0.0, 5.0, IN_LANE, 0.1),))
 
 
 def test_alpha_changes_the_planner_choice_as_eq_1_says():
@@ -87,6 +86,7 @@ def test_decision_record_is_complete_and_reproducible():
 
 def test_cvar_by_hand_on_a_weighted_case():
     from raqmdp.risk import cvar
+
     q = np.array([-10.0, -100.0, -40.0])
     w = np.array([0.5, 0.1, 0.4])
     # Sorted: -100 (0.1), -40 (0.4), -10 (0.5). beta = 0.3: 0.1 of -100 and 0.2 of -40.
@@ -97,6 +97,7 @@ def test_cvar_by_hand_on_a_weighted_case():
 
 def test_cvar_tends_to_the_mean_and_to_the_worst_sample():
     from raqmdp.risk import cvar
+
     rng = np.random.default_rng(4)
     q = rng.normal(-50.0, 20.0, 7)
     w = rng.random(7)
@@ -133,8 +134,10 @@ def test_first_step_costs_of_a_change_into_an_empty_lane_use_the_roads_lanes():
     from raqmdp.rollout import step_terms_k
 
     ego = EgoState(1000.0, 25.0, 0.0, lane=1)
-    objects = (ObjectEstimate("a", 1040.0, 22.0, 5.0, lane=1),
-               ObjectEstimate("b", 1010.0, 27.0, 5.0, lane=0))
+    objects = (
+        ObjectEstimate("a", 1040.0, 22.0, 5.0, lane=1),
+        ObjectEstimate("b", 1010.0, 27.0, 5.0, lane=0),
+    )
     planner = RAQMDPPlanner(PlannerConfig(queries=400, seed=0), LANE_CHANGE_SEVEN)
     decision = planner.decide(Belief(ego, objects, road=Road.straight(3)))
     assert decision.n_lanes == 3
@@ -146,9 +149,22 @@ def test_first_step_costs_of_a_change_into_an_empty_lane_use_the_roads_lanes():
         objs, lane_start = lane_rows(sample.objects, 3)
         lo, hi, offset, kind = planner._acts[left]
         lane, target, remaining = sample.ego.lateral
-        want = step_terms_k(float(sample.ego.position_m), float(sample.ego.speed_mps),
-                            float(sample.ego.accel_mps2), lane, target, remaining, 0.0, lo,
-                            hi, int(kind), int(offset), objs, lane_start,
-                            float(planner.sampling.ego_length_m), planner._params)
+        want = step_terms_k(
+            float(sample.ego.position_m),
+            float(sample.ego.speed_mps),
+            float(sample.ego.accel_mps2),
+            lane,
+            target,
+            remaining,
+            0.0,
+            lo,
+            hi,
+            int(kind),
+            int(offset),
+            objs,
+            lane_start,
+            float(planner.sampling.ego_length_m),
+            planner._params,
+        )
         np.testing.assert_array_equal(costs[i, left], want)
     np.testing.assert_array_equal(costs, planner.first_step_costs(decision))

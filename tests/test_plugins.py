@@ -13,8 +13,7 @@ from runners.sweeps.grid import GridError, validate_config
 
 
 def test_built_in_planners_are_registered_specs():
-    assert BUILT_IN == ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm",
-                        "sumo")
+    assert BUILT_IN == ("ra-qmdp", "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "idm", "sumo")
     assert [n for n in BUILT_IN if REGISTRY[n].make is None] == ["idm", "sumo"]
     assert [n for n in BUILT_IN if REGISTRY[n].sumo_drives] == ["sumo"]
     assert [n for n in BUILT_IN if REGISTRY[n].risk_averse] == ["ra-qmdp"]
@@ -25,8 +24,12 @@ def test_built_in_planners_are_registered_specs():
 def test_user_planner_is_resolved_and_bad_names_are_refused():
     spec = planner_spec("plugin_planner:HeadwayKeeper")
     assert spec.belief == "mcts-noisy" and not spec.risk_averse and spec.make is not None
-    for bad in ("nope", "plugin_planner:Missing", "no_such_module:X",
-                "plugin_planner:not_a_planner"):
+    for bad in (
+        "nope",
+        "plugin_planner:Missing",
+        "no_such_module:X",
+        "plugin_planner:not_a_planner",
+    ):
         with pytest.raises(ValueError, match="planner"):
             planner_spec(bad)
     with pytest.raises(GridError, match="unknown planner"):
@@ -35,8 +38,7 @@ def test_user_planner_is_resolved_and_bad_names_are_refused():
 
 @pytest.mark.sumo
 def test_user_planner_runs_a_sumo_episode():
-    config = {"scenario": "stationary-object", "planner": "plugin_planner:HeadwayKeeper",
-              "seed": 0}
+    config = {"scenario": "stationary-object", "planner": "plugin_planner:HeadwayKeeper", "seed": 0}
     episode = build_config(config)
     row, trace = run_episode(config, keep_trace=True)
     assert row["planner"] == "plugin_planner:HeadwayKeeper" and row["status"] == "ok"
@@ -51,13 +53,40 @@ def test_user_planner_runs_a_sumo_episode():
 def test_cli_runs_a_user_planner(tmp_path):
     tests = Path(__file__).parent
     env = {**os.environ, "PYTHONPATH": str(tests)}
-    done = subprocess.run([sys.executable, "-m", "runners.cli", "run", "stationary-object",
-                           "--planner", "plugin_planner:HeadwayKeeper", "--out",
-                           str(tmp_path / "x.csv")], capture_output=True, text=True,
-                          cwd=tests.parent, env=env, timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "runners.cli",
+            "run",
+            "stationary-object",
+            "--planner",
+            "plugin_planner:HeadwayKeeper",
+            "--out",
+            str(tmp_path / "x.csv"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tests.parent,
+        env=env,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert "plugin_planner:HeadwayKeeper" in done.stdout
-    bad = subprocess.run([sys.executable, "-m", "runners.cli", "run", "stationary-object",
-                          "--planner", "plugin_planner:Missing"], capture_output=True,
-                         text=True, cwd=tests.parent, env=env, timeout=300)
+    bad = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "runners.cli",
+            "run",
+            "stationary-object",
+            "--planner",
+            "plugin_planner:Missing",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tests.parent,
+        env=env,
+        timeout=300,
+    )
     assert bad.returncode == 2 and "cannot import" in bad.stderr and "Traceback" not in bad.stderr

@@ -19,8 +19,13 @@ def test_default_profile_is_the_dataclass_default():
 
 def test_plain_profile_has_the_independent_models_weights():
     w = cost_profile("plain").weights
-    assert (w.speed, w.closeness, w.hard_brake, w.hard_brake_threshold_mps2, w.jerk) == \
-        (1.0, 10.0, 1.0, 4.0, 0.01)
+    assert (w.speed, w.closeness, w.hard_brake, w.hard_brake_threshold_mps2, w.jerk) == (
+        1.0,
+        10.0,
+        1.0,
+        4.0,
+        0.01,
+    )
     assert w.crash == 100.0 and w.crash_per_mps == pytest.approx(100.0 / 29.17)
     assert cost_profile("plain").uct_c == 3.0
 
@@ -28,8 +33,20 @@ def test_plain_profile_has_the_independent_models_weights():
 def test_unknown_profile_and_bad_values_are_refused():
     with pytest.raises(ValueError, match="must be one of .*testbed-v1"):
         cost_profile("nope")
-    table = {k: 1.0 for k in ("speed", "closeness", "crash", "crash_per_mps", "hard_brake",
-                              "hard_brake_threshold_mps2", "jerk", "lane_change", "uct_c")}
+    table = {
+        k: 1.0
+        for k in (
+            "speed",
+            "closeness",
+            "crash",
+            "crash_per_mps",
+            "hard_brake",
+            "hard_brake_threshold_mps2",
+            "jerk",
+            "lane_change",
+            "uct_c",
+        )
+    }
     with pytest.raises(ValueError, match="'jerk' = -1"):
         _profile("x", {**table, "jerk": -1}, "f.toml")
     with pytest.raises(ValueError, match="unknown key 'jerkk'"):
@@ -51,9 +68,17 @@ def test_one_weight_changes_the_trees_q():
 
 
 def test_config_keys_reach_the_episode_and_its_columns():
-    episode = build_config({"scenario": "stationary-object", "planner": "ra-qmdp", "seed": 0,
-                            "cost_profile": "plain", "cost_jerk": 0.5, "backup": "mean",
-                            "phantom": "spread"})
+    episode = build_config(
+        {
+            "scenario": "stationary-object",
+            "planner": "ra-qmdp",
+            "seed": 0,
+            "cost_profile": "plain",
+            "cost_jerk": 0.5,
+            "backup": "mean",
+            "phantom": "spread",
+        }
+    )
     plain = cost_profile("plain")
     assert episode.cost == replace(plain.weights, jerk=0.5)
     assert episode.planner_config.uct_c == plain.uct_c  # the profile's C
@@ -61,8 +86,15 @@ def test_config_keys_reach_the_episode_and_its_columns():
     cols = config_columns(episode)
     assert cols["cost_profile"] == "plain" and cols["cost_jerk"] == 0.5
     assert cols["cost_speed"] == 1.0 and cols["uct_c"] == 3.0 and cols["phantom"] == "spread"
-    explicit = build_config({"scenario": "stationary-object", "planner": "ra-qmdp", "seed": 0,
-                             "cost_profile": "plain", "uct_c": 7.0})
+    explicit = build_config(
+        {
+            "scenario": "stationary-object",
+            "planner": "ra-qmdp",
+            "seed": 0,
+            "cost_profile": "plain",
+            "uct_c": 7.0,
+        }
+    )
     assert explicit.planner_config.uct_c == 7.0
 
 

@@ -25,14 +25,24 @@ def _exp1_rows():
     for cfg in exp1.configs(3, quick=True):
         if cfg["planner"] == "ra-qmdp":  # the row records the alpha used: the default 0.01
             cfg = {"alpha": 0.01, **cfg}
-        v = ({"mcts-p0": 29.17, "mcts-p1": 15.0, "ra-qmdp": 20.0}[cfg["planner"]]
-             - cfg.get("alpha", 0.0) * 10)
+        v = {"mcts-p0": 29.17, "mcts-p1": 15.0, "ra-qmdp": 20.0}[cfg["planner"]] - cfg.get(
+            "alpha", 0.0
+        ) * 10
         crashed = cfg["planner"] == "mcts-p0" and cfg["sensor_range_m"] < 53
-        rows.append({**dict.fromkeys(COLUMNS), **cfg, "status": "crashed" if crashed else "ok",
-                     "crashed": crashed, "v_mean_mps": v + rng.normal(0, 0.1),
-                     "s_star_v_mean_m": 50.0, "max_abs_jerk_mps3": 3 + rng.random(),
-                     "max_abs_jerk_20hz_mps3": 40.0, "min_gap_m": 4.0,
-                     "first_detection_gap_m": cfg["sensor_range_m"]})
+        rows.append(
+            {
+                **dict.fromkeys(COLUMNS),
+                **cfg,
+                "status": "crashed" if crashed else "ok",
+                "crashed": crashed,
+                "v_mean_mps": v + rng.normal(0, 0.1),
+                "s_star_v_mean_m": 50.0,
+                "max_abs_jerk_mps3": 3 + rng.random(),
+                "max_abs_jerk_20hz_mps3": 40.0,
+                "min_gap_m": 4.0,
+                "first_detection_gap_m": cfg["sensor_range_m"],
+            }
+        )
     return rows
 
 
@@ -40,11 +50,22 @@ def _exp2_rows(paper_seed=1):
     rows = []
     for cfg in exp2.configs(list(range(5)), 2, quick=True):
         hw = {"mcts-genie": 1.2, "mcts-noisy": 0.5, "ra-qmdp": 1.3}[cfg["planner"]]
-        rows.append({**dict.fromkeys(COLUMNS), **cfg, "status": "ok", "crashed": False,
-                     "gap_at_merge_m": hw * 20, "headway_at_merge_s": hw + 0.01 * cfg["seed"],
-                     "ev_speed_at_merge_mps": 19.0, "mv_speed_at_merge_mps": 25.5,
-                     "max_abs_jerk_mps3": 3.0, "max_abs_jerk_20hz_mps3": 40.0,
-                     "min_time_headway_s": hw, "min_gap_m": 10.0})
+        rows.append(
+            {
+                **dict.fromkeys(COLUMNS),
+                **cfg,
+                "status": "ok",
+                "crashed": False,
+                "gap_at_merge_m": hw * 20,
+                "headway_at_merge_s": hw + 0.01 * cfg["seed"],
+                "ev_speed_at_merge_mps": 19.0,
+                "mv_speed_at_merge_mps": 25.5,
+                "max_abs_jerk_mps3": 3.0,
+                "max_abs_jerk_20hz_mps3": 40.0,
+                "min_time_headway_s": hw,
+                "min_gap_m": 10.0,
+            }
+        )
     return rows
 
 
@@ -61,24 +82,46 @@ def test_report_pipeline_writes_every_file(tmp_path):
     trace = [{"time_s": t * 0.05, "ev_speed_mps": 20.0} for t in range(10)]
     exp1.speed_figure({"ra-qmdp": trace}, tmp_path, 0)
     exp2.speed_figure({"ra-qmdp": trace}, tmp_path, 1)
-    write_readme(tmp_path, {"exp1": {"seeds": 3}, "exp2": {"seeds": 5, "paper_seed": 1},
-                            "command": "raqmdp reproduce --quick", "git_sha": "abc"})
-    for name in ("exp1_table1.md", "exp1_range_summary.md", "exp1_fig1_velocity_jerk.png",
-                 "exp1_speed_r60.png", "exp1_detection_width.md", "exp2_table2.md",
-                 "exp2_mc_summary.md", "exp2_paired.csv", "exp2_offset_sweep.png",
-                 "exp2_distributions.png", "exp2_fig3_speed.png", "README.md"):
+    write_readme(
+        tmp_path,
+        {
+            "exp1": {"seeds": 3},
+            "exp2": {"seeds": 5, "paper_seed": 1},
+            "command": "raqmdp reproduce --quick",
+            "git_sha": "abc",
+        },
+    )
+    for name in (
+        "exp1_table1.md",
+        "exp1_range_summary.md",
+        "exp1_fig1_velocity_jerk.png",
+        "exp1_speed_r60.png",
+        "exp1_detection_width.md",
+        "exp2_table2.md",
+        "exp2_mc_summary.md",
+        "exp2_paired.csv",
+        "exp2_offset_sweep.png",
+        "exp2_distributions.png",
+        "exp2_fig3_speed.png",
+        "README.md",
+    ):
         assert (tmp_path / name).exists(), name
     readme = (tmp_path / "README.md").read_text()
     # The synthetic exp1 collisions use the old status "crashed" with crashed=True:
     # finished episodes, not failures.
     assert "exp1_episodes.csv 0; exp2_episodes.csv 0" in readme
-    assert readme.count("**reproduced**") + readme.count("**not reproduced**") \
-        + readme.count("**partly") >= 10
+    assert (
+        readme.count("**reproduced**")
+        + readme.count("**not reproduced**")
+        + readme.count("**partly")
+        >= 10
+    )
     # The synthetic numbers decide the verdicts: P0 crashes only below 53 m -> reproduced.
     assert "crashes for R < 53 m* (rule" in readme and "boundary). **reproduced**" in readme
     # Paired difference computed on matching seeds.
-    row = paired[(paired.comparison == "RA-QMDP - MCTS-Noisy")
-                 & (paired.metric == "headway_at_merge_s")]
+    row = paired[
+        (paired.comparison == "RA-QMDP - MCTS-Noisy") & (paired.metric == "headway_at_merge_s")
+    ]
     assert abs(float(row.mean_diff.iloc[0]) - 0.8) < 1e-9
     assert float(t2.set_index("metric").loc["headway_at_merge_s", "ours MCTS-Noisy"]) == 0.51
 
@@ -90,8 +133,9 @@ def test_readme_counts_failures_apart(tmp_path):
     rows[0] = {**rows[0], "status": "timeout", "crashed": None}
     rows[1] = {**rows[1], "status": "crashed", "crashed": None}  # old: a dead process
     _write(tmp_path / "exp2_episodes.csv", rows)
-    assert "exp2_episodes.csv 2 (1 timeout, 1 killed)" in _failures(tmp_path) \
-        or "exp2_episodes.csv 2 (1 killed, 1 timeout)" in _failures(tmp_path)
+    assert "exp2_episodes.csv 2 (1 timeout, 1 killed)" in _failures(
+        tmp_path
+    ) or "exp2_episodes.csv 2 (1 killed, 1 timeout)" in _failures(tmp_path)
 
 
 def test_reproduce_parts_are_the_cli_choices():
@@ -114,12 +158,22 @@ def test_row_check_by_config_matches_episodes_whose_keys_changed(tmp_path, monke
     repo = tmp_path / "repo"
     repo.mkdir()
     table = "t.csv"
-    rows = pd.DataFrame({"episode_key": ["a", "b"], "scenario": ["s", "s"],
-                         "planner": ["ra-qmdp", "ra-qmdp"], "seed": [0, 1],
-                         "v_mean_mps": [20.0, 21.0], "crashed": [False, False]})
+    rows = pd.DataFrame(
+        {
+            "episode_key": ["a", "b"],
+            "scenario": ["s", "s"],
+            "planner": ["ra-qmdp", "ra-qmdp"],
+            "seed": [0, 1],
+            "v_mean_mps": [20.0, 21.0],
+            "crashed": [False, False],
+        }
+    )
     rows.to_csv(repo / table, index=False)
-    for args in (["init", "-q"], ["add", table],
-                 ["-c", "user.email=x@y", "-c", "user.name=x", "commit", "-qm", "t"]):
+    for args in (
+        ["init", "-q"],
+        ["add", table],
+        ["-c", "user.email=x@y", "-c", "user.name=x", "commit", "-qm", "t"],
+    ):
         subprocess.run(["git", *args], cwd=repo, check=True)
     monkeypatch.chdir(repo)
     rows.assign(episode_key=["c", "d"]).to_csv(table, index=False)  # new keys, same rows

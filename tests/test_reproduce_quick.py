@@ -17,9 +17,20 @@ from runners.sweeps.progress import Progress
 
 
 def _table(path, shas, seeds):
-    rows = [{"scenario": "s", "planner": "p", "seed": seed, "episode_key": f"k{i}",
-             "status": "ok", "error": "", "crashed": False, "git_sha": sha,
-             "git_dirty": "False"} for i, (sha, seed) in enumerate(zip(shas, seeds))]
+    rows = [
+        {
+            "scenario": "s",
+            "planner": "p",
+            "seed": seed,
+            "episode_key": f"k{i}",
+            "status": "ok",
+            "error": "",
+            "crashed": False,
+            "git_sha": sha,
+            "git_dirty": "False",
+        }
+        for i, (sha, seed) in enumerate(zip(shas, seeds))
+    ]
     pd.DataFrame(rows).to_csv(path, index=False)
 
 
@@ -28,15 +39,20 @@ def test_the_readme_states_each_tables_revision_and_seeds_and_never_mixes_silent
     _table(tmp_path / "exp1_episodes.csv", [this] * 4, [0, 1, 0, 1])
     _table(tmp_path / "exp2_episodes.csv", [this] * 2 + [old] * 3, [0, 1, 2, 3, 4])
     _table(tmp_path / "risk_episodes.csv", [old] * 3, [0, 1, 2])
-    info = {"git_sha": this, "git_dirty": "False", "quick": True,
-            "command": "raqmdp reproduce --quick"}
+    info = {
+        "git_sha": this,
+        "git_dirty": "False",
+        "quick": True,
+        "command": "raqmdp reproduce --quick",
+    }
     lines = table_provenance(tmp_path, info)
     by = {line.split("`")[1]: line for line in lines}
     assert by["exp1_episodes.csv"].endswith("4 episodes, 2 seeds (0-1); revision aaaaaaaaaaaa")
-    assert "**mixed revisions**: 3 of bbbbbbbbbbbb, 2 of aaaaaaaaaaaa (this run's)" \
+    assert (
+        "**mixed revisions**: 3 of bbbbbbbbbbbb, 2 of aaaaaaaaaaaa (this run's)"
         in by["exp2_episodes.csv"]
-    assert "revision bbbbbbbbbbbb, **not this README's aaaaaaaaaaaa**" \
-        in by["risk_episodes.csv"]
+    )
+    assert "revision bbbbbbbbbbbb, **not this README's aaaaaaaaaaaa**" in by["risk_episodes.csv"]
     write_readme(tmp_path, info)
     readme = (tmp_path / "README.md").read_text()
     assert readme.startswith("# Results (quick, indicative)")
@@ -52,8 +68,7 @@ def test_a_full_runs_readme_has_no_quick_banner_but_its_provenance(tmp_path):
     assert "`exp1_episodes.csv`: 2 episodes, 2 seeds (0-1); revision cccccccccccc" in readme
 
 
-def test_quick_writes_to_its_own_folder_and_refuses_the_committed_results(tmp_path,
-                                                                          monkeypatch):
+def test_quick_writes_to_its_own_folder_and_refuses_the_committed_results(tmp_path, monkeypatch):
     seen = {}
     monkeypatch.setattr(rep, "reproduce", lambda out, **kw: seen.setdefault("out", out) and 0)
     assert cli.main(["reproduce", "--quick"]) == 0
@@ -72,6 +87,7 @@ def test_quick_reduces_every_part():
     assert all(quick[k] != full[k] for k in full)  # every size is smaller
     cands = rep.nearest_candidates(rep.QUICK.calibration_candidates)
     from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
+
     default = cost_profile(DEFAULT_PROFILE).weights
     assert all(getattr(default, k[5:]) == v for k, v in cands[0].items())
     assert len(rep.nearest_candidates(None)) == len(rep.calibrate.candidates())
@@ -82,16 +98,19 @@ def test_the_belief_subset_is_spread_and_counted():
     assert rep.belief_subset(items, 4) == [0, 25, 50, 75]
     assert rep.belief_subset(items, None) == items
     from runners.paper.allocation_study import parallel_map
+
     stream = io.StringIO()
     bar = Progress(4, stream=stream, line_every_s=1e9, label="allocation", unit="beliefs")
     seen = []
-    out = parallel_map(abs, [-1, -2, -3, -4], workers=2,
-                       on_done=lambda: (seen.append(bar.done), bar.update("ok")))
+    out = parallel_map(
+        abs, [-1, -2, -3, -4], workers=2, on_done=lambda: (seen.append(bar.done), bar.update("ok"))
+    )
     assert out == [1, 2, 3, 4] and seen == [0, 1, 2, 3]  # one tick per result, in order
     assert parallel_map(abs, [-5], workers=1, on_done=lambda: seen.append("one")) == [5]
     bar.close()
     assert bar.done == 4 and stream.getvalue().splitlines()[-1].startswith(
-        "allocation: 4/4 beliefs")
+        "allocation: 4/4 beliefs"
+    )
 
 
 @pytest.mark.parametrize("quick", [True, False])
@@ -105,5 +124,5 @@ def test_a_table_of_several_scenarios_gives_its_seeds_per_scenario(tmp_path):
     df = pd.read_csv(tmp_path / "risk_episodes.csv")
     df["scenario"] = ["one", "two", "two"]
     df.to_csv(tmp_path / "risk_episodes.csv", index=False)
-    line, = table_provenance(tmp_path, {"git_sha": "a" * 40, "git_dirty": "False"})
+    (line,) = table_provenance(tmp_path, {"git_sha": "a" * 40, "git_dirty": "False"})
     assert "3 episodes, seeds per scenario: one 1 seed (0-0), two 2 seeds (0-1);" in line

@@ -28,13 +28,14 @@ from runners.sweeps.table import EpisodeTable, provenance, revision_of  # noqa: 
 from runners.sweeps.table_format import encode_row, line  # noqa: E402
 
 FAKE = "tests.sweep_fixtures:ok_episode"
-CONFIGS = [{"scenario": "stationary-object", "planner": "mcts-p1", "sensor_range_m": 60.0,
-            "seed": s} for s in range(4)]
+CONFIGS = [
+    {"scenario": "stationary-object", "planner": "mcts-p1", "sensor_range_m": 60.0, "seed": s}
+    for s in range(4)
+]
 
 
 def _run(path, resume):
-    return run_configs(CONFIGS, path, workers=1, episode_fn=FAKE, progress=False,
-                       resume=resume)
+    return run_configs(CONFIGS, path, workers=1, episode_fn=FAKE, progress=False, resume=resume)
 
 
 def _rewrite(path: Path, column: str, value: str, rows: slice = slice(None)) -> None:
@@ -69,8 +70,12 @@ def test_only_the_rows_of_other_revisions_or_libraries_run_again(tmp_path):
     out = tmp_path / "episodes.csv"
     _run(out, "any")
     _rewrite(out, "numba_version", "0.1.0", rows=slice(0, 1))  # an older numba
-    _rewrite(out, "git_dirty", "True" if provenance()["git_dirty"] != "True" else "False",
-             rows=slice(1, 2))
+    _rewrite(
+        out,
+        "git_dirty",
+        "True" if provenance()["git_dirty"] != "True" else "False",
+        rows=slice(1, 2),
+    )
     summary = _run(out, "revision")
     assert (summary.skipped, summary.ran) == (2, 2)
 
@@ -99,8 +104,7 @@ def test_unknown_resume_mode_is_refused(tmp_path):
 def test_reproduce_resumes_by_revision_unless_told(tmp_path, monkeypatch):
     assert build_parser().parse_args(["reproduce"]).resume == "revision"
     assert build_parser().parse_args(["reproduce", "--resume", "any"]).resume == "any"
-    monkeypatch.setattr(reproduce, "run_configs",
-                        functools.partial(run_configs, episode_fn=FAKE))
+    monkeypatch.setattr(reproduce, "run_configs", functools.partial(run_configs, episode_fn=FAKE))
     out = tmp_path / "exp1_episodes.csv"
     info: dict = {}
     run = reproduce.Run(tmp_path, False, 1, "revision", info, progress=False)

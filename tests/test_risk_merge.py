@@ -25,7 +25,7 @@ ACCELERATING = (3, 4)  # LaneKeep[0,1], [1,2]
 def merge_belief(ev_x, mv_offset_m, mv_speed, sd):
     ego = EgoState(ev_x, 20.0, 0.0)
     mv = ObjectEstimate("merger", ev_x + mv_offset_m, mv_speed, 5.0, lane_from_m=MERGE_M)
-    return Belief(ego, (mv,), np.diag([0.0, sd ** 2]))
+    return Belief(ego, (mv,), np.diag([0.0, sd**2]))
 
 
 def mean_only(belief):
@@ -37,13 +37,13 @@ CLOSING_IN = [(240.0, -5.0, 20.0), (240.0, -10.0, 20.0), (240.0, 0.0, 18.0)]
 
 
 @pytest.mark.parametrize("ev_x, offset, mv_speed", CLOSING_IN)
-def test_only_the_fast_sample_makes_accelerating_collide_and_ra_qmdp_slows(ev_x, offset,
-                                                                          mv_speed):
+def test_only_the_fast_sample_makes_accelerating_collide_and_ra_qmdp_slows(ev_x, offset, mv_speed):
     belief = merge_belief(ev_x, offset, mv_speed, 2.0)
     decision = RAQMDPPlanner(PlannerConfig(alpha=0.01)).decide(belief)
     speeds = [float(s.objects[0, 1]) for s in decision.samples]
-    np.testing.assert_allclose(speeds, [mv_speed, mv_speed + 2.0 * math.sqrt(2.0),
-                                        mv_speed - 2.0 * math.sqrt(2.0)])
+    np.testing.assert_allclose(
+        speeds, [mv_speed, mv_speed + 2.0 * math.sqrt(2.0), mv_speed - 2.0 * math.sqrt(2.0)]
+    )
     np.testing.assert_allclose(decision.weights, [0.5, 0.25, 0.25])
     q = decision.q_samples
     # The premise: in the fast sample (index 1) accelerating ends in a crash (cost ~1000)
@@ -90,11 +90,13 @@ def test_in_the_scenario_start_geometry_no_sample_asks_for_braking():
 # action crashes; LaneKeep[-1,0] is worse than [-8,-2] in all three samples, yet its
 # variance is smaller (the other samples' Q lie nearer the crash), so eq. 1 at
 # alpha = 0.01 picks it.
-TRACE_1024_5 = np.array([
-    [-21.63, -29.02, -47.38, -1007.46, -1007.35],  # sigma0, MV 21.75 m/s, W 0.5
-    [-10.38, -12.92, -16.99, -23.16, -25.74],  # sigma1, 23.27 m/s, W 0.25
-    [-1005.88, -1005.48, -1006.28, -1015.44, -1007.01],  # sigma2, 20.22 m/s, W 0.25
-])
+TRACE_1024_5 = np.array(
+    [
+        [-21.63, -29.02, -47.38, -1007.46, -1007.35],  # sigma0, MV 21.75 m/s, W 0.5
+        [-10.38, -12.92, -16.99, -23.16, -25.74],  # sigma1, 23.27 m/s, W 0.25
+        [-1005.88, -1005.48, -1006.28, -1015.44, -1007.01],  # sigma2, 20.22 m/s, W 0.25
+    ]
+)
 
 
 def test_mean_variance_can_pick_an_action_worse_in_every_sample():

@@ -11,8 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from raqmdp.cosim.scenario import (ScenarioError, load_scenario, scenarios_dir,
-                                   with_overrides)
+from raqmdp.cosim.scenario import ScenarioError, load_scenario, scenarios_dir, with_overrides
 
 LIBRARY = Path(__file__).resolve().parents[1] / "sumo_scenarios"
 
@@ -100,16 +99,23 @@ def test_plain_sources_are_built_like_the_readme_says(tmp_path, monkeypatch):
     assert built.sumocfg.is_file()
 
     def lanes(net: Path) -> dict[str, tuple[str, str]]:
-        return {lane.get("id"): (lane.get("length"), lane.get("shape"))
-                for lane in ET.parse(net).getroot().iter("lane")}
+        return {
+            lane.get("id"): (lane.get("length"), lane.get("shape"))
+            for lane in ET.parse(net).getroot().iter("lane")
+        }
 
     assert lanes(built.net) == lanes(load_scenario("highway-ramp").net)
 
 
-@pytest.mark.parametrize("file_name", ["stationary-object.rou.xml",
-                                       "stationary-object.net.xml",
-                                       "stationary-object.edg.xml",
-                                       "stationary-object.sumocfg"])
+@pytest.mark.parametrize(
+    "file_name",
+    [
+        "stationary-object.rou.xml",
+        "stationary-object.net.xml",
+        "stationary-object.edg.xml",
+        "stationary-object.sumocfg",
+    ],
+)
 def test_malformed_xml_names_the_file(tmp_path, file_name):
     folder = _copy("stationary-object", tmp_path)
     path = folder / file_name
@@ -122,8 +128,11 @@ def test_malformed_xml_names_the_file(tmp_path, file_name):
 
 def test_unsorted_routes_refused(tmp_path):
     folder = _copy("highway-ramp", tmp_path)
-    _edit(folder / "highway-ramp.rou.xml", 'id="ego" type="ego" route="main" depart="0"',
-          'id="ego" type="ego" route="main" depart="5"')
+    _edit(
+        folder / "highway-ramp.rou.xml",
+        'id="ego" type="ego" route="main" depart="0"',
+        'id="ego" type="ego" route="main" depart="5"',
+    )
     with pytest.raises(ScenarioError, match=r"highway-ramp\.rou\.xml.*merger.*sorted"):
         load_scenario(folder)
 
@@ -142,18 +151,21 @@ def test_unknown_object_refused(tmp_path):
         load_scenario(folder)
 
 
-@pytest.mark.parametrize("old, new, field", [
-    ("range_m = 60.0", "range_m = -1.0", "sensor.range_m"),
-    ("range_m = 60.0", 'range_m = "far"', "sensor.range_m"),
-    ("detection_width_m = 3.0", "detection_width_m = 0.0", "sensor.detection_width_m"),
-    ("position_noise_m = 0.5", "position_noise_m = -0.1", "sensor.position_noise_m"),
-    ("speed_bias_corr_s = 2.0", "speed_bias_corr_s = 0", "sensor.speed_bias_corr_s"),
-    ("range_m = 60.0", "", "sensor.range_m"),
-    ('visible_from_m = "-inf"', 'visible_from_m = "inf"', "sensor.visible_from_m"),
-    ("speed_white_std_mps = 0.0", "speed_white_stdev = 0.0", "sensor.speed_white_stdev"),
-    ("max_time_s = 60.0", "max_time_s = 0.0", "episode.max_time_s"),
-    ('kind = "stationary-object"', 'kind = "roundabout"', "scenario.kind"),
-])
+@pytest.mark.parametrize(
+    "old, new, field",
+    [
+        ("range_m = 60.0", "range_m = -1.0", "sensor.range_m"),
+        ("range_m = 60.0", 'range_m = "far"', "sensor.range_m"),
+        ("detection_width_m = 3.0", "detection_width_m = 0.0", "sensor.detection_width_m"),
+        ("position_noise_m = 0.5", "position_noise_m = -0.1", "sensor.position_noise_m"),
+        ("speed_bias_corr_s = 2.0", "speed_bias_corr_s = 0", "sensor.speed_bias_corr_s"),
+        ("range_m = 60.0", "", "sensor.range_m"),
+        ('visible_from_m = "-inf"', 'visible_from_m = "inf"', "sensor.visible_from_m"),
+        ("speed_white_std_mps = 0.0", "speed_white_stdev = 0.0", "sensor.speed_white_stdev"),
+        ("max_time_s = 60.0", "max_time_s = 0.0", "episode.max_time_s"),
+        ('kind = "stationary-object"', 'kind = "roundabout"', "scenario.kind"),
+    ],
+)
 def test_bad_value_names_the_field(tmp_path, old, new, field):
     folder = _copy("stationary-object", tmp_path)
     _edit(folder / "scenario.toml", old, new)
@@ -164,13 +176,16 @@ def test_bad_value_names_the_field(tmp_path, old, new, field):
     assert re.search("must be|allowed|not one of", str(info.value))
 
 
-@pytest.mark.parametrize("merge, field", [
-    ('node = "N"', "merge.node"),
-    ("x_m = 250.0", "merge.x_m"),
-    ('ramp_edges = ["slip"]', "merge.ramp_edges"),
-    ("target_lane = 1", "merge.target_lane"),
-    ("turn = 1", "merge.turn"),
-])
+@pytest.mark.parametrize(
+    "merge, field",
+    [
+        ('node = "N"', "merge.node"),
+        ("x_m = 250.0", "merge.x_m"),
+        ('ramp_edges = ["slip"]', "merge.ramp_edges"),
+        ("target_lane = 1", "merge.target_lane"),
+        ("turn = 1", "merge.turn"),
+    ],
+)
 def test_a_merge_table_must_agree_with_the_net(tmp_path, merge, field):
     """[merge] is optional (the merge comes from the net and the merger's route); what
     it gives is checked against the net."""

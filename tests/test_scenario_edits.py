@@ -69,21 +69,39 @@ def test_a_scenario_edited_before_its_episodes_start_keys_them_by_the_new_conten
         return found
 
     out = tmp_path / "t.csv"
-    run_configs(configs(folder), out, workers=1, episode_fn="tests.sweep_fixtures:ok_episode",
-                progress=False, check_scenario=identify_then_edit)
+    run_configs(
+        configs(folder),
+        out,
+        workers=1,
+        episode_fn="tests.sweep_fixtures:ok_episode",
+        progress=False,
+        check_scenario=identify_then_edit,
+    )
     new = identify(folder).hash
     assert {r["scenario_hash"] for r in read_rows(out)} == {new}
-    assert run_configs(configs(folder), out, workers=1, progress=False,
-                       episode_fn="tests.sweep_fixtures:ok_episode").skipped == SEEDS
+    assert (
+        run_configs(
+            configs(folder),
+            out,
+            workers=1,
+            progress=False,
+            episode_fn="tests.sweep_fixtures:ok_episode",
+        ).skipped
+        == SEEDS
+    )
 
 
-def test_run_writes_no_row_for_a_scenario_edited_during_its_episode(tmp_path, monkeypatch,
-                                                                    capsys):
+def test_run_writes_no_row_for_a_scenario_edited_during_its_episode(tmp_path, monkeypatch, capsys):
     folder = scenario(tmp_path)
     routes = folder / "stationary-object.rou.xml"
     out = tmp_path / "t.csv"
-    run_configs(configs(folder)[:1], out, workers=1, progress=False,
-                episode_fn="tests.sweep_fixtures:ok_episode")
+    run_configs(
+        configs(folder)[:1],
+        out,
+        workers=1,
+        progress=False,
+        episode_fn="tests.sweep_fixtures:ok_episode",
+    )
     before = out.read_bytes()
 
     def edit_while_running(config, **kwargs):

@@ -23,13 +23,27 @@ def test_every_config_of_the_study_validates_and_has_its_own_key():
 def _rows(conf, planner, alpha, epsilon, speeds, crashes=()):
     out = []
     for r, v in zip(sensitivity.RANGES_M, speeds):
-        out.append({"scenario": "stationary-object", "planner": planner, "alpha": alpha,
-                    "epsilon": epsilon, "sensor_range_m": r, "seed": 0, "status": "ok",
-                    "crashed": r in crashes, "v_mean_mps": v, "max_abs_jerk_mps3": 5.0,
-                    "max_abs_jerk_20hz_mps3": 6.0, "min_gap_m": 4.0, "s_star_v_mean_m": 0.0,
-                    "first_detection_gap_m": r, "cost_profile": conf["cost_profile"],
-                    "backup": conf["backup"],
-                    "phantom": None if planner == "mcts-p0" else conf["phantom"]})
+        out.append(
+            {
+                "scenario": "stationary-object",
+                "planner": planner,
+                "alpha": alpha,
+                "epsilon": epsilon,
+                "sensor_range_m": r,
+                "seed": 0,
+                "status": "ok",
+                "crashed": r in crashes,
+                "v_mean_mps": v,
+                "max_abs_jerk_mps3": 5.0,
+                "max_abs_jerk_20hz_mps3": 6.0,
+                "min_gap_m": 4.0,
+                "s_star_v_mean_m": 0.0,
+                "first_detection_gap_m": r,
+                "cost_profile": conf["cost_profile"],
+                "backup": conf["backup"],
+                "phantom": None if planner == "mcts-p0" else conf["phantom"],
+            }
+        )
     return out
 
 
@@ -37,15 +51,27 @@ def _table(speeds_by_label, p0_crashes=(40.0,)):
     conf = sensitivity.CONFIGURATIONS[0]
     rows = []
     for name, planner, alpha, epsilon in sensitivity.VARIANTS:
-        rows += _rows(conf, planner, alpha, epsilon, speeds_by_label[name],
-                      p0_crashes if planner == "mcts-p0" else ())
+        rows += _rows(
+            conf,
+            planner,
+            alpha,
+            epsilon,
+            speeds_by_label[name],
+            p0_crashes if planner == "mcts-p0" else (),
+        )
     df = pd.DataFrame(rows)
     return sensitivity.analyse(df)[0].iloc[0]
 
 
-BASE = {"P0": [29.17] * 4, "P1": [9.0, 12.0, 14.0, 20.0], "RA(0,1)": [18.0, 22.0, 24.0, 29.0],
-        "RA(0.01,1)": [15.0, 19.0, 23.0, 27.0], "RA(0.1,1)": [5.0, 8.0, 14.0, 27.0],
-        "RA(0.01,0)": [15.0, 19.0, 23.0, 27.0], "RA(0.01,0.5)": [15.0, 19.0, 23.0, 27.0]}
+BASE = {
+    "P0": [29.17] * 4,
+    "P1": [9.0, 12.0, 14.0, 20.0],
+    "RA(0,1)": [18.0, 22.0, 24.0, 29.0],
+    "RA(0.01,1)": [15.0, 19.0, 23.0, 27.0],
+    "RA(0.1,1)": [5.0, 8.0, 14.0, 27.0],
+    "RA(0.01,0)": [15.0, 19.0, 23.0, 27.0],
+    "RA(0.01,0.5)": [15.0, 19.0, 23.0, 27.0],
+}
 
 
 def test_the_tradeoff_is_shown_when_every_criterion_holds():
@@ -69,6 +95,7 @@ def test_each_criterion_can_fail():
 
 def test_risk_study_configs_validate_and_label_back():
     from runners.paper import risk_study
+
     configs = risk_study.configs(2, [0, 1])
     assert len({episode_key(validate_config(c, "risk")) for c in configs}) == len(configs)
     rows = pd.DataFrame(configs)

@@ -36,6 +36,7 @@ def _started(name_or_path, seed=1):
 
 # ------------------------------------------------------------------ workers
 
+
 def _takeover_worker(accels):
     sim = _started("stationary-object")
     try:
@@ -63,12 +64,10 @@ def _obstacle_worker():
             sim.step()
             world = sim.snapshot()
             obstacle = world.other("obstacle")
-            min_gap = min(min_gap, obstacle.position_m - obstacle.length_m
-                          - world.ego.position_m)
+            min_gap = min(min_gap, obstacle.position_m - obstacle.length_m - world.ego.position_m)
             collided = sim.colliding_with_ego()
         lanes_of_others = {v.id: v.lane_index for v in world.others}
-        return (start_gap, obstacle.lane_from_m, collided, min_gap, sim.time_s,
-                lanes_of_others)
+        return (start_gap, obstacle.lane_from_m, collided, min_gap, sim.time_s, lanes_of_others)
     finally:
         sim.close()
 
@@ -78,18 +77,21 @@ def _ramp_worker():
     try:
         first = sim.snapshot()
         mv0 = first.other("merger")
-        result = {"mv_ahead_m": mv0.position_m - first.ego.position_m,
-                  "mv_start_m": mv0.position_m, "lane_from_start": mv0.lane_from_m,
-                  "max_jump_m": 0.0}
+        result = {
+            "mv_ahead_m": mv0.position_m - first.ego.position_m,
+            "mv_start_m": mv0.position_m,
+            "lane_from_start": mv0.lane_from_m,
+            "max_jump_m": 0.0,
+        }
         previous = mv0
         while sim.time_s < 8.0:
             sim.apply_ego_acceleration(0.0)
             sim.step()
             world = sim.snapshot()
             mv = world.other("merger")
-            result["max_jump_m"] = max(result["max_jump_m"],
-                                       abs(mv.position_m - previous.position_m
-                                           - mv.speed_mps * 0.05))
+            result["max_jump_m"] = max(
+                result["max_jump_m"], abs(mv.position_m - previous.position_m - mv.speed_mps * 0.05)
+            )
             if previous.position_m < 300.0 <= mv.position_m:
                 result["merge_speed_mps"] = mv.speed_mps
                 result["ego_speed_at_merge_mps"] = world.ego.speed_mps
@@ -138,6 +140,7 @@ def _bad_start_worker(folder):
 
 # ------------------------------------------------------------------ tests
 
+
 @pytest.mark.sumo
 def test_ego_speed_follows_integrated_command():
     accels = [2.0] * 20 + [-8.0] * 10 + [0.5, -1.5, 1.0, -3.0] * 10 + [-8.0] * 120
@@ -183,8 +186,9 @@ def test_sumo_load_failure_names_the_config(tmp_path):
     routes = folder / "highway-ramp.rou.xml"
     # the merger's route has an edge the net lacks: the loader only reads the ego's and
     # the merger's route up to where they join, so SUMO is the one that refuses it
-    routes.write_text(routes.read_text().replace('edges="ramp main_out"',
-                                                 'edges="ramp main_out no_such_edge"'))
+    routes.write_text(
+        routes.read_text().replace('edges="ramp main_out"', 'edges="ramp main_out no_such_edge"')
+    )
     message, released = _in_own_process(_bad_start_worker, str(folder))
     assert "highway-ramp.sumocfg" in message and "no_such_edge" in message
     assert released
@@ -194,8 +198,9 @@ def test_an_ego_route_the_net_lacks_is_refused_before_sumo(tmp_path):
     folder = tmp_path / "highway-ramp"
     shutil.copytree(LIBRARY / "highway-ramp", folder)
     routes = folder / "highway-ramp.rou.xml"
-    routes.write_text(routes.read_text().replace('edges="main_in main_out"',
-                                                 'edges="main_in no_such_edge"'))
+    routes.write_text(
+        routes.read_text().replace('edges="main_in main_out"', 'edges="main_in no_such_edge"')
+    )
     from raqmdp.cosim.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match="ego.route.*no_such_edge"):
@@ -203,6 +208,8 @@ def test_an_ego_route_the_net_lacks_is_refused_before_sumo(tmp_path):
 
 
 def test_session_module_does_not_import_libsumo():
-    code = ("import sys, raqmdp.cosim.session, raqmdp.cosim.scenario; "
-            "sys.exit('libsumo' in sys.modules)")
+    code = (
+        "import sys, raqmdp.cosim.session, raqmdp.cosim.scenario; "
+        "sys.exit('libsumo' in sys.modules)"
+    )
     assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0

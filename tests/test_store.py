@@ -48,14 +48,24 @@ def one_error_line(capsys):
 FOREIGN = b"name,score\nalice,10\nbob,20"
 
 
-@pytest.mark.parametrize("content", [FOREIGN, os.urandom(300), b"\xff\xfe\x00garbage\n",
-                                     b"episode_key\n"], ids=["csv", "random", "binary",
-                                                             "bare-key"])
+@pytest.mark.parametrize(
+    "content",
+    [FOREIGN, os.urandom(300), b"\xff\xfe\x00garbage\n", b"episode_key\n"],
+    ids=["csv", "random", "binary", "bare-key"],
+)
 def test_a_foreign_file_is_refused_byte_identical_by_sweep(tmp_path, capsys, content):
     out = tmp_path / "my.csv"
     out.write_bytes(content)
-    code = main_sweep([str(grid(tmp_path)), "--out", str(out), "--episode-fn",
-                       FIX + "ok_episode", "--no-progress"])
+    code = main_sweep(
+        [
+            str(grid(tmp_path)),
+            "--out",
+            str(out),
+            "--episode-fn",
+            FIX + "ok_episode",
+            "--no-progress",
+        ]
+    )
     line = one_error_line(capsys)
     assert code == 2 and str(out) in line and "episode table" in line
     assert out.read_bytes() == content
@@ -76,12 +86,14 @@ def test_empty_and_missing_files_are_tables(tmp_path):
     empty = tmp_path / "empty.csv"
     empty.write_bytes(b"")
     for path in (empty, tmp_path / "new.csv"):
-        summary = run_configs(configs(2), path, workers=1, episode_fn=FIX + "ok_episode",
-                              progress=False)
+        summary = run_configs(
+            configs(2), path, workers=1, episode_fn=FIX + "ok_episode", progress=False
+        )
         assert summary.ran == 2 and len(read_rows(path)) == 2
 
 
 # --- malformed and torn lines ---------------------------------------------------------
+
 
 def test_a_stray_quote_in_the_middle_is_reported_and_nothing_changes(tmp_path):
     out = tmp_path / "t.csv"
@@ -91,8 +103,7 @@ def test_a_stray_quote_in_the_middle_is_reported_and_nothing_changes(tmp_path):
     out.write_bytes(b"".join(lines))
     before = out.read_bytes()
     with pytest.raises(TableError, match=r"t.csv: line 6 "):
-        run_configs(configs(20), out, workers=1, episode_fn=FIX + "ok_episode",
-                    progress=False)
+        run_configs(configs(20), out, workers=1, episode_fn=FIX + "ok_episode", progress=False)
     assert out.read_bytes() == before
 
 
@@ -108,8 +119,7 @@ def test_a_torn_last_line_is_repaired_without_losing_a_complete_row(tmp_path):
     # Half a row: removed, and the episode runs again; the other rows stay.
     last = data[: data.rstrip(b"\n").rfind(b"\n") + 1]
     out.write_bytes(data[: len(last) + 20])
-    summary = run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode",
-                          progress=False)
+    summary = run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode", progress=False)
     assert (summary.skipped, summary.ran) == (3, 1)
     rows = read_rows(out)
     assert len(rows) == 4 and len({r["episode_key"] for r in rows}) == 4
@@ -127,6 +137,7 @@ def test_a_complete_line_with_the_wrong_field_count_is_reported(tmp_path):
 
 # --- same file, locks, deletion -------------------------------------------------------
 
+
 @pytest.mark.sumo
 def test_trace_and_out_naming_one_file_is_refused(tmp_path, capsys):
     out = tmp_path / "t.csv"
@@ -135,8 +146,18 @@ def test_trace_and_out_naming_one_file_is_refused(tmp_path, capsys):
     link = tmp_path / "link.csv"
     link.symlink_to(out)
     for trace in (out, link):
-        code = main(["run", "stationary-object", "--planner", "idm", "--out", str(out),
-                     "--trace", str(trace)])
+        code = main(
+            [
+                "run",
+                "stationary-object",
+                "--planner",
+                "idm",
+                "--out",
+                str(out),
+                "--trace",
+                str(trace),
+            ]
+        )
         line = one_error_line(capsys)
         assert code == 2 and "same file" in line
     assert out.read_bytes() == before
@@ -175,15 +196,21 @@ def test_deleting_the_table_mid_sweep_loses_no_row_and_keeps_the_lock(tmp_path):
     g.write_text('scenario = "stationary-object"\nplanner = "idm"\nseeds = 8\n')
     out = tmp_path / "t.csv"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen([sys.executable, "-c", DRIVER.format(grid=str(g), out=str(out))],
-                            cwd=REPO, env=env, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", DRIVER.format(grid=str(g), out=str(out))],
+        cwd=REPO,
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 30
     while not (out.exists() and len(out.read_bytes().splitlines()) >= 3):
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.05)
     out.unlink()
-    second = main_sweep([str(g), "--out", str(out), "--no-progress", "--episode-fn",
-                         FIX + "ok_episode"])
+    second = main_sweep(
+        [str(g), "--out", str(out), "--no-progress", "--episode-fn", FIX + "ok_episode"]
+    )
     assert second == 2
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 0 and "deleted" in err
@@ -192,6 +219,7 @@ def test_deleting_the_table_mid_sweep_loses_no_row_and_keeps_the_lock(tmp_path):
 
 
 # --- bad outputs ----------------------------------------------------------------------
+
 
 def test_directory_and_read_only_outputs_exit_2(tmp_path, capsys):
     g = grid(tmp_path)
@@ -221,18 +249,29 @@ def test_disk_full_stops_cleanly_and_keeps_the_complete_rows(tmp_path, monkeypat
 
     monkeypatch.setattr("runners.sweeps.table._os_write", full)
     with pytest.raises(TableError, match=r"t.csv: cannot write: No space left"):
-        run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode",
-                    progress=False)
+        run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode", progress=False)
     assert out.read_bytes() == before
     fresh = tmp_path / "fresh.csv"
-    code = main_sweep([str(grid(tmp_path)), "--out", str(fresh), "--workers", "1",
-                       "--no-progress", "--episode-fn", FIX + "ok_episode"])
+    code = main_sweep(
+        [
+            str(grid(tmp_path)),
+            "--out",
+            str(fresh),
+            "--workers",
+            "1",
+            "--no-progress",
+            "--episode-fn",
+            FIX + "ok_episode",
+        ]
+    )
     line = one_error_line(capsys)
     assert code == 2 and "No space left" in line and str(fresh) in line
     assert not fresh.exists() and not Path(f"{fresh}.lock").exists()  # nothing left behind
     monkeypatch.setattr("runners.sweeps.table._os_write", real_write)
-    assert run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode",
-                       progress=False).ran == 2
+    assert (
+        run_configs(configs(4), out, workers=1, episode_fn=FIX + "ok_episode", progress=False).ran
+        == 2
+    )
 
 
 def test_an_immutable_table_exits_2_untouched(tmp_path, monkeypatch, capsys):
@@ -247,8 +286,16 @@ def test_an_immutable_table_exits_2_untouched(tmp_path, monkeypatch, capsys):
         return real_open(path, flags, *args)
 
     monkeypatch.setattr(os, "open", immutable)
-    code = main_sweep([str(grid(tmp_path)), "--out", str(out), "--no-progress",
-                       "--episode-fn", FIX + "ok_episode"])
+    code = main_sweep(
+        [
+            str(grid(tmp_path)),
+            "--out",
+            str(out),
+            "--no-progress",
+            "--episode-fn",
+            FIX + "ok_episode",
+        ]
+    )
     assert code == 2 and "Operation not permitted" in one_error_line(capsys)
     assert out.read_bytes() == before
 
@@ -267,15 +314,21 @@ def test_a_line_that_is_not_utf8_in_the_middle_is_reported(tmp_path):
 
 @settings(max_examples=60, deadline=None)
 @given(position=st.floats(0, 1), byte=st.sampled_from(b'",\n\r\x00\xff a"'))
-def test_damage_before_the_last_line_never_changes_the_file(tmp_path_factory, position,
-                                                            byte):
+def test_damage_before_the_last_line_never_changes_the_file(tmp_path_factory, position, byte):
     """Whatever one byte of a complete table becomes, opening it either refuses (exit 2)
     or reads it, and never deletes or rewrites a byte of it."""
     out = tmp_path_factory.mktemp("damage") / "t.csv"
     with EpisodeTable.open(out) as table:
         for i in range(5):
-            table.append({"episode_key": f"k{i}", "status": "ok", "scenario": "s",
-                          "planner": "idm", "seed": i})
+            table.append(
+                {
+                    "episode_key": f"k{i}",
+                    "status": "ok",
+                    "scenario": "s",
+                    "planner": "idm",
+                    "seed": i,
+                }
+            )
     data = bytearray(out.read_bytes())
     at = int(position * (len(data) - 2))  # never the final newline
     data[at] = byte

@@ -24,9 +24,15 @@ def test_output_and_args_values_are_checked():
 
 @pytest.mark.sumo
 def test_fcd_and_ssm_are_written_and_parsed_back(tmp_path):
-    config = {"scenario": "stationary-object", "planner": "mcts-p0", "seed": 1,
-              "sensor_range_m": 60.0, "queries": 2000, "sumo_outputs": "fcd,ssm,tripinfo",
-              "sumo_output_dir": str(tmp_path)}
+    config = {
+        "scenario": "stationary-object",
+        "planner": "mcts-p0",
+        "seed": 1,
+        "sensor_range_m": 60.0,
+        "queries": 2000,
+        "sumo_outputs": "fcd,ssm,tripinfo",
+        "sumo_output_dir": str(tmp_path),
+    }
     row = run_episode(config)
     key = episode_key(config, identify("stationary-object").hash)
     files = {p.name for p in tmp_path.iterdir()}
@@ -35,8 +41,12 @@ def test_fcd_and_ssm_are_written_and_parsed_back(tmp_path):
     assert ttc is not None and row["min_ttc_s"] == pytest.approx(ttc)
     conflicts = list(ET.parse(tmp_path / f"{key}.ssm.xml").getroot().iter("conflict"))
     assert conflicts and all(c.get("ego") == "ego" for c in conflicts)
-    ego_points = [v for t in ET.parse(tmp_path / f"{key}.fcd.xml").getroot().iter("timestep")
-                  for v in t.iter("vehicle") if v.get("id") == "ego"]
+    ego_points = [
+        v
+        for t in ET.parse(tmp_path / f"{key}.fcd.xml").getroot().iter("timestep")
+        for v in t.iter("vehicle")
+        if v.get("id") == "ego"
+    ]
     assert len(ego_points) > 100
     assert isinstance(row["sumo_seed"], int) and row["sumo_seed"] > 0
 
@@ -44,36 +54,56 @@ def test_fcd_and_ssm_are_written_and_parsed_back(tmp_path):
 @pytest.mark.sumo
 def test_sumo_rejects_a_bad_option_as_a_bad_input():
     with pytest.raises(ValueError, match="SUMO could not load"):
-        run_episode({"scenario": "stationary-object", "planner": "idm", "seed": 0,
-                     "sumo_args": "--no-such-option 3"})
+        run_episode(
+            {
+                "scenario": "stationary-object",
+                "planner": "idm",
+                "seed": 0,
+                "sumo_args": "--no-such-option 3",
+            }
+        )
 
 
 @pytest.mark.sumo
 def test_emission_lane_changes_unfinished_trips_and_a_pattern_are_written(tmp_path):
-    config = {"scenario": "stationary-object-lanes", "planner": "sumo", "seed": 1,
-              "sumo_outputs": "tripinfo,emission,lanechange", "sumo_output_dir": str(tmp_path),
-              "sumo_args": "--queue-output {episode}.queue.xml"}
+    config = {
+        "scenario": "stationary-object-lanes",
+        "planner": "sumo",
+        "seed": 1,
+        "sumo_outputs": "tripinfo,emission,lanechange",
+        "sumo_output_dir": str(tmp_path),
+        "sumo_args": "--queue-output {episode}.queue.xml",
+    }
     row = run_episode(config)
     key = episode_key(config, identify("stationary-object-lanes").hash)
     names = {f"{key}.{n}.xml" for n in ("tripinfo", "emission", "lanechange", "queue")}
     assert {p.name for p in tmp_path.iterdir()} == names
     assert sorted(row["sumo_output_files"].split()) == sorted(str(tmp_path / n) for n in names)
-    trips = {t.get("id"): t for t in ET.parse(tmp_path / f"{key}.tripinfo.xml").getroot()
-             .iter("tripinfo")}
+    trips = {
+        t.get("id"): t
+        for t in ET.parse(tmp_path / f"{key}.tripinfo.xml").getroot().iter("tripinfo")
+    }
     assert "ego" in trips  # the episode ended with the ego still driving: written anyway
-    emitted = [v for t in ET.parse(tmp_path / f"{key}.emission.xml").getroot().iter("timestep")
-               for v in t.iter("vehicle") if v.get("id") == "ego"]
+    emitted = [
+        v
+        for t in ET.parse(tmp_path / f"{key}.emission.xml").getroot().iter("timestep")
+        for v in t.iter("vehicle")
+        if v.get("id") == "ego"
+    ]
     assert len(emitted) > 100 and float(emitted[-1].get("CO2")) > 0
-    changes = [c for c in ET.parse(tmp_path / f"{key}.lanechange.xml").getroot()
-               .iter("change") if c.get("id") == "ego"]
+    changes = [
+        c
+        for c in ET.parse(tmp_path / f"{key}.lanechange.xml").getroot().iter("change")
+        if c.get("id") == "ego"
+    ]
     assert changes  # the sumo planner passes the stationary object on the other lane
     assert ET.parse(tmp_path / f"{key}.queue.xml").getroot().tag == "queue-export"
 
 
 def test_the_pattern_names_the_option_it_follows(tmp_path):
     from runners.sweeps.sumo_outputs import expand_pattern
-    words, named = expand_pattern(["--a", "1", "--queue-output", "{episode}.q.xml"],
-                                  tmp_path / "k")
+
+    words, named = expand_pattern(["--a", "1", "--queue-output", "{episode}.q.xml"], tmp_path / "k")
     assert words == ["--a", "1", "--queue-output", str(tmp_path / "k.q.xml")]
     assert named == {"queue-output": tmp_path / "k.q.xml"}
 
@@ -81,8 +111,10 @@ def test_the_pattern_names_the_option_it_follows(tmp_path):
 def test_an_output_in_sumo_args_needs_the_per_episode_name():
     with pytest.raises(GridError, match="--queue-output is one of SUMO's output options"):
         normalize_value("sumo_args", "--queue-output q.xml")
-    assert normalize_value("sumo_args", "--queue-output {episode}.q.xml") == \
-        "--queue-output '{episode}.q.xml'"
+    assert (
+        normalize_value("sumo_args", "--queue-output {episode}.q.xml")
+        == "--queue-output '{episode}.q.xml'"
+    )
     assert normalize_value("sumo_args", "--queue-output={episode}.q.xml")
     with pytest.raises(GridError, match="--seed is one of SUMO's random number"):
         normalize_value("sumo_args", "--seed {episode}")  # only outputs and file names

@@ -63,24 +63,42 @@ SMALL = """
 
 # --- grids -----------------------------------------------------------------------------
 
+
 def test_example_grids_load():
     sizes = {p.name: len(load_grid(p)) for p in GRIDS.glob("*.toml")}
-    assert sizes == {"example.toml": 12, "exp1_range.toml": 300, "exp1_alpha.toml": 20,
-                     "exp1_epsilon.toml": 30, "exp1_width.toml": 60, "exp2_mc.toml": 150,
-                     "exp2_offset.toml": 180, "exp3_object.toml": 240, "exp3_highway.toml": 80,
-                     "exp3_ramp.toml": 40, "exp2_intention.toml": 900,
-                     "exp3_ramp_yield.toml": 150, "exp2_curved_ramp.toml": 150,
-                     "exp4_cut_out.toml": 500, "exp4_cut_out_near.toml": 500,
-                     "exp4_curve.toml": 500, "exp4_merge_late.toml": 400,
-                     "exp4_dense_trucks.toml": 500,
-                     # issue 20 (docs/results_notes.md)
-                     "issue20_exp2.toml": 900, "issue20_exp2_terminal.toml": 450,
-                     "issue20_exp2_dominated.toml": 300, "issue20_exp2_geometry.toml": 180,
-                     "issue20_exp2_geometry_dominated.toml": 90,
-                     "issue20_exp1_terminal.toml": 300, "issue20_table1_terminal.toml": 240,
-                     "issue20_table1_dominated.toml": 30, "issue20_table1_mean.toml": 120,
-                     "issue20_epsilon.toml": 60, "issue20_dense_terminal.toml": 10,
-                     "issue20_exp2_geometry_risk.toml": 180}
+    assert sizes == {
+        "example.toml": 12,
+        "exp1_range.toml": 300,
+        "exp1_alpha.toml": 20,
+        "exp1_epsilon.toml": 30,
+        "exp1_width.toml": 60,
+        "exp2_mc.toml": 150,
+        "exp2_offset.toml": 180,
+        "exp3_object.toml": 240,
+        "exp3_highway.toml": 80,
+        "exp3_ramp.toml": 40,
+        "exp2_intention.toml": 900,
+        "exp3_ramp_yield.toml": 150,
+        "exp2_curved_ramp.toml": 150,
+        "exp4_cut_out.toml": 500,
+        "exp4_cut_out_near.toml": 500,
+        "exp4_curve.toml": 500,
+        "exp4_merge_late.toml": 400,
+        "exp4_dense_trucks.toml": 500,
+        # issue 20 (docs/results_notes.md)
+        "issue20_exp2.toml": 900,
+        "issue20_exp2_terminal.toml": 450,
+        "issue20_exp2_dominated.toml": 300,
+        "issue20_exp2_geometry.toml": 180,
+        "issue20_exp2_geometry_dominated.toml": 90,
+        "issue20_exp1_terminal.toml": 300,
+        "issue20_table1_terminal.toml": 240,
+        "issue20_table1_dominated.toml": 30,
+        "issue20_table1_mean.toml": 120,
+        "issue20_epsilon.toml": 60,
+        "issue20_dense_terminal.toml": 10,
+        "issue20_exp2_geometry_risk.toml": 180,
+    }
 
 
 def test_the_experiments_come_from_the_grid_files():
@@ -88,10 +106,14 @@ def test_the_experiments_come_from_the_grid_files():
     # --quick lists replaced), so a grid file swept by hand gives the same episode keys.
     from runners.paper import exp1, exp2
     from runners.sweeps.grid import episode_key
+
     by_hand = {episode_key(c) for name in exp1.GRIDS for c in load_grid(GRIDS / name).configs()}
     assert {episode_key(c) for c in exp1.configs(10, quick=False)} == by_hand
-    mc = {episode_key(c) for name in ("exp2_mc.toml", "exp2_offset.toml")
-          for c in load_grid(GRIDS / name).configs()}
+    mc = {
+        episode_key(c)
+        for name in ("exp2_mc.toml", "exp2_offset.toml")
+        for c in load_grid(GRIDS / name).configs()
+    }
     assert {episode_key(c) for c in exp2.configs(list(range(50)), 10, quick=False)} == mc
 
 
@@ -99,8 +121,12 @@ def test_grid_expansion_is_a_deterministic_cross_product(tmp_path):
     grid = load_grid(write_grid(tmp_path, SMALL))
     configs = grid.configs()
     assert len(configs) == len(grid) == 12
-    assert configs[0] == {"scenario": "stationary-object", "planner": "ra-qmdp",
-                          "sensor_range_m": 55.0, "seed": 0}
+    assert configs[0] == {
+        "scenario": "stationary-object",
+        "planner": "ra-qmdp",
+        "sensor_range_m": 55.0,
+        "seed": 0,
+    }
     assert [c["seed"] for c in configs[:4]] == [0, 1, 2, 0]  # seed innermost
     assert configs == load_grid(write_grid(tmp_path, SMALL, "again.toml")).configs()
     assert len({episode_key(c) for c in configs}) == 12
@@ -108,12 +134,17 @@ def test_grid_expansion_is_a_deterministic_cross_product(tmp_path):
 
 
 def test_explicit_seed_list_and_timeout(tmp_path):
-    grid = load_grid(write_grid(tmp_path, """
+    grid = load_grid(
+        write_grid(
+            tmp_path,
+            """
         scenario = "s"
         planner = "idm"
         seeds = [4, 9]
         timeout_s = 5
-    """))
+    """,
+        )
+    )
     assert [c["seed"] for c in grid.configs()] == [4, 9]
     assert grid.timeout_s == 5.0
 
@@ -126,20 +157,23 @@ def test_episode_key_is_canonical():
     assert episode_key(base) != episode_key({**base, "seed": 2})
 
 
-@pytest.mark.parametrize("line, key, allowed", [
-    ('alpah = 0.1', "alpah", "sensor_range_m"),
-    ('alpha = "high"', "alpha", "a number in [0, 1e+06]"),
-    ('epsilon = [0.5, 1.5]', "epsilon", "[0, 1]"),
-    ('sensor_range_m = []', "sensor_range_m", "a number > 0"),
-    ('sensor_range_m = [0]', "sensor_range_m", "a number > 0"),
-    ('queries = 2.5', "queries", "an integer in [1, 10000000]"),
-    ('queries = 20000000', "queries", "an integer in [1, 10000000]"),
-    ('depth = true', "depth", "an integer in [1, 64]"),
-    ('depth = 65', "depth", "an integer in [1, 64]"),
-    ('alpha = [0.01, 0.010]', "alpha", "distinct"),
-    ('timeout_s = -1', "timeout_s", "> 0"),
-    ('[fixed]\nalpha = 1', "fixed", "allowed keys"),
-])
+@pytest.mark.parametrize(
+    "line, key, allowed",
+    [
+        ("alpah = 0.1", "alpah", "sensor_range_m"),
+        ('alpha = "high"', "alpha", "a number in [0, 1e+06]"),
+        ("epsilon = [0.5, 1.5]", "epsilon", "[0, 1]"),
+        ("sensor_range_m = []", "sensor_range_m", "a number > 0"),
+        ("sensor_range_m = [0]", "sensor_range_m", "a number > 0"),
+        ("queries = 2.5", "queries", "an integer in [1, 10000000]"),
+        ("queries = 20000000", "queries", "an integer in [1, 10000000]"),
+        ("depth = true", "depth", "an integer in [1, 64]"),
+        ("depth = 65", "depth", "an integer in [1, 64]"),
+        ("alpha = [0.01, 0.010]", "alpha", "distinct"),
+        ("timeout_s = -1", "timeout_s", "> 0"),
+        ("[fixed]\nalpha = 1", "fixed", "allowed keys"),
+    ],
+)
 def test_invalid_grid_is_refused_naming_file_key_and_allowed(tmp_path, line, key, allowed):
     path = write_grid(tmp_path, 'scenario = "s"\nplanner = "ra-qmdp"\nseeds = 2\n' + line)
     with pytest.raises(GridError) as info:
@@ -161,8 +195,9 @@ def test_unknown_planner_and_bad_seeds_are_refused(tmp_path):
 
 def test_bad_grid_file_exits_2_without_traceback(tmp_path, capsys):
     path = write_grid(tmp_path, 'scenario = "s"\nplanner = "ra-qmdp"\nseeds = 2\nepsilon = 2\n')
-    code = main_sweep([str(path), "--out", str(tmp_path / "t.csv"), "--episode-fn",
-                       FIX + "ok_episode"])
+    code = main_sweep(
+        [str(path), "--out", str(tmp_path / "t.csv"), "--episode-fn", FIX + "ok_episode"]
+    )
     err = capsys.readouterr().err
     assert code == 2 and "'epsilon'" in err and str(path) in err and "Traceback" not in err
     assert not (tmp_path / "t.csv").exists()
@@ -172,10 +207,12 @@ def test_bad_grid_file_exits_2_without_traceback(tmp_path, capsys):
 
 def test_unknown_scenario_is_refused_before_running(tmp_path, capsys):
     pytest.importorskip("raqmdp.cosim.scenario")
-    path = write_grid(tmp_path, 'scenario = ["stationary-object", "no-such-road"]\n'
-                                'planner = "idm"\nseeds = 1\n')
-    code = main_sweep([str(path), "--out", str(tmp_path / "t.csv"), "--episode-fn",
-                       FIX + "ok_episode"])
+    path = write_grid(
+        tmp_path, 'scenario = ["stationary-object", "no-such-road"]\nplanner = "idm"\nseeds = 1\n'
+    )
+    code = main_sweep(
+        [str(path), "--out", str(tmp_path / "t.csv"), "--episode-fn", FIX + "ok_episode"]
+    )
     err = capsys.readouterr().err
     assert code == 2 and "'scenario'" in err and "no-such-road" in err
     assert not (tmp_path / "t.csv").exists()
@@ -187,6 +224,7 @@ def test_unknown_episode_module_is_refused_before_running(tmp_path):
 
 
 # --- table -----------------------------------------------------------------------------
+
 
 def test_torn_last_line_is_repaired_on_resume(tmp_path):
     grid = write_grid(tmp_path, SMALL)
@@ -272,9 +310,11 @@ def test_progress_plain_lines_and_tty_redraw():
 
 # --- isolation -------------------------------------------------------------------------
 
+
 def one_planner(tmp_path, extra=""):
-    return write_grid(tmp_path, 'scenario = "stationary-object"\nplanner = "ra-qmdp"\n'
-                                'seeds = 3\n' + extra)
+    return write_grid(
+        tmp_path, 'scenario = "stationary-object"\nplanner = "ra-qmdp"\nseeds = 3\n' + extra
+    )
 
 
 def statuses(path):
@@ -283,8 +323,9 @@ def statuses(path):
 
 def test_segfault_yields_a_killed_row_and_the_others_complete(tmp_path):
     out = tmp_path / "t.csv"
-    summary = run_sweep(one_planner(tmp_path), out, workers=2,
-                        episode_fn=FIX + "segfault_on_seed_1", progress=False)
+    summary = run_sweep(
+        one_planner(tmp_path), out, workers=2, episode_fn=FIX + "segfault_on_seed_1", progress=False
+    )
     rows = statuses(out)
     assert (summary.ran, summary.failed) == (3, 1)
     assert rows[1]["status"] == "killed" and "SIGSEGV" in rows[1]["error"]
@@ -296,16 +337,26 @@ def test_segfault_yields_a_killed_row_and_the_others_complete(tmp_path):
 
 def test_crash_after_non_utf8_output_is_still_a_killed_row(tmp_path):
     out = tmp_path / "t.csv"
-    run_configs([{"scenario": "stationary-object", "planner": "idm", "seed": 0}], out, workers=1,
-                episode_fn=FIX + "bad_bytes_then_segfault", progress=False)
+    run_configs(
+        [{"scenario": "stationary-object", "planner": "idm", "seed": 0}],
+        out,
+        workers=1,
+        episode_fn=FIX + "bad_bytes_then_segfault",
+        progress=False,
+    )
     assert read_rows(out)[0]["status"] == "killed"
 
 
 def test_hung_episode_yields_a_timeout_row(tmp_path):
     out = tmp_path / "t.csv"
     start = time.monotonic()
-    run_sweep(one_planner(tmp_path, "timeout_s = 1.5"), out, workers=2,
-              episode_fn=FIX + "hang_on_seed_1", progress=False)
+    run_sweep(
+        one_planner(tmp_path, "timeout_s = 1.5"),
+        out,
+        workers=2,
+        episode_fn=FIX + "hang_on_seed_1",
+        progress=False,
+    )
     rows = statuses(out)
     assert time.monotonic() - start < 10
     assert rows[1]["status"] == "timeout" and "timeout_s=1.5" in rows[1]["error"]
@@ -314,8 +365,9 @@ def test_hung_episode_yields_a_timeout_row(tmp_path):
 
 def test_exception_yields_an_error_row_with_the_message(tmp_path):
     out = tmp_path / "t.csv"
-    run_sweep(one_planner(tmp_path), out, workers=2, episode_fn=FIX + "raise_on_seed_1",
-              progress=False)
+    run_sweep(
+        one_planner(tmp_path), out, workers=2, episode_fn=FIX + "raise_on_seed_1", progress=False
+    )
     rows = statuses(out)
     assert rows[1]["status"] == "error"
     assert rows[1]["error"] == "RuntimeError: planner produced NaN second line"
@@ -326,8 +378,7 @@ def test_exception_yields_an_error_row_with_the_message(tmp_path):
 def test_failures_first_do_not_cripple_the_header(tmp_path):
     out = tmp_path / "t.csv"
     configs = [{"scenario": "stationary-object", "planner": "idm", "seed": s} for s in range(2)]
-    summary = run_configs(configs, out, workers=1, episode_fn=FIX + "raise_always",
-                          progress=False)
+    summary = run_configs(configs, out, workers=1, episode_fn=FIX + "raise_always", progress=False)
     assert (summary.ran, summary.failed) == (2, 2)
     assert {r["status"] for r in read_rows(out)} == {"error"}
     out2 = tmp_path / "t2.csv"
@@ -337,17 +388,20 @@ def test_failures_first_do_not_cripple_the_header(tmp_path):
 
 def test_episode_stdout_chatter_does_not_spoil_the_result(tmp_path):
     out = tmp_path / "t.csv"
-    run_configs([{"scenario": "stationary-object", "planner": "idm", "seed": 0}], out, workers=1,
-                episode_fn=FIX + "noisy_ok_episode", progress=False)
+    run_configs(
+        [{"scenario": "stationary-object", "planner": "idm", "seed": 0}],
+        out,
+        workers=1,
+        episode_fn=FIX + "noisy_ok_episode",
+        progress=False,
+    )
     assert read_rows(out)[0]["status"] == "ok"
 
 
 def test_one_and_two_workers_give_identical_rows(tmp_path):
     grid = write_grid(tmp_path, SMALL)
-    run_sweep(grid, tmp_path / "one.csv", workers=1, episode_fn=FIX + "ok_episode",
-              progress=False)
-    run_sweep(grid, tmp_path / "two.csv", workers=2, episode_fn=FIX + "ok_episode",
-              progress=False)
+    run_sweep(grid, tmp_path / "one.csv", workers=1, episode_fn=FIX + "ok_episode", progress=False)
+    run_sweep(grid, tmp_path / "two.csv", workers=2, episode_fn=FIX + "ok_episode", progress=False)
     one, two = read_rows(tmp_path / "one.csv"), read_rows(tmp_path / "two.csv")
     assert len(one) == 12 and by_key(one) == by_key(two)
     assert set(by_key(one)) == {key_of(c) for c in load_grid(grid).configs()}
@@ -366,8 +420,9 @@ sys.exit(main_sweep([{grid!r}, "--out", {out!r}, "--workers", "2",
 def start_driver(grid, out, pid_dir, episode="slow_episode"):
     code = DRIVER.format(grid=str(grid), out=str(out), episode=episode)
     env = {**os.environ, "PYTHONPATH": str(REPO), "SWEEP_PID_DIR": str(pid_dir)}
-    return subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env,
-                            stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", code], cwd=REPO, env=env, stderr=subprocess.PIPE, text=True
+    )
 
 
 def wait_for_rows(out, n, proc, limit_s=30):
@@ -381,8 +436,9 @@ def wait_for_rows(out, n, proc, limit_s=30):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT],
-                         ids=["SIGKILL", "SIGTERM", "SIGINT"])
+@pytest.mark.parametrize(
+    "signum", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=["SIGKILL", "SIGTERM", "SIGINT"]
+)
 def test_killed_sweep_resumes_with_exactly_one_row_per_point(tmp_path, signum):
     grid = write_grid(tmp_path, SMALL)
     out = tmp_path / "t.csv"
@@ -399,8 +455,7 @@ def test_killed_sweep_resumes_with_exactly_one_row_per_point(tmp_path, signum):
         assert "resumable" in err and "Traceback" not in err
     partial = len(read_rows(out))
     assert 3 <= partial < 12
-    summary = run_sweep(grid, out, workers=2, episode_fn=FIX + "slow_episode",
-                        progress=False)
+    summary = run_sweep(grid, out, workers=2, episode_fn=FIX + "slow_episode", progress=False)
     rows = read_rows(out)
     keys = [r["episode_key"] for r in rows]
     assert len(keys) == len(set(keys)) == 12
@@ -431,16 +486,28 @@ def test_interrupt_kills_running_episodes_and_writes_no_row_for_them(tmp_path):
 
 # --- Dask ------------------------------------------------------------------------------
 
+
 @pytest.mark.slow
 def test_dask_cluster_gives_the_same_rows(tmp_path):
     distributed = pytest.importorskip("distributed")
     grid = write_grid(tmp_path, SMALL)
-    run_sweep(grid, tmp_path / "local.csv", workers=2, episode_fn=FIX + "segfault_on_seed_1",
-              progress=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
-        summary = run_sweep(grid, tmp_path / "dask.csv", scheduler=cluster.scheduler_address,
-                            episode_fn=FIX + "segfault_on_seed_1", progress=False)
+    run_sweep(
+        grid,
+        tmp_path / "local.csv",
+        workers=2,
+        episode_fn=FIX + "segfault_on_seed_1",
+        progress=False,
+    )
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        summary = run_sweep(
+            grid,
+            tmp_path / "dask.csv",
+            scheduler=cluster.scheduler_address,
+            episode_fn=FIX + "segfault_on_seed_1",
+            progress=False,
+        )
     assert (summary.ran, summary.failed) == (12, 4)
     assert by_key(read_rows(tmp_path / "dask.csv")) == by_key(read_rows(tmp_path / "local.csv"))
 
@@ -449,16 +516,26 @@ def test_missing_scheduler_is_reported(tmp_path, capsys):
     dask = pytest.importorskip("dask")
     pytest.importorskip("distributed")
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
-        code = main_sweep([str(write_grid(tmp_path, SMALL)), "--out", str(tmp_path / "t.csv"),
-                           "--scheduler", "tcp://127.0.0.1:1", "--episode-fn",
-                           FIX + "ok_episode", "--no-progress"])
+        code = main_sweep(
+            [
+                str(write_grid(tmp_path, SMALL)),
+                "--out",
+                str(tmp_path / "t.csv"),
+                "--scheduler",
+                "tcp://127.0.0.1:1",
+                "--episode-fn",
+                FIX + "ok_episode",
+                "--no-progress",
+            ]
+        )
     assert code == 2 and "cannot reach Dask scheduler" in capsys.readouterr().err
 
 
 def test_progress_in_a_log_writes_a_line_per_tenth_with_its_label():
     plain = io.StringIO()
-    bar = Progress(20, stream=plain, line_every_s=1e9, clock=iter(range(1000)).__next__,
-                   label="exp1")
+    bar = Progress(
+        20, stream=plain, line_every_s=1e9, clock=iter(range(1000)).__next__, label="exp1"
+    )
     for _ in range(20):
         bar.update("ok")
     bar.close()

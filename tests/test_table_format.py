@@ -17,8 +17,14 @@ if str(REPO) not in sys.path:
 
 from runners.sweeps.table import EpisodeTable, TableError  # noqa: E402
 
-ROW = {"scenario": "stationary-object", "planner": "idm", "seed": 0, "status": "ok",
-       "v_mean_mps": 12.5, "wall_s": 1.25}
+ROW = {
+    "scenario": "stationary-object",
+    "planner": "idm",
+    "seed": 0,
+    "status": "ok",
+    "v_mean_mps": 12.5,
+    "wall_s": 1.25,
+}
 
 
 def make_table(path, rows=4):
@@ -30,8 +36,16 @@ def make_table(path, rows=4):
 
 def old_table(path, rows=4):
     """A table as written before row_crc32 (the header ends with the provenance)."""
-    columns = ["scenario", "planner", "seed", "episode_key", "status", "error", "v_mean_mps",
-               "wall_s"]
+    columns = [
+        "scenario",
+        "planner",
+        "seed",
+        "episode_key",
+        "status",
+        "error",
+        "v_mean_mps",
+        "wall_s",
+    ]
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(columns)
@@ -56,8 +70,9 @@ def test_new_rows_end_in_their_crc32(tmp_path):
 
 
 @pytest.mark.parametrize("make", [make_table, old_table], ids=["new", "old"])
-@pytest.mark.parametrize("damage", [b'station"ary-object', b"station\x00ary-object"],
-                         ids=["stray-quote", "nul"])
+@pytest.mark.parametrize(
+    "damage", [b'station"ary-object', b"station\x00ary-object"], ids=["stray-quote", "nul"]
+)
 def test_a_stray_quote_or_nul_inside_a_field_is_reported(tmp_path, make, damage):
     out = tmp_path / "t.csv"
     data = make(out)
@@ -70,8 +85,9 @@ def test_a_stray_quote_or_nul_inside_a_field_is_reported(tmp_path, make, damage)
     assert out.read_bytes() == before
 
 
-@pytest.mark.parametrize("damage", [b'station"ary-object', b"station\x00ary-object"],
-                         ids=["stray-quote", "nul"])
+@pytest.mark.parametrize(
+    "damage", [b'station"ary-object', b"station\x00ary-object"], ids=["stray-quote", "nul"]
+)
 def test_a_stray_quote_or_nul_in_the_torn_last_line_is_not_kept(tmp_path, damage):
     out = tmp_path / "t.csv"
     data = make_table(out)
@@ -102,7 +118,7 @@ def test_a_changed_value_in_a_complete_line_is_reported(tmp_path):
 def test_a_header_without_its_final_newline_is_repaired(tmp_path):
     out = tmp_path / "t.csv"
     data = make_table(out, rows=1)
-    header = data[:data.index(b"\n")]
+    header = data[: data.index(b"\n")]
     for content in (header, old_table(tmp_path / "o.csv", rows=0)[:-1]):
         out.write_bytes(content)
         with EpisodeTable.open(out) as table:

@@ -23,8 +23,9 @@ def test_a_chain_at_constant_speed_costs_depth_plus_terminal_steps(depth, extra)
     # before or past the horizon) holds 20 m/s with a = 0, so the root Q is exactly
     # -(depth + terminal_steps) x 5 ((29.17 - 20) / 29.17)^2 (= 0.4941 per step).
     p = kernel_params(planner=PlannerConfig(terminal_steps=extra))
-    q, n, _ = search(0.0, 20.0, 0.0, np.zeros((0, 4)), 5.0, ONE_ACTION, depth, 200,
-                     np.zeros(200), p)
+    q, n, _ = search(
+        0.0, 20.0, 0.0, np.zeros((0, 4)), 5.0, ONE_ACTION, depth, 200, np.zeros(200), p
+    )
     assert q[0] == pytest.approx(-(depth + extra) * speed_cost(20.0), rel=1e-12)
     assert n[0] == 200
 

@@ -33,15 +33,22 @@ def no_comfortable_stop_speed(r_m: float) -> float:
 
 def root_q(v: float, r_m: float, profile: str, backup: str) -> np.ndarray:
     p = cost_profile(profile)
-    planner = RAQMDPPlanner(PlannerConfig(alpha=0.0, epsilon=1.0, backup=backup,
-                                          uct_c=p.uct_c, seed=1), cost=p.weights)
+    planner = RAQMDPPlanner(
+        PlannerConfig(alpha=0.0, epsilon=1.0, backup=backup, uct_c=p.uct_c, seed=1), cost=p.weights
+    )
     belief = Belief(EgoState(0.0, v), (ObjectEstimate("object", r_m + 5.0, 0.0),))
     return planner.decide(belief).q_mean
 
 
-CASES = [(60.0, "calibrated", "max"), (60.0, "calibrated", "mean"), (40.0, "calibrated", "max"),
-         (60.0, "testbed-v1", "max"), (60.0, "testbed-v1", "mean"), (40.0, "testbed-v1", "max"),
-         (60.0, "plain", "max")]
+CASES = [
+    (60.0, "calibrated", "max"),
+    (60.0, "calibrated", "mean"),
+    (40.0, "calibrated", "max"),
+    (60.0, "testbed-v1", "max"),
+    (60.0, "testbed-v1", "mean"),
+    (40.0, "testbed-v1", "max"),
+    (60.0, "plain", "max"),
+]
 
 
 @pytest.mark.parametrize("r_m, profile, backup", CASES)
@@ -67,6 +74,7 @@ def test_mcts_p1_settles_at_one_speed_against_the_receding_phantom():
     # speed, below v_desired and RSS-safe toward an object R ahead (runners.checks.phantom_loop).
     from raqmdp.models import safe_distance
     from runners.checks.phantom_loop import settle
+
     tail = settle(60.0, 15, "calibrated")[-20:]
     assert max(tail) - min(tail) < 0.3
     assert safe_distance(tail[-1], 0.0) <= 60.0 < safe_distance(29.17, 0.0)

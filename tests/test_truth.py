@@ -25,8 +25,15 @@ def _compare_worker(name: str, seed: int, truth_range_m: float, steps: int) -> d
     from raqmdp.cosim.traffic import with_traffic
     from raqmdp.params import IDMParams
 
-    seen = {"steps": 0, "mismatches": 0, "departed": 0, "arrived": 0, "lane_changes": 0,
-            "off_route": 0, "vehicles": 0}
+    seen = {
+        "steps": 0,
+        "mismatches": 0,
+        "departed": 0,
+        "arrived": 0,
+        "lane_changes": 0,
+        "off_route": 0,
+        "vehicles": 0,
+    }
     with SumoSession(with_traffic(load_scenario(name), seed), seed=seed) as sim:
         while not sim.ego_present():
             sim.step()
@@ -44,8 +51,12 @@ def _compare_worker(name: str, seed: int, truth_range_m: float, steps: int) -> d
                 seen["departed"] += len(now.keys() - before.keys())
                 seen["arrived"] += len(before.keys() - now.keys())
             seen["lane_changes"] += sum(
-                1 for k, v in now.items() if k in before and before[k].edge_id == v.edge_id
-                and before[k].lane_index != v.lane_index)
+                1
+                for k, v in now.items()
+                if k in before
+                and before[k].edge_id == v.edge_id
+                and before[k].lane_index != v.lane_index
+            )
             seen["off_route"] += sum(1 for v in now.values() if math.isfinite(v.road_from_m))
             before = now
             seen["steps"] += 1
@@ -53,11 +64,14 @@ def _compare_worker(name: str, seed: int, truth_range_m: float, steps: int) -> d
     return seen
 
 
-@pytest.mark.parametrize("name, truth_range_m", [
-    ("dense-highway", math.inf),  # every vehicle subscribed, new departures each step
-    ("dense-highway", 300.0),  # the ego's context subscription (the episodes' range)
-    ("highway-ramp", math.inf),  # the ramp merge: off-route lanes, the join
-])
+@pytest.mark.parametrize(
+    "name, truth_range_m",
+    [
+        ("dense-highway", math.inf),  # every vehicle subscribed, new departures each step
+        ("dense-highway", 300.0),  # the ego's context subscription (the episodes' range)
+        ("highway-ramp", math.inf),  # the ramp merge: off-route lanes, the join
+    ],
+)
 def test_subscription_snapshot_equals_the_getter_snapshot(name, truth_range_m):
     seen = _in_own_process(_compare_worker, name, 0, truth_range_m, 1200)
     assert seen["steps"] > 100
@@ -126,9 +140,13 @@ def test_speed_filter_is_bit_for_bit_the_reference(decays):
 
     from raqmdp.perception import SensorParams, SpeedFilter, TrackerParams
 
-    sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3,
-                          speed_bias_final_std_mps=0.5 if decays else 0.0,
-                          speed_noise_decay_s=2.0 if decays else math.inf)
+    sensor = SensorParams(
+        range_m=60.0,
+        speed_bias_std_mps=2.5,
+        speed_white_std_mps=0.3,
+        speed_bias_final_std_mps=0.5 if decays else 0.0,
+        speed_noise_decay_s=2.0 if decays else math.inf,
+    )
     rng = np.random.default_rng(3)
     z = 20.0 + rng.normal(0.0, 1.0, 300)
     times = np.round(np.cumsum(np.full(300, 0.05)), 2)  # 0.05 s, as float times differ
@@ -151,18 +169,32 @@ def _tracker_frames(monkeypatch, one_by_one: bool, sensor) -> list:
     from raqmdp.perception.sensor import Detection
 
     if one_by_one:  # the filters' own predict and update, one track after the other
-        monkeypatch.setattr(tracker_module, "predict_many", lambda fs, dts: [
-            f.predict(dt) for f, dt in zip(fs, dts)])
-        monkeypatch.setattr(tracker_module, "update_many", lambda fs, zs: [
-            f.update(z) for f, z in zip(fs, zs)])
+        monkeypatch.setattr(
+            tracker_module,
+            "predict_many",
+            lambda fs, dts: [f.predict(dt) for f, dt in zip(fs, dts)],
+        )
+        monkeypatch.setattr(
+            tracker_module, "update_many", lambda fs, zs: [f.update(z) for f, z in zip(fs, zs)]
+        )
     rng = np.random.default_rng(5)
     tracker, frames = Tracker(sensor, TrackerParams()), []
     for k in range(400):
         t = round(k * 0.05, 2)
         present = {f"v{i}" for i in range(30) if (i * 37 + k) % 211 > 15}
         seen = sorted(v for v in present if rng.random() < 0.8)
-        dets = tuple(Detection(v, t, 10.0 * int(v[1:]) + 20.0 * t, 20.0 + rng.normal(),
-                               4.5, -math.inf, exact=v == "v7") for v in seen)
+        dets = tuple(
+            Detection(
+                v,
+                t,
+                10.0 * int(v[1:]) + 20.0 * t,
+                20.0 + rng.normal(),
+                4.5,
+                -math.inf,
+                exact=v == "v7",
+            )
+            for v in seen
+        )
         frames.append(tracker.update(t, dets, frozenset(present)))
     return frames
 
@@ -173,9 +205,13 @@ def test_stacked_tracker_equals_the_track_by_track_tracker(monkeypatch, decays):
     bit for bit as the per-track filters (coasting, fused, new, dropped and exact)."""
     from raqmdp.perception import SensorParams
 
-    sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3,
-                          speed_bias_final_std_mps=0.5 if decays else 0.0,
-                          speed_noise_decay_s=2.0 if decays else math.inf)
+    sensor = SensorParams(
+        range_m=60.0,
+        speed_bias_std_mps=2.5,
+        speed_white_std_mps=0.3,
+        speed_bias_final_std_mps=0.5 if decays else 0.0,
+        speed_noise_decay_s=2.0 if decays else math.inf,
+    )
     stacked = _tracker_frames(monkeypatch, False, sensor)
     one_by_one = _tracker_frames(monkeypatch, True, sensor)
     assert stacked == one_by_one

@@ -39,15 +39,15 @@ def test_unscented_transform_of_linear_map_is_exact(seed, n):
     y = points @ a.T + b
     y_mean = weights @ y
     np.testing.assert_allclose(y_mean, a @ mean + b, atol=1e-8)
-    np.testing.assert_allclose(((y - y_mean).T * weights) @ (y - y_mean), a @ cov @ a.T,
-                               atol=1e-7)
+    np.testing.assert_allclose(((y - y_mean).T * weights) @ (y - y_mean), a @ cov @ a.T, atol=1e-7)
 
 
 def test_sigma_point_formula_by_hand():
     # n = 1, W0 = 0.5: x = mu, mu +/- sqrt(1 / 0.5 * sigma^2) = mu +/- sqrt(2) sigma.
     points, weights = sigma_points([20.0], [[4.0]], 0.5)
-    np.testing.assert_allclose(points[:, 0],
-                               [20.0, 20.0 + 2 * math.sqrt(2), 20.0 - 2 * math.sqrt(2)])
+    np.testing.assert_allclose(
+        points[:, 0], [20.0, 20.0 + 2 * math.sqrt(2), 20.0 - 2 * math.sqrt(2)]
+    )
     np.testing.assert_allclose(weights, [0.5, 0.25, 0.25])
 
 
@@ -58,7 +58,7 @@ def test_matrix_sqrt_rejects_indefinite():
 
 def _ramp_belief(sigma):
     mv = ObjectEstimate("merger", 103.0, 20.0, 5.0, lane_from_m=200.0)
-    return Belief(EgoState(100.0, 20.0), (mv,), np.diag([0.0, sigma ** 2]))
+    return Belief(EgoState(100.0, 20.0), (mv,), np.diag([0.0, sigma**2]))
 
 
 def test_experiment2_three_sigma_points():
@@ -67,8 +67,9 @@ def test_experiment2_three_sigma_points():
     out = belief_samples(_ramp_belief(sigma), SamplingConfig(w0=0.5))
     assert out.n_dimensions == 2 and out.n_used == 1  # the exact position is pruned
     speeds = [s.objects[0, 1] for s in out.samples]
-    np.testing.assert_allclose(speeds, [20.0, 20.0 + math.sqrt(2) * sigma,
-                                        20.0 - math.sqrt(2) * sigma])
+    np.testing.assert_allclose(
+        speeds, [20.0, 20.0 + math.sqrt(2) * sigma, 20.0 - math.sqrt(2) * sigma]
+    )
     np.testing.assert_allclose([s.weight for s in out.samples], [0.5, 0.25, 0.25])
 
 
@@ -94,8 +95,9 @@ def test_experiment1_discrete_realizations():
     assert out.samples[0].objects.shape == (1, 5) and out.samples[1].objects.shape == (0, 5)
     # Probability 0 or 1: a single realization (MCTS-P0 / MCTS-P1).
     for p, rows in ((0.0, 0), (1.0, 1)):
-        b = Belief(EgoState(100.0, 25.0), (ObjectEstimate("phantom", 165.0, 0.0, 5.0,
-                                                          existence_prob=p),))
+        b = Belief(
+            EgoState(100.0, 25.0), (ObjectEstimate("phantom", 165.0, 0.0, 5.0, existence_prob=p),)
+        )
         single = belief_samples(b)
         assert len(single.samples) == 1 and single.samples[0].objects.shape[0] == rows
 
@@ -105,7 +107,7 @@ def test_experiment1_discrete_realizations():
 def test_crossed_weights_sum_to_one(p, sigma, speed):
     mv = ObjectEstimate("merger", 140.0, speed, 5.0, lane_from_m=200.0)
     phantom = ObjectEstimate("phantom", 300.0, 0.0, 5.0, existence_prob=p)
-    cov = np.diag([0.0, sigma ** 2, 0.0, 0.0])
+    cov = np.diag([0.0, sigma**2, 0.0, 0.0])
     out = belief_samples(Belief(EgoState(100.0, 20.0), (mv, phantom), cov))
     assert sum(s.weight for s in out.samples) == pytest.approx(1.0)
     n_real = 2 if 0.0 < p < 1.0 else 1
@@ -117,8 +119,11 @@ def test_grouped_objects_are_one_categorical_variable():
     # realizations are (one of three or none) x (present or not), weights multiplied.
     from raqmdp.belief import Belief, EgoState, ObjectEstimate
     from raqmdp.unscented import belief_samples
-    alts = tuple(ObjectEstimate(f"p{i}", 60.0 + 13 * i, 0.0, existence_prob=0.1 / 3,
-                                group="phantom") for i in range(3))
+
+    alts = tuple(
+        ObjectEstimate(f"p{i}", 60.0 + 13 * i, 0.0, existence_prob=0.1 / 3, group="phantom")
+        for i in range(3)
+    )
     other = ObjectEstimate("car", 30.0, 20.0, existence_prob=0.5)
     samples = belief_samples(Belief(EgoState(0.0, 20.0), alts + (other,))).samples
     assert len(samples) == 8
@@ -130,7 +135,9 @@ def test_grouped_objects_are_one_categorical_variable():
 
 def test_a_group_whose_probabilities_exceed_one_is_refused():
     from raqmdp.belief import Belief, EgoState, ObjectEstimate
-    alts = tuple(ObjectEstimate(f"p{i}", 60.0 + i, 0.0, existence_prob=0.6, group="g")
-                 for i in range(2))
+
+    alts = tuple(
+        ObjectEstimate(f"p{i}", 60.0 + i, 0.0, existence_prob=0.6, group="g") for i in range(2)
+    )
     with pytest.raises(ValueError, match="sum to"):
         Belief(EgoState(0.0, 20.0), alts)

@@ -10,9 +10,11 @@ def _table(path, rows):
 
 
 def test_figures_from_the_rows_own_columns(tmp_path, capsys):
-    rows = [{"status": "ok", "wall_s": 3.0, "decisions": 10, "decision_ms_median": 100.0},
-            {"status": "ok", "wall_s": 1.0, "decisions": 4, "decision_ms_median": 250.0},
-            {"status": "error", "wall_s": 9.0, "decisions": None, "decision_ms_median": None}]
+    rows = [
+        {"status": "ok", "wall_s": 3.0, "decisions": 10, "decision_ms_median": 100.0},
+        {"status": "ok", "wall_s": 1.0, "decisions": 4, "decision_ms_median": 250.0},
+        {"status": "error", "wall_s": 9.0, "decisions": None, "decision_ms_median": None},
+    ]
     _table(tmp_path / "a_episodes.csv", rows)
     f = table_figures(tmp_path / "a_episodes.csv")
     assert f == {"episodes": 2, "wall_s": 4.0, "search_s": 2.0, "ratio": 2.0}

@@ -29,8 +29,9 @@ def by_key(rows):
 
 
 def configs(n, **extra):
-    return [{"scenario": "stationary-object", "planner": "idm", "seed": s, **extra}
-            for s in range(n)]
+    return [
+        {"scenario": "stationary-object", "planner": "idm", "seed": s, **extra} for s in range(n)
+    ]
 
 
 def pids(path):
@@ -44,20 +45,32 @@ def test_one_warm_worker_runs_every_episode(tmp_path):
 
 
 def test_one_episode_per_process_gives_fresh_processes_and_the_same_rows(tmp_path):
-    run_configs(configs(4), tmp_path / "warm.csv", workers=1,
-                episode_fn=FIX + "pid_episode", progress=False)
-    run_configs(configs(4), tmp_path / "fresh.csv", workers=1,
-                episode_fn=FIX + "pid_episode", progress=False, episodes_per_process=1)
+    run_configs(
+        configs(4), tmp_path / "warm.csv", workers=1, episode_fn=FIX + "pid_episode", progress=False
+    )
+    run_configs(
+        configs(4),
+        tmp_path / "fresh.csv",
+        workers=1,
+        episode_fn=FIX + "pid_episode",
+        progress=False,
+        episodes_per_process=1,
+    )
     assert len(set(pids(tmp_path / "fresh.csv"))) == 4
-    strip = lambda rows: {k: {c: v for c, v in r.items() if c != "worker_pid"}  # noqa: E731
-                          for k, r in by_key(rows).items()}
+
+    def strip(rows):
+        return {
+            k: {c: v for c, v in r.items() if c != "worker_pid"} for k, r in by_key(rows).items()
+        }
+
     assert strip(read_rows(tmp_path / "warm.csv")) == strip(read_rows(tmp_path / "fresh.csv"))
 
 
 def test_a_segfault_replaces_the_worker_and_the_sweep_goes_on(tmp_path):
     out = tmp_path / "t.csv"
-    summary = run_configs(configs(4), out, workers=1,
-                          episode_fn=FIX + "segfault_on_seed_1_with_pid", progress=False)
+    summary = run_configs(
+        configs(4), out, workers=1, episode_fn=FIX + "segfault_on_seed_1_with_pid", progress=False
+    )
     assert (summary.ran, summary.failed) == (4, 1)
     rows = {int(r["seed"]): r for r in read_rows(out)}
     assert rows[1]["status"] == "killed" and "SIGSEGV" in rows[1]["error"]
@@ -66,8 +79,9 @@ def test_a_segfault_replaces_the_worker_and_the_sweep_goes_on(tmp_path):
 
 def test_a_hung_worker_times_out_and_is_replaced(tmp_path):
     out = tmp_path / "t.csv"
-    run_configs(configs(3), out, workers=1, episode_fn=FIX + "hang_on_seed_1",
-                progress=False, timeout_s=1.0)
+    run_configs(
+        configs(3), out, workers=1, episode_fn=FIX + "hang_on_seed_1", progress=False, timeout_s=1.0
+    )
     rows = {int(r["seed"]): r for r in read_rows(out)}
     assert rows[1]["status"] == "timeout" and rows[0]["status"] == rows[2]["status"] == "ok"
 
@@ -78,10 +92,14 @@ SHORT = {"queries": 300, "depth": 6}  # real episodes, short decisions
 @pytest.mark.sumo
 @pytest.mark.slow
 def test_real_episodes_same_rows_warm_fresh_one_two_workers_and_dask(tmp_path):
-    episodes = (configs(3, planner="ra-qmdp", sensor_range_m=45.0, **SHORT)
-                + configs(2, planner="mcts-p0", sensor_range_m=40.0, **SHORT))
-    runs = {"warm1": {"workers": 1}, "warm2": {"workers": 2},
-            "fresh2": {"workers": 2, "episodes_per_process": 1}}
+    episodes = configs(3, planner="ra-qmdp", sensor_range_m=45.0, **SHORT) + configs(
+        2, planner="mcts-p0", sensor_range_m=40.0, **SHORT
+    )
+    runs = {
+        "warm1": {"workers": 1},
+        "warm2": {"workers": 2},
+        "fresh2": {"workers": 2, "episodes_per_process": 1},
+    }
     tables = {}
     for name, options in runs.items():
         out = tmp_path / f"{name}.csv"
@@ -89,8 +107,9 @@ def test_real_episodes_same_rows_warm_fresh_one_two_workers_and_dask(tmp_path):
         assert summary.failed == 0
         tables[name] = by_key(read_rows(out))
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         out = tmp_path / "dask.csv"
         run_configs(episodes, out, scheduler=cluster.scheduler_address, progress=False)
         tables["dask"] = by_key(read_rows(out))
@@ -107,10 +126,16 @@ def test_dask_tasks_share_warm_workers_released_at_the_end(tmp_path):
 
     distributed = pytest.importorskip("distributed")
     out = tmp_path / "t.csv"
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
-        run_configs(configs(3), out, scheduler=cluster.scheduler_address,
-                    episode_fn=FIX + "pid_episode", progress=False)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        run_configs(
+            configs(3),
+            out,
+            scheduler=cluster.scheduler_address,
+            episode_fn=FIX + "pid_episode",
+            progress=False,
+        )
         (pid,) = set(pids(out))  # one Dask worker thread: one warm worker for all tasks
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)  # released when the sweep ended, with the cluster still up

@@ -18,8 +18,12 @@ from ..actions import LANE_KEEP_FIVE, ActionSpace
 from ..belief import Belief, EgoState, ObjectEstimate
 from ..planner import Decision, RAQMDPPlanner
 from ..planners import BehaviorPlanner, PlannerContext, planner_spec
-from .episode_config import (SUMO_STREAM, EpisodeConfig, EpisodeResult,  # noqa: F401 (API)
-                             episode_actions, lane_changes_enabled, stream_seeds)
+from .episode_config import (
+    EpisodeConfig,
+    EpisodeResult,  # noqa: F401 (API)
+    episode_actions,
+    stream_seeds,
+)
 from .stepping import DECISION_EVERY, IDM_ACTION, DecisionPoint, Episode  # noqa: F401 (API)
 
 logger = logging.getLogger(__name__)
@@ -28,8 +32,14 @@ logger = logging.getLogger(__name__)
 def _warm_up(config: EpisodeConfig, actions: ActionSpace = LANE_KEEP_FIVE) -> None:
     """Load the compiled kernels before the clock starts (own planner: the episode's
     random stream is untouched), so decision times measure planning, not the cache."""
-    planner = RAQMDPPlanner(replace(config.planner_config, queries=50), actions,
-                            config.idm, config.cost, config.sampling, config.stop)
+    planner = RAQMDPPlanner(
+        replace(config.planner_config, queries=50),
+        actions,
+        config.idm,
+        config.cost,
+        config.sampling,
+        config.stop,
+    )
     planner.decide(Belief(EgoState(0.0, 20.0), (ObjectEstimate("warm-up", 60.0, 0.0),)))
 
 
@@ -46,9 +56,16 @@ def make_planner(config: EpisodeConfig, warm_up: bool = True) -> BehaviorPlanner
     if not spec.risk_averse:
         pc = replace(pc, alpha=0.0, risk="mean-variance")
     actions = episode_actions(config)
-    planner = spec.make(PlannerContext(replace(pc, seed=planner_seed % (2 ** 63)), actions,
-                                       config.idm, config.cost, config.sampling,
-                                       config.stop))
+    planner = spec.make(
+        PlannerContext(
+            replace(pc, seed=planner_seed % (2**63)),
+            actions,
+            config.idm,
+            config.cost,
+            config.sampling,
+            config.stop,
+        )
+    )
     if warm_up:
         _warm_up(config, actions)
     return planner

@@ -46,13 +46,15 @@ class EpisodeConfig:
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed
         if self.actions and self.actions not in ACTION_SPACES:
-            raise ValueError(f"actions = {self.actions!r}: must be one of "
-                             f"{', '.join(ACTION_SPACES)}")
+            raise ValueError(
+                f"actions = {self.actions!r}: must be one of {', '.join(ACTION_SPACES)}"
+            )
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r}: must be an integer >= 0")
         if self.phantom not in PHANTOM_MODELS:
-            raise ValueError(f"phantom = {self.phantom!r}: must be one of "
-                             f"{', '.join(PHANTOM_MODELS)}")
+            raise ValueError(
+                f"phantom = {self.phantom!r}: must be one of {', '.join(PHANTOM_MODELS)}"
+            )
 
 
 @dataclass
@@ -73,7 +75,7 @@ def stream_seeds(seed: int) -> tuple[int, int]:
     """(planner seed, SUMO seed) of an episode."""
     seqs = episode_seed_sequences(seed)
     planner_seed = int(seqs[PLANNER_STREAM].generate_state(1)[0])
-    sumo_seed = int(seqs[SUMO_STREAM].generate_state(1)[0] % (2 ** 31 - 1))
+    sumo_seed = int(seqs[SUMO_STREAM].generate_state(1)[0] % (2**31 - 1))
     return planner_seed, sumo_seed
 
 
@@ -88,5 +90,4 @@ def lane_changes_enabled(config: EpisodeConfig) -> bool:
     episode's or the scenario's action space changes lanes, so that every planner of a
     lane scenario meets the same traffic."""
     scenario_actions = getattr(config.scenario, "actions", "") or "lane-keep"
-    return episode_actions(config).changes_lanes or \
-        ACTION_SPACES[scenario_actions].changes_lanes
+    return episode_actions(config).changes_lanes or ACTION_SPACES[scenario_actions].changes_lanes

@@ -92,10 +92,27 @@ def encode_video(folder: Path, n_frames: int, fps: int = FRAME_RATE) -> Path:
     import imageio_ffmpeg
 
     out = folder / VIDEO_NAME
-    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error",
-               "-framerate", str(fps), "-i", str(folder / FRAME_PATTERN),
-               "-frames:v", str(n_frames), "-vf", "scale=trunc(iw/2)*2:trunc(ih/2)*2",
-               "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "30", str(out)]
+    command = [
+        imageio_ffmpeg.get_ffmpeg_exe(),
+        "-y",
+        "-loglevel",
+        "error",
+        "-framerate",
+        str(fps),
+        "-i",
+        str(folder / FRAME_PATTERN),
+        "-frames:v",
+        str(n_frames),
+        "-vf",
+        "scale=trunc(iw/2)*2:trunc(ih/2)*2",
+        "-c:v",
+        "libx264",
+        "-pix_fmt",
+        "yuv420p",
+        "-crf",
+        "30",
+        str(out),
+    ]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"ffmpeg could not write {out}: {done.stderr.strip()[-300:]}")

@@ -67,14 +67,18 @@ class IntentionConfig:
 
     def __post_init__(self) -> None:
         if self.mode not in INTENTION_MODES:
-            raise ValueError(f"intention = {self.mode!r}: must be one of "
-                             f"{', '.join(INTENTION_MODES)}")
+            raise ValueError(
+                f"intention = {self.mode!r}: must be one of {', '.join(INTENTION_MODES)}"
+            )
         if self.yield_share is not None and not (
-                isinstance(self.yield_share, (int, float)) and 0.0 <= self.yield_share <= 1.0):
+            isinstance(self.yield_share, (int, float)) and 0.0 <= self.yield_share <= 1.0
+        ):
             raise ValueError(f"yield_share = {self.yield_share!r}: must be a number in [0, 1]")
         if not (isinstance(self.prior, (int, float)) and 0.0 < self.prior < 1.0):
-            raise ValueError(f"intention_prior = {self.prior!r}: must be a number in (0, 1) "
-                             "(a prior of 0 or 1 could never change)")
+            raise ValueError(
+                f"intention_prior = {self.prior!r}: must be a number in (0, 1) "
+                "(a prior of 0 or 1 could never change)"
+            )
 
 
 def read_intention(scenario: Scenario) -> IntentionSpec | None:
@@ -89,34 +93,36 @@ def read_intention(scenario: Scenario) -> IntentionSpec | None:
     allowed = {"vehicle", "go_type", "yield_type", "yield_share"}
     for key in table:
         if key not in allowed:
-            raise ScenarioError(path, f"intention.{key}", f"unknown field; allowed: "
-                                                          f"{sorted(allowed)}")
+            raise ScenarioError(
+                path, f"intention.{key}", f"unknown field; allowed: {sorted(allowed)}"
+            )
     values = {}
     for key in ("vehicle", "go_type", "yield_type"):
         value = table.get(key)
         if not isinstance(value, str) or not value:
-            raise ScenarioError(path, f"intention.{key}", f"{value!r}: must be a non-empty "
-                                                          "string")
+            raise ScenarioError(path, f"intention.{key}", f"{value!r}: must be a non-empty string")
         values[key] = value
     share = table.get("yield_share", 0.5)
-    if isinstance(share, bool) or not isinstance(share, (int, float)) \
-            or not 0.0 <= share <= 1.0:
-        raise ScenarioError(path, "intention.yield_share", f"{share!r}: must be a number in "
-                                                           "[0, 1]")
+    if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
+        raise ScenarioError(path, "intention.yield_share", f"{share!r}: must be a number in [0, 1]")
     types, vehicles = set(), set()
     for route in scenario.routes:
         root = parse_xml(route)
         types |= {e.get("id") for e in root.iter("vType")}
         vehicles |= {e.get("id") for e in root.iter("vehicle")}
     if values["vehicle"] not in vehicles:
-        raise ScenarioError(path, "intention.vehicle", f"no vehicle {values['vehicle']!r} in "
-                                                       f"the route files")
+        raise ScenarioError(
+            path, "intention.vehicle", f"no vehicle {values['vehicle']!r} in the route files"
+        )
     for key in ("go_type", "yield_type"):
         if values[key] not in types:
-            raise ScenarioError(path, f"intention.{key}", f"no vType {values[key]!r} in the "
-                                f"route files; known: {sorted(t for t in types if t)}")
-    return IntentionSpec(values["vehicle"], values["go_type"], values["yield_type"],
-                         float(share))
+            raise ScenarioError(
+                path,
+                f"intention.{key}",
+                f"no vType {values[key]!r} in the "
+                f"route files; known: {sorted(t for t in types if t)}",
+            )
+    return IntentionSpec(values["vehicle"], values["go_type"], values["yield_type"], float(share))
 
 
 def yield_draw(seed: int) -> float:
@@ -137,16 +143,18 @@ def with_vehicle_type(scenario: Scenario, vehicle_id: str, type_id: str) -> Scen
     for path in scenario.routes:
         root = parse_xml(path)
         tree = ET.ElementTree(root)
-        element = next((e for e in root.iter("vehicle")
-                        if e.get("id") == vehicle_id), None)
+        element = next((e for e in root.iter("vehicle") if e.get("id") == vehicle_id), None)
         if element is None:
             continue
         if element.get("type") == type_id:
             return scenario
         element.set("type", type_id)
         return with_route_file(scenario, path, tree, "variants")
-    raise ScenarioError(scenario.routes[0] if scenario.routes else scenario.sumocfg,
-                        "vehicle.id", f"no vehicle {vehicle_id!r} in the route files")
+    raise ScenarioError(
+        scenario.routes[0] if scenario.routes else scenario.sumocfg,
+        "vehicle.id",
+        f"no vehicle {vehicle_id!r} in the route files",
+    )
 
 
 PROBE_TIMES_S = (1.0, 2.0, 3.0)  # the row records p(yield) this long after the start [s]
@@ -160,23 +168,33 @@ class IntentionRuntime:
     still runs (and is recorded).
     """
 
-    def __init__(self, config: IntentionConfig, merging_id: str | None,
-                 merge_x_m: float | None, yields: bool | None,
-                 sensor: SensorParams | None = None, model: IntentionModel = IntentionModel()):
+    def __init__(
+        self,
+        config: IntentionConfig,
+        merging_id: str | None,
+        merge_x_m: float | None,
+        yields: bool | None,
+        sensor: SensorParams | None = None,
+        model: IntentionModel = IntentionModel(),
+    ):
         self.config = config
         self.merging_id = merging_id
         self.merge_x_m = merge_x_m
         self.yields = yields  # the truth (the merger's vType); None: no merger
-        self.estimator = (IntentionEstimator(merge_x_m, config.prior, model, sensor)
-                          if merging_id is not None and merge_x_m is not None else None)
+        self.estimator = (
+            IntentionEstimator(merge_x_m, config.prior, model, sensor)
+            if merging_id is not None and merge_x_m is not None
+            else None
+        )
         self.probes: dict[float, float] = {}
         self._start_s: float | None = None
         self.mv_merge_s: float | None = None
         self.ev_merge_s: float | None = None
 
     @classmethod
-    def setup(cls, scenario: Scenario, seed: int, config: IntentionConfig
-              ) -> tuple[Scenario, "IntentionRuntime"]:
+    def setup(
+        cls, scenario: Scenario, seed: int, config: IntentionConfig
+    ) -> tuple[Scenario, "IntentionRuntime"]:
         """(the scenario with the merger's type of this seed, the runtime)."""
         spec = read_intention(scenario)
         merging = scenario.object_with_role("merging-vehicle")
@@ -184,20 +202,28 @@ class IntentionRuntime:
         sensor = SensorParams(**scenario.sensor)
         if spec is None:
             if config.yield_share is not None:
-                raise ValueError(f"yield_share = {config.yield_share!r}: scenario "
-                                 f"{scenario.name!r} has no [intention] table in its "
-                                 f"{SCENARIO_FILE}; leave yield_share out")
-            return scenario, cls(config, merging.id if merging else None, merge_x,
-                                 None if merging is None else False, sensor)
+                raise ValueError(
+                    f"yield_share = {config.yield_share!r}: scenario "
+                    f"{scenario.name!r} has no [intention] table in its "
+                    f"{SCENARIO_FILE}; leave yield_share out"
+                )
+            return scenario, cls(
+                config,
+                merging.id if merging else None,
+                merge_x,
+                None if merging is None else False,
+                sensor,
+            )
         share = spec.yield_share if config.yield_share is None else config.yield_share
         yields = merger_yields(seed, share)
-        scenario = with_vehicle_type(scenario, spec.vehicle,
-                                     spec.yield_type if yields else spec.go_type)
-        return scenario, cls(dataclasses.replace(config, yield_share=share), spec.vehicle,
-                             merge_x, yields, sensor)
+        scenario = with_vehicle_type(
+            scenario, spec.vehicle, spec.yield_type if yields else spec.go_type
+        )
+        return scenario, cls(
+            dataclasses.replace(config, yield_share=share), spec.vehicle, merge_x, yields, sensor
+        )
 
-    def observe(self, time_s: float, ego_position_m: float, ego_speed_mps: float,
-                tracks) -> None:
+    def observe(self, time_s: float, ego_position_m: float, ego_speed_mps: float, tracks) -> None:
         """One frame's tracks (every frame, before the decision)."""
         if self.estimator is None:
             return

@@ -49,7 +49,10 @@ END_RULES: dict[str, tuple[str | None, str | None]] = {
     "ego-reaches": (None, "end_s_m"),
 }
 WINDOWS: dict[str, str | None] = {  # window -> the role it needs
-    "before-detection": STATIONARY, "until-merge": MERGING, "whole-episode": None}
+    "before-detection": STATIONARY,
+    "until-merge": MERGING,
+    "whole-episode": None,
+}
 CUSTOM = "custom"  # the kind of a scenario that names no preset
 
 
@@ -88,8 +91,8 @@ class EndCondition:
         ego = world.ego
         fronts = [world.other(i) for i in self.stationary]
         if all(o is not None for o in fronts) and all(
-                ego.position_m - ego.length_m >= o.position_m + PASSED_OBJECT_M
-                for o in fronts):
+            ego.position_m - ego.length_m >= o.position_m + PASSED_OBJECT_M for o in fronts
+        ):
             return "passed the object"
         return None
 
@@ -127,8 +130,7 @@ class Kind:
             if rule not in END_RULES:
                 raise ValueError(f"end rule {rule!r}: must be one of {tuple(END_RULES)}")
         if self.window not in WINDOWS:
-            raise ValueError(f"metric window {self.window!r}: must be one of "
-                             f"{tuple(WINDOWS)}")
+            raise ValueError(f"metric window {self.window!r}: must be one of {tuple(WINDOWS)}")
 
     @property
     def needs_merge(self) -> bool:
@@ -143,8 +145,11 @@ class Kind:
 
     def on_step(self, metrics, world) -> None:
         """Role-specific bookkeeping of one step's truth (after the common metrics)."""
-        if MERGING in self.roles and metrics.merge_x_m is not None \
-                and metrics.merging_id is not None:
+        if (
+            MERGING in self.roles
+            and metrics.merge_x_m is not None
+            and metrics.merging_id is not None
+        ):
             metrics.track_merge(world)
 
     def approach_mask(self, metrics, t: np.ndarray) -> np.ndarray:
@@ -164,32 +169,46 @@ class Kind:
         out: dict[str, Any] = {}
         if STATIONARY in self.roles:
             first = metrics.first_detection_s
-            out.update({
-                "first_detection_gap_m": _finite(metrics.first_detection_gap_m),
-                "speed_at_detection_mps": (float(v[t <= first][-1]) if first is not None
-                                           and (t <= first).any() else None),
-                "final_gap_m": _finite(metrics.final_gap_m),
-                "final_speed_mps": float(v[-1]) if v.size else None,
-            })
+            out.update(
+                {
+                    "first_detection_gap_m": _finite(metrics.first_detection_gap_m),
+                    "speed_at_detection_mps": (
+                        float(v[t <= first][-1])
+                        if first is not None and (t <= first).any()
+                        else None
+                    ),
+                    "final_gap_m": _finite(metrics.final_gap_m),
+                    "final_speed_mps": float(v[-1]) if v.size else None,
+                }
+            )
         if MERGING in self.roles:
-            out.update({
-                "gap_at_merge_m": _finite(metrics.gap_at_merge_m),
-                "headway_at_merge_s": _finite(metrics.headway_at_merge_s),
-                "ev_speed_at_merge_mps": _finite(metrics.ev_speed_at_merge_mps),
-                "mv_speed_at_merge_mps": _finite(metrics.mv_speed_at_merge_mps),
-            })
+            out.update(
+                {
+                    "gap_at_merge_m": _finite(metrics.gap_at_merge_m),
+                    "headway_at_merge_s": _finite(metrics.headway_at_merge_s),
+                    "ev_speed_at_merge_mps": _finite(metrics.ev_speed_at_merge_mps),
+                    "mv_speed_at_merge_mps": _finite(metrics.mv_speed_at_merge_mps),
+                }
+            )
         return out
 
-    def config_columns(self, sensor: Mapping[str, float], phantom: str, tree: bool
-                       ) -> dict[str, Any]:
+    def config_columns(
+        self, sensor: Mapping[str, float], phantom: str, tree: bool
+    ) -> dict[str, Any]:
         """The sensor and belief columns that describe the episodes: with a merging
         vehicle its speed noise (experiment 2's knob), else the detection curve's width
         and the phantom's placement (experiment 1's)."""
         if MERGING in self.roles:
-            return {"detection_width_m": None,
-                    "speed_noise_mps": sensor["speed_bias_std_mps"], "phantom": None}
-        return {"detection_width_m": sensor["detection_width_m"], "speed_noise_mps": None,
-                "phantom": phantom if tree else None}
+            return {
+                "detection_width_m": None,
+                "speed_noise_mps": sensor["speed_bias_std_mps"],
+                "phantom": None,
+            }
+        return {
+            "detection_width_m": sensor["detection_width_m"],
+            "speed_noise_mps": None,
+            "phantom": phantom if tree else None,
+        }
 
 
 KINDS: dict[str, Kind] = {}
@@ -202,13 +221,33 @@ def register(kind: Kind) -> Kind:
     return kind
 
 
-register(Kind("stationary-object", (STATIONARY,), ("stopped-behind-object", "passed-object"),
-              "before-detection",
-              "a stopped vehicle in the EV's lane beyond sensor range (experiment 1)"))
-register(Kind("highway-ramp", (MERGING,), ("after-merge",), "until-merge",
-              "a vehicle merging from an on-ramp into the EV's lane (experiment 2)"))
-register(Kind("highway", (), ("ego-reaches",), "whole-episode",
-              "a stretch of multi-lane highway with traffic, driven to its end"))
+register(
+    Kind(
+        "stationary-object",
+        (STATIONARY,),
+        ("stopped-behind-object", "passed-object"),
+        "before-detection",
+        "a stopped vehicle in the EV's lane beyond sensor range (experiment 1)",
+    )
+)
+register(
+    Kind(
+        "highway-ramp",
+        (MERGING,),
+        ("after-merge",),
+        "until-merge",
+        "a vehicle merging from an on-ramp into the EV's lane (experiment 2)",
+    )
+)
+register(
+    Kind(
+        "highway",
+        (),
+        ("ego-reaches",),
+        "whole-episode",
+        "a stretch of multi-lane highway with traffic, driven to its end",
+    )
+)
 
 
 def scenario_kind(name: str) -> Kind:

@@ -24,9 +24,19 @@ def _segments(lanes: list[tuple[Lane, float, float]]) -> tuple[np.ndarray, ...]:
         seg = np.hypot(d[:, 0], d[:, 1])
         keep = seg > 0.0
         seg_k = np.where(keep, seg, 1.0)
-        parts.append(np.column_stack((
-            pts[:-1, 0], pts[:-1, 1], d[:, 0] / seg_k, d[:, 1] / seg_k, seg,
-            offset + scale * cum[:-1], scale * (np.diff(cum) / seg_k)))[keep])
+        parts.append(
+            np.column_stack(
+                (
+                    pts[:-1, 0],
+                    pts[:-1, 1],
+                    d[:, 0] / seg_k,
+                    d[:, 1] / seg_k,
+                    seg,
+                    offset + scale * cum[:-1],
+                    scale * (np.diff(cum) / seg_k),
+                )
+            )[keep]
+        )
     table = np.concatenate(parts) if parts else np.zeros((0, 7))
     return tuple(np.ascontiguousarray(table[:, k]) for k in range(7))
 
@@ -42,7 +52,7 @@ def _pos_on(lane: Lane, lane_pos_m: float, x_m: float, y_m: float) -> float:
     seg = math.hypot(dx, dy)
     if seg <= 0.0:
         return lane_pos_m
-    along = ((x_m - ax) * (dx / seg) + (y_m - ay) * (dy / seg))
+    along = (x_m - ax) * (dx / seg) + (y_m - ay) * (dy / seg)
     span = lane.cum_m[i + 1] - lane.cum_m[i]
     return lane.cum_m[i] + along * (span / seg)
 
@@ -60,8 +70,16 @@ def _pos_table(lane: Lane) -> tuple[list, list]:
             segments.append(None)
             continue
         span = lane.cum_m[i + 1] - lane.cum_m[i]
-        segments.append((float(ax), float(ay), float(dx / seg), float(dy / seg),
-                         float(lane.cum_m[i]), float(span / seg)))
+        segments.append(
+            (
+                float(ax),
+                float(ay),
+                float(dx / seg),
+                float(dy / seg),
+                float(lane.cum_m[i]),
+                float(span / seg),
+            )
+        )
     return [float(c) for c in lane.cum_m], segments
 
 

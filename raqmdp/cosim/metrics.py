@@ -54,8 +54,7 @@ def _pair(ego: VehicleTruth, other: VehicleTruth) -> tuple[float, float, float, 
     """(bumper gap, follower speed, leader speed, closing speed) of EV and other."""
     d = other.position_m - ego.position_m
     if d > 0:
-        return d - other.length_m, ego.speed_mps, other.speed_mps, \
-            ego.speed_mps - other.speed_mps
+        return d - other.length_m, ego.speed_mps, other.speed_mps, ego.speed_mps - other.speed_mps
     return -d - ego.length_m, other.speed_mps, ego.speed_mps, other.speed_mps - ego.speed_mps
 
 
@@ -103,8 +102,7 @@ class EpisodeMetrics:
 
     def __post_init__(self) -> None:
         if self.kind is None:
-            self.kind = KINDS["highway-ramp" if self.merge_x_m is not None
-                              else "stationary-object"]
+            self.kind = KINDS["highway-ramp" if self.merge_x_m is not None else "stationary-object"]
 
     @property
     def _kind(self) -> Kind:
@@ -120,8 +118,9 @@ class EpisodeMetrics:
             self.first_detection_s = time_s
             self.first_detection_gap_m = gap_m
 
-    def on_lane_change_command(self, time_s: float, from_lane: int, to_lane: int,
-                               duration_s: float = LANE_CHANGE_S) -> None:
+    def on_lane_change_command(
+        self, time_s: float, from_lane: int, to_lane: int, duration_s: float = LANE_CHANGE_S
+    ) -> None:
         """The planner commanded a change from main-road lane from_lane to to_lane at
         time_s, to take duration_s. It is aborted unless the EV is on to_lane by
         time_s + duration_s + ABORT_MARGIN_S; repeating the command while it is pending
@@ -129,11 +128,15 @@ class EpisodeMetrics:
         if from_lane == to_lane:
             return
         for c in self.commands:
-            if not c.done and (c.from_lane, c.to_lane) == (from_lane, to_lane) \
-                    and time_s <= c.deadline_s:
+            if (
+                not c.done
+                and (c.from_lane, c.to_lane) == (from_lane, to_lane)
+                and time_s <= c.deadline_s
+            ):
                 return
-        self.commands.append(_Command(time_s, int(from_lane), int(to_lane),
-                                      time_s + duration_s + ABORT_MARGIN_S))
+        self.commands.append(
+            _Command(time_s, int(from_lane), int(to_lane), time_s + duration_s + ABORT_MARGIN_S)
+        )
 
     def on_step(self, world: WorldSnapshot, applied_accel_mps2: float) -> float:
         """Record one step's truth; returns the true gap to the nearest vehicle ahead."""
@@ -153,8 +156,9 @@ class EpisodeMetrics:
                 self.crashed = True
             self.min_gap_m = min(self.min_gap_m, gap)
             if follower_speed > 0.5:
-                self.min_time_headway_s = min(self.min_time_headway_s,
-                                              max(gap, 0.0) / follower_speed)
+                self.min_time_headway_s = min(
+                    self.min_time_headway_s, max(gap, 0.0) / follower_speed
+                )
             if closing > 0:
                 self.min_ttc_lane_s = min(self.min_ttc_lane_s, max(gap, 0.0) / closing)
         self._kind.on_step(self, world)
@@ -173,8 +177,9 @@ class EpisodeMetrics:
             return
         other = world.other(vid) if vid is not None else None
         if other is not None:
-            self.max_follower_brake_mps2 = max(self.max_follower_brake_mps2 or 0.0,
-                                               -other.accel_mps2)
+            self.max_follower_brake_mps2 = max(
+                self.max_follower_brake_mps2 or 0.0, -other.accel_mps2
+            )
 
     def _lanes(self, world: WorldSnapshot) -> None:
         ego = world.ego
@@ -184,11 +189,14 @@ class EpisodeMetrics:
             self.lane_changes += 1
             why = self._unsafe(world)
             self.unsafe_lane_changes += why is not None
-            behind = [o for o in world.others if shares_lane(ego, o)
-                      and o.position_m <= ego.position_m]
+            behind = [
+                o for o in world.others if shares_lane(ego, o) and o.position_m <= ego.position_m
+            ]
             follower = max(behind, key=lambda o: o.position_m, default=None)
-            self.follower_watch = (follower.id if follower else None,
-                                   world.time_s + FOLLOWER_WATCH_S)
+            self.follower_watch = (
+                follower.id if follower else None,
+                world.time_s + FOLLOWER_WATCH_S,
+            )
             self.max_follower_brake_mps2 = self.max_follower_brake_mps2 or 0.0
             self.lane_change_log.append((world.time_s, self.lane, lane, why))
             for c in self.commands:
@@ -232,8 +240,12 @@ class EpisodeMetrics:
         if mv is not None and self.mv_merge_s is None and mv.position_m >= self.merge_x_m:
             self.mv_merge_s = world.time_s
             self.mv_speed_at_merge_mps = mv.speed_mps
-        if self.merge_instant_s is None and self.ev_merge_s is not None \
-                and self.mv_merge_s is not None and mv is not None:
+        if (
+            self.merge_instant_s is None
+            and self.ev_merge_s is not None
+            and self.mv_merge_s is not None
+            and mv is not None
+        ):
             self.merge_instant_s = world.time_s
             self.ev_speed_at_merge_mps = ego.speed_mps
             if mv.road_lane != ego.road_lane:  # the EV moved over: no gap in one lane
@@ -283,15 +295,22 @@ class EpisodeMetrics:
             "sim_time_s": float(t[-1] - t[0]) if t.size else 0.0,
         }
         out.update(self._kind.columns(self, t, v))
-        out.update({
-            "v_mean_stretch_mps": float(v.mean()) if v.size else None,
-            "min_ttc_lane_s": finite(self.min_ttc_lane_s),
-            "lane_changes": self.lane_changes,
-            "unsafe_lane_changes": self.unsafe_lane_changes,
-            "aborted_lane_changes": self.aborted_lane_changes,
-            "max_follower_brake_mps2": (None if self.max_follower_brake_mps2 is None
-                                        else round(self.max_follower_brake_mps2, 6)),
-            **{f"time_lane{i}_s": round(self.lane_steps.get(i, 0) * self.step_s, 6)
-               for i in range(LANE_COLUMNS)},
-        })
+        out.update(
+            {
+                "v_mean_stretch_mps": float(v.mean()) if v.size else None,
+                "min_ttc_lane_s": finite(self.min_ttc_lane_s),
+                "lane_changes": self.lane_changes,
+                "unsafe_lane_changes": self.unsafe_lane_changes,
+                "aborted_lane_changes": self.aborted_lane_changes,
+                "max_follower_brake_mps2": (
+                    None
+                    if self.max_follower_brake_mps2 is None
+                    else round(self.max_follower_brake_mps2, 6)
+                ),
+                **{
+                    f"time_lane{i}_s": round(self.lane_steps.get(i, 0) * self.step_s, 6)
+                    for i in range(LANE_COLUMNS)
+                },
+            }
+        )
         return out

@@ -44,8 +44,12 @@ class MotionConfig:
 
 
 class MotionPlanner:
-    def __init__(self, idm: IDMParams = IDMParams(), config: MotionConfig = MotionConfig(),
-                 stop: StopParams = StopParams()):
+    def __init__(
+        self,
+        idm: IDMParams = IDMParams(),
+        config: MotionConfig = MotionConfig(),
+        stop: StopParams = StopParams(),
+    ):
         self.idm = idm
         self.config = config
         self.stop = stop
@@ -53,17 +57,25 @@ class MotionPlanner:
 
     def safety_acceleration(self, speed_mps: float, gap_m: float, lead_speed_mps: float) -> float:
         """Rule 1: a_ref toward the lead (free-road IDM when gap_m is inf)."""
-        return reference_acceleration(speed_mps, gap_m, lead_speed_mps,
-                                      kernel_p=self._kernel_params)
+        return reference_acceleration(
+            speed_mps, gap_m, lead_speed_mps, kernel_p=self._kernel_params
+        )
 
-    def command(self, action: Action, speed_mps: float, prev_accel_mps2: float,
-                gap_m: float = math.inf, lead_speed_mps: float = 0.0) -> float:
+    def command(
+        self,
+        action: Action,
+        speed_mps: float,
+        prev_accel_mps2: float,
+        gap_m: float = math.inf,
+        lead_speed_mps: float = 0.0,
+    ) -> float:
         """The acceleration to apply for the next step [m/s^2]."""
         a_safe = self.safety_acceleration(speed_mps, gap_m, lead_speed_mps)
         # Safety overrides the interval when a_ref asks for more braking than its lower
         # bound, or for all there is (a_ref at -b_max: the need may be larger still).
-        override = math.isfinite(gap_m) and (a_safe < action.accel_min_mps2
-                                             or a_safe <= -self.idm.b_max_mps2 + 1e-9)
+        override = math.isfinite(gap_m) and (
+            a_safe < action.accel_min_mps2 or a_safe <= -self.idm.b_max_mps2 + 1e-9
+        )
         if override:
             a = a_safe
         else:

@@ -151,8 +151,9 @@ def _lane(element: ET.Element, edge: str, internal: bool) -> Lane:
     try:
         length = float(element.get("length", ""))  # missing: refused as a wrong one is
     except (TypeError, ValueError):
-        raise NetGeometryError(f"lane {lane_id!r}: length {element.get('length')!r} is not "
-                               f"a number") from None
+        raise NetGeometryError(
+            f"lane {lane_id!r}: length {element.get('length')!r} is not a number"
+        ) from None
     seg = np.hypot(np.diff(shape[:, 0]), np.diff(shape[:, 1]))
     total = float(seg.sum())
     scale = length / total if total > 0 else 1.0
@@ -173,8 +174,9 @@ def read_net(net_path: str | Path) -> Net:
         internal = edge.get("function") == "internal"
         if edge.get("function") in ("walkingarea", "crossing"):
             continue
-        lanes = sorted((_lane(e, edge_id, internal) for e in edge.iter("lane")),
-                       key=lambda lane: lane.index)
+        lanes = sorted(
+            (_lane(e, edge_id, internal) for e in edge.iter("lane")), key=lambda lane: lane.index
+        )
         for lane in lanes:
             net.lanes[lane.id] = lane
         net.edges[edge_id] = [lane.id for lane in lanes]
@@ -182,8 +184,13 @@ def read_net(net_path: str | Path) -> Net:
             net.edge_nodes[edge_id] = (_attr(edge, "from"), _attr(edge, "to"))
     net.successors = {lane_id: [] for lane_id in net.lanes}
     for conn in root.iter("connection"):
-        c = Connection(_attr(conn, "from"), int(_attr(conn, "fromLane")), _attr(conn, "to"),
-                       int(_attr(conn, "toLane")), conn.get("via"))
+        c = Connection(
+            _attr(conn, "from"),
+            int(_attr(conn, "fromLane")),
+            _attr(conn, "to"),
+            int(_attr(conn, "toLane")),
+            conn.get("via"),
+        )
         from_lane = f"{c.from_edge}_{c.from_lane}"
         to_lane = c.via or f"{c.to_edge}_{c.to_lane}"
         if from_lane in net.successors and to_lane in net.lanes:
@@ -193,7 +200,8 @@ def read_net(net_path: str | Path) -> Net:
     for junction in root.iter("junction"):
         junction_id = _attr(junction, "id")
         net.junctions[junction_id] = Junction(
-            junction_id, float(junction.get("x", "nan")), float(junction.get("y", "nan")))
+            junction_id, float(junction.get("x", "nan")), float(junction.get("y", "nan"))
+        )
         for lane_id in (junction.get("intLanes") or "").split():
             net.junction_of[lane_id] = junction_id
     return net

@@ -48,19 +48,22 @@ def parse_shape(path: Path, field: str, shape: str) -> np.ndarray:
     for item in shape.split():
         parts = item.split(",")
         if len(parts) not in (2, 3):  # x,y or x,y,z (the height plays no role in 2D)
-            raise ScenarioError(path, field, f"point {item!r} is not allowed: must be "
-                                             f'"x,y" (shape "x1,y1 x2,y2 ...")')
+            raise ScenarioError(
+                path,
+                field,
+                f'point {item!r} is not allowed: must be "x,y" (shape "x1,y1 x2,y2 ...")',
+            )
         try:
             x, y = float(parts[0]), float(parts[1])
         except ValueError:
-            raise ScenarioError(path, field, f"point {item!r}: x and y must be numbers"
-                                ) from None
+            raise ScenarioError(path, field, f"point {item!r}: x and y must be numbers") from None
         if not (np.isfinite(x) and np.isfinite(y)):
             raise ScenarioError(path, field, f"point {item!r}: x and y must be finite")
         points.append((x, y))
     if len(points) < 2:
-        raise ScenarioError(path, field, f"{shape!r} has {len(points)} point(s): an "
-                                         f"occluder needs at least 2")
+        raise ScenarioError(
+            path, field, f"{shape!r} has {len(points)} point(s): an occluder needs at least 2"
+        )
     return np.array(points, dtype=np.float64)
 
 
@@ -78,8 +81,9 @@ def shape_segments(points: np.ndarray, closed: bool) -> np.ndarray:
     return segments[keep]
 
 
-def read_occluders(paths: Iterable[str | Path],
-                   types: Iterable[str] = OCCLUDER_TYPES) -> np.ndarray:
+def read_occluders(
+    paths: Iterable[str | Path], types: Iterable[str] = OCCLUDER_TYPES
+) -> np.ndarray:
     """Occluder segments float64 [m, 4] (x0, y0, x1, y1) of the `<poly>` elements of the
     given additional files whose type marks an occluder (`is_occluder_type`), in file
     order. Raises ScenarioError for a missing or malformed file or a bad shape."""
@@ -92,8 +96,11 @@ def read_occluders(paths: Iterable[str | Path],
             if not is_occluder_type(poly.get("type", ""), wanted):
                 continue
             if poly.get("geo", "").strip().lower() in _TRUE:
-                raise ScenarioError(path, f"poly {name}.geo", "lon/lat shapes are not "
-                                    "supported: give the shape in the network's x, y")
+                raise ScenarioError(
+                    path,
+                    f"poly {name}.geo",
+                    "lon/lat shapes are not supported: give the shape in the network's x, y",
+                )
             shape = poly.get("shape")
             if shape is None:
                 raise ScenarioError(path, f"poly {name}.shape", 'missing: "x1,y1 x2,y2 ..."')
@@ -124,7 +131,6 @@ def scenario_additional_files(folder: str | Path) -> tuple[Path, ...]:
     return tuple(dict.fromkeys(found))
 
 
-def scenario_occluders(folder: str | Path,
-                       types: Iterable[str] = OCCLUDER_TYPES) -> np.ndarray:
+def scenario_occluders(folder: str | Path, types: Iterable[str] = OCCLUDER_TYPES) -> np.ndarray:
     """Occluder segments [m, 4] of a scenario folder (`scenario_additional_files`)."""
     return read_occluders(scenario_additional_files(folder), types)

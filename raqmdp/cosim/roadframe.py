@@ -88,8 +88,7 @@ class RouteFrame:
     # ------------------------------------------------------------------ construction
 
     @classmethod
-    def from_net(cls, net_path: str | Path | Net, route_edges: tuple[str, ...]
-                 ) -> RouteFrame:
+    def from_net(cls, net_path: str | Path | Net, route_edges: tuple[str, ...]) -> RouteFrame:
         net = net_path if isinstance(net_path, Net) else read_net(net_path)
         return cls(net, tuple(route_edges))
 
@@ -99,8 +98,9 @@ class RouteFrame:
             raise NetGeometryError("the ego's route has no edges")
         for edge in route:
             if edge not in net.edge_nodes:
-                raise NetGeometryError(f"the ego's route edge {edge!r} is not a normal edge "
-                                       f"of {net.path.name}")
+                raise NetGeometryError(
+                    f"the ego's route edge {edge!r} is not a normal edge of {net.path.name}"
+                )
         shifts = self._shifts()
         offset = 0.0
         for k, edge in enumerate(route):
@@ -128,13 +128,19 @@ class RouteFrame:
         net, route = self.net, self.route
         shifts = [0]
         for a, b in zip(route, route[1:]):
-            diffs = {c.from_lane - c.to_lane for c in net.connections
-                     if c.from_edge == a and c.to_edge == b}
+            diffs = {
+                c.from_lane - c.to_lane
+                for c in net.connections
+                if c.from_edge == a and c.to_edge == b
+            }
             if not diffs:
-                raise NetGeometryError(f"the ego's route goes from edge {a!r} to {b!r}, but "
-                                       f"{net.path.name} has no connection between them")
-            shifts.append(shifts[-1] + min(sorted(diffs), key=lambda d: (
-                self._misalignment(a, b, d), abs(d))))
+                raise NetGeometryError(
+                    f"the ego's route goes from edge {a!r} to {b!r}, but "
+                    f"{net.path.name} has no connection between them"
+                )
+            shifts.append(
+                shifts[-1] + min(sorted(diffs), key=lambda d: (self._misalignment(a, b, d), abs(d)))
+            )
         low = min(shifts)
         return [s - low for s in shifts]
 
@@ -153,8 +159,9 @@ class RouteFrame:
         conns = [c for c in net.connections if c.from_edge == a and c.to_edge == b]
         chains = [(c, net.via_chain(c)) for c in conns]
         lengths = [sum(net.lanes[i].length_m for i in chain) for _, chain in chains]
-        straight = [n for (c, _), n in zip(chains, lengths)
-                    if c.from_lane + shift_a == c.to_lane + shift_b]
+        straight = [
+            n for (c, _), n in zip(chains, lengths) if c.from_lane + shift_a == c.to_lane + shift_b
+        ]
         span = median_high(straight or lengths) if lengths else 0.0
         for (c, chain), total in zip(chains, lengths):
             scale = span / total if total > 0 else 1.0
@@ -199,8 +206,11 @@ class RouteFrame:
         the route edge after its junction)."""
         if edge not in self.edge_shifts:
             lane = self.net.edges.get(edge, [None])[0]
-            later = [e for e in self.route if self.edge_offsets[e] >=
-                     self.frame(lane).offset_m] if lane in self._frames else []
+            later = (
+                [e for e in self.route if self.edge_offsets[e] >= self.frame(lane).offset_m]
+                if lane in self._frames
+                else []
+            )
             edge = later[0] if later else self.route[-1]
         return road_lane - self.edge_shifts[edge]
 
@@ -219,8 +229,10 @@ class RouteFrame:
         chain = self._segments.get(key)
         if chain is None:
             chain = self._segments[key] = _segments(
-                self._lane_chain[key] if key is not None
-                else [x for r in sorted(self._lane_chain) for x in self._lane_chain[r]])
+                self._lane_chain[key]
+                if key is not None
+                else [x for r in sorted(self._lane_chain) for x in self._lane_chain[r]]
+            )
         ax, ay, ux, uy, seg, s0, per_m = chain
         along = np.minimum(seg, np.maximum(0.0, (x_m - ax) * ux + (y_m - ay) * uy))
         d2 = (x_m - (ax + along * ux)) ** 2 + (y_m - (ay + along * uy)) ** 2
@@ -240,13 +252,16 @@ class RouteFrame:
         edges (first to last; a gap between is not modelled), and the merge, if any."""
         extents = []
         for r in range(self.n_lanes):
-            spans = [(o, o + s * lane.length_m) for lane, o, s in self._lane_chain.get(r, [])
-                     if not lane.internal]
-            extents.append((min(a for a, _ in spans), max(b for _, b in spans))
-                           if spans else (0.0, 1e-3))
+            spans = [
+                (o, o + s * lane.length_m)
+                for lane, o, s in self._lane_chain.get(r, [])
+                if not lane.internal
+            ]
+            extents.append(
+                (min(a for a, _ in spans), max(b for _, b in spans)) if spans else (0.0, 1e-3)
+            )
         merge = self.merge
-        return Road(tuple(extents), merge.s_m if merge else None,
-                    merge.road_lane if merge else 0)
+        return Road(tuple(extents), merge.s_m if merge else None, merge.road_lane if merge else 0)
 
     # ------------------------------------------------------------------ off the route
 
@@ -307,13 +322,17 @@ class RouteFrame:
         node = None
         for step in reversed(path[:-1]):
             lane = net.lanes[step]
-            node = net.junction_of.get(step) if lane.internal else \
-                net.edge_nodes.get(lane.edge, (None, None))[1]
+            node = (
+                net.junction_of.get(step)
+                if lane.internal
+                else net.edge_nodes.get(lane.edge, (None, None))[1]
+            )
             if node is not None:
                 break
         junction = net.junctions.get(node) if node is not None else None
-        edges = tuple(dict.fromkeys(net.lanes[p].edge for p in path[:-1]
-                                    if not net.lanes[p].internal))
+        edges = tuple(
+            dict.fromkeys(net.lanes[p].edge for p in path[:-1] if not net.lanes[p].internal)
+        )
         if junction is None or not math.isfinite(junction.x_m):
             start = self.position_m(path[-1], 0.0, *net.lanes[path[-1]].point_at(0.0))
             return Merge(node or "", float(start), join.road_lane, edges, (start, start))
@@ -338,9 +357,11 @@ class RouteFrame:
             path = self._path_to_route(lane_id)
             if path is not None and join_edge in (None, self.net.lanes[path[-1]].edge):
                 return self.merge_of(path)
-        raise NetGeometryError(f"edge {feeder!r} has no connection into the ego's route "
-                               f"{'edge ' + repr(join_edge) if join_edge else ''} in "
-                               f"{self.net.path.name}")
+        raise NetGeometryError(
+            f"edge {feeder!r} has no connection into the ego's route "
+            f"{'edge ' + repr(join_edge) if join_edge else ''} in "
+            f"{self.net.path.name}"
+        )
 
     def _crossing(self, lane: Lane, s_m: float, road_lane: int) -> float | None:
         """Lane position where the lane's shape, projected onto the road lane, first

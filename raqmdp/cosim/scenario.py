@@ -27,18 +27,31 @@ from typing import Any, Mapping
 from .kinds import CUSTOM, END_RULES, KINDS as KIND_REGISTRY, ROLES, WINDOWS, Kind
 from .net import NetGeometryError
 from .roadframe import RouteFrame, net_of
-from .scenario_files import (NETCONVERT_OPTIONS, ScenarioError, build_from_sources,  # noqa: F401
-                             cache_root, check_route_order, parse_xml, read_sumocfg,
-                             read_toml, route_definitions, route_ids, vehicle_routes,
-                             warn_if_stale)
+from .scenario_files import (
+    ScenarioError,
+    build_from_sources,  # noqa: F401
+    cache_root,
+    check_route_order,
+    parse_xml,
+    read_toml,
+)
 from .scenario_tables import Problems, as_float, finite_nonnegative, finite_positive
 
 SCENARIO_FILE = "scenario.toml"
 KINDS = tuple(KIND_REGISTRY)  # the preset kinds (raqmdp.cosim.kinds)
 ACTION_SPACES = ("lane-keep", "lane-change")  # [planner] actions: the default action space
 MERGE_TOLERANCE_M = 0.5  # how far a given merge.x_m may lie from the net's merge point
-TOP_TABLES = {"scenario", "ego", "objects", "merge", "sensor", "episode", "planner",
-              "traffic", "intention"}  # [intention]: raqmdp.cosim.intention
+TOP_TABLES = {
+    "scenario",
+    "ego",
+    "objects",
+    "merge",
+    "sensor",
+    "episode",
+    "planner",
+    "traffic",
+    "intention",
+}  # [intention]: raqmdp.cosim.intention
 _cache_root = cache_root  # the name other modules import
 
 
@@ -200,34 +213,46 @@ def _find_folder(name_or_path: str | Path) -> Path:
         library = scenarios_dir()
         candidate = library / str(name_or_path)
         if not candidate.is_dir():
-            known = sorted(p.name for p in library.iterdir() if p.is_dir()) \
-                if library.is_dir() else []
-            raise ScenarioError(name_or_path, "scenario",
-                                f"no such scenario folder; give a folder path or one of "
-                                f"{known} (under {library})")
+            known = (
+                sorted(p.name for p in library.iterdir() if p.is_dir()) if library.is_dir() else []
+            )
+            raise ScenarioError(
+                name_or_path,
+                "scenario",
+                f"no such scenario folder; give a folder path or one of {known} (under {library})",
+            )
     folder = candidate.resolve()
     if not (folder / SCENARIO_FILE).is_file():
-        raise ScenarioError(folder / SCENARIO_FILE, "file",
-                            "missing: a scenario folder needs one scenario.toml")
+        raise ScenarioError(
+            folder / SCENARIO_FILE, "file", "missing: a scenario folder needs one scenario.toml"
+        )
     return folder
 
 
-def with_overrides(scenario: Scenario, *, sensor: Mapping[str, Any] | None = None,
-                   max_time_s: float | None = None,
-                   end_after_merge_s: float | None = None,
-                   traffic_density: float | None = None) -> Scenario:
+def with_overrides(
+    scenario: Scenario,
+    *,
+    sensor: Mapping[str, Any] | None = None,
+    max_time_s: float | None = None,
+    end_after_merge_s: float | None = None,
+    traffic_density: float | None = None,
+) -> Scenario:
     """A copy of the scenario with some sensor / episode / traffic fields replaced
     (validated). traffic_density [vehicles/km/lane] needs a [traffic] table, except 0."""
     where = scenario.folder / SCENARIO_FILE
     if traffic_density is not None:
         density = check_density(where, "traffic_density", traffic_density)
         if scenario.traffic is not None:
-            scenario = dataclasses.replace(scenario, traffic=dataclasses.replace(
-                scenario.traffic, density_per_km=density))
+            scenario = dataclasses.replace(
+                scenario, traffic=dataclasses.replace(scenario.traffic, density_per_km=density)
+            )
         elif density != 0.0:
-            raise ScenarioError(where, "traffic_density",
-                                f"{traffic_density!r}: scenario {scenario.name!r} has no "
-                                f"[traffic] table to fill; only 0 is allowed for it")
+            raise ScenarioError(
+                where,
+                "traffic_density",
+                f"{traffic_density!r}: scenario {scenario.name!r} has no "
+                f"[traffic] table to fill; only 0 is allowed for it",
+            )
     new_sensor = scenario.sensor
     if sensor:
         new_sensor = validate_sensor(where, {**scenario.sensor, **sensor})
@@ -236,14 +261,18 @@ def with_overrides(scenario: Scenario, *, sensor: Mapping[str, Any] | None = Non
         if value is not None:
             v = as_float(value)
             if v is None or not finite_positive(v):
-                raise ScenarioError(where, f"episode.{name}",
-                                    f"{value!r} is not allowed: must be a finite number > 0")
+                raise ScenarioError(
+                    where,
+                    f"episode.{name}",
+                    f"{value!r} is not allowed: must be a finite number > 0",
+                )
             episode = dataclasses.replace(episode, **{name: v})
     return dataclasses.replace(scenario, sensor=new_sensor, episode=episode)
 
 
-def validate_sensor(path: str | Path, table: Mapping[str, Any],
-                    problems: Problems | None = None) -> dict[str, float]:
+def validate_sensor(
+    path: str | Path, table: Mapping[str, Any], problems: Problems | None = None
+) -> dict[str, float]:
     """The [sensor] table as floats with defaults filled in; raises ScenarioError (or
     records into `problems`)."""
     own = problems is None
@@ -254,8 +283,9 @@ def validate_sensor(path: str | Path, table: Mapping[str, Any],
         if isinstance(table["line_of_sight"], bool):
             out["line_of_sight"] = table["line_of_sight"]
         else:
-            problems.add("sensor.line_of_sight", f"{table['line_of_sight']!r}: must be true "
-                                                 f"or false")
+            problems.add(
+                "sensor.line_of_sight", f"{table['line_of_sight']!r}: must be true or false"
+            )
     for key, (check, allowed) in _SENSOR_RULES.items():
         if key != "range_m" and key not in table:
             continue
@@ -270,29 +300,41 @@ def validate_sensor(path: str | Path, table: Mapping[str, Any],
 def check_density(path, field: str, raw: Any) -> float:
     value = as_float(raw)
     if value is None or not finite_nonnegative(value):
-        raise ScenarioError(path, field, f"{raw!r} is not allowed: must be a finite number "
-                                         f">= 0 (vehicles per km per lane)")
+        raise ScenarioError(
+            path,
+            field,
+            f"{raw!r} is not allowed: must be a finite number >= 0 (vehicles per km per lane)",
+        )
     return value + 0.0
 
 
-def declared_kind(problems: Problems, head: Mapping, episode: Mapping,
-                  objects: tuple[ObjectOfInterest, ...]) -> tuple[str, Kind]:
+def declared_kind(
+    problems: Problems, head: Mapping, episode: Mapping, objects: tuple[ObjectOfInterest, ...]
+) -> tuple[str, Kind]:
     """(kind name, Kind): the preset named by [scenario] kind with the [episode] end /
     metric_window it declares instead, or a custom kind from those declarations."""
     name = head.get("kind", CUSTOM)
     if name != CUSTOM and name not in KIND_REGISTRY:
-        problems.add("scenario.kind", f"{name!r} is not one of {KINDS + (CUSTOM,)} "
-                                      f"(leave it out and declare [episode] end)")
+        problems.add(
+            "scenario.kind",
+            f"{name!r} is not one of {KINDS + (CUSTOM,)} (leave it out and declare [episode] end)",
+        )
         name = CUSTOM
     preset = KIND_REGISTRY.get(name)
     end = episode.get("end", list(preset.end) if preset else [])
     if not isinstance(end, list) or not all(r in END_RULES for r in end):
-        problems.add("episode.end", f"{end!r}: must be a list of end rules from "
-                                    f"{tuple(END_RULES)}")
+        problems.add("episode.end", f"{end!r}: must be a list of end rules from {tuple(END_RULES)}")
         end = list(preset.end) if preset else []
-    window = problems.choice(episode, "episode", "metric_window", tuple(WINDOWS),
-                             default=preset.window if preset else "whole-episode") \
+    window = (
+        problems.choice(
+            episode,
+            "episode",
+            "metric_window",
+            tuple(WINDOWS),
+            default=preset.window if preset else "whole-episode",
+        )
         or "whole-episode"
+    )
     roles = preset.roles if preset else tuple(dict.fromkeys(o.role for o in objects))
     return name, Kind(name, roles, tuple(end), window, preset.description if preset else "")
 
@@ -302,21 +344,39 @@ def check_roles(problems: Problems, kind: Kind, objects: tuple[ObjectOfInterest,
     played by an object."""
     for i, obj in enumerate(objects):
         if obj.role not in kind.roles:
-            problems.add(f"objects[{i}].role", f"{obj.role!r} is not allowed in a {kind.name} "
-                                               f"scenario: allowed roles {kind.roles}")
+            problems.add(
+                f"objects[{i}].role",
+                f"{obj.role!r} is not allowed in a {kind.name} "
+                f"scenario: allowed roles {kind.roles}",
+            )
     present = {o.role for o in objects}
     for rule in kind.end:
         role, _ = END_RULES[rule]
         if role is not None and role not in present:
-            problems.add("episode.end", f"rule {rule!r} needs an [[objects]] entry with role "
-                                        f"{role!r}")
+            problems.add(
+                "episode.end", f"rule {rule!r} needs an [[objects]] entry with role {role!r}"
+            )
     role = WINDOWS[kind.window]
     if role is not None and role not in present:
-        problems.add("episode.metric_window", f"{kind.window!r} needs an object with role "
-                                              f"{role!r}")
+        problems.add("episode.metric_window", f"{kind.window!r} needs an object with role {role!r}")
 
 
-__all__ = ["ACTION_SPACES", "EpisodeSpec", "KINDS", "MergeSpec", "ObjectOfInterest", "ROLES",
-           "SCENARIO_FILE", "Scenario", "ScenarioError", "TrafficSpec", "load_scenario",
-           "parse_xml", "scenarios_dir", "validate_sensor", "with_overrides",
-           "NetGeometryError", "check_route_order"]
+__all__ = [
+    "ACTION_SPACES",
+    "EpisodeSpec",
+    "KINDS",
+    "MergeSpec",
+    "ObjectOfInterest",
+    "ROLES",
+    "SCENARIO_FILE",
+    "Scenario",
+    "ScenarioError",
+    "TrafficSpec",
+    "load_scenario",
+    "parse_xml",
+    "scenarios_dir",
+    "validate_sensor",
+    "with_overrides",
+    "NetGeometryError",
+    "check_route_order",
+]

@@ -27,8 +27,13 @@ class ScenarioError(ValueError):
     `problems`: every (field, message) found in one pass over the file; str() names them
     all, so a user fixes the file once, not once per field."""
 
-    def __init__(self, path: str | Path, field: str, message: str,
-                 problems: list[tuple[str, str]] | None = None):
+    def __init__(
+        self,
+        path: str | Path,
+        field: str,
+        message: str,
+        problems: list[tuple[str, str]] | None = None,
+    ):
         super().__init__(str(path), field, message, problems)  # args: pickled as given
         self.path = str(path)
         self.field = field
@@ -43,6 +48,7 @@ class ScenarioError(ValueError):
 
 
 # ---------------------------------------------------------------------------- files
+
 
 def read_toml(path: Path) -> dict:
     try:
@@ -60,8 +66,9 @@ def parse_xml(path: Path) -> ET.Element:
         return ET.parse(path).getroot()
     except ET.ParseError as exc:
         line, column = exc.position
-        raise ScenarioError(path, f"line {line}, column {column}",
-                            f"malformed XML ({exc}): fix the file") from None
+        raise ScenarioError(
+            path, f"line {line}, column {column}", f"malformed XML ({exc}): fix the file"
+        ) from None
 
 
 def additional_files(cfg_path: Path) -> tuple[Path, ...]:
@@ -70,8 +77,9 @@ def additional_files(cfg_path: Path) -> tuple[Path, ...]:
     root = parse_xml(cfg_path)
     element = root.find(".//additional-files")
     value = "" if element is None else element.get("value") or ""
-    out = tuple((cfg_path.parent / item.strip()).resolve()
-                for item in value.split(",") if item.strip())
+    out = tuple(
+        (cfg_path.parent / item.strip()).resolve() for item in value.split(",") if item.strip()
+    )
     for path in out:
         parse_xml(path)
     return out
@@ -91,8 +99,11 @@ def read_sumocfg(cfg_path: Path) -> tuple[Path, tuple[Path, ...]]:
     if not route_value:
         raise ScenarioError(cfg_path, "input.route-files", "missing: name the .rou.xml")
     net = (cfg_path.parent / net_value).resolve()
-    routes = tuple((cfg_path.parent / item.strip()).resolve()
-                   for item in route_value.split(",") if item.strip())
+    routes = tuple(
+        (cfg_path.parent / item.strip()).resolve()
+        for item in route_value.split(",")
+        if item.strip()
+    )
     parse_xml(net)
     for route in routes:
         check_route_order(route)
@@ -100,18 +111,25 @@ def read_sumocfg(cfg_path: Path) -> tuple[Path, tuple[Path, ...]]:
 
 
 def _sources(folder: Path) -> dict[str, list[Path]]:
-    return {suffix: sorted(folder.glob(f"*{suffix}"))
-            for suffix in (".nod.xml", ".edg.xml", ".con.xml", ".rou.xml", ".add.xml")}
+    return {
+        suffix: sorted(folder.glob(f"*{suffix}"))
+        for suffix in (".nod.xml", ".edg.xml", ".con.xml", ".rou.xml", ".add.xml")
+    }
 
 
 def warn_if_stale(folder: Path, net: Path) -> None:
-    sources = [p for suffix in (".nod.xml", ".edg.xml", ".con.xml")
-               for p in _sources(folder)[suffix]]
+    sources = [
+        p for suffix in (".nod.xml", ".edg.xml", ".con.xml") for p in _sources(folder)[suffix]
+    ]
     for source in sources:
         parse_xml(source)
     if net.is_file() and any(p.stat().st_mtime > net.stat().st_mtime + 1.0 for p in sources):
-        logger.warning("%s is older than its plain sources in %s: rerun the netconvert "
-                       "command in that folder's README.md", net.name, folder)
+        logger.warning(
+            "%s is older than its plain sources in %s: rerun the netconvert "
+            "command in that folder's README.md",
+            net.name,
+            folder,
+        )
 
 
 def _netconvert() -> Path:
@@ -138,9 +156,12 @@ def build_from_sources(folder: Path, toml_path: Path) -> tuple[Path, Path, tuple
     found = _sources(folder)
     for suffix in (".nod.xml", ".edg.xml"):
         if len(found[suffix]) != 1:
-            raise ScenarioError(toml_path, "scenario.sumocfg",
-                                f"not given, so the folder needs exactly one *{suffix} "
-                                f"(found {len(found[suffix])}) to build the net from")
+            raise ScenarioError(
+                toml_path,
+                "scenario.sumocfg",
+                f"not given, so the folder needs exactly one *{suffix} "
+                f"(found {len(found[suffix])}) to build the net from",
+            )
     if len(found[".con.xml"]) > 1:
         raise ScenarioError(folder, "*.con.xml", "at most one connection file is allowed")
     if not found[".rou.xml"]:
@@ -158,28 +179,43 @@ def build_from_sources(folder: Path, toml_path: Path) -> tuple[Path, Path, tuple
     build.mkdir(parents=True, exist_ok=True)
     net = build / f"{folder.name}.net.xml"
     if not net.is_file():
-        args = [str(netconvert), "--node-files", str(inputs[0]), "--edge-files",
-                str(inputs[1]), *NETCONVERT_OPTIONS]
+        args = [
+            str(netconvert),
+            "--node-files",
+            str(inputs[0]),
+            "--edge-files",
+            str(inputs[1]),
+            *NETCONVERT_OPTIONS,
+        ]
         if found[".con.xml"]:
             args += ["--connection-files", str(found[".con.xml"][0])]
         partial = build / f"{folder.name}.{os.getpid()}.net.xml"
         import sumo
 
         env = {**os.environ, "SUMO_HOME": sumo.SUMO_HOME}
-        result = subprocess.run(args + ["--output-file", str(partial)], capture_output=True,
-                                text=True, env=env, timeout=120)
+        result = subprocess.run(
+            args + ["--output-file", str(partial)],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=120,
+        )
         if result.returncode != 0:
-            raise ScenarioError(folder, "netconvert",
-                                f"failed on {[p.name for p in inputs]}: "
-                                f"{(result.stderr or result.stdout).strip()}")
+            raise ScenarioError(
+                folder,
+                "netconvert",
+                f"failed on {[p.name for p in inputs]}: {(result.stderr or result.stdout).strip()}",
+            )
         os.replace(partial, net)  # atomic: concurrent loaders never see half a net
     cfg = build / f"{folder.name}.sumocfg"
     route_list = ",".join(str(p) for p in found[".rou.xml"])
     additional = ",".join(str(p.resolve()) for p in sorted(folder.glob("*.add.xml")))
     extra = f'        <additional-files value="{additional}"/>\n' if additional else ""
-    text = (f'<configuration>\n    <input>\n        <net-file value="{net}"/>\n'
-            f'        <route-files value="{route_list}"/>\n{extra}    </input>\n'
-            f'</configuration>\n')
+    text = (
+        f'<configuration>\n    <input>\n        <net-file value="{net}"/>\n'
+        f'        <route-files value="{route_list}"/>\n{extra}    </input>\n'
+        f"</configuration>\n"
+    )
     if not cfg.is_file() or cfg.read_text() != text:
         partial_cfg = build / f"{folder.name}.{os.getpid()}.sumocfg"
         partial_cfg.write_text(text)
@@ -189,8 +225,7 @@ def build_from_sources(folder: Path, toml_path: Path) -> tuple[Path, Path, tuple
 
 # ---------------------------------------------------------------------------- routes
 
-_DEPARTING = ("vehicle", "trip", "flow", "person", "personFlow", "container",
-              "containerFlow")
+_DEPARTING = ("vehicle", "trip", "flow", "person", "personFlow", "container", "containerFlow")
 
 
 def _depart_of(element: ET.Element) -> float | None:
@@ -211,9 +246,12 @@ def check_route_order(path: Path) -> None:
         if depart is None:
             continue
         if depart < last_time:
-            raise ScenarioError(path, f"{element.tag} {element.get('id')!r} depart",
-                                f"{depart} comes after {last_id!r} departing at {last_time}: "
-                                f"SUMO needs route files sorted by depart time")
+            raise ScenarioError(
+                path,
+                f"{element.tag} {element.get('id')!r} depart",
+                f"{depart} comes after {last_id!r} departing at {last_time}: "
+                f"SUMO needs route files sorted by depart time",
+            )
         last_time, last_id = depart, element.get("id")
 
 

@@ -59,8 +59,9 @@ class Problems:
             return {}
         return table
 
-    def string(self, table: Mapping, section: str, key: str, default: str | None = None
-               ) -> str | None:
+    def string(
+        self, table: Mapping, section: str, key: str, default: str | None = None
+    ) -> str | None:
         value = table.get(key, default)
         if value is None:
             self.add(f"{section}.{key}", "missing: a non-empty string")
@@ -70,8 +71,9 @@ class Problems:
             return None
         return value
 
-    def number(self, table: Mapping, section: str, key: str, check, allowed: str,
-               default: Any = None) -> float | None:
+    def number(
+        self, table: Mapping, section: str, key: str, check, allowed: str, default: Any = None
+    ) -> float | None:
         """table[key] as a float passing `check`; missing (no default) or invalid: a
         problem naming `allowed`."""
         raw = table.get(key, default)
@@ -84,8 +86,14 @@ class Problems:
             return None
         return value
 
-    def choice(self, table: Mapping, section: str, key: str, allowed: tuple[str, ...],
-               default: str | None = None) -> str | None:
+    def choice(
+        self,
+        table: Mapping,
+        section: str,
+        key: str,
+        allowed: tuple[str, ...],
+        default: str | None = None,
+    ) -> str | None:
         value = table.get(key, default)
         if value is None:
             self.add(f"{section}.{key}", f"missing: one of {allowed}")
@@ -95,14 +103,21 @@ class Problems:
             return None
         return value
 
-    def lane_list(self, table: Mapping, section: str, key: str, lanes: int,
-                  default: Any = None) -> tuple[int, ...] | None:
+    def lane_list(
+        self, table: Mapping, section: str, key: str, lanes: int, default: Any = None
+    ) -> tuple[int, ...] | None:
         raw = table.get(key, default)
-        if not isinstance(raw, list) or not all(
-                isinstance(i, int) and not isinstance(i, bool) and 0 <= i < lanes
-                for i in raw) or len(set(raw)) != len(raw):
-            self.add(f"{section}.{key}", f"{raw!r}: must be a list of distinct road lane "
-                                         f"indices in 0 .. {lanes - 1}")
+        if (
+            not isinstance(raw, list)
+            or not all(
+                isinstance(i, int) and not isinstance(i, bool) and 0 <= i < lanes for i in raw
+            )
+            or len(set(raw)) != len(raw)
+        ):
+            self.add(
+                f"{section}.{key}",
+                f"{raw!r}: must be a list of distinct road lane indices in 0 .. {lanes - 1}",
+            )
             return None
         return tuple(raw)
 

@@ -81,19 +81,20 @@ screenshot per decision and the
 
     def __post_init__(self) -> None:
         if self.kind not in BACKENDS:
-            raise ValueError(f"backend kind = {self.kind!r}: must be one of "
-                             f"{', '.join(BACKENDS)}")
+            raise ValueError(f"backend kind = {self.kind!r}: must be one of {', '.join(BACKENDS)}")
         if self.gui and self.kind != "traci":
             raise ValueError("gui = True needs kind 'traci': sumo-gui is driven over TraCI")
         if not (math.isfinite(self.gui_delay_ms) and self.gui_delay_ms >= 0):
-            raise ValueError(f"gui_delay_ms = {self.gui_delay_ms!r}: must be a finite "
-                             "number >= 0")
+            raise ValueError(f"gui_delay_ms = {self.gui_delay_ms!r}: must be a finite number >= 0")
         if self.record_dir and not self.gui:
             raise ValueError("record_dir needs gui = True: the screenshots are sumo-gui's")
-        if len(self.window_px) != 2 or not all(isinstance(n, int) and 64 <= n <= 8192
-                                                for n in self.window_px):
-            raise ValueError(f"window_px = {self.window_px!r}: must be two integers in "
-                             "[64, 8192] (width, height)")
+        if len(self.window_px) != 2 or not all(
+            isinstance(n, int) and 64 <= n <= 8192 for n in self.window_px
+        ):
+            raise ValueError(
+                f"window_px = {self.window_px!r}: must be two integers in "
+                "[64, 8192] (width, height)"
+            )
         if not (math.isfinite(self.zoom) and self.zoom > 0):
             raise ValueError(f"zoom = {self.zoom!r}: must be a finite number > 0")
 
@@ -118,10 +119,18 @@ screenshot per decision and the
         from .gui import settings_file
 
         width, height = self.window_px
-        return ["--start", "true", "--quit-on-end", "true",
-                "--delay", repr(float(self.gui_delay_ms)),
-                "--gui-settings-file", str(settings_file()),
-                "--window-size", f"{width},{height}"]
+        return [
+            "--start",
+            "true",
+            "--quit-on-end",
+            "true",
+            "--delay",
+            repr(float(self.gui_delay_ms)),
+            "--gui-settings-file",
+            str(settings_file()),
+            "--window-size",
+            f"{width},{height}",
+        ]
 
 
 class EgoNotPresent(RuntimeError):
@@ -139,9 +148,16 @@ class SumoSession:
 
     _active: ClassVar[SumoSession | None] = None  # the running libsumo session
 
-    def __init__(self, scenario: Scenario, seed: int, *, step_s: float = STEP_S,
-                 warnings: bool = False, extra_args: tuple[str, ...] = (),
-                 backend: SumoBackend = SumoBackend()):
+    def __init__(
+        self,
+        scenario: Scenario,
+        seed: int,
+        *,
+        step_s: float = STEP_S,
+        warnings: bool = False,
+        extra_args: tuple[str, ...] = (),
+        backend: SumoBackend = SumoBackend(),
+    ):
         if not isinstance(backend, SumoBackend):
             raise ValueError(f"backend = {backend!r}: must be a SumoBackend")
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
@@ -165,15 +181,27 @@ class SumoSession:
 
     def command(self) -> list[str]:
         """The SUMO command line this session starts (its program: `SumoBackend.binary`)."""
-        args = [self.backend.binary(), "-c", str(self.scenario.sumocfg),
-                "--step-length", repr(self.step_s),
-                "--seed", str(self.seed),
-                "--begin", "0",
-                "--time-to-teleport", "-1",
-                "--collision.action", "warn",
-                "--collision.check-junctions", "true",
-                "--no-step-log", "true",
-                "--duration-log.disable", "true"]
+        args = [
+            self.backend.binary(),
+            "-c",
+            str(self.scenario.sumocfg),
+            "--step-length",
+            repr(self.step_s),
+            "--seed",
+            str(self.seed),
+            "--begin",
+            "0",
+            "--time-to-teleport",
+            "-1",
+            "--collision.action",
+            "warn",
+            "--collision.check-junctions",
+            "true",
+            "--no-step-log",
+            "true",
+            "--duration-log.disable",
+            "true",
+        ]
         if not self._warnings:
             args += ["--no-warnings", "true"]
         return args + self.backend.options() + list(self._extra_args)
@@ -184,7 +212,8 @@ class SumoSession:
             raise RuntimeError(
                 f"a SUMO session ({SumoSession._active.scenario.name}) is already running "
                 f"in this process; libsumo allows one simulation per process: close it "
-                f"first or run this one in another process")
+                f"first or run this one in another process"
+            )
         self._frame = self.scenario.frame()
         self._truth = TruthReader(self._frame, self.scenario.ego_id)
         self._id_list = None
@@ -201,8 +230,11 @@ class SumoSession:
             message = " ".join(str(exc).split())
             if detail and detail not in message:
                 message += f"; SUMO's log: {' '.join(detail.split())}"
-            what = "SUMO could not load the scenario" if in_process else \
-                f"{Path(self.backend.binary()).name} did not start or load the scenario"
+            what = (
+                "SUMO could not load the scenario"
+                if in_process
+                else f"{Path(self.backend.binary()).name} did not start or load the scenario"
+            )
             raise ScenarioError(self.scenario.sumocfg, "sumo", f"{what}: {message}") from None
         finally:
             try:
@@ -227,8 +259,13 @@ class SumoSession:
         try:
             with contextlib.redirect_stdout(said), warnings.catch_warnings(record=True) as seen:
                 warnings.simplefilter("always")
-                traci.start(command, label=label, stdout=subprocess.DEVNULL, doSwitch=False,
-                            numRetries=TRACI_RETRIES)
+                traci.start(
+                    command,
+                    label=label,
+                    stdout=subprocess.DEVNULL,
+                    doSwitch=False,
+                    numRetries=TRACI_RETRIES,
+                )
         finally:
             for line in [said.getvalue()] + [str(w.message) for w in seen]:
                 if line.strip():
@@ -365,15 +402,19 @@ class SumoSession:
         if not edge.startswith(":"):
             lanes = self._sim().edge.getLaneNumber(edge)
             if not 0 <= index < lanes:
-                raise ValueError(f"road lane {road_lane}: the ego's edge {edge!r} has road "
-                                 f"lanes {road_lane - index}..{road_lane - index + lanes - 1}")
+                raise ValueError(
+                    f"road lane {road_lane}: the ego's edge {edge!r} has road "
+                    f"lanes {road_lane - index}..{road_lane - index + lanes - 1}"
+                )
         vehicle.changeLane(ego, index, float(hold_s))
 
     def _require_ego(self) -> str:
         ego = self.scenario.ego_id
         if not self.ego_present():
-            raise EgoNotPresent(f"the ego {ego!r} is not in the simulation at t = "
-                                f"{self.time_s:.2f} s (not departed yet, or arrived)")
+            raise EgoNotPresent(
+                f"the ego {ego!r} is not in the simulation at t = "
+                f"{self.time_s:.2f} s (not departed yet, or arrived)"
+            )
         return ego
 
     # ------------------------------------------------------------------ world
@@ -388,8 +429,10 @@ class SumoSession:
         sim = self._sim()
         ids = self._ids()
         if self.scenario.ego_id not in ids:
-            raise EgoNotPresent(f"the ego {self.scenario.ego_id!r} is not in the simulation "
-                                f"at t = {self.time_s:.2f} s")
+            raise EgoNotPresent(
+                f"the ego {self.scenario.ego_id!r} is not in the simulation "
+                f"at t = {self.time_s:.2f} s"
+            )
         truth = self._truth
         assert truth is not None  # set by start(), as the session runs (_sim() above)
         read = truth.read_by_getters if getters else truth.read
@@ -407,8 +450,9 @@ class SumoSession:
         """A ring around `vehicle_id` in sumo-gui (no effect on the simulation)."""
         self._sim().vehicle.highlight(vehicle_id, rgba)
 
-    def gui_marker(self, marker_id: str, x_m: float, y_m: float,
-                   rgba: tuple[int, int, int, int]) -> None:
+    def gui_marker(
+        self, marker_id: str, x_m: float, y_m: float, rgba: tuple[int, int, int, int]
+    ) -> None:
         """A point of interest at (x_m, y_m) in SUMO's world frame, added or moved."""
         poi = self._sim().poi
         if marker_id in poi.getIDList():

@@ -17,8 +17,10 @@ from ..belief import EgoState
 if TYPE_CHECKING:
     from .stepping import _LaneChange
 
-def _lead_from_tracks(ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = (0,),
-                      include_merging: bool = False) -> tuple[float, float]:
+
+def _lead_from_tracks(
+    ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = (0,), include_merging: bool = False
+) -> tuple[float, float]:
     """Gap and speed of the nearest tracked vehicle ahead in the lanes the EV occupies.
 
     include_merging: also a vehicle that will merge into one of them and is ahead of the EV
@@ -39,14 +41,21 @@ def _lead_from_tracks(ego_x: float, tracks, lanes: tuple[int, ...] | set[int] = 
     return gap, speed
 
 
-def _ego_state(ego, accel: float, change: _LaneChange | None, now_s: float,
-               step_s: float) -> EgoState:
+def _ego_state(
+    ego, accel: float, change: _LaneChange | None, now_s: float, step_s: float
+) -> EgoState:
     """The EV's state for the planner: its lane, or the change under way."""
     if change is not None:
         steps = change.remaining_steps(now_s, step_s)
         if steps > 0:
-            return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.from_lane,
-                            target_lane=change.to_lane, lane_change_steps=steps)
+            return EgoState(
+                ego.position_m,
+                ego.speed_mps,
+                accel,
+                lane=change.from_lane,
+                target_lane=change.to_lane,
+                lane_change_steps=steps,
+            )
         return EgoState(ego.position_m, ego.speed_mps, accel, lane=change.to_lane)
     return EgoState(ego.position_m, ego.speed_mps, accel, lane=ego.road_lane)
 
@@ -57,8 +66,9 @@ def _planner_lanes(ego: EgoState, road, actions: ActionSpace) -> tuple[int, ...]
     further on, or dropped behind, holds no prior object)."""
     if actions.changes_lanes:
         own = set(ego.lateral[:2])
-        return tuple(i for i, (lo, hi) in enumerate(road.lanes)
-                     if i in own or lo <= ego.position_m < hi)
+        return tuple(
+            i for i, (lo, hi) in enumerate(road.lanes) if i in own or lo <= ego.position_m < hi
+        )
     return tuple(sorted(set(ego.lateral[:2])))
 
 

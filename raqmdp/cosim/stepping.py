@@ -34,16 +34,27 @@ from ..planner import Decision
 from ..planners import planner_spec
 from ..road import LEAD_SWITCH
 from ..world import WorldSnapshot
-from .episode_config import EpisodeConfig, EpisodeResult, episode_actions, \
-    lane_changes_enabled, stream_seeds
+from .episode_config import (
+    EpisodeConfig,
+    EpisodeResult,
+    episode_actions,
+    lane_changes_enabled,
+    stream_seeds,
+)
 from .gui import GuiView
 from .intention import IntentionRuntime
 from .metrics import EpisodeMetrics
 from .motion import MotionPlanner
 from .occluders import read_occluders
 from .session import SumoSession
-from .step_rules import _ego_state, _hidden_from, _lane_here, _lead_from_tracks, \
-    _merging_columns, _planner_lanes
+from .step_rules import (
+    _ego_state,
+    _hidden_from,
+    _lane_here,
+    _lead_from_tracks,
+    _merging_columns,
+    _planner_lanes,
+)
 from .traffic import with_traffic
 
 logger = logging.getLogger(__name__)
@@ -108,27 +119,31 @@ class Episode:
         self.spec = planner_spec(config.planner)
         self.behavior = self.spec.make is not None if behavior is None else behavior
         if self.behavior and self.spec.sumo_drives:
-            raise ValueError(f"planner = {config.planner!r}: SUMO drives the ego, no "
-                             "behavior planner can act")
+            raise ValueError(
+                f"planner = {config.planner!r}: SUMO drives the ego, no behavior planner can act"
+            )
         self.planner_seed, self.sumo_seed = stream_seeds(config.seed)
         scenario = with_traffic(config.scenario, self.sumo_seed)
-        self.scenario, self.intention = IntentionRuntime.setup(scenario, config.seed,
-                                                               config.intention)
+        self.scenario, self.intention = IntentionRuntime.setup(
+            scenario, config.seed, config.intention
+        )
         self.sensor = SensorParams(**self.scenario.sensor)
         self.interest = {o.id for o in self.scenario.objects}
-        self._stationary = {o.id for o in self.scenario.objects
-                            if o.role == "stationary-object"}
+        self._stationary = {o.id for o in self.scenario.objects if o.role == "stationary-object"}
         self._merging = self.scenario.object_with_role("merging-vehicle")
         self.motion = MotionPlanner(config.idm, config.motion, config.stop)
         self.actions: ActionSpace = episode_actions(config)
         kind = self.scenario.kind_rules
         self.metrics = EpisodeMetrics(
-            step_s=0.05, kind=kind, merge_x_m=self.scenario.merge.x_m
-            if self.scenario.merge else None,
-            merging_id=self._merging.id if self._merging else None)
+            step_s=0.05,
+            kind=kind,
+            merge_x_m=self.scenario.merge.x_m if self.scenario.merge else None,
+            merging_id=self._merging.id if self._merging else None,
+        )
         self._ending = kind.end_condition(self.scenario)
-        self.result = EpisodeResult("ok", {}, planner_seed=self.planner_seed,
-                                    sumo_seed=self.sumo_seed)
+        self.result = EpisodeResult(
+            "ok", {}, planner_seed=self.planner_seed, sumo_seed=self.sumo_seed
+        )
         self.sim: SumoSession | None = None
         self.view: GuiView | None = None  # sumo-gui's view (GUI backends)
         self.video: Path | None = None  # the recorded MP4's path (a GUI backend with record_dir)
@@ -185,8 +200,12 @@ class Episode:
         """Start SUMO, insert the ego and run to the first decision point."""
         self.result.phase_s = dict.fromkeys(PHASES, 0.0)
         t0 = perf_counter()
-        sim = SumoSession(self.scenario, seed=self.sumo_seed, extra_args=self._sumo_args(),
-                          backend=self.config.backend)
+        sim = SumoSession(
+            self.scenario,
+            seed=self.sumo_seed,
+            extra_args=self._sumo_args(),
+            backend=self.config.backend,
+        )
         self.sim = sim.start()
         self.result.sumo_version = sim.sumo_version()
         for _ in range(START_STEPS):
@@ -200,10 +219,10 @@ class Episode:
         self.metrics.step_s = sim.step_s
         if self.config.backend.gui:
             self.view = GuiView(sim, self.scenario.ego_id, self.interest)
-        occluders = read_occluders(self.scenario.additional) \
-            if self.sensor.line_of_sight else None
-        self.perception = Perception(self.sensor, perception_rng(self.config.seed),
-                                     self.interest, occluders=occluders)
+        occluders = read_occluders(self.scenario.additional) if self.sensor.line_of_sight else None
+        self.perception = Perception(
+            self.sensor, perception_rng(self.config.seed), self.interest, occluders=occluders
+        )
         self.road = sim.road()
         self.start_s = sim.time_s
         if math.isfinite(self.sensor.tracking_range_m):
@@ -211,14 +230,17 @@ class Episode:
         self.result.phase_s["start"] += perf_counter() - t0
         return self._advance()
 
-    def act(self, decision: Decision | None = None,
-            step_costs: np.ndarray | None = None) -> DecisionPoint | None:
+    def act(
+        self, decision: Decision | None = None, step_costs: np.ndarray | None = None
+    ) -> DecisionPoint | None:
         """Execute `decision` at the pending decision point (None: no behavior planner,
         or keep the last action) and run to the next point; None when the episode ended.
         step_costs: the planner's first-step cost terms, for the trace only."""
         if self._point is None:
-            raise RuntimeError("act() needs a pending decision point: call start() first, "
-                               "and not after the episode ended")
+            raise RuntimeError(
+                "act() needs a pending decision point: call start() first, "
+                "and not after the episode ended"
+            )
         point, self._point = self._point, None
         self.change_started = False
         if decision is not None:
@@ -235,19 +257,25 @@ class Episode:
         self.result.decisions_ms.append(decision.planning_ms)
         ego_state, now_s = point.ego, point.time_s
         target = ego_state.lane + self.action.lane_offset
-        if self.action.lane_offset != 0 and self.change is None \
-                and not _lane_here(self.road, target, ego_state.position_m):
+        if (
+            self.action.lane_offset != 0
+            and self.change is None
+            and not _lane_here(self.road, target, ego_state.position_m)
+        ):
             # the tree never offers a lane that is not there; an outside agent (a Gymnasium
             # policy) may ask for one: the EV keeps its lane, the interval still applies
-            logger.debug("lane change into road lane %d refused: no such lane at s = %.1f",
-                         target, ego_state.position_m)
+            logger.debug(
+                "lane change into road lane %d refused: no such lane at s = %.1f",
+                target,
+                ego_state.position_m,
+            )
         elif self.action.lane_offset != 0 and self.change is None:
             self._sumo.change_ego_lane(target, 2.0 * self.actions.lane_change_s)
-            self.change = _LaneChange(ego_state.lane, target,
-                                      now_s + self.actions.lane_change_s)
+            self.change = _LaneChange(ego_state.lane, target, now_s + self.actions.lane_change_s)
             self.change_started = True
-            self.metrics.on_lane_change_command(now_s, ego_state.lane, target,
-                                                duration_s=self.actions.lane_change_s)
+            self.metrics.on_lane_change_command(
+                now_s, ego_state.lane, target, duration_s=self.actions.lane_change_s
+            )
         if self.config.keep_trace:
             self.result.trace.add_decision(now_s, decision, self.actions.labels, step_costs)
 
@@ -288,8 +316,9 @@ class Episode:
 
     def _decision_point(self) -> DecisionPoint:
         world, tracks = self._now, self._tracks
-        ego_state = _ego_state(world.ego, self.accel, self.change, world.time_s,
-                               self.config.planner_config.step_s)
+        ego_state = _ego_state(
+            world.ego, self.accel, self.change, world.time_s, self.config.planner_config.step_s
+        )
         belief = None
         if self.behavior:
             t0 = perf_counter()
@@ -310,23 +339,34 @@ class Episode:
             phantom_lanes=lanes,
             lanes=None if actions.changes_lanes else tuple(sorted(set(ego_state.lateral[:2]))),
             road=self.road,
-            hidden_from_m=_hidden_from(self.perception, self._sumo.frame, world.ego, lanes,
-                                       sensor) if sensor.line_of_sight else None)
-        belief = build_belief(self.spec.belief, ego_state, tracks, context, truth=world,
-                              objects_of_interest=self.interest)
+            hidden_from_m=_hidden_from(self.perception, self._sumo.frame, world.ego, lanes, sensor)
+            if sensor.line_of_sight
+            else None,
+        )
+        belief = build_belief(
+            self.spec.belief,
+            ego_state,
+            tracks,
+            context,
+            truth=world,
+            objects_of_interest=self.interest,
+        )
         return self.intention.cross(belief, self.spec.belief)
 
     def _drive(self) -> bool:
         """One simulation step under the current action; True when the episode ends."""
         sim, world, tracks = self._sumo, self._now, self._tracks
         ego = world.ego
-        occupied = {ego.road_lane} if self.change is None else \
-            self.change.lead_lanes(world.time_s, self.actions.lane_change_s)
-        gap, lead_speed = _lead_from_tracks(ego.position_m, tracks, occupied,
-                                            include_merging=not self.behavior)
+        occupied = (
+            {ego.road_lane}
+            if self.change is None
+            else self.change.lead_lanes(world.time_s, self.actions.lane_change_s)
+        )
+        gap, lead_speed = _lead_from_tracks(
+            ego.position_m, tracks, occupied, include_merging=not self.behavior
+        )
         if not self.spec.sumo_drives:
-            command = self.motion.command(self.action, ego.speed_mps, self.accel, gap,
-                                          lead_speed)
+            command = self.motion.command(self.action, ego.speed_mps, self.accel, gap, lead_speed)
             v_next = sim.apply_ego_acceleration(command)
             self.accel = (v_next - ego.speed_mps) / sim.step_s
         phase, t0 = self.result.phase_s, perf_counter()
@@ -349,9 +389,15 @@ class Episode:
         if self.config.keep_trace:
             merging = self._merging
             self.result.trace.add_step(
-                after, self.accel, self.action, gap, lead_speed, true_gap,
+                after,
+                self.accel,
+                self.action,
+                gap,
+                lead_speed,
+                true_gap,
                 self.decision if self.step % DECISION_EVERY == 1 else None,
-                _merging_columns(after, merging.id, tracks) if merging is not None else None)
+                _merging_columns(after, merging.id, tracks) if merging is not None else None,
+            )
         t4 = perf_counter()
         phase["trace"] += t4 - t3
         ended = self._ended(after)

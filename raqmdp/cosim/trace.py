@@ -35,8 +35,9 @@ class EpisodeTrace:
     def __getitem__(self, index):
         return self.steps[index]
 
-    def add_step(self, world, accel, action, gap, lead_speed, true_gap, decision,
-                 extra: dict | None = None) -> None:
+    def add_step(
+        self, world, accel, action, gap, lead_speed, true_gap, decision, extra: dict | None = None
+    ) -> None:
         ego = world.ego
         row = {
             "time_s": round(world.time_s, 3),
@@ -47,7 +48,8 @@ class EpisodeTrace:
             "action": action.label,
             "known_gap_m": _finite(gap),
             "known_lead_speed_mps": lead_speed if math.isfinite(gap) else None,
-            "known_headway_s": gap / ego.speed_mps if math.isfinite(gap) and ego.speed_mps > 0.1
+            "known_headway_s": gap / ego.speed_mps
+            if math.isfinite(gap) and ego.speed_mps > 0.1
             else None,
             "true_gap_m": _finite(true_gap),
         }
@@ -58,30 +60,43 @@ class EpisodeTrace:
             row.update(extra)
         self.steps.append(row)
 
-    def add_decision(self, time_s: float, decision, labels: tuple[str, ...],
-                     step_costs=None) -> None:
+    def add_decision(
+        self, time_s: float, decision, labels: tuple[str, ...], step_costs=None
+    ) -> None:
         """step_costs: float [S, A, terms] of `RAQMDPPlanner.first_step_costs`, shown as
         cost_<term> columns (the first step's cost per term), or None."""
         from ..costs import TERMS
 
         index = self.decisions[-1]["decision"] + 1 if self.decisions else 0
         for a, label in enumerate(labels):
-            common = {"time_s": round(time_s, 3), "decision": index, "action": label,
-                      "q_mean": _finite(float(decision.q_mean[a])),
-                      "q_var": _finite(float(decision.q_var[a])),
-                      "score": _finite(float(decision.score[a])),
-                      "chosen": a == decision.action_index}
+            common = {
+                "time_s": round(time_s, 3),
+                "decision": index,
+                "action": label,
+                "q_mean": _finite(float(decision.q_mean[a])),
+                "q_var": _finite(float(decision.q_var[a])),
+                "score": _finite(float(decision.score[a])),
+                "chosen": a == decision.action_index,
+            }
             if not decision.samples:
-                self.decisions.append({**common, "sample": "", "weight": None, "q": None,
-                                       "visits": None})
+                self.decisions.append(
+                    {**common, "sample": "", "weight": None, "q": None, "visits": None}
+                )
             for i, sample in enumerate(decision.samples):
-                row = {**common, "sample": sample.label or f"sample{i}",
-                       "weight": float(decision.weights[i]),
-                       "q": _finite(float(decision.q_samples[i, a])),
-                       "visits": int(decision.visits[i, a])}
+                row = {
+                    **common,
+                    "sample": sample.label or f"sample{i}",
+                    "weight": float(decision.weights[i]),
+                    "q": _finite(float(decision.q_samples[i, a])),
+                    "visits": int(decision.visits[i, a]),
+                }
                 if step_costs is not None:
-                    row.update({f"cost_{t}": _finite(float(step_costs[i, a, k]))
-                                for k, t in enumerate(TERMS)})
+                    row.update(
+                        {
+                            f"cost_{t}": _finite(float(step_costs[i, a, k]))
+                            for k, t in enumerate(TERMS)
+                        }
+                    )
                 self.decisions.append(row)
 
     def add_vehicles(self, world, tracks) -> None:
@@ -89,10 +104,16 @@ class EpisodeTrace:
         for v in world.others:
             t = by_id.get(v.id)
             var = getattr(t, "speed_var_mps2", None) if t is not None else None
-            self.vehicles.append({
-                "time_s": round(world.time_s, 3), "id": v.id,
-                "position_m": v.position_m, "speed_mps": v.speed_mps,
-                "road_lane": v.road_lane, "tracked": t is not None,
-                "est_position_m": t.position_m if t is not None else None,
-                "est_speed_mps": t.speed_mps if t is not None else None,
-                "est_speed_std_mps": math.sqrt(max(var, 0.0)) if var is not None else None})
+            self.vehicles.append(
+                {
+                    "time_s": round(world.time_s, 3),
+                    "id": v.id,
+                    "position_m": v.position_m,
+                    "speed_mps": v.speed_mps,
+                    "road_lane": v.road_lane,
+                    "tracked": t is not None,
+                    "est_position_m": t.position_m if t is not None else None,
+                    "est_speed_mps": t.speed_mps if t is not None else None,
+                    "est_speed_std_mps": math.sqrt(max(var, 0.0)) if var is not None else None,
+                }
+            )

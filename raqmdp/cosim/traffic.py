@@ -54,9 +54,11 @@ def _ego_start(scenario: Scenario) -> tuple[int, float, str]:
         lane = int(element.get("departLane", "0"))
         pos = float(element.get("departPos", "0"))
     except ValueError:
-        raise ScenarioError(path, f"vehicle {scenario.ego_id!r}",
-                            "generated traffic needs the ego's departLane and departPos as "
-                            "numbers") from None
+        raise ScenarioError(
+            path,
+            f"vehicle {scenario.ego_id!r}",
+            "generated traffic needs the ego's departLane and departPos as numbers",
+        ) from None
     if scenario.route:  # departLane / departPos are on the ego's first edge
         frame = scenario.frame()
         first = scenario.route[0]
@@ -78,18 +80,29 @@ def place(scenario: Scenario, seed: int) -> list[Placed]:
     cell = length / n if n else math.inf
     if n and cell < MIN_SPACING_M:
         most = 1000.0 / MIN_SPACING_M
-        raise ScenarioError(where, "traffic_density",
-                            f"{spec.density_per_km:g} vehicles per km per lane leaves "
-                            f"{cell:.1f} m per vehicle, less than {MIN_SPACING_M:g} m: "
-                            f"allowed at most {most:g}")
+        raise ScenarioError(
+            where,
+            "traffic_density",
+            f"{spec.density_per_km:g} vehicles per km per lane leaves "
+            f"{cell:.1f} m per vehicle, less than {MIN_SPACING_M:g} m: "
+            f"allowed at most {most:g}",
+        )
     out: list[Placed] = []
     for lane in spec.lanes:
-        fronts = spec.from_m + np.arange(n) * cell + rng.random(n) * (cell - MIN_SPACING_M) \
-            + MIN_SPACING_M / 2 if n else np.zeros(0)
+        fronts = (
+            spec.from_m
+            + np.arange(n) * cell
+            + rng.random(n) * (cell - MIN_SPACING_M)
+            + MIN_SPACING_M / 2
+            if n
+            else np.zeros(0)
+        )
         for k, front in enumerate(fronts):
             front = float(round(front, 2))
-            if lane == ego_lane and -spec.ego_clear_m - 5.0 <= front - ego_pos \
-                    <= spec.ego_clear_m + 5.0:
+            if (
+                lane == ego_lane
+                and -spec.ego_clear_m - 5.0 <= front - ego_pos <= spec.ego_clear_m + 5.0
+            ):
                 continue
             if lane in spec.alongside_lanes and abs(front - ego_pos) < MIN_SPACING_M:
                 continue
@@ -130,23 +143,49 @@ def with_traffic(scenario: Scenario, sumo_seed: int) -> Scenario:
         if route != spec.route and route not in routes:
             start = edges.index(route.rsplit("@", 1)[1])
             routes[route] = ET.Element("route", {"id": route, "edges": " ".join(edges[start:])})
-        elements.append(ET.Element("vehicle", {
-            "id": p.id, "type": spec.vtype, "route": route, "depart": "0",
-            "departLane": str(lane), "departPos": repr(pos), "departSpeed": p.speed}))
+        elements.append(
+            ET.Element(
+                "vehicle",
+                {
+                    "id": p.id,
+                    "type": spec.vtype,
+                    "route": route,
+                    "depart": "0",
+                    "departLane": str(lane),
+                    "departPos": repr(pos),
+                    "departSpeed": p.speed,
+                },
+            )
+        )
     if spec.inflow_speed_mps > 0 and spec.density_per_km > 0:
         period = 1000.0 / (spec.density_per_km * spec.inflow_speed_mps)
-        elements += [ET.Element("flow", {
-            "id": f"inflow.{lane}", "type": spec.vtype, "route": spec.route, "begin": "0",
-            "end": repr(float(scenario.episode.max_time_s)), "period": repr(round(period, 6)),
-            "departLane": str(frame.edge_lane_index(edges[0], lane)
-                              if edges[0] in frame.edge_shifts else lane),
-            "departPos": "0", "departSpeed": "max"})
-            for lane in spec.lanes]
+        elements += [
+            ET.Element(
+                "flow",
+                {
+                    "id": f"inflow.{lane}",
+                    "type": spec.vtype,
+                    "route": spec.route,
+                    "begin": "0",
+                    "end": repr(float(scenario.episode.max_time_s)),
+                    "period": repr(round(period, 6)),
+                    "departLane": str(
+                        frame.edge_lane_index(edges[0], lane)
+                        if edges[0] in frame.edge_shifts
+                        else lane
+                    ),
+                    "departPos": "0",
+                    "departSpeed": "max",
+                },
+            )
+            for lane in spec.lanes
+        ]
     for offset, element in enumerate(elements):
         element.tail = "\n    "
         root.insert(at + offset, element)
-    first_vehicle = next((i for i, e in enumerate(root) if e.tag in ("vehicle", "flow",
-                                                                     "trip")), len(root))
+    first_vehicle = next(
+        (i for i, e in enumerate(root) if e.tag in ("vehicle", "flow", "trip")), len(root)
+    )
     for offset, element in enumerate(routes.values()):  # defined before any vehicle
         element.tail = "\n    "
         root.insert(first_vehicle + offset, element)
@@ -171,10 +210,16 @@ def _depart(frame, route_id: str, edges: list[str], p: Placed) -> tuple[str, int
     if edge == edges[0]:
         offset = frame.edge_offsets.get(edge, 0.0)
         pos = p.pos_m - offset if offset else p.pos_m
-        return route_id, frame.edge_lane_index(edge, p.lane) if edge in frame.edge_shifts \
-            else p.lane, pos
-    return (f"{ID_PREFIX}.{route_id}@{edge}", frame.edge_lane_index(edge, p.lane),
-            float(round(p.pos_m - frame.edge_offsets[edge], 2)))
+        return (
+            route_id,
+            frame.edge_lane_index(edge, p.lane) if edge in frame.edge_shifts else p.lane,
+            pos,
+        )
+    return (
+        f"{ID_PREFIX}.{route_id}@{edge}",
+        frame.edge_lane_index(edge, p.lane),
+        float(round(p.pos_m - frame.edge_offsets[edge], 2)),
+    )
 
 
 def _route_file(scenario: Scenario, route_id: str) -> tuple[Path, ET.ElementTree]:
@@ -182,5 +227,8 @@ def _route_file(scenario: Scenario, route_id: str) -> tuple[Path, ET.ElementTree
         root = parse_xml(path)
         if any(e.tag == "route" and e.get("id") == route_id for e in root):
             return path, ET.ElementTree(root)
-    raise ScenarioError(scenario.folder / SCENARIO_FILE, "traffic.route",
-                        f"no route {route_id!r} in {[p.name for p in scenario.routes]}")
+    raise ScenarioError(
+        scenario.folder / SCENARIO_FILE,
+        "traffic.route",
+        f"no route {route_id!r} in {[p.name for p in scenario.routes]}",
+    )

@@ -26,9 +26,8 @@ VAR_ANGLE = 0x43
 VAR_LANE_ID = 0x51
 VAR_LANEPOSITION = 0x56
 VAR_ACCELERATION = 0x72
-SUBSCRIBED = (VAR_POSITION, VAR_LANE_ID, VAR_LANEPOSITION, VAR_SPEED, VAR_ACCELERATION,
-              VAR_ANGLE)
-CMD_GET_VEHICLE_VARIABLE = 0xa4  # a context subscription's domain: vehicles
+SUBSCRIBED = (VAR_POSITION, VAR_LANE_ID, VAR_LANEPOSITION, VAR_SPEED, VAR_ACCELERATION, VAR_ANGLE)
+CMD_GET_VEHICLE_VARIABLE = 0xA4  # a context subscription's domain: vehicles
 CONTEXT_MARGIN_M = 10.0  # the context's radius beyond truth_range_m [m]: SUMO's own
 # distance test then never decides a borderline vehicle, the snapshot's hypot does
 
@@ -92,25 +91,42 @@ class TruthReader:
             x, y = row[VAR_POSITION]
             if vid != self.ego_id and math.hypot(x - ego_x, y - ego_y) > near_m:
                 continue  # beyond truth_range_m: not in the snapshot
-            truth = self._truth(vehicle, vid, ego_lane, x, y, row[VAR_LANE_ID],
-                                row[VAR_LANEPOSITION], row[VAR_SPEED],
-                                row[VAR_ACCELERATION], row[VAR_ANGLE])
+            truth = self._truth(
+                vehicle,
+                vid,
+                ego_lane,
+                x,
+                y,
+                row[VAR_LANE_ID],
+                row[VAR_LANEPOSITION],
+                row[VAR_SPEED],
+                row[VAR_ACCELERATION],
+                row[VAR_ANGLE],
+            )
             found.append((vid, truth))
         return self._snapshot(time_s, found)
 
     def read_by_getters(self, vehicle, ids, time_s: float, near_m: float) -> WorldSnapshot:
         """The same snapshot through the per-vehicle getters (the reference of `read`)."""
         ego_lane = self.frame.road_lane(vehicle.getLaneID(self.ego_id))
-        ego_x, ego_y = vehicle.getPosition(self.ego_id) if math.isfinite(near_m) \
-            else (0.0, 0.0)
+        ego_x, ego_y = vehicle.getPosition(self.ego_id) if math.isfinite(near_m) else (0.0, 0.0)
         found: list[tuple[str, VehicleTruth]] = []
         for vid in ids:
             x, y = vehicle.getPosition(vid)
             if vid != self.ego_id and math.hypot(x - ego_x, y - ego_y) > near_m:
                 continue
-            truth = self._truth(vehicle, vid, ego_lane, x, y, vehicle.getLaneID(vid),
-                                vehicle.getLanePosition(vid), vehicle.getSpeed(vid),
-                                vehicle.getAcceleration(vid), vehicle.getAngle(vid))
+            truth = self._truth(
+                vehicle,
+                vid,
+                ego_lane,
+                x,
+                y,
+                vehicle.getLaneID(vid),
+                vehicle.getLanePosition(vid),
+                vehicle.getSpeed(vid),
+                vehicle.getAcceleration(vid),
+                vehicle.getAngle(vid),
+            )
             found.append((vid, truth))
         return self._snapshot(time_s, found)
 
@@ -121,8 +137,19 @@ class TruthReader:
         others = tuple(truth for vid, truth in found if vid != self.ego_id)
         return WorldSnapshot(time_s=time_s, ego=ego, others=others)
 
-    def _truth(self, vehicle, vid: str, ego_road_lane: int, x: float, y: float, lane: str,
-               lane_pos: float, speed: float, accel: float, angle: float) -> VehicleTruth:
+    def _truth(
+        self,
+        vehicle,
+        vid: str,
+        ego_road_lane: int,
+        x: float,
+        y: float,
+        lane: str,
+        lane_pos: float,
+        speed: float,
+        accel: float,
+        angle: float,
+    ) -> VehicleTruth:
         """One vehicle in the road frame (raqmdp.world's lane_from_m / road_from_m)."""
         frame = self.frame
         road_lane = frame.road_lane(lane)
@@ -136,9 +163,20 @@ class TruthReader:
         length, width = self._size(vehicle, vid)
         net_lane = frame.net.lanes[lane]
         return VehicleTruth(
-            id=vid, position_m=frame.position_m(lane, lane_pos, x, y), speed_mps=speed,
-            accel_mps2=accel, length_m=length, lane_index=net_lane.index,
-            edge_id=net_lane.edge, lane_from_m=lane_from, road_lane=int(road_lane),
-            road_from_m=(join if join is not None else
-                         IN_LANE if road_lane != NO_LANE else NEVER_IN_LANE),
-            x_m=x, y_m=y, angle_deg=angle, width_m=width)
+            id=vid,
+            position_m=frame.position_m(lane, lane_pos, x, y),
+            speed_mps=speed,
+            accel_mps2=accel,
+            length_m=length,
+            lane_index=net_lane.index,
+            edge_id=net_lane.edge,
+            lane_from_m=lane_from,
+            road_lane=int(road_lane),
+            road_from_m=(
+                join if join is not None else IN_LANE if road_lane != NO_LANE else NEVER_IN_LANE
+            ),
+            x_m=x,
+            y_m=y,
+            angle_deg=angle,
+            width_m=width,
+        )

@@ -34,8 +34,11 @@ def _ego_element(scenario: Scenario) -> tuple[Path, ET.ElementTree, ET.Element]:
         for element in root.iter("vehicle"):
             if element.get("id") == scenario.ego_id:
                 return path, tree, element
-    raise ScenarioError(scenario.routes[0] if scenario.routes else scenario.sumocfg,
-                        "vehicle.id", f"the ego {scenario.ego_id!r} is not in the routes")
+    raise ScenarioError(
+        scenario.routes[0] if scenario.routes else scenario.sumocfg,
+        "vehicle.id",
+        f"the ego {scenario.ego_id!r} is not in the routes",
+    )
 
 
 def ego_depart_pos(scenario: Scenario) -> float:
@@ -43,8 +46,9 @@ def ego_depart_pos(scenario: Scenario) -> float:
     try:
         return float(element.get("departPos", "0"))
     except ValueError:
-        raise ScenarioError(path, "departPos", "the ego's departPos must be a number of "
-                            "metres to offset it") from None
+        raise ScenarioError(
+            path, "departPos", "the ego's departPos must be a number of metres to offset it"
+        ) from None
 
 
 def with_ego_start_offset(scenario: Scenario, offset_m: float) -> Scenario:
@@ -57,21 +61,29 @@ def with_ego_start_offset(scenario: Scenario, offset_m: float) -> Scenario:
     base = ego_depart_pos(scenario)
     new_pos = base + offset_m
     if new_pos < 0:
-        raise ValueError(f"ego_start_offset_m = {offset_m}: the ego's departPos would be "
-                         f"{new_pos:g} m (< 0) in {path}")
+        raise ValueError(
+            f"ego_start_offset_m = {offset_m}: the ego's departPos would be "
+            f"{new_pos:g} m (< 0) in {path}"
+        )
     element.set("departPos", repr(round(new_pos, 6)))
-    return with_route_file(scenario, path, tree, "variants",
-                           description=f"{scenario.description} (ego start "
-                                       f"{offset_m:+g} m)")
+    return with_route_file(
+        scenario,
+        path,
+        tree,
+        "variants",
+        description=f"{scenario.description} (ego start {offset_m:+g} m)",
+    )
 
 
-def with_route_file(scenario: Scenario, path: Path, tree: ET.ElementTree, kind: str,
-                    **changes) -> Scenario:
+def with_route_file(
+    scenario: Scenario, path: Path, tree: ET.ElementTree, kind: str, **changes
+) -> Scenario:
     """The scenario with route file `path` replaced by `tree`, written with a .sumocfg of
     its own into the raqmdp cache (<cache>/<kind>/<hash of path and text>/), never into
     the user's folder; `changes` are further Scenario fields to replace."""
-    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(tree_root(tree),
-                                                                   encoding="unicode")
+    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(
+        tree_root(tree), encoding="unicode"
+    )
     digest = hashlib.sha256((str(path) + text).encode()).hexdigest()[:16]
     folder = _cache_root() / kind / digest
     folder.mkdir(parents=True, exist_ok=True)
@@ -83,12 +95,17 @@ def with_route_file(scenario: Scenario, path: Path, tree: ET.ElementTree, kind: 
 
 
 def _sumocfg(net: Path, routes: tuple[Path, ...], additional: tuple[Path, ...] = ()) -> str:
-    extra = (f'    <additional-files value="{",".join(str(a) for a in additional)}"/>\n'
-             if additional else "")
-    return ('<?xml version="1.0" encoding="UTF-8"?>\n<configuration>\n  <input>\n'
-            f'    <net-file value="{net.resolve()}"/>\n'
-            f'    <route-files value="{",".join(str(r.resolve()) for r in routes)}"/>\n'
-            f'{extra}  </input>\n</configuration>\n')
+    extra = (
+        f'    <additional-files value="{",".join(str(a) for a in additional)}"/>\n'
+        if additional
+        else ""
+    )
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n<configuration>\n  <input>\n'
+        f'    <net-file value="{net.resolve()}"/>\n'
+        f'    <route-files value="{",".join(str(r.resolve()) for r in routes)}"/>\n'
+        f"{extra}  </input>\n</configuration>\n"
+    )
 
 
 def _write_atomic(path: Path, text: str) -> None:

@@ -27,8 +27,11 @@ def shipped_scenarios() -> tuple[str, ...]:
     from pathlib import Path
 
     installed = importlib.resources.files("raqmdp") / "sumo_scenarios"
-    library = Path(str(installed)) if installed.is_dir() else \
-        Path(__file__).resolve().parents[2] / "sumo_scenarios"
+    library = (
+        Path(str(installed))
+        if installed.is_dir()
+        else Path(__file__).resolve().parents[2] / "sumo_scenarios"
+    )
     return tuple(sorted(p.name for p in library.iterdir() if (p / "scenario.toml").is_file()))
 
 
@@ -39,5 +42,9 @@ def env_id(scenario: str) -> str:
 ENV_IDS = tuple(env_id(name) for name in shipped_scenarios())
 for _name in shipped_scenarios():
     if env_id(_name) not in gym.registry:
-        gym.register(env_id(_name), entry_point="raqmdp.envs.scenario_env:ScenarioEnv",
-                     kwargs={"scenario": _name}, disable_env_checker=True)
+        gym.register(
+            env_id(_name),
+            entry_point="raqmdp.envs.scenario_env:ScenarioEnv",
+            kwargs={"scenario": _name},
+            disable_env_checker=True,
+        )

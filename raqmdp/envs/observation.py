@@ -27,20 +27,19 @@ TRACK_FIELDS = ("existence", "lane", "dx_m", "speed_mps", "speed_std_mps", "leng
 def encode(ego, rows, n_tracks: int) -> dict[str, np.ndarray]:
     """The observation dict. ego: a `raqmdp.belief.EgoState`; rows: (lane, position_m,
     speed_mps, speed_var_mps2, length_m) per track or vehicle."""
-    ego_array = np.array([ego.position_m, ego.speed_mps, ego.accel_mps2, ego.lane,
-                          ego.lateral[1]], dtype=np.float32)
+    ego_array = np.array(
+        [ego.position_m, ego.speed_mps, ego.accel_mps2, ego.lane, ego.lateral[1]], dtype=np.float32
+    )
     table = np.zeros((n_tracks, len(TRACK_FIELDS)), dtype=np.float32)
     ordered = sorted(rows, key=lambda r: (abs(r[1] - ego.position_m), r[1]))
     for i, (lane, position, speed, var, length) in enumerate(ordered[:n_tracks]):
-        table[i] = (1.0, lane, position - ego.position_m, speed, math.sqrt(max(var, 0.0)),
-                    length)
+        table[i] = (1.0, lane, position - ego.position_m, speed, math.sqrt(max(var, 0.0)), length)
     return {"ego": np.clip(ego_array, -BOUND, BOUND), "tracks": np.clip(table, -BOUND, BOUND)}
 
 
 def track_rows(tracks) -> list[tuple]:
     """The rows of `encode` from the sensor model's tracks."""
-    return [(t.lane, t.position_m, t.speed_mps, t.speed_var_mps2, t.length_m)
-            for t in tracks]
+    return [(t.lane, t.position_m, t.speed_mps, t.speed_var_mps2, t.length_m) for t in tracks]
 
 
 def truth_rows(world) -> list[tuple]:

@@ -15,34 +15,46 @@ import math
 
 import numpy as np
 
-from ..costs import brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k, \
-    speed_cost_k
+from ..costs import brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k, speed_cost_k
 from ..jit import BIG
 from ..road import N_COLUMNS
 
 
 def vehicle_rows(world, lanes: set[int]) -> np.ndarray:
     """float64 [K, 5] object rows (raqmdp.road) of the true vehicles in `lanes`."""
-    rows = [(v.position_m, v.speed_mps, v.length_m,
-             min(max(v.road_from_m, -BIG), BIG), v.road_lane)
-            for v in world.others if v.road_lane in lanes]
+    rows = [
+        (v.position_m, v.speed_mps, v.length_m, min(max(v.road_from_m, -BIG), BIG), v.road_lane)
+        for v in world.others
+        if v.road_lane in lanes
+    ]
     return np.array(rows, dtype=np.float64).reshape(-1, N_COLUMNS)
 
 
-def interval_cost(params, v0_mps: float, a_prev_mps2: float, world, lanes: set[int],
-                  ego_length_m: float, started_change: bool, collided: bool
-                  ) -> tuple[float, float]:
+def interval_cost(
+    params,
+    v0_mps: float,
+    a_prev_mps2: float,
+    world,
+    lanes: set[int],
+    ego_length_m: float,
+    started_change: bool,
+    collided: bool,
+) -> tuple[float, float]:
     """(cost, the interval's effective acceleration [m/s^2]). params: the planner's
     `raqmdp.params.KernelParams` (dt = the decision interval)."""
     ego = world.ego
     v1 = float(ego.speed_mps)
     accel = (v1 - v0_mps) / params.dt
-    cost = speed_cost_k(v1, params) + brake_cost_k(accel, params) \
+    cost = (
+        speed_cost_k(v1, params)
+        + brake_cost_k(accel, params)
         + jerk_cost_k(accel, a_prev_mps2, params)
+    )
     objs = vehicle_rows(world, lanes)
     x1 = float(ego.position_m)
-    cost, _, _, crashed = object_costs_k(cost, x1, x1, v1, 0.0, 0.0, objs, 0, len(objs),
-                                         float(ego_length_m), params)
+    cost, _, _, crashed = object_costs_k(
+        cost, x1, x1, v1, 0.0, 0.0, objs, 0, len(objs), float(ego_length_m), params
+    )
     if collided and not crashed:
         cost += params.w_crash
     if started_change:

@@ -14,17 +14,39 @@ from __future__ import annotations
 import numpy as np
 
 from ..world import WorldSnapshot
-from .sensor import (EPISODE_STREAMS, PERCEPTION_STREAM, PLANNER_STREAM, Detection, Sensor,
-                     SensorParams, SpeedNoise, detection_probability, episode_seed_sequences,
-                     paper_realization_seed, perception_rng)
+from .sensor import (
+    EPISODE_STREAMS,
+    PERCEPTION_STREAM,
+    PLANNER_STREAM,
+    Detection,
+    Sensor,
+    SensorParams,
+    SpeedNoise,
+    detection_probability,
+    episode_seed_sequences,
+    paper_realization_seed,
+    perception_rng,
+)
 from .occlusion import known_blockers, lane_hidden_from_m
 from .tracker import SpeedFilter, Track, Tracker, TrackerParams
 
 __all__ = [
-    "EPISODE_STREAMS", "PERCEPTION_STREAM", "PLANNER_STREAM", "Detection", "Perception",
-    "Sensor", "SensorParams", "SpeedFilter", "SpeedNoise", "Track", "Tracker",
-    "TrackerParams", "detection_probability", "episode_seed_sequences",
-    "paper_realization_seed", "perception_rng",
+    "EPISODE_STREAMS",
+    "PERCEPTION_STREAM",
+    "PLANNER_STREAM",
+    "Detection",
+    "Perception",
+    "Sensor",
+    "SensorParams",
+    "SpeedFilter",
+    "SpeedNoise",
+    "Track",
+    "Tracker",
+    "TrackerParams",
+    "detection_probability",
+    "episode_seed_sequences",
+    "paper_realization_seed",
+    "perception_rng",
 ]
 
 
@@ -39,10 +61,15 @@ class Perception:
         frame (raqmdp.cosim.occluders), for `SensorParams.line_of_sight`.
     """
 
-    def __init__(self, params: SensorParams, rng: np.random.Generator,
-                 objects_of_interest: set[str] | frozenset[str] | None = None,
-                 tracker_params: TrackerParams | None = None, exact_others: bool = False,
-                 occluders: np.ndarray | None = None):
+    def __init__(
+        self,
+        params: SensorParams,
+        rng: np.random.Generator,
+        objects_of_interest: set[str] | frozenset[str] | None = None,
+        tracker_params: TrackerParams | None = None,
+        exact_others: bool = False,
+        occluders: np.ndarray | None = None,
+    ):
         self.params = params
         self.sensor = Sensor(params, rng, objects_of_interest, exact_others, occluders)
         self.tracker = Tracker(params, tracker_params or TrackerParams())

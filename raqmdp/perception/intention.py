@@ -76,35 +76,51 @@ class IntentionModel:
     clip_log_odds: float = 9.0  # p in [1.2e-4, 1 - 1.2e-4]
 
     def __post_init__(self) -> None:
-        for name in ("accel_mps2", "decel_mps2", "headway_s", "delta", "max_speed_mps",
-                     "model_std_mps2", "correlation_s", "forget_s", "clip_log_odds"):
+        for name in (
+            "accel_mps2",
+            "decel_mps2",
+            "headway_s",
+            "delta",
+            "max_speed_mps",
+            "model_std_mps2",
+            "correlation_s",
+            "forget_s",
+            "clip_log_odds",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"IntentionModel.{name} = {value!r}: must be a finite "
-                                 "number > 0")
+                raise ValueError(f"IntentionModel.{name} = {value!r}: must be a finite number > 0")
         for name in ("min_gap_m", "ego_length_m", "stop_before_merge_m"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"IntentionModel.{name} = {value!r}: must be a finite "
-                                 "number >= 0")
+                raise ValueError(f"IntentionModel.{name} = {value!r}: must be a finite number >= 0")
 
 
-def idm_accel(model: IntentionModel, speed_mps: float, gap_m: float,
-              lead_speed_mps: float) -> float:
+def idm_accel(
+    model: IntentionModel, speed_mps: float, gap_m: float, lead_speed_mps: float
+) -> float:
     """SUMO-form IDM acceleration [m/s^2]; gap_m = inf: free road."""
     v = max(speed_mps, 0.0)
     free = 1.0 - (v / model.max_speed_mps) ** model.delta
     if not math.isfinite(gap_m):
         return model.accel_mps2 * free
-    s_star = model.min_gap_m + max(0.0, v * model.headway_s + v * (v - lead_speed_mps)
-                                   / (2.0 * math.sqrt(model.accel_mps2 * model.decel_mps2)))
+    s_star = model.min_gap_m + max(
+        0.0,
+        v * model.headway_s
+        + v * (v - lead_speed_mps) / (2.0 * math.sqrt(model.accel_mps2 * model.decel_mps2)),
+    )
     gap = max(gap_m, 0.1)
     return model.accel_mps2 * (free - (s_star / gap) ** 2)
 
 
-def hypothesis_accels(model: IntentionModel, mv_position_m: float, mv_speed_mps: float,
-                      merge_x_m: float, ego_position_m: float, ego_speed_mps: float
-                      ) -> tuple[float, float]:
+def hypothesis_accels(
+    model: IntentionModel,
+    mv_position_m: float,
+    mv_speed_mps: float,
+    merge_x_m: float,
+    ego_position_m: float,
+    ego_speed_mps: float,
+) -> tuple[float, float]:
     """(a_go, a_yield) predicted for the MV [m/s^2] (module docstring), each clipped to
     [-2 b, a_max] (an IDM with a tiny gap would predict any deceleration)."""
     ego_rear = ego_position_m - model.ego_length_m
@@ -130,7 +146,7 @@ class _HypothesisFilter:
     def __init__(self, z0_mps: float, sensor: SensorParams, model_var_rate: float):
         self.sensor = sensor
         self.q = model_var_rate  # variance added to v per second [(m/s)^2/s]
-        self.r = max(sensor.speed_white_std_mps ** 2, 1e-6)
+        self.r = max(sensor.speed_white_std_mps**2, 1e-6)
         s0 = sensor.speed_bias_std_at(0.0)
         self.mean = np.array([z0_mps, 0.0])
         self.cov = np.array([[s0 * s0 + self.r, -s0 * s0], [-s0 * s0, s0 * s0]])
@@ -140,8 +156,11 @@ class _HypothesisFilter:
         phi = math.exp(-dt_s / self.sensor.speed_bias_corr_s)
         s_prev = self.sensor.speed_bias_std_at(self.age_s)
         s_next = self.sensor.speed_bias_std_at(self.age_s + dt_s)
-        f_bb, q_bb = ((phi * s_next / s_prev, s_next * s_next * (1.0 - phi * phi))
-                      if s_prev > 0 else (0.0, s_next * s_next))
+        f_bb, q_bb = (
+            (phi * s_next / s_prev, s_next * s_next * (1.0 - phi * phi))
+            if s_prev > 0
+            else (0.0, s_next * s_next)
+        )
         f = np.array([[1.0, 0.0], [0.0, f_bb]])
         self.mean = f @ self.mean + np.array([accel_mps2 * dt_s, 0.0])
         self.cov = f @ self.cov @ f.T + np.diag([self.q * dt_s, q_bb])
@@ -165,9 +184,13 @@ class IntentionEstimator:
     sensor: the sensor model (its speed-noise model, as the tracker uses it).
     """
 
-    def __init__(self, merge_x_m: float, prior: float = 0.5,
-                 model: IntentionModel = IntentionModel(),
-                 sensor: SensorParams | None = None):
+    def __init__(
+        self,
+        merge_x_m: float,
+        prior: float = 0.5,
+        model: IntentionModel = IntentionModel(),
+        sensor: SensorParams | None = None,
+    ):
         if not (isinstance(prior, (int, float)) and 0.0 < prior < 1.0):
             raise ValueError(f"intention prior = {prior!r}: must be a number in (0, 1)")
         if not math.isfinite(merge_x_m):
@@ -186,23 +209,26 @@ class IntentionEstimator:
     def p_yield(self) -> float:
         return 1.0 / (1.0 + math.exp(-self.log_odds))
 
-    def update(self, time_s: float, track, ego_position_m: float,
-               ego_speed_mps: float) -> float:
+    def update(self, time_s: float, track, ego_position_m: float, ego_speed_mps: float) -> float:
         """Fuse one frame of the MV's track (position_m, measured_speed_mps, last_seen_s);
         returns p(yield)."""
         m = self.model
-        if self.settled or track.position_m >= self.merge_x_m - m.stop_before_merge_m \
-                or ego_position_m - m.ego_length_m >= self.merge_x_m:
+        if (
+            self.settled
+            or track.position_m >= self.merge_x_m - m.stop_before_merge_m
+            or ego_position_m - m.ego_length_m >= self.merge_x_m
+        ):
             self.settled = True
             return self.p_yield
-        fresh = abs(track.last_seen_s - time_s) < 1e-9 and math.isfinite(
-            track.measured_speed_mps)
+        fresh = abs(track.last_seen_s - time_s) < 1e-9 and math.isfinite(track.measured_speed_mps)
         if self._filters is None:
             if not fresh:
                 return self.p_yield
-            rate = m.model_std_mps2 ** 2 * m.correlation_s
-            self._filters = (_HypothesisFilter(track.measured_speed_mps, self.sensor, rate),
-                             _HypothesisFilter(track.measured_speed_mps, self.sensor, rate))
+            rate = m.model_std_mps2**2 * m.correlation_s
+            self._filters = (
+                _HypothesisFilter(track.measured_speed_mps, self.sensor, rate),
+                _HypothesisFilter(track.measured_speed_mps, self.sensor, rate),
+            )
             self._last_s = time_s
             return self.p_yield
         assert self._last_s is not None  # set with the filters
@@ -212,10 +238,12 @@ class IntentionEstimator:
         self._last_s = time_s
         z = track.measured_speed_mps if fresh else None
         go, stay = self._filters
-        a_go, _ = hypothesis_accels(m, track.position_m, float(go.mean[0]), self.merge_x_m,
-                                    ego_position_m, ego_speed_mps)
-        _, a_yield = hypothesis_accels(m, track.position_m, float(stay.mean[0]),
-                                       self.merge_x_m, ego_position_m, ego_speed_mps)
+        a_go, _ = hypothesis_accels(
+            m, track.position_m, float(go.mean[0]), self.merge_x_m, ego_position_m, ego_speed_mps
+        )
+        _, a_yield = hypothesis_accels(
+            m, track.position_m, float(stay.mean[0]), self.merge_x_m, ego_position_m, ego_speed_mps
+        )
         evidence = stay.step(dt, a_yield, z) - go.step(dt, a_go, z)
         relax = max(0.0, 1.0 - dt / m.forget_s)
         log_odds = self._prior_log_odds + relax * (self.log_odds - self._prior_log_odds) + evidence

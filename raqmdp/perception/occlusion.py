@@ -70,8 +70,10 @@ def _outlines_kernel(x_m, y_m, angle_deg, length_m, width_m, out):
 
 def _finite(name: str, array: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: every value must be finite (a vehicle without "
-                         f"world-frame geometry cannot be placed)")
+        raise ValueError(
+            f"{name}: every value must be finite (a vehicle without "
+            f"world-frame geometry cannot be placed)"
+        )
     return array
 
 
@@ -81,11 +83,16 @@ def vehicle_outlines(x_m, y_m, angle_deg, length_m, width_m) -> np.ndarray:
     Each argument: array [n] (or scalars broadcast to it). Returns float64 [n, 4, 2], the
     corners front left, front right, rear right, rear left (a closed loop).
     """
-    arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=np.float64))
-                                   for a in (x_m, y_m, angle_deg, length_m, width_m)))
+    arrays = np.broadcast_arrays(
+        *(
+            np.atleast_1d(np.asarray(a, dtype=np.float64))
+            for a in (x_m, y_m, angle_deg, length_m, width_m)
+        )
+    )
     names = ("x_m", "y_m", "angle_deg", "length_m", "width_m")
-    x, y, angle, length, width = (np.ascontiguousarray(_finite(n, a))
-                                  for n, a in zip(names, arrays))
+    x, y, angle, length, width = (
+        np.ascontiguousarray(_finite(n, a)) for n, a in zip(names, arrays)
+    )
     if np.any(length <= 0) or np.any(width <= 0):
         raise ValueError("length_m and width_m must be > 0")
     out = np.empty((x.shape[0], 4, 2))
@@ -100,8 +107,9 @@ def outline_segments(outlines: np.ndarray) -> np.ndarray:
     return np.concatenate([corners, ends], axis=2).reshape(-1, 4)
 
 
-def sensor_point(x_m: float, y_m: float, angle_deg: float, mount_x_m: float = 0.0,
-                 mount_y_m: float = 0.0) -> tuple[float, float]:
+def sensor_point(
+    x_m: float, y_m: float, angle_deg: float, mount_x_m: float = 0.0, mount_y_m: float = 0.0
+) -> tuple[float, float]:
     """World (x, y) of a mount point mount_x_m forward and mount_y_m left of the EV's
     front-bumper centre (x_m, y_m) at SUMO heading angle_deg."""
     a = math.radians(angle_deg)
@@ -137,8 +145,9 @@ def _circles(corners, segments, centre, radius):
     for j in range(segments.shape[0]):
         centre[n + j, 0] = 0.5 * (segments[j, 0] + segments[j, 2])
         centre[n + j, 1] = 0.5 * (segments[j, 1] + segments[j, 3])
-        radius[n + j] = 0.5 * math.hypot(segments[j, 2] - segments[j, 0],
-                                         segments[j, 3] - segments[j, 1])
+        radius[n + j] = 0.5 * math.hypot(
+            segments[j, 2] - segments[j, 0], segments[j, 3] - segments[j, 1]
+        )
 
 
 @kernel
@@ -166,13 +175,22 @@ def _blocked(sx, sy, qx, qy, corners, segments, candidates, n_candidates):
         if b < n:
             for e in range(4):
                 f = (e + 1) % 4
-                if _crosses(sx, sy, qx, qy, corners[b, e, 0], corners[b, e, 1],
-                            corners[b, f, 0], corners[b, f, 1]):
+                if _crosses(
+                    sx,
+                    sy,
+                    qx,
+                    qy,
+                    corners[b, e, 0],
+                    corners[b, e, 1],
+                    corners[b, f, 0],
+                    corners[b, f, 1],
+                ):
                     return True
         else:
             j = b - n
-            if _crosses(sx, sy, qx, qy, segments[j, 0], segments[j, 1], segments[j, 2],
-                        segments[j, 3]):
+            if _crosses(
+                sx, sy, qx, qy, segments[j, 0], segments[j, 1], segments[j, 2], segments[j, 3]
+            ):
                 return True
     return False
 
@@ -228,16 +246,22 @@ def _segments_array(segments) -> np.ndarray:
     return _finite("segments", out)
 
 
-def visible_shares(sensor_xy, outlines, segments=None, ego_index: int = NO_EGO,
-                   samples_per_edge: int = DEFAULT_SAMPLES_PER_EDGE) -> np.ndarray:
+def visible_shares(
+    sensor_xy,
+    outlines,
+    segments=None,
+    ego_index: int = NO_EGO,
+    samples_per_edge: int = DEFAULT_SAMPLES_PER_EDGE,
+) -> np.ndarray:
     """Visible share of every vehicle's outline from the sensor point (module docstring).
 
     sensor_xy: (x, y) [m]. outlines: [n, 4, 2] (`vehicle_outlines`). segments: occluders
     [m, 4] (x0, y0, x1, y1) or None. ego_index: the EV's row in outlines (it blocks
     nothing; its own share is 1), or NO_EGO. Returns float64 [n] in [0, 1].
     """
-    corners = _finite("outlines", np.ascontiguousarray(
-        np.asarray(outlines, dtype=np.float64).reshape(-1, 4, 2)))
+    corners = _finite(
+        "outlines", np.ascontiguousarray(np.asarray(outlines, dtype=np.float64).reshape(-1, 4, 2))
+    )
     sx, sy = (float(v) for v in sensor_xy)
     if not (math.isfinite(sx) and math.isfinite(sy)):
         raise ValueError("sensor_xy must be finite")
@@ -246,8 +270,9 @@ def visible_shares(sensor_xy, outlines, segments=None, ego_index: int = NO_EGO,
     if samples_per_edge < 1:
         raise ValueError(f"samples_per_edge = {samples_per_edge}: must be >= 1")
     out = np.empty(corners.shape[0])
-    _shares_kernel(sx, sy, corners, int(ego_index), _segments_array(segments),
-                   int(samples_per_edge), out)
+    _shares_kernel(
+        sx, sy, corners, int(ego_index), _segments_array(segments), int(samples_per_edge), out
+    )
     return out
 
 
@@ -260,8 +285,9 @@ def _first_hidden_kernel(sx, sy, segments, lane_xy, lane_s, valid, out):
                 continue
             qx, qy = lane_xy[lane, p, 0], lane_xy[lane, p, 1]
             for j in range(segments.shape[0]):
-                if _crosses(sx, sy, qx, qy, segments[j, 0], segments[j, 1],
-                            segments[j, 2], segments[j, 3]):
+                if _crosses(
+                    sx, sy, qx, qy, segments[j, 0], segments[j, 1], segments[j, 2], segments[j, 3]
+                ):
                     first = lane_s[lane, p]
                     break
         out[lane] = first
@@ -280,8 +306,7 @@ def lane_hidden_from_m(sensor_xy, segments, lane_xy, lane_s) -> np.ndarray:
     xy = np.ascontiguousarray(np.asarray(lane_xy, dtype=np.float64))
     s = np.ascontiguousarray(np.asarray(lane_s, dtype=np.float64))
     if xy.ndim != 3 or xy.shape[2] != 2 or s.shape != xy.shape[:2]:
-        raise ValueError(f"lane_xy {xy.shape} and lane_s {s.shape}: must be [L, P, 2] "
-                         f"and [L, P]")
+        raise ValueError(f"lane_xy {xy.shape} and lane_s {s.shape}: must be [L, P, 2] and [L, P]")
     valid = (np.isfinite(s) & np.isfinite(xy).all(axis=2)).astype(np.int8)
     xy = np.where(valid[..., None] == 1, xy, 0.0)
     s = np.where(valid == 1, s, 0.0)
@@ -305,29 +330,40 @@ class Sight:
     shares: np.ndarray
 
 
-def snapshot_sight(world: WorldSnapshot, occluders: np.ndarray | None = None,
-                   mount_x_m: float = 0.0, mount_y_m: float = 0.0,
-                   samples_per_edge: int = DEFAULT_SAMPLES_PER_EDGE) -> Sight:
+def snapshot_sight(
+    world: WorldSnapshot,
+    occluders: np.ndarray | None = None,
+    mount_x_m: float = 0.0,
+    mount_y_m: float = 0.0,
+    samples_per_edge: int = DEFAULT_SAMPLES_PER_EDGE,
+) -> Sight:
     """The line of sight of a snapshot from the EV's mount point: every vehicle's outline
     blocks (the EV's own excepted), and the occluder segments [m, 4]. Raises ValueError
     naming a vehicle without world-frame geometry (x_m, y_m, angle_deg, width_m)."""
     vehicles = (world.ego,) + tuple(world.others)
     for v in vehicles:
         if not all(math.isfinite(a) for a in (v.x_m, v.y_m, v.angle_deg, v.width_m)):
-            raise ValueError(f"line of sight: vehicle {v.id!r} has no world-frame "
-                             f"geometry (x_m, y_m, angle_deg, width_m must be finite)")
-    outlines = vehicle_outlines(*(np.array([getattr(v, name) for v in vehicles])
-                                  for name in ("x_m", "y_m", "angle_deg", "length_m",
-                                               "width_m")))
+            raise ValueError(
+                f"line of sight: vehicle {v.id!r} has no world-frame "
+                f"geometry (x_m, y_m, angle_deg, width_m must be finite)"
+            )
+    outlines = vehicle_outlines(
+        *(
+            np.array([getattr(v, name) for v in vehicles])
+            for name in ("x_m", "y_m", "angle_deg", "length_m", "width_m")
+        )
+    )
     ego = world.ego
     sensor_xy = sensor_point(ego.x_m, ego.y_m, ego.angle_deg, mount_x_m, mount_y_m)
-    shares = visible_shares(sensor_xy, outlines, occluders, ego_index=0,
-                            samples_per_edge=samples_per_edge)
+    shares = visible_shares(
+        sensor_xy, outlines, occluders, ego_index=0, samples_per_edge=samples_per_edge
+    )
     return Sight(sensor_xy, tuple(v.id for v in world.others), outlines, shares[1:])
 
 
-def known_blockers(sight: Sight, occluders: np.ndarray | None,
-                   min_visible_share: float) -> np.ndarray:
+def known_blockers(
+    sight: Sight, occluders: np.ndarray | None, min_visible_share: float
+) -> np.ndarray:
     """What the sensor knows blocks its view [k, 4]: the occluder segments and the edges
     of the outlines it sees (share >= min_visible_share); never a hidden vehicle's."""
     seen = sight.outlines[1:][sight.shares >= min_visible_share]

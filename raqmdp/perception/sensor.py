@@ -112,8 +112,12 @@ class SensorParams:
             value = getattr(self, name)
             if not (_is_number(value) and math.isfinite(value) and value > 0):
                 _fail(name, value, "a finite number > 0")
-        for name in ("position_noise_m", "speed_bias_std_mps", "speed_bias_final_std_mps",
-                     "speed_white_std_mps"):
+        for name in (
+            "position_noise_m",
+            "speed_bias_std_mps",
+            "speed_bias_final_std_mps",
+            "speed_white_std_mps",
+        ):
             value = getattr(self, name)
             if not (_is_number(value) and math.isfinite(value) and value >= 0):
                 _fail(name, value, "a finite number >= 0")
@@ -136,8 +140,10 @@ class SensorParams:
     @property
     def speed_noise_decays(self) -> bool:
         """True if the bias std changes with the track age (T finite, sigma_inf != sigma_0)."""
-        return (math.isfinite(self.speed_noise_decay_s)
-                and self.speed_bias_final_std_mps != self.speed_bias_std_mps)
+        return (
+            math.isfinite(self.speed_noise_decay_s)
+            and self.speed_bias_final_std_mps != self.speed_bias_std_mps
+        )
 
     def speed_bias_std_at(self, age_s: float) -> float:
         """sigma_b(age) = sigma_inf + (sigma_0 - sigma_inf) exp(-age / T) [m/s]; exactly
@@ -146,7 +152,8 @@ class SensorParams:
             return self.speed_bias_std_mps
         final = self.speed_bias_final_std_mps
         return final + (self.speed_bias_std_mps - final) * math.exp(
-            -max(age_s, 0.0) / self.speed_noise_decay_s)
+            -max(age_s, 0.0) / self.speed_noise_decay_s
+        )
 
     @property
     def d50_m(self) -> float:
@@ -208,8 +215,13 @@ def _child_generator(rng: np.random.Generator) -> np.random.Generator:
     return rng.spawn(1)[0]
 
 
-def paper_realization_seed(params: SensorParams, n_draws: int = 20, threshold: float = -0.4,
-                           start_seed: int = 0, max_seed: int = 10_000) -> int:
+def paper_realization_seed(
+    params: SensorParams,
+    n_draws: int = 20,
+    threshold: float = -0.4,
+    start_seed: int = 0,
+    max_seed: int = 10_000,
+) -> int:
     """First seed in [start_seed, max_seed) whose first object of interest's first `n_draws`
     standardized speed-bias draws u_t = b_t / sigma_b(age_t) average `threshold` or less.
 
@@ -230,8 +242,10 @@ def paper_realization_seed(params: SensorParams, n_draws: int = 20, threshold: f
             stream.draw(params.frame_s)
         if float(np.mean(stream.standardized_bias)) <= threshold:
             return seed
-    raise ValueError(f"paper_realization_seed: no seed in [{start_seed}, {max_seed}) has "
-                     f"its first {n_draws} standardized bias draws average <= {threshold}")
+    raise ValueError(
+        f"paper_realization_seed: no seed in [{start_seed}, {max_seed}) has "
+        f"its first {n_draws} standardized bias draws average <= {threshold}"
+    )
 
 
 @dataclass(frozen=True)
@@ -269,13 +283,20 @@ class Sensor:
         used with `SensorParams.line_of_sight` only.
     """
 
-    def __init__(self, params: SensorParams, rng: np.random.Generator,
-                 objects_of_interest: set[str] | frozenset[str] | None = None,
-                 exact_others: bool = False, occluders: np.ndarray | None = None):
+    def __init__(
+        self,
+        params: SensorParams,
+        rng: np.random.Generator,
+        objects_of_interest: set[str] | frozenset[str] | None = None,
+        exact_others: bool = False,
+        occluders: np.ndarray | None = None,
+    ):
         self.params = params
-        self.occluders = (np.empty((0, 4)) if occluders is None else
-                          np.ascontiguousarray(np.asarray(occluders, dtype=np.float64)
-                                               .reshape(-1, 4)))
+        self.occluders = (
+            np.empty((0, 4))
+            if occluders is None
+            else np.ascontiguousarray(np.asarray(occluders, dtype=np.float64).reshape(-1, 4))
+        )
         self.sight: Sight | None = None  # the last frame's line of sight (if on)
         self.visible_shares: dict[str, float] = {}  # id -> share, from `sight`
         self._detection_rng, self._noise_rng = rng.spawn(2)
@@ -304,8 +325,10 @@ class Sensor:
         if pair is None:
             base = self._others_seed.bit_generator.seed_seq
             assert isinstance(base, np.random.SeedSequence)  # rng.spawn's PCG64 has one
-            seq = np.random.SeedSequence(base.entropy, spawn_key=tuple(base.spawn_key) + (
-                zlib.crc32(vehicle_id.encode("utf-8")),))
+            seq = np.random.SeedSequence(
+                base.entropy,
+                spawn_key=tuple(base.spawn_key) + (zlib.crc32(vehicle_id.encode("utf-8")),),
+            )
             det, noise = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(2))
             pair = self._others_rngs[vehicle_id] = (det, noise)
         return pair
@@ -332,8 +355,10 @@ class Sensor:
         """In the field of view and, with line of sight, seen in the last measured frame."""
         if vehicle.position_m < self.params.visible_from_m:
             return False
-        return (not self.params.line_of_sight
-                or self.visible_shares.get(vehicle.id, 0.0) >= self.params.min_visible_share)
+        return (
+            not self.params.line_of_sight
+            or self.visible_shares.get(vehicle.id, 0.0) >= self.params.min_visible_share
+        )
 
     def measure(self, world: WorldSnapshot) -> tuple[Detection, ...]:
         """Detections of this frame, sorted by id: the modelled vehicles that are detected
@@ -341,17 +366,26 @@ class Sensor:
         vehicle beyond the tracking range is lost whether it is visible or not."""
         self._last_ids = tuple(v.id for v in world.others)
         if self.params.line_of_sight:
-            self.sight = snapshot_sight(world, self.occluders, self.params.mount_x_m,
-                                        self.params.mount_y_m)
+            self.sight = snapshot_sight(
+                world, self.occluders, self.params.mount_x_m, self.params.mount_y_m
+            )
             self.visible_shares = dict(zip(self.sight.ids, self.sight.shares.tolist()))
         out = []
         for vehicle in sorted(world.others, key=lambda v: v.id):
             if not self.is_modelled(vehicle.id):
-                out.append(Detection(vehicle.id, world.time_s, vehicle.position_m,
-                                     vehicle.speed_mps, vehicle.length_m,
-                                     vehicle.lane_from_m, exact=True,
-                                     lane=vehicle.road_lane,
-                                     road_from_m=vehicle.road_from_m))
+                out.append(
+                    Detection(
+                        vehicle.id,
+                        world.time_s,
+                        vehicle.position_m,
+                        vehicle.speed_mps,
+                        vehicle.length_m,
+                        vehicle.lane_from_m,
+                        exact=True,
+                        lane=vehicle.road_lane,
+                        road_from_m=vehicle.road_from_m,
+                    )
+                )
                 continue
             if self.detected(vehicle.id) and not self._in_tracking_range(world.ego, vehicle):
                 self._lose(vehicle.id)
@@ -386,8 +420,10 @@ class Sensor:
         if not self._in_tracking_range(ego, vehicle):
             return False  # beyond the tracking range nothing is detected (no draw)
         declared = self.is_of_interest(vehicle.id)
-        if not declared and gap_m > self.params.d50_m + NEGLIGIBLE_WIDTHS * \
-                self.params.detection_width_m:
+        if (
+            not declared
+            and gap_m > self.params.d50_m + NEGLIGIBLE_WIDTHS * self.params.detection_width_m
+        ):
             return False  # p < 1e-9: no draw from the vehicle's own stream
         detection_rng, noise_rng = self._streams(vehicle.id)
         if gap_m < 0 or math.isinf(self.params.range_m):
@@ -395,8 +431,9 @@ class Sensor:
         else:
             hit = detection_rng.random() < detection_probability(gap_m, self.params)
         if hit:
-            self._noise[vehicle.id] = SpeedNoise(_child_generator(noise_rng),
-                                                 self.params.speed_bias_corr_s)
+            self._noise[vehicle.id] = SpeedNoise(
+                _child_generator(noise_rng), self.params.speed_bias_corr_s
+            )
         return hit
 
     def _noisy(self, time_s: float, vehicle: VehicleTruth) -> Detection:
@@ -406,8 +443,14 @@ class Sensor:
         self._last_measured_s[vehicle.id] = time_s
         age_s = time_s - self._first_measured_s.setdefault(vehicle.id, time_s)
         u, white, position = self._noise[vehicle.id].draw(dt_s)
-        speed = (vehicle.speed_mps + p.speed_bias_std_at(age_s) * u
-                 + p.speed_white_std_mps * white)
-        return Detection(vehicle.id, time_s, vehicle.position_m + p.position_noise_m * position,
-                         speed, vehicle.length_m, vehicle.lane_from_m, lane=vehicle.road_lane,
-                         road_from_m=vehicle.road_from_m)
+        speed = vehicle.speed_mps + p.speed_bias_std_at(age_s) * u + p.speed_white_std_mps * white
+        return Detection(
+            vehicle.id,
+            time_s,
+            vehicle.position_m + p.position_noise_m * position,
+            speed,
+            vehicle.length_m,
+            vehicle.lane_from_m,
+            lane=vehicle.road_lane,
+            road_from_m=vehicle.road_from_m,
+        )

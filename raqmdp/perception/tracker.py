@@ -61,8 +61,7 @@ class TrackerParams:
         for name in ("jerk_psd_m2ps5", "initial_accel_std_mps2", "min_measurement_var_mps2"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"TrackerParams.{name} = {value!r}: must be a finite "
-                                 f"number > 0")
+                raise ValueError(f"TrackerParams.{name} = {value!r}: must be a finite number > 0")
 
 
 @dataclass(frozen=True)
@@ -97,17 +96,20 @@ class SpeedFilter:
         self._sensor = sensor
         self._tau = sensor.speed_bias_corr_s
         self._q = params.jerk_psd_m2ps5
-        self.r = max(sensor.speed_white_std_mps ** 2, params.min_measurement_var_mps2)
+        self.r = max(sensor.speed_white_std_mps**2, params.min_measurement_var_mps2)
         self.age_s = 0.0
         self._constant_bias = not sensor.speed_noise_decays  # F, Q depend on dt only
         bias_var = sensor.speed_bias_std_at(0.0) ** 2
         self.mean = np.array([z0_mps, 0.0, 0.0])
-        self.cov = np.array([[bias_var + self.r, 0.0, -bias_var],
-                             [0.0, params.initial_accel_std_mps2 ** 2, 0.0],
-                             [-bias_var, 0.0, bias_var]])
+        self.cov = np.array(
+            [
+                [bias_var + self.r, 0.0, -bias_var],
+                [0.0, params.initial_accel_std_mps2**2, 0.0],
+                [-bias_var, 0.0, bias_var],
+            ]
+        )
 
-    def transition(self, dt_s: float, age_s: float | None = None
-                   ) -> tuple[np.ndarray, np.ndarray]:
+    def transition(self, dt_s: float, age_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """F and Q over dt_s from track age age_s (default: the filter's current age)."""
         age_s = self.age_s if age_s is None else age_s
         phi = math.exp(-dt_s / self._tau)
@@ -119,8 +121,8 @@ class SpeedFilter:
             f_bb, q_bb = 0.0, s_next * s_next
         f = np.array([[1.0, dt_s, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, f_bb]])
         q = np.zeros((3, 3))
-        q[0, 0] = self._q * dt_s ** 3 / 3.0
-        q[0, 1] = q[1, 0] = self._q * dt_s ** 2 / 2.0
+        q[0, 0] = self._q * dt_s**3 / 3.0
+        q[0, 1] = q[1, 0] = self._q * dt_s**2 / 2.0
         q[1, 1] = self._q * dt_s
         q[2, 2] = q_bb
         return f, q
@@ -164,8 +166,9 @@ def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
     fq = [flt._fq(dt) for flt, dt in pairs]
     f = np.array([a for a, _ in fq])
     mean = np.matmul(f, np.array([flt.mean for flt, _ in pairs])[:, :, None])[:, :, 0]
-    cov = np.matmul(np.matmul(f, np.array([flt.cov for flt, _ in pairs])),
-                    f.transpose(0, 2, 1)) + np.array([b for _, b in fq])
+    cov = np.matmul(
+        np.matmul(f, np.array([flt.cov for flt, _ in pairs])), f.transpose(0, 2, 1)
+    ) + np.array([b for _, b in fq])
     for i, (flt, dt) in enumerate(pairs):
         flt.mean, flt.cov = mean[i], cov[i]
         flt.age_s += dt
@@ -184,8 +187,9 @@ def update_many(filters: list[SpeedFilter], z_mps: list[float]) -> None:
     gain = np.matmul(cov, H) / s[:, None]
     mean = mean + gain * (np.array(z_mps, dtype=np.float64) - np.matmul(mean, H))[:, None]
     i_kh = _EYE - gain[:, :, None] * H
-    cov = (np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1))
-           + r[:, None, None] * (gain[:, :, None] * gain[:, None, :]))
+    cov = np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1)) + r[:, None, None] * (
+        gain[:, :, None] * gain[:, None, :]
+    )
     for i, flt in enumerate(filters):
         flt.mean, flt.cov = mean[i], cov[i]
 
@@ -212,8 +216,12 @@ class Tracker:
         self.params = params
         self._tracks: dict[str, _TrackState] = {}
 
-    def update(self, time_s: float, detections: tuple[Detection, ...],
-               present_ids: set[str] | frozenset[str] | None = None) -> tuple[Track, ...]:
+    def update(
+        self,
+        time_s: float,
+        detections: tuple[Detection, ...],
+        present_ids: set[str] | frozenset[str] | None = None,
+    ) -> tuple[Track, ...]:
         """Advance every track to time_s, fuse the detections and return the tracks sorted
         by id. present_ids: vehicles still in the simulation (others' tracks are dropped);
         None keeps all. Exactly measured vehicles not detected this frame are dropped."""
@@ -243,10 +251,22 @@ class Tracker:
             else:
                 speed = float(state.speed_filter.mean[0])
                 var = float(state.speed_filter.cov[0, 0])
-            out.append(Track(vehicle_id, state.position_m, speed, var, state.length_m,
-                             state.lane_from_m, state.first_seen_s, time_s - state.first_seen_s,
-                             state.last_seen_s, state.measured_speed_mps, state.lane,
-                             state.road_from_m))
+            out.append(
+                Track(
+                    vehicle_id,
+                    state.position_m,
+                    speed,
+                    var,
+                    state.length_m,
+                    state.lane_from_m,
+                    state.first_seen_s,
+                    time_s - state.first_seen_s,
+                    state.last_seen_s,
+                    state.measured_speed_mps,
+                    state.lane,
+                    state.road_from_m,
+                )
+            )
         return tuple(out)
 
     def _coast(self, state: _TrackState, time_s: float, predicted: tuple[list, list]) -> None:
@@ -258,15 +278,23 @@ class Tracker:
             predicted[1].append(dt_s)
         state.time_s = time_s
 
-    def _fuse(self, d: Detection, predicted: tuple[list, list],
-              updated: tuple[list, list]) -> None:
+    def _fuse(self, d: Detection, predicted: tuple[list, list], updated: tuple[list, list]) -> None:
         """A detection into its track; its filter's predict and update are queued."""
         state = self._tracks.get(d.id)
         if state is None:
             flt = None if d.exact else SpeedFilter(d.speed_mps, self.sensor, self.params)
-            self._tracks[d.id] = _TrackState(d.time_s, d.time_s, d.time_s, d.position_m,
-                                             d.length_m, d.lane_from_m, d.speed_mps, flt,
-                                             d.lane, d.road_from_m)
+            self._tracks[d.id] = _TrackState(
+                d.time_s,
+                d.time_s,
+                d.time_s,
+                d.position_m,
+                d.length_m,
+                d.lane_from_m,
+                d.speed_mps,
+                flt,
+                d.lane,
+                d.road_from_m,
+            )
             return
         if state.speed_filter is not None:
             predicted[0].append(state.speed_filter)

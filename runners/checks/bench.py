@@ -41,7 +41,7 @@ def exp1_belief(range_m: float = 60.0, speed_mps: float = 20.0) -> Belief:
 def exp2_belief(sigma_mps: float = 2.0) -> Belief:
     ego = EgoState(192.0, 20.0, 0.0)
     mv = ObjectEstimate("merger", 195.0, 20.0, 5.0, lane_from_m=300.0)
-    return Belief(ego, (mv,), np.diag([0.0, sigma_mps ** 2]))
+    return Belief(ego, (mv,), np.diag([0.0, sigma_mps**2]))
 
 
 def traffic_belief(n_vehicles: int) -> Belief:
@@ -66,17 +66,22 @@ def lanes_belief(n_vehicles: int = 20, n_lanes: int = 3, phantoms: bool = False)
     objects = []
     for i in range(n_vehicles):
         lane = i % n_lanes
-        x = 1000.0 - 100.0 + 300.0 * (i // n_lanes + rng.uniform(0.1, 0.9)) / (
-            (n_vehicles + n_lanes - 1) // n_lanes)
+        x = (
+            1000.0
+            - 100.0
+            + 300.0
+            * (i // n_lanes + rng.uniform(0.1, 0.9))
+            / ((n_vehicles + n_lanes - 1) // n_lanes)
+        )
         if phantoms and lane == 1 and x > 1000.0:
             x = 1000.0 - 40.0 - 30.0 * (i // n_lanes)
         if abs(x - 1000.0) < 8.0 and lane == 1:
             x -= 15.0
-        objects.append(ObjectEstimate(f"v{i}", x, float(rng.uniform(20.0, 30.0)), 5.0,
-                                      lane=lane))
+        objects.append(ObjectEstimate(f"v{i}", x, float(rng.uniform(20.0, 30.0)), 5.0, lane=lane))
     if phantoms:
-        objects.append(ObjectEstimate("phantom", 1000.0 + 65.0, 0.0, 5.0, existence_prob=0.1,
-                                      lane=1))
+        objects.append(
+            ObjectEstimate("phantom", 1000.0 + 65.0, 0.0, 5.0, existence_prob=0.1, lane=1)
+        )
     return Belief(ego, tuple(objects), road=Road.straight(n_lanes))
 
 
@@ -89,17 +94,33 @@ def following_belief() -> Belief:
     follower 0.1 m/s faster), so every query runs its rollout to the horizon: the
     expensive case of dense traffic."""
     ego = EgoState(1263.24, 20.95, -0.10, lane=1)
-    rows = (("0.3", -44.1, 20.55, 0), ("0.4", -9.5, 20.83, 0), ("0.5", 44.7, 20.72, 0),
-            ("1.1", -132.4, 20.84, 1), ("1.2", -78.7, 21.04, 1), ("1.5", 46.3, 20.93, 1),
-            ("1.6", 80.0, 21.02, 0), ("2.2", -68.1, 21.07, 2), ("2.3", -33.2, 21.10, 2),
-            ("2.4", 22.6, 20.97, 2), ("2.5", 56.8, 21.13, 2))
-    objects = tuple(ObjectEstimate(f"traffic.{name}", 1263.24 + dx, v, 5.0, lane=lane)
-                    for name, dx, v, lane in rows)
+    rows = (
+        ("0.3", -44.1, 20.55, 0),
+        ("0.4", -9.5, 20.83, 0),
+        ("0.5", 44.7, 20.72, 0),
+        ("1.1", -132.4, 20.84, 1),
+        ("1.2", -78.7, 21.04, 1),
+        ("1.5", 46.3, 20.93, 1),
+        ("1.6", 80.0, 21.02, 0),
+        ("2.2", -68.1, 21.07, 2),
+        ("2.3", -33.2, 21.10, 2),
+        ("2.4", 22.6, 20.97, 2),
+        ("2.5", 56.8, 21.13, 2),
+    )
+    objects = tuple(
+        ObjectEstimate(f"traffic.{name}", 1263.24 + dx, v, 5.0, lane=lane)
+        for name, dx, v, lane in rows
+    )
     return Belief(ego, objects, road=Road.straight(3))
 
 
-def time_decisions(belief: Belief, config: PlannerConfig, n: int, warmup: int = 3,
-                   actions: ActionSpace = LANE_KEEP_FIVE) -> np.ndarray:
+def time_decisions(
+    belief: Belief,
+    config: PlannerConfig,
+    n: int,
+    warmup: int = 3,
+    actions: ActionSpace = LANE_KEEP_FIVE,
+) -> np.ndarray:
     planner = RAQMDPPlanner(config, actions)
     for _ in range(warmup):
         planner.decide(belief)
@@ -111,8 +132,9 @@ def time_decisions(belief: Belief, config: PlannerConfig, n: int, warmup: int = 
     return out
 
 
-def line_of_sight_frame(n_vehicles: int = 30, n_edges: int = 20
-                        ) -> tuple[WorldSnapshot, np.ndarray]:
+def line_of_sight_frame(
+    n_vehicles: int = 30, n_edges: int = 20
+) -> tuple[WorldSnapshot, np.ndarray]:
     """A 3-lane highway frame in the world frame: the EV at the origin heading north in
     the middle lane (x = 0), n_vehicles - 1 others over the lanes x = -3.5, 0, 3.5 from
     100 m behind to 200 m ahead (a third of them trucks, headings within 3 degrees), and
@@ -126,18 +148,42 @@ def line_of_sight_frame(n_vehicles: int = 30, n_edges: int = 20
         if lane == 1 and abs(y) < 15.0:
             y += 30.0
         length, width = (12.0, 2.5) if truck else (4.5, 1.8)
-        others.append(VehicleTruth(f"v{i}", 1000.0 + y, 25.0, 0.0, length, lane, "e",
-                                   road_lane=lane, x_m=3.5 * (lane - 1) + rng.uniform(-0.3, 0.3),
-                                   y_m=y, angle_deg=rng.uniform(-3.0, 3.0), width_m=width))
-    ego = VehicleTruth("ego", 1000.0, 25.0, 0.0, 5.0, 1, "e", road_lane=1, x_m=0.0, y_m=0.0,
-                       angle_deg=0.0, width_m=1.8)
+        others.append(
+            VehicleTruth(
+                f"v{i}",
+                1000.0 + y,
+                25.0,
+                0.0,
+                length,
+                lane,
+                "e",
+                road_lane=lane,
+                x_m=3.5 * (lane - 1) + rng.uniform(-0.3, 0.3),
+                y_m=y,
+                angle_deg=rng.uniform(-3.0, 3.0),
+                width_m=width,
+            )
+        )
+    ego = VehicleTruth(
+        "ego",
+        1000.0,
+        25.0,
+        0.0,
+        5.0,
+        1,
+        "e",
+        road_lane=1,
+        x_m=0.0,
+        y_m=0.0,
+        angle_deg=0.0,
+        width_m=1.8,
+    )
     squares = []
     for k in range(n_edges // 4):
         side = -1.0 if k % 2 else 1.0
         x0, y0 = side * rng.uniform(8.0, 20.0), rng.uniform(-50.0, 200.0)
         size = rng.uniform(3.0, 12.0)
-        corners = [(x0, y0), (x0 + side * size, y0), (x0 + side * size, y0 + size),
-                   (x0, y0 + size)]
+        corners = [(x0, y0), (x0 + side * size, y0), (x0 + side * size, y0 + size), (x0, y0 + size)]
         squares += [(*corners[j], *corners[(j + 1) % 4]) for j in range(4)]
     return WorldSnapshot(0.0, ego, tuple(others)), np.array(squares[:n_edges])
 
@@ -147,12 +193,21 @@ def time_line_of_sight(frames: int = 2000) -> dict:
     the sensor pays it) and of the kernel alone (visible_shares from outlines)."""
     world, occluders = line_of_sight_frame()
     vehicles = (world.ego,) + world.others
-    outlines = vehicle_outlines(*(np.array([getattr(v, a) for v in vehicles]) for a in
-                                  ("x_m", "y_m", "angle_deg", "length_m", "width_m")))
-    report = {"vehicles": len(vehicles), "occluder_edges": len(occluders),
-              "hidden": int(np.sum(snapshot_sight(world, occluders).shares < 0.4))}
-    for key, run in (("frame", lambda: snapshot_sight(world, occluders)),
-                     ("kernel", lambda: visible_shares((0.0, 0.0), outlines, occluders, 0))):
+    outlines = vehicle_outlines(
+        *(
+            np.array([getattr(v, a) for v in vehicles])
+            for a in ("x_m", "y_m", "angle_deg", "length_m", "width_m")
+        )
+    )
+    report = {
+        "vehicles": len(vehicles),
+        "occluder_edges": len(occluders),
+        "hidden": int(np.sum(snapshot_sight(world, occluders).shares < 0.4)),
+    }
+    for key, run in (
+        ("frame", lambda: snapshot_sight(world, occluders)),
+        ("kernel", lambda: visible_shares((0.0, 0.0), outlines, occluders, 0)),
+    ):
         run()
         ms = np.empty(frames)
         for i in range(frames):
@@ -173,8 +228,9 @@ _FIRST_DECISION = (
 
 def _first_decision_s(cache_dir: str) -> float:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, NUMBA_NUM_THREADS="1")
-    done = subprocess.run([sys.executable, "-c", _FIRST_DECISION], env=env,
-                          capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        [sys.executable, "-c", _FIRST_DECISION], env=env, capture_output=True, text=True, check=True
+    )
     return float(done.stdout.strip().splitlines()[-1])
 
 
@@ -225,8 +281,10 @@ def machine_reference(repeats: int = 5) -> dict:
     _dependent_chain(10, 0.999, 1e-3)
     _pointer_chase(nxt, 10)
     out = {}
-    for key, run in (("chain_ms", lambda: _dependent_chain(10_000_000, 0.999, 1e-3)),
-                     ("chase_ms", lambda: _pointer_chase(nxt, 5_000_000))):
+    for key, run in (
+        ("chain_ms", lambda: _dependent_chain(10_000_000, 0.999, 1e-3)),
+        ("chase_ms", lambda: _pointer_chase(nxt, 5_000_000)),
+    ):
         times = []
         for _ in range(repeats):
             start = time.perf_counter()
@@ -242,21 +300,27 @@ def run_bench(decisions: int = 30, quick: bool = False) -> dict:
     report["reference_before"] = machine_reference()
     for name, belief in (("exp1", exp1_belief()), ("exp2", exp2_belief())):
         ms = time_decisions(belief, config, decisions)
-        report[name] = {"samples": len(RAQMDPPlanner(config).decide(belief).samples),
-                        "p50_ms": round(float(np.median(ms)), 3),
-                        "max_ms": round(float(ms.max()), 3),
-                        "mean_ms": round(float(ms.mean()), 3)}
-    for name, belief in (("lanes", lanes_belief(20, 3)),
-                         ("lanes_phantom", lanes_belief(20, 3, phantoms=True)),
-                         ("lanes_following", following_belief())):
+        report[name] = {
+            "samples": len(RAQMDPPlanner(config).decide(belief).samples),
+            "p50_ms": round(float(np.median(ms)), 3),
+            "max_ms": round(float(ms.max()), 3),
+            "mean_ms": round(float(ms.mean()), 3),
+        }
+    for name, belief in (
+        ("lanes", lanes_belief(20, 3)),
+        ("lanes_phantom", lanes_belief(20, 3, phantoms=True)),
+        ("lanes_following", following_belief()),
+    ):
         ms = time_decisions(belief, config, decisions, actions=LANE_CHANGE_SEVEN)
-        report[name] = {"samples": len(RAQMDPPlanner(config, LANE_CHANGE_SEVEN)
-                                       .decide(belief).samples),
-                        "actions": len(LANE_CHANGE_SEVEN), "vehicles": len(belief.objects)
-                        - sum(o.existence_prob < 1.0 for o in belief.objects), "lanes": 3,
-                        "p50_ms": round(float(np.median(ms)), 3),
-                        "max_ms": round(float(ms.max()), 3),
-                        "mean_ms": round(float(ms.mean()), 3)}
+        report[name] = {
+            "samples": len(RAQMDPPlanner(config, LANE_CHANGE_SEVEN).decide(belief).samples),
+            "actions": len(LANE_CHANGE_SEVEN),
+            "vehicles": len(belief.objects) - sum(o.existence_prob < 1.0 for o in belief.objects),
+            "lanes": 3,
+            "p50_ms": round(float(np.median(ms)), 3),
+            "max_ms": round(float(ms.max()), 3),
+            "mean_ms": round(float(ms.mean()), 3),
+        }
     report["line_of_sight"] = time_line_of_sight()
     report["reference_after"] = machine_reference()
     cold, warm = compile_and_load_s()
@@ -284,32 +348,48 @@ def main_bench(json_output: bool = False, decisions: int = 30, quick: bool = Fal
     if json_output:
         print(json.dumps(report))
         return 0
-    print(f"RA-QMDP decision timing: {report['queries']} queries, depth {report['depth']}, "
-          f"{decisions} decisions after warm-up, one thread")
+    print(
+        f"RA-QMDP decision timing: {report['queries']} queries, depth {report['depth']}, "
+        f"{decisions} decisions after warm-up, one thread"
+    )
     for name in ("exp1", "exp2"):
         r = report[name]
-        print(f"  {name} belief ({r['samples']} samples): median {r['p50_ms']:.2f} ms, "
-              f"max {r['max_ms']:.2f} ms")
+        print(
+            f"  {name} belief ({r['samples']} samples): median {r['p50_ms']:.2f} ms, "
+            f"max {r['max_ms']:.2f} ms"
+        )
     for name in ("lanes", "lanes_phantom", "lanes_following"):
         r = report[name]
-        print(f"  {name} belief ({r['vehicles']} vehicles in {r['lanes']} lanes, "
-              f"{r['actions']} actions, {r['samples']} samples): median {r['p50_ms']:.2f} ms, "
-              f"max {r['max_ms']:.2f} ms")
+        print(
+            f"  {name} belief ({r['vehicles']} vehicles in {r['lanes']} lanes, "
+            f"{r['actions']} actions, {r['samples']} samples): median {r['p50_ms']:.2f} ms, "
+            f"max {r['max_ms']:.2f} ms"
+        )
     r = report["line_of_sight"]
-    print(f"  line of sight, one frame ({r['vehicles']} vehicles, {r['occluder_edges']} "
-          f"occluder edges, {r['hidden']} hidden): median {r['frame_p50_ms']:.3f} ms, max "
-          f"{r['frame_max_ms']:.3f} ms (kernel alone: median {r['kernel_p50_ms']:.3f} ms)")
+    print(
+        f"  line of sight, one frame ({r['vehicles']} vehicles, {r['occluder_edges']} "
+        f"occluder edges, {r['hidden']} hidden): median {r['frame_p50_ms']:.3f} ms, max "
+        f"{r['frame_max_ms']:.3f} ms (kernel alone: median {r['kernel_p50_ms']:.3f} ms)"
+    )
     before, after = report["reference_before"], report["reference_after"]
-    print(f"  machine reference, before / after the timed decisions: 10M dependent "
-          f"multiply-adds {before['chain_ms']:.1f} / {after['chain_ms']:.1f} ms, 5M dependent "
-          f"loads in 1.5 MB {before['chase_ms']:.1f} / {after['chase_ms']:.1f} ms")
+    print(
+        f"  machine reference, before / after the timed decisions: 10M dependent "
+        f"multiply-adds {before['chain_ms']:.1f} / {after['chain_ms']:.1f} ms, 5M dependent "
+        f"loads in 1.5 MB {before['chase_ms']:.1f} / {after['chase_ms']:.1f} ms"
+    )
     print(f"  JIT compile + first decision, cold process: {report['jit_compile_cold_s']:.2f} s")
     print(f"  cache load + first decision, warm cache:    {report['cache_load_warm_s']:.2f} s")
     if "by_queries" in report:
-        print("  queries -> median ms (exp2 belief): " + ", ".join(
-            f"{r['queries']}: {r['p50_ms']:.2f}" for r in report["by_queries"]))
-        print("  depth -> median ms (exp2 belief, 20K queries): " + ", ".join(
-            f"{r['depth']}: {r['p50_ms']:.2f}" for r in report["by_depth"]))
-        print("  vehicles -> median ms (20K queries): " + ", ".join(
-            f"{r['vehicles']}: {r['p50_ms']:.2f}" for r in report["by_vehicles"]))
+        print(
+            "  queries -> median ms (exp2 belief): "
+            + ", ".join(f"{r['queries']}: {r['p50_ms']:.2f}" for r in report["by_queries"])
+        )
+        print(
+            "  depth -> median ms (exp2 belief, 20K queries): "
+            + ", ".join(f"{r['depth']}: {r['p50_ms']:.2f}" for r in report["by_depth"])
+        )
+        print(
+            "  vehicles -> median ms (20K queries): "
+            + ", ".join(f"{r['vehicles']}: {r['p50_ms']:.2f}" for r in report["by_vehicles"])
+        )
     return 0

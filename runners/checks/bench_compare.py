@@ -37,11 +37,23 @@ def _git(*args: str, cwd: Path = REPO) -> str:
 
 def bench_once(tree: Path, cache: Path, decisions: int) -> dict:
     """One `bench --json --quick` run of the code in `tree` (its own packages first)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1",
-               PYTHONPATH=str(tree))
-    done = subprocess.run([sys.executable, "-m", "runners.cli", "bench", "--json", "--quick",
-                           "--decisions", str(decisions)], cwd=tree, env=env,
-                          capture_output=True, text=True)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1", PYTHONPATH=str(tree))
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "runners.cli",
+            "bench",
+            "--json",
+            "--quick",
+            "--decisions",
+            str(decisions),
+        ],
+        cwd=tree,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     if done.returncode != 0:
         raise CompareError(f"bench in {tree} failed: {done.stderr.strip()[-400:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -54,8 +66,10 @@ def compare(rev: str, rounds: int, decisions: int) -> dict:
         old_tree = tmp_path / "old"
         _git("worktree", "add", "--detach", str(old_tree), sha)
         try:
-            sides = {"old": (old_tree, tmp_path / "cache-old"),
-                     "new": (REPO, tmp_path / "cache-new")}
+            sides = {
+                "old": (old_tree, tmp_path / "cache-old"),
+                "new": (REPO, tmp_path / "cache-new"),
+            }
             p50 = {side: {b: [] for b in BELIEFS} for side in sides}
             for _ in range(rounds):
                 for side, (tree, cache) in sides.items():
@@ -67,14 +81,20 @@ def compare(rev: str, rounds: int, decisions: int) -> dict:
     out = {"rev": rev, "sha": sha, "rounds": rounds, "decisions": decisions}
     for b in BELIEFS:
         old, new = statistics.median(p50["old"][b]), statistics.median(p50["new"][b])
-        out[b] = {"old_p50_ms": old, "new_p50_ms": new, "ratio": new / old,
-                  "old_runs": p50["old"][b], "new_runs": p50["new"][b]}
+        out[b] = {
+            "old_p50_ms": old,
+            "new_p50_ms": new,
+            "ratio": new / old,
+            "old_runs": p50["old"][b],
+            "new_runs": p50["new"][b],
+        }
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.bench_compare",
-                                     description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.checks.bench_compare", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("rev", help="git revision to compare the working tree with")
     parser.add_argument("--rounds", type=int, default=3, help="bench runs per side (3)")
     parser.add_argument("--decisions", type=int, default=30, help="timed decisions (30)")
@@ -91,12 +111,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(result))
         return 0
-    print(f"decision time, working tree vs {args.rev} ({result['sha'][:10]}), "
-          f"{args.rounds} alternating bench runs per side, median of their medians:")
+    print(
+        f"decision time, working tree vs {args.rev} ({result['sha'][:10]}), "
+        f"{args.rounds} alternating bench runs per side, median of their medians:"
+    )
     for b in BELIEFS:
         r = result[b]
-        print(f"  {b}: {r['old_p50_ms']:.2f} ms -> {r['new_p50_ms']:.2f} ms "
-              f"(x{r['ratio']:.3f})")
+        print(f"  {b}: {r['old_p50_ms']:.2f} ms -> {r['new_p50_ms']:.2f} ms (x{r['ratio']:.3f})")
     return 0
 
 

@@ -49,12 +49,16 @@ REPEATS = {"dense-highway": 1}  # episodes per round in one process (median); ot
 
 
 def episodes_once(tree: Path, cache: Path) -> dict:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1",
-               PYTHONPATH=str(tree))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1", PYTHONPATH=str(tree))
     out = {}
     for name in EPISODES:
-        done = subprocess.run([sys.executable, "-c", _RUN, str(REPEATS.get(name, 5)), name],
-                              cwd=tree, env=env, capture_output=True, text=True)
+        done = subprocess.run(
+            [sys.executable, "-c", _RUN, str(REPEATS.get(name, 5)), name],
+            cwd=tree,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
         if done.returncode != 0:
             raise CompareError(f"episodes in {tree} failed: {done.stderr.strip()[-400:]}")
         out.update(json.loads(done.stdout.strip().splitlines()[-1]))
@@ -68,8 +72,10 @@ def compare(rev: str, rounds: int) -> dict:
         old_tree = Path(tmp) / "old"
         _git("worktree", "add", "--detach", str(old_tree), sha)
         try:
-            sides = {"old": (old_tree, Path(tmp) / "cache-old"),
-                     "new": (REPO, Path(tmp) / "cache-new")}
+            sides = {
+                "old": (old_tree, Path(tmp) / "cache-old"),
+                "new": (REPO, Path(tmp) / "cache-new"),
+            }
             for _ in range(rounds):
                 for side, (tree, cache) in sides.items():
                     for name, r in episodes_once(tree, cache).items():
@@ -104,14 +110,19 @@ def frame_cost(scenario: str = "curved-ramp", repeats: int = 20) -> dict:
             frame.join_s_m(lane_id)
         times.append((time.perf_counter() - start) / len(probes))
     per_vehicle_us = statistics.median(times) * 1e6
-    return {"scenario": scenario, "lanes": len(frame.net.lanes), "lookups": len(probes),
-            "per_vehicle_us": round(per_vehicle_us, 2),
-            "per_step_30_vehicles_ms": round(30 * per_vehicle_us / 1000.0, 4)}
+    return {
+        "scenario": scenario,
+        "lanes": len(frame.net.lanes),
+        "lookups": len(probes),
+        "per_vehicle_us": round(per_vehicle_us, 2),
+        "per_step_30_vehicles_ms": round(30 * per_vehicle_us / 1000.0, 4),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.episode_compare",
-                                     description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.checks.episode_compare", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("rev", nargs="?", help="git revision to compare the working tree with")
     parser.add_argument("--rounds", type=int, default=3, help="runs per side (3)")
     parser.add_argument("--frame", action="store_true", help="time the road frame only")
@@ -128,12 +139,13 @@ def main(argv: list[str] | None = None) -> int:
     except CompareError as exc:
         print(f"episode_compare: {exc}", file=sys.stderr)
         return 2
-    print(f"episode wall time, working tree vs {args.rev} ({result['sha'][:10]}), "
-          f"{args.rounds} alternating runs per side, medians:")
+    print(
+        f"episode wall time, working tree vs {args.rev} ({result['sha'][:10]}), "
+        f"{args.rounds} alternating runs per side, medians:"
+    )
     for name in EPISODES:
         r = result[name]
-        print(f"  {name}: {r['old_wall_s']:.2f} s -> {r['new_wall_s']:.2f} s "
-              f"(x{r['ratio']:.3f})")
+        print(f"  {name}: {r['old_wall_s']:.2f} s -> {r['new_wall_s']:.2f} s (x{r['ratio']:.3f})")
     return 0
 
 

@@ -22,11 +22,20 @@ GOLDEN = Path(__file__).resolve().parents[2] / "tests" / "data" / "golden_rows.j
 IGNORED = ("decision_ms_median", "decision_ms_max", "raqmdp_version", "git_sha")
 SMALL = {"queries": 300, "depth": 8}  # a short search: the loop is checked, not the tree
 CASES: tuple[dict, ...] = tuple(
-    {"scenario": scenario, "planner": planner, "seed": seed,
-     **(SMALL if planner.startswith(("ra-", "mcts")) else {})}
-    for scenario, seed in (("stationary-object", 1), ("highway-ramp", 2),
-                           ("stationary-object-lanes", 1), ("hazard-cut-out", 1))
-    for planner in ("ra-qmdp", "mcts-p0", "mcts-noisy", "sumo", "idm"))
+    {
+        "scenario": scenario,
+        "planner": planner,
+        "seed": seed,
+        **(SMALL if planner.startswith(("ra-", "mcts")) else {}),
+    }
+    for scenario, seed in (
+        ("stationary-object", 1),
+        ("highway-ramp", 2),
+        ("stationary-object-lanes", 1),
+        ("hazard-cut-out", 1),
+    )
+    for planner in ("ra-qmdp", "mcts-p0", "mcts-noisy", "sumo", "idm")
+)
 
 
 def _plain(value):
@@ -37,14 +46,14 @@ def _plain(value):
 
 def row_of(config: dict) -> dict:
     from ..sweeps.episodes import run_episode
+
     row = run_episode(dict(config))
     return {k: _plain(v) for k, v in row.items() if k not in IGNORED}
 
 
 def differences(want: dict, got: dict) -> list[str]:
     keys = sorted(set(want) | set(got))
-    return [f"{k}: {want.get(k)!r} -> {got.get(k)!r}" for k in keys
-            if want.get(k) != got.get(k)]
+    return [f"{k}: {want.get(k)!r} -> {got.get(k)!r}" for k in keys if want.get(k) != got.get(k)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,8 +65,9 @@ def main(argv: list[str] | None = None) -> int:
         GOLDEN.write_text(json.dumps(rows, indent=1, sort_keys=True) + "\n")
         print(f"wrote {len(rows)} rows to {GOLDEN}")
         return 0
-    golden = {json.dumps(r["config"], sort_keys=True): r["row"]
-              for r in json.loads(GOLDEN.read_text())}
+    golden = {
+        json.dumps(r["config"], sort_keys=True): r["row"] for r in json.loads(GOLDEN.read_text())
+    }
     same = 0
     for r in rows:
         diff = differences(golden[json.dumps(r["config"], sort_keys=True)], r["row"])

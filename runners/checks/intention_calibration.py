@@ -19,8 +19,13 @@ import numpy as np
 
 from raqmdp.intention import INTENTION_COLUMNS
 
-CONFIG = {"scenario": "highway-ramp-yield", "planner": "ra-qmdp", "yield_share": 0.5,
-          "queries": 2000, "intention": "none"}
+CONFIG = {
+    "scenario": "highway-ramp-yield",
+    "planner": "ra-qmdp",
+    "yield_share": 0.5,
+    "queries": 2000,
+    "intention": "none",
+}
 PROBES = ("p_yield_1s", "p_yield_2s", "p_yield_3s")
 
 
@@ -43,16 +48,20 @@ def reliability(records: list[dict], bins: int = 5) -> list[dict]:
     out = []
     for b in range(bins):
         mask = index == b
-        out.append({"bin": f"[{b / bins:.1f}, {(b + 1) / bins:.1f})", "n": int(mask.sum()),
-                    "mean_p": float(p[mask].mean()) if mask.any() else None,
-                    "observed": float(y[mask].mean()) if mask.any() else None})
+        out.append(
+            {
+                "bin": f"[{b / bins:.1f}, {(b + 1) / bins:.1f})",
+                "n": int(mask.sum()),
+                "mean_p": float(p[mask].mean()) if mask.any() else None,
+                "observed": float(y[mask].mean()) if mask.any() else None,
+            }
+        )
     return out
 
 
 def expected_calibration_error(table: list[dict]) -> float:
     n = sum(row["n"] for row in table)
-    return sum(row["n"] * abs(row["mean_p"] - row["observed"]) for row in table
-               if row["n"]) / n
+    return sum(row["n"] * abs(row["mean_p"] - row["observed"]) for row in table if row["n"]) / n
 
 
 def main(argv=None) -> int:

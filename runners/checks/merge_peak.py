@@ -25,9 +25,11 @@ QUERIES = 6667  # one sample's share of 20K over three sigma points
 
 
 def q_of_speed(v_mv: float, ev_x: float, offset_m: float) -> np.ndarray:
-    belief = Belief(EgoState(ev_x, 20.0, 0.0),
-                    (ObjectEstimate("merger", ev_x + offset_m, v_mv, 5.0,
-                                    lane_from_m=MERGE_M),), np.zeros((2, 2)))
+    belief = Belief(
+        EgoState(ev_x, 20.0, 0.0),
+        (ObjectEstimate("merger", ev_x + offset_m, v_mv, 5.0, lane_from_m=MERGE_M),),
+        np.zeros((2, 2)),
+    )
     return RAQMDPPlanner(PlannerConfig(alpha=0.0, queries=QUERIES)).decide(belief).q_mean
 
 
@@ -48,12 +50,13 @@ def main(argv: list[str] | None = None) -> int:
     w /= w.sum()
     points = [a.mean, a.mean + np.sqrt(2.0) * a.sd, a.mean - np.sqrt(2.0) * a.sd]
     q3 = np.array([q_of_speed(v, a.ev_x, a.offset) for v in points])
-    for name, qs, ws in (("belief, 81 points", q, w),
-                         ("three sigma points", q3, np.array([0.5, 0.25, 0.25]))):
+    for name, qs, ws in (
+        ("belief, 81 points", q, w),
+        ("three sigma points", q3, np.array([0.5, 0.25, 0.25])),
+    ):
         mean, var, _, best0 = combine(qs, ws, 0.0)
         best1 = combine(qs, ws, 0.01)[3]
-        print(f"{name:<20} Q {mean}  std {np.sqrt(var)}  choice alpha 0: {best0}, "
-              f"0.01: {best1}")
+        print(f"{name:<20} Q {mean}  std {np.sqrt(var)}  choice alpha 0: {best0}, 0.01: {best1}")
     print(f"mean only            choice: {int(np.argmax(q_of_speed(a.mean, a.ev_x, a.offset)))}")
     return 0
 

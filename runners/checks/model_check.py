@@ -54,13 +54,19 @@ def compare(trace: list[dict]) -> dict:
         start, end = trace[i - 1], trace[i + STEPS_PER_DECISION - 1]
         led.append(math.isfinite(gap))
         gap = gap if math.isfinite(gap) else math.inf
-        a = lane_keep_acceleration(start["ev_speed_mps"], lo, hi, gap,
-                                   0.0 if math.isnan(lead) else lead)
+        a = lane_keep_acceleration(
+            start["ev_speed_mps"], lo, hi, gap, 0.0 if math.isnan(lead) else lead
+        )
         x1, v1, _ = advance(start["ev_position_m"], start["ev_speed_mps"], a, 0.5)
         dx.append(end["ev_position_m"] - x1)
         dv.append(end["ev_speed_mps"] - v1)
-    return {"dx": np.array(dx), "dv": np.array(dv), "led": np.array(led, dtype=bool),
-            "override_steps": int(overrides), "steps": steps}
+    return {
+        "dx": np.array(dx),
+        "dv": np.array(dv),
+        "led": np.array(led, dtype=bool),
+        "override_steps": int(overrides),
+        "steps": steps,
+    }
 
 
 def _stats(x: np.ndarray) -> str:
@@ -71,24 +77,30 @@ def _stats(x: np.ndarray) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.model_check",
-                                     description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.checks.model_check", description=__doc__
+    )
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
-    print("| episode | lead reported | decisions | abs dx median / p95 / max [m] | abs dv median "
-          "/ p95 / max [m/s] | 20 Hz steps with the override |")
+    print(
+        "| episode | lead reported | decisions | abs dx median / p95 / max [m] | abs dv median "
+        "/ p95 / max [m/s] | 20 Hz steps with the override |"
+    )
     print("|---|---|---|---|---|---|")
     for cfg in EPISODES:
         config = {**cfg, "seed": args.seed}
         _, trace = run_episode(config, keep_trace=True)
         c = compare(trace)
         name = f"{cfg['scenario']} {cfg['planner']}" + (
-            f" R={cfg['sensor_range_m']:g}" if "sensor_range_m" in cfg else "")
+            f" R={cfg['sensor_range_m']:g}" if "sensor_range_m" in cfg else ""
+        )
         for led in (False, True):
             sel = c["led"] == led
-            print(f"| {name} | {'yes' if led else 'no'} | {int(sel.sum())} | "
-                  f"{_stats(c['dx'][sel])} | {_stats(c['dv'][sel])} | "
-                  f"{c['override_steps'] if led else 0} of {c['steps']} |")
+            print(
+                f"| {name} | {'yes' if led else 'no'} | {int(sel.sum())} | "
+                f"{_stats(c['dx'][sel])} | {_stats(c['dv'][sel])} | "
+                f"{c['override_steps'] if led else 0} of {c['steps']} |"
+            )
     return 0
 
 

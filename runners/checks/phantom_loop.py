@@ -39,16 +39,21 @@ def settle(r_m: float, depth: int, profile: str, v0: float = 29.17) -> list[floa
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.phantom_loop",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("ranges", nargs="*", type=float,
-                        default=[30, 40, 50, 53, 60, 70, 80, 100, 120, 150])
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.checks.phantom_loop",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "ranges", nargs="*", type=float, default=[30, 40, 50, 53, 60, 70, 80, 100, 120, 150]
+    )
     parser.add_argument("--depth", type=int, default=15)
     parser.add_argument("--cost-profile", default=DEFAULT_PROFILE)
     args = parser.parse_args(argv)
-    print(f"| R [m] | settled speed, depth {args.depth}, {args.cost_profile}: mean (min-max) "
-          "[m/s] |\n|---|---|")
+    print(
+        f"| R [m] | settled speed, depth {args.depth}, {args.cost_profile}: mean (min-max) "
+        "[m/s] |\n|---|---|"
+    )
     for r in args.ranges:
         tail = settle(r, args.depth, args.cost_profile)[-20:]
         print(f"| {r:g} | {sum(tail) / len(tail):.2f} ({min(tail):.2f}-{max(tail):.2f}) |")

@@ -26,10 +26,27 @@ import sys
 
 import pandas as pd
 
-KEYS = ("scenario", "planner", "alpha", "epsilon", "sensor_range_m", "seed",
-        "speed_noise_mps", "ego_start_offset_m")
-METRICS = ("crashed", "v_mean_mps", "max_abs_jerk_mps3", "min_gap_m", "min_time_headway_s",
-           "headway_at_merge_s", "decisions", "end_reason", "final_gap_m")
+KEYS = (
+    "scenario",
+    "planner",
+    "alpha",
+    "epsilon",
+    "sensor_range_m",
+    "seed",
+    "speed_noise_mps",
+    "ego_start_offset_m",
+)
+METRICS = (
+    "crashed",
+    "v_mean_mps",
+    "max_abs_jerk_mps3",
+    "min_gap_m",
+    "min_time_headway_s",
+    "headway_at_merge_s",
+    "decisions",
+    "end_reason",
+    "final_gap_m",
+)
 TABLES = ("results/exp1_episodes.csv", "results/exp2_episodes.csv")
 TOLERANCE = 1e-6  # the CSV's rounding
 
@@ -65,8 +82,9 @@ def rerun(n_rows: int) -> int:
             diffs = differences(row.to_dict(), run_episode(cfg))
             total += 1
             bad += bool(diffs)
-            print(cfg["planner"], cfg.get("sensor_range_m"), cfg["seed"], diffs or "SAME",
-                  flush=True)
+            print(
+                cfg["planner"], cfg.get("sensor_range_m"), cfg["seed"], diffs or "SAME", flush=True
+            )
     print(f"{total - bad}/{total} rows identical")
     return 1 if bad else 0
 
@@ -84,8 +102,9 @@ def against(rev: str, tables: list[str], by_config: bool = False) -> int:
 
     bad = total = 0
     for table in tables:
-        old_text = subprocess.run(["git", "show", f"{rev}:{table}"], capture_output=True,
-                                  text=True, check=True).stdout
+        old_text = subprocess.run(
+            ["git", "show", f"{rev}:{table}"], capture_output=True, text=True, check=True
+        ).stdout
         old, new = pd.read_csv(io.StringIO(old_text)), pd.read_csv(table)
         columns = [c for c in CONFIG_COLUMNS if c in old and c in new] if by_config else None
         old, new = _last(old, columns), _last(new, columns)
@@ -96,19 +115,22 @@ def against(rev: str, tables: list[str], by_config: bool = False) -> int:
             if diffs:
                 bad += 1
                 print(table, key, diffs)
-        print(f"{table}: {len(shared)} episodes in both ({len(old)} at {rev}, "
-              f"{len(new)} now)")
+        print(f"{table}: {len(shared)} episodes in both ({len(old)} at {rev}, {len(new)} now)")
     print(f"{total - bad}/{total} rows identical")
     return 1 if bad else 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.row_check",
-                                     description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.checks.row_check", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--rows", type=int, default=6, help="rows re-run per table")
     parser.add_argument("--against", metavar="REV", help="compare tables with revision REV")
-    parser.add_argument("--by-config", action="store_true",
-                        help="with --against: match episodes by their config columns")
+    parser.add_argument(
+        "--by-config",
+        action="store_true",
+        help="with --against: match episodes by their config columns",
+    )
     parser.add_argument("tables", nargs="*", help="tables for --against")
     args = parser.parse_args(argv)
     if args.against:
@@ -118,4 +140,3 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
-

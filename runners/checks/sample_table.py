@@ -64,8 +64,11 @@ def decision_table(group: pd.DataFrame, state: pd.Series | None) -> dict:
     """One decision: per-sample Q [S, A], weights, speeds, Q_hat, var, alpha, choices."""
     actions = list(dict.fromkeys(group["action"]))
     samples = list(dict.fromkeys(group["sample"]))
-    q = group.pivot_table(index="sample", columns="action", values="q", sort=False,
-                          dropna=False).reindex(index=samples, columns=actions).to_numpy()
+    q = (
+        group.pivot_table(index="sample", columns="action", values="q", sort=False, dropna=False)
+        .reindex(index=samples, columns=actions)
+        .to_numpy()
+    )
     weights = group.drop_duplicates("sample").set_index("sample")["weight"].reindex(samples)
     per_action = group.drop_duplicates("action").set_index("action").reindex(actions)
     q_mean, q_var, score = (per_action[c].to_numpy() for c in ("q_mean", "q_var", "score"))
@@ -74,15 +77,27 @@ def decision_table(group: pd.DataFrame, state: pd.Series | None) -> dict:
     chosen = int(np.flatnonzero(per_action["chosen"].to_numpy())[0])
     mean_only = int(np.nanargmax(np.where(np.isfinite(q[0]), q[0], -np.inf)))
     speeds = [np.nan] * len(samples)
-    ev_x = float(state["ev_position_m"]) if state is not None and "ev_position_m" in state \
-        else np.nan
+    ev_x = (
+        float(state["ev_position_m"]) if state is not None and "ev_position_m" in state else np.nan
+    )
     if state is not None and "mv_speed_estimate_mps" in state and len(samples) == 3:
         est, sd = state["mv_speed_estimate_mps"], state["mv_speed_std_mps"]
         speeds = [est, est + SPREAD * sd, est - SPREAD * sd]
-    return dict(actions=actions, samples=samples, q=q, weights=weights.to_numpy(),
-                speeds=speeds, q_mean=q_mean, q_var=q_var, score=score, alpha=alpha,
-                chosen=chosen, mean_only=mean_only, time_s=float(group["time_s"].iloc[0]),
-                ev_x=ev_x)
+    return dict(
+        actions=actions,
+        samples=samples,
+        q=q,
+        weights=weights.to_numpy(),
+        speeds=speeds,
+        q_mean=q_mean,
+        q_var=q_var,
+        score=score,
+        alpha=alpha,
+        chosen=chosen,
+        mean_only=mean_only,
+        time_s=float(group["time_s"].iloc[0]),
+        ev_x=ev_x,
+    )
 
 
 def tables(trace: str) -> list[dict]:
@@ -99,15 +114,20 @@ def print_table(d: dict, index: int, file=None) -> None:
     width = max(len(a) for a in d["actions"]) + 1
     head = f"{'sample':<8}{'W':>6}{'MV m/s':>8} " + "".join(f"{a:>{width}}" for a in d["actions"])
     flag = "" if d["chosen"] == d["mean_only"] else "   <- differs"
-    print(f"decision {index} at t = {d['time_s']:.2f} s (alpha {d['alpha']:g}): RA-QMDP "
-          f"{d['actions'][d['chosen']]}, mean-only {d['actions'][d['mean_only']]}{flag}",
-          file=file)
+    print(
+        f"decision {index} at t = {d['time_s']:.2f} s (alpha {d['alpha']:g}): RA-QMDP "
+        f"{d['actions'][d['chosen']]}, mean-only {d['actions'][d['mean_only']]}{flag}",
+        file=file,
+    )
     print(head, file=file)
     for name, w, v, row in zip(d["samples"], d["weights"], d["speeds"], d["q"]):
-        print(f"{name:<8}{w:>6.3f}{v:>8.2f} " + "".join(f"{x:>{width}.2f}" for x in row),
-              file=file)
-    for label, row in (("Q_hat", d["q_mean"]), ("var", d["q_var"]),
-                       ("a*var", d["alpha"] * d["q_var"]), ("score", d["score"])):
+        print(f"{name:<8}{w:>6.3f}{v:>8.2f} " + "".join(f"{x:>{width}.2f}" for x in row), file=file)
+    for label, row in (
+        ("Q_hat", d["q_mean"]),
+        ("var", d["q_var"]),
+        ("a*var", d["alpha"] * d["q_var"]),
+        ("score", d["score"]),
+    ):
         print(f"{label:<22} " + "".join(f"{x:>{width}.2f}" for x in row), file=file)
     print(file=file)
 
@@ -116,8 +136,10 @@ def decompose(d: dict) -> dict:
     """Score(RA's choice) - score(mean-only choice), split into each sample's W_i dQ_i and
     -alpha d var (they add up to the score difference)."""
     c, m = d["chosen"], d["mean_only"]
-    parts = {f"W*dQ[{s}]": float(w * (row[c] - row[m]))
-             for s, w, row in zip(d["samples"], d["weights"], d["q"])}
+    parts = {
+        f"W*dQ[{s}]": float(w * (row[c] - row[m]))
+        for s, w, row in zip(d["samples"], d["weights"], d["q"])
+    }
     parts["-alpha*dvar"] = float(-d["alpha"] * (d["q_var"][c] - d["q_var"][m]))
     parts["slower"] = speed_rank(d["actions"][c]) < speed_rank(d["actions"][m])
     return parts
@@ -134,24 +156,40 @@ def summary(traces: list[str], before_m: float = math.inf, file=None) -> pd.Data
                 continue
             n_all += 1
             if d["chosen"] != d["mean_only"]:
-                rows.append(dict(trace=Path(trace).name, decision=k, time_s=d["time_s"],
-                                 ra=d["actions"][d["chosen"]],
-                                 mean_only=d["actions"][d["mean_only"]], **decompose(d)))
+                rows.append(
+                    dict(
+                        trace=Path(trace).name,
+                        decision=k,
+                        time_s=d["time_s"],
+                        ra=d["actions"][d["chosen"]],
+                        mean_only=d["actions"][d["mean_only"]],
+                        **decompose(d),
+                    )
+                )
     df = pd.DataFrame(rows)
     where = "" if math.isinf(before_m) else f" with the EV before {before_m:g} m"
-    print(f"{len(traces)} traces, {n_all} decisions{where}, {len(df)} where RA-QMDP's "
-          "choice differs from the mean sample's argmax", file=file)
+    print(
+        f"{len(traces)} traces, {n_all} decisions{where}, {len(df)} where RA-QMDP's "
+        "choice differs from the mean sample's argmax",
+        file=file,
+    )
     if df.empty:
         return df
     parts = [c for c in df.columns if c.startswith("W*dQ") or c == "-alpha*dvar"]
     df["moved_by"] = df[parts].idxmax(axis=1)  # the largest part in RA's favour
     for slower, sub in df.groupby("slower"):
-        print(f"\nRA-QMDP chose a {'slower' if slower else 'faster'} action: {len(sub)} "
-              "decisions; median [min, max] of each part of the score difference "
-              "(RA's choice - the mean-only one), and how often it is the largest:", file=file)
+        print(
+            f"\nRA-QMDP chose a {'slower' if slower else 'faster'} action: {len(sub)} "
+            "decisions; median [min, max] of each part of the score difference "
+            "(RA's choice - the mean-only one), and how often it is the largest:",
+            file=file,
+        )
         for c in parts:
-            print(f"  {c:<16} {sub[c].median():+8.3f} [{sub[c].min():+.3f}, "
-                  f"{sub[c].max():+.3f}]  largest in {(sub['moved_by'] == c).sum()}", file=file)
+            print(
+                f"  {c:<16} {sub[c].median():+8.3f} [{sub[c].min():+.3f}, "
+                f"{sub[c].max():+.3f}]  largest in {(sub['moved_by'] == c).sum()}",
+                file=file,
+            )
     return df
 
 
@@ -166,11 +204,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("traces", nargs="+", help="T.csv (or T.decisions.csv) of raqmdp run --trace")
     ap.add_argument("--decisions", help="a range such as 0-10 (default: all)")
-    ap.add_argument("--summary", action="store_true",
-                    help="count and split the decisions where RA-QMDP and the mean differ")
-    ap.add_argument("--before-m", type=float, default=math.inf,
-                    help="--summary: only decisions with the EV before this position [m] "
-                    "(highway-ramp's merge point is 300)")
+    ap.add_argument(
+        "--summary",
+        action="store_true",
+        help="count and split the decisions where RA-QMDP and the mean differ",
+    )
+    ap.add_argument(
+        "--before-m",
+        type=float,
+        default=math.inf,
+        help="--summary: only decisions with the EV before this position [m] "
+        "(highway-ramp's merge point is 300)",
+    )
     args = ap.parse_args(argv)
     args.traces = [str(t) for t in dict.fromkeys(trace_stem(t) for t in args.traces)]
     if args.summary:

@@ -31,15 +31,35 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 PHASES = ("start", "sumo_step", "snapshot", "perception", "belief", "metrics", "trace")
 EPISODES = (  # (label, config): the grids' configs of experiments 1-3
-    ("dense-highway ra-qmdp", dict(scenario="dense-highway", planner="ra-qmdp",
-                                   actions="lane-change", traffic_density=20, seed=0,
-                                   epsilon=1.0)),
-    ("dense-highway sumo", dict(scenario="dense-highway", planner="sumo",
-                                actions="lane-change", traffic_density=20, seed=0,
-                                epsilon=1.0)),
+    (
+        "dense-highway ra-qmdp",
+        dict(
+            scenario="dense-highway",
+            planner="ra-qmdp",
+            actions="lane-change",
+            traffic_density=20,
+            seed=0,
+            epsilon=1.0,
+        ),
+    ),
+    (
+        "dense-highway sumo",
+        dict(
+            scenario="dense-highway",
+            planner="sumo",
+            actions="lane-change",
+            traffic_density=20,
+            seed=0,
+            epsilon=1.0,
+        ),
+    ),
     ("highway-ramp ra-qmdp", dict(scenario="highway-ramp", planner="ra-qmdp", seed=0)),
-    ("stationary-object ra-qmdp", dict(scenario="stationary-object", planner="ra-qmdp",
-                                       sensor_range_m=60, epsilon=1.0, seed=0)),
+    (
+        "stationary-object ra-qmdp",
+        dict(
+            scenario="stationary-object", planner="ra-qmdp", sensor_range_m=60, epsilon=1.0, seed=0
+        ),
+    ),
 )
 
 # Run in the child (any checkout's code: only APIs main has too), prints one JSON line.
@@ -76,18 +96,29 @@ print(json.dumps({"wall_s": wall, "decisions": row.get("decisions"),
 
 
 WARM = {"scenario": "highway-ramp", "planner": "ra-qmdp", "seed": 1}  # the warm-up episode
-TREE_WARM_UP = (dict(EPISODES[-1][1], seed=1),  # compiles the kernels a fresh tree lacks
-                {"scenario": "stationary-object-lanes", "planner": "ra-qmdp",
-                 "actions": "lane-change", "seed": 1})
+TREE_WARM_UP = (
+    dict(EPISODES[-1][1], seed=1),  # compiles the kernels a fresh tree lacks
+    {
+        "scenario": "stationary-object-lanes",
+        "planner": "ra-qmdp",
+        "actions": "lane-change",
+        "seed": 1,
+    },
+)
 
 
 def run_one(tree: Path, config: dict, warm: dict | None = WARM) -> dict:
     """One episode in a fresh process with `tree`'s code, after a short unmeasured
     episode in the same process (warm=None: a cold process); the measurement."""
     env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONDONTWRITEBYTECODE": "1"}
-    out = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(config),
-                          json.dumps(warm or {})], env=env,
-                         cwd=tree, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", _CHILD, json.dumps(config), json.dumps(warm or {})],
+        env=env,
+        cwd=tree,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     m = json.loads(out.stdout.strip().splitlines()[-1])
     decisions = float(m["decisions"] or 0)
     median_ms = float(m["decision_ms_median"] or 0.0)
@@ -102,19 +133,23 @@ def _median(rows: list[dict], key: str) -> float:
 def summary(rows: list[dict]) -> dict:
     """Medians over rounds: wall, search, ratio, decide, every phase and `other`."""
     out = {k: _median(rows, k) for k in ("wall_s", "search_s", "decide_s")}
-    out["ratio"] = statistics.median(r["wall_s"] / r["search_s"] if r["search_s"] else
-                                     float("inf") for r in rows)
+    out["ratio"] = statistics.median(
+        r["wall_s"] / r["search_s"] if r["search_s"] else float("inf") for r in rows
+    )
     if all(r["phase_s"] for r in rows):
         for p in PHASES:
             out[p] = statistics.median(r["phase_s"].get(p, 0.0) for r in rows)
         out["other"] = statistics.median(
-            r["wall_s"] - r["search_s"] - sum(r["phase_s"].values()) for r in rows)
+            r["wall_s"] - r["search_s"] - sum(r["phase_s"].values()) for r in rows
+        )
     return out
 
 
 def _line(label: str, tree: str, s: dict) -> str:
-    head = (f"{label:27s} {tree:8s} wall {s['wall_s']:7.2f} s  search {s['search_s']:7.2f} s"
-            f"  ratio {s['ratio']:6.2f}")
+    head = (
+        f"{label:27s} {tree:8s} wall {s['wall_s']:7.2f} s  search {s['search_s']:7.2f} s"
+        f"  ratio {s['ratio']:6.2f}"
+    )
     if "other" not in s:
         return head
     return head + "  | " + " ".join(f"{p} {s[p]:.2f}" for p in PHASES + ("other",))
@@ -124,26 +159,29 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=1)
     parser.add_argument("--compare", default="", help="another checkout, run interleaved")
-    parser.add_argument("--episodes", type=int, default=len(EPISODES),
-                        help="the first N of the fixed set")
+    parser.add_argument(
+        "--episodes", type=int, default=len(EPISODES), help="the first N of the fixed set"
+    )
     parser.add_argument("--json", action="store_true", help="the medians as JSON")
     parser.add_argument("--this", default=str(REPO), help="the checkout measured as 'this'")
-    parser.add_argument("--cold", action="store_true",
-                        help="measure in a cold process (no warm-up episode before)")
+    parser.add_argument(
+        "--cold", action="store_true", help="measure in a cold process (no warm-up episode before)"
+    )
     args = parser.parse_args(argv)
     trees = [("this", Path(args.this).resolve())] + (
-        [("compare", Path(args.compare).resolve())] if args.compare else [])
+        [("compare", Path(args.compare).resolve())] if args.compare else []
+    )
     for _, tree in trees:  # each tree's numba cache (in the tree) warmed first, for both
         for config in TREE_WARM_UP:  # action spaces (lane-keep, lane-change)
             run_one(tree, config, None)
-    runs: dict = {(label, name): [] for label, _ in EPISODES[:args.episodes]
-                  for name, _ in trees}
+    runs: dict = {(label, name): [] for label, _ in EPISODES[: args.episodes] for name, _ in trees}
     for _ in range(args.rounds):
-        for label, config in EPISODES[:args.episodes]:
+        for label, config in EPISODES[: args.episodes]:
             for name, tree in trees:
                 runs[label, name].append(run_one(tree, config, None if args.cold else WARM))
-                print(_line(label, name, summary(runs[label, name][-1:])), file=sys.stderr,
-                      flush=True)  # each run as it ends (the medians follow on stdout)
+                print(
+                    _line(label, name, summary(runs[label, name][-1:])), file=sys.stderr, flush=True
+                )  # each run as it ends (the medians follow on stdout)
     medians = {f"{label} | {name}": summary(rows) for (label, name), rows in runs.items()}
     if args.json:
         print(json.dumps(medians, indent=1))
@@ -154,8 +192,10 @@ def main(argv: list[str] | None = None) -> int:
     for name, _ in trees:
         wall = sum(_median(r, "wall_s") for (_, n), r in runs.items() if n == name)
         search = sum(_median(r, "search_s") for (_, n), r in runs.items() if n == name)
-        print(f"total {name:8s} wall {wall:.2f} s  search {search:.2f} s  ratio "
-              f"{wall / search if search else float('inf'):.2f}")
+        print(
+            f"total {name:8s} wall {wall:.2f} s  search {search:.2f} s  ratio "
+            f"{wall / search if search else float('inf'):.2f}"
+        )
     return 0
 
 

@@ -21,18 +21,26 @@ def table_figures(path: Path) -> dict:
     df = df[df["status"] == "ok"] if "status" in df else df
     search = (df["decisions"].fillna(0) * df["decision_ms_median"].fillna(0) / 1e3).sum()
     wall = df["wall_s"].sum()
-    return {"episodes": len(df), "wall_s": wall, "search_s": search,
-            "ratio": wall / search if search > 0 else float("nan")}
+    return {
+        "episodes": len(df),
+        "wall_s": wall,
+        "search_s": search,
+        "ratio": wall / search if search > 0 else float("nan"),
+    }
 
 
 def report(folder: Path, against: Path | None, workers: int) -> list[str]:
-    lines = [f"{'table':34} {'episodes':>8} {'wall_s':>8} {'search_s':>8} {'ratio':>6} "
-             f"{'wall/' + str(workers):>8}" + ("   against: wall_s ratio" if against else "")]
+    lines = [
+        f"{'table':34} {'episodes':>8} {'wall_s':>8} {'search_s':>8} {'ratio':>6} "
+        f"{'wall/' + str(workers):>8}" + ("   against: wall_s ratio" if against else "")
+    ]
     total = {"wall_s": 0.0, "search_s": 0.0, "old_wall_s": 0.0, "old_search_s": 0.0}
     for path in sorted(folder.glob("*_episodes.csv")):
         f = table_figures(path)
-        line = (f"{path.stem:34} {f['episodes']:8d} {f['wall_s']:8.0f} {f['search_s']:8.0f} "
-                f"{f['ratio']:6.2f} {f['wall_s'] / workers:8.0f}")
+        line = (
+            f"{path.stem:34} {f['episodes']:8d} {f['wall_s']:8.0f} {f['search_s']:8.0f} "
+            f"{f['ratio']:6.2f} {f['wall_s'] / workers:8.0f}"
+        )
         total["wall_s"] += f["wall_s"]
         total["search_s"] += f["search_s"]
         other = against / path.name if against else None
@@ -43,8 +51,10 @@ def report(folder: Path, against: Path | None, workers: int) -> list[str]:
             total["old_search_s"] += o["search_s"]
         lines.append(line)
     ratio = total["wall_s"] / total["search_s"] if total["search_s"] else float("nan")
-    line = (f"{'all':34} {'':8} {total['wall_s']:8.0f} {total['search_s']:8.0f} {ratio:6.2f} "
-            f"{total['wall_s'] / workers:8.0f}")
+    line = (
+        f"{'all':34} {'':8} {total['wall_s']:8.0f} {total['search_s']:8.0f} {ratio:6.2f} "
+        f"{total['wall_s'] / workers:8.0f}"
+    )
     if total["old_search_s"]:
         line += f"   {total['old_wall_s']:8.0f} {total['old_wall_s'] / total['old_search_s']:6.2f}"
     lines.append(line)
@@ -52,9 +62,11 @@ def report(folder: Path, against: Path | None, workers: int) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.checks.wall_vs_search",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.checks.wall_vs_search",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("folder", nargs="?", default="results", type=Path)
     parser.add_argument("--against", type=Path, help="another folder of the same tables")
     parser.add_argument("--workers", type=int, default=2)

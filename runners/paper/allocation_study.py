@@ -51,8 +51,7 @@ RULES = {  # name -> PlannerConfig fields
     "halving": {"root_rule": "halving"},  # the settings chosen on the tuning half (HALVING)
 }
 if HALVING != HalvingSettings():  # and Karnin's own, untuned, beside them
-    RULES["halving, Karnin's settings"] = {"root_rule": "halving",
-                                           "halving": HalvingSettings()}
+    RULES["halving, Karnin's settings"] = {"root_rule": "halving", "halving": HalvingSettings()}
 NEW_RULES = ("racing", "adaptive split", "racing + adaptive split", "halving")
 # The two halves of the beliefs: within each recorded episode, blocks of HALF_BLOCK
 # consecutive decisions alternate between them (neighbouring decisions are near copies),
@@ -79,21 +78,36 @@ EPISODES = (  # (scenario, extra config, record every n-th decision): RA-QMDP's 
 
 # ------------------------------------------------------------------ beliefs as data
 
+
 def belief_to_dict(belief: Belief, source: str, actions: str = "lane-keep") -> dict:
     cov = belief.covariance
     ego = belief.ego
     road = belief.road
-    return {"source": source, "actions": actions,
-            "ego": [ego.position_m, ego.speed_mps, ego.accel_mps2],
-            "ego_lane": [ego.lane, ego.target_lane, ego.lane_change_steps],
-            "road": {"lanes": [[_json_x(a), _json_x(b)] for a, b in road.lanes],
-                     "merge_x_m": road.merge_x_m, "merge_lane": road.merge_lane},
-            "objects": [{"id": o.id, "position_m": o.position_m, "speed_mps": o.speed_mps,
-                         "length_m": o.length_m, "lane_from_m": o.lane_from_m,
-                         "existence_prob": o.existence_prob, "group": o.group,
-                         "lane": o.lane}
-                        for o in belief.objects],
-            "covariance": None if cov is None else np.asarray(cov).tolist()}
+    return {
+        "source": source,
+        "actions": actions,
+        "ego": [ego.position_m, ego.speed_mps, ego.accel_mps2],
+        "ego_lane": [ego.lane, ego.target_lane, ego.lane_change_steps],
+        "road": {
+            "lanes": [[_json_x(a), _json_x(b)] for a, b in road.lanes],
+            "merge_x_m": road.merge_x_m,
+            "merge_lane": road.merge_lane,
+        },
+        "objects": [
+            {
+                "id": o.id,
+                "position_m": o.position_m,
+                "speed_mps": o.speed_mps,
+                "length_m": o.length_m,
+                "lane_from_m": o.lane_from_m,
+                "existence_prob": o.existence_prob,
+                "group": o.group,
+                "lane": o.lane,
+            }
+            for o in belief.objects
+        ],
+        "covariance": None if cov is None else np.asarray(cov).tolist(),
+    }
 
 
 def _json_x(x: float):
@@ -107,9 +121,15 @@ def belief_from_dict(d: dict) -> tuple[Belief, str]:
     cov = None if d["covariance"] is None else np.array(d["covariance"], dtype=np.float64)
     lane, target, steps = d.get("ego_lane", [0, None, 0])
     road = d.get("road")
-    road = Road() if road is None else Road(
-        tuple((float(a), float(b)) for a, b in road["lanes"]), road["merge_x_m"],
-        road["merge_lane"])
+    road = (
+        Road()
+        if road is None
+        else Road(
+            tuple((float(a), float(b)) for a, b in road["lanes"]),
+            road["merge_x_m"],
+            road["merge_lane"],
+        )
+    )
     ego = EgoState(*d["ego"], lane=lane, target_lane=target, lane_change_steps=steps)
     return Belief(ego, objects, cov, road=road), d.get("actions", "lane-keep")
 
@@ -124,16 +144,24 @@ class Recorder:
     risk_averse = True
 
     def __init__(self, context: PlannerContext):
-        self.planner = RAQMDPPlanner(context.config, context.actions, context.idm,
-                                     context.cost, context.sampling, context.stop)
-        self.actions = next(name for name, space in ACTION_SPACES.items()
-                            if space == context.actions)
+        self.planner = RAQMDPPlanner(
+            context.config,
+            context.actions,
+            context.idm,
+            context.cost,
+            context.sampling,
+            context.stop,
+        )
+        self.actions = next(
+            name for name, space in ACTION_SPACES.items() if space == context.actions
+        )
         self.seen = 0
 
     def decide(self, belief: Belief):
         if self.seen % _SOURCE[1] == 0:
-            _RECORDED.append(belief_to_dict(belief, f"{_SOURCE[0]} t={len(_RECORDED)}",
-                                            self.actions))
+            _RECORDED.append(
+                belief_to_dict(belief, f"{_SOURCE[0]} t={len(_RECORDED)}", self.actions)
+            )
         self.seen += 1
         return self.planner.decide(belief)
 
@@ -143,11 +171,11 @@ _SOURCE: list = ["", 1]  # the episode being recorded, its stride
 
 def record(path: Path = BELIEFS_PATH) -> int:
     from ..sweeps.episodes import run_episode
+
     _RECORDED.clear()
     for scenario, extra, stride in EPISODES:
         _SOURCE[:] = [f"{scenario} {extra}", stride]
-        run_episode({"scenario": scenario, "planner": f"{__name__}:Recorder", "seed": 0,
-                     **extra})
+        run_episode({"scenario": scenario, "planner": f"{__name__}:Recorder", "seed": 0, **extra})
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(_RECORDED, indent=0) + "\n")
     return len(_RECORDED)
@@ -159,7 +187,7 @@ def load_beliefs(path: Path = BELIEFS_PATH) -> list[tuple[str, Belief, str]]:
 
 
 def halves(beliefs: list[tuple[str, Belief, str]]) -> list[str]:
-    """"tuning" or "held-out" per belief (HALF_BLOCK, HALF_SEED above)."""
+    """ "tuning" or "held-out" per belief (HALF_BLOCK, HALF_SEED above)."""
     rng = np.random.default_rng(HALF_SEED)
     first: dict[str, int] = {}
     seen: dict[str, int] = {}
@@ -176,10 +204,18 @@ def halves(beliefs: list[tuple[str, Belief, str]]) -> list[str]:
 
 # ------------------------------------------------------------------ the study
 
-def _decide(belief: Belief, queries: int, seed: int, actions: str = "lane-keep",
-            halving: HalvingSettings = HALVING, **fields):
-    return RAQMDPPlanner(PlannerConfig(queries=queries, seed=seed, **fields),
-                         ACTION_SPACES[actions], halving=halving).decide(belief)
+
+def _decide(
+    belief: Belief,
+    queries: int,
+    seed: int,
+    actions: str = "lane-keep",
+    halving: HalvingSettings = HALVING,
+    **fields,
+):
+    return RAQMDPPlanner(
+        PlannerConfig(queries=queries, seed=seed, **fields), ACTION_SPACES[actions], halving=halving
+    ).decide(belief)
 
 
 def regret_of(ref, decision) -> float:
@@ -200,10 +236,18 @@ def _belief_rows(item) -> list[dict]:
     for name, fields in RULES.items():
         for budget in BUDGETS:
             d = _decide(belief, budget, k, actions, **fields)
-            rows.append({"belief": k, "source": source.split(" t=")[0], "half": half,
-                         "rule": name, "queries": budget,
-                         "agree": d.action_index == ref.action_index,
-                         "regret": regret_of(ref, d), "planning_ms": d.planning_ms})
+            rows.append(
+                {
+                    "belief": k,
+                    "source": source.split(" t=")[0],
+                    "half": half,
+                    "rule": name,
+                    "queries": budget,
+                    "agree": d.action_index == ref.action_index,
+                    "regret": regret_of(ref, d),
+                    "planning_ms": d.planning_ms,
+                }
+            )
     return rows
 
 
@@ -233,23 +277,28 @@ def parallel_map(fn, items: list, workers: int | None = None, on_done=None) -> l
     return out
 
 
-def run(beliefs: list[tuple[str, Belief, str]], workers: int | None = None,
-        on_done=None) -> pd.DataFrame:
+def run(
+    beliefs: list[tuple[str, Belief, str]], workers: int | None = None, on_done=None
+) -> pd.DataFrame:
     """Every rule at every budget on every belief, with its half (`halves`); on_done()
     after each belief."""
     items = list(zip(range(len(beliefs)), beliefs, halves(beliefs)))
-    return pd.DataFrame([row for rows in parallel_map(_belief_rows, items, workers, on_done)
-                         for row in rows])
+    return pd.DataFrame(
+        [row for rows in parallel_map(_belief_rows, items, workers, on_done) for row in rows]
+    )
 
 
 def summary(df: pd.DataFrame) -> pd.DataFrame:
     """Agreement and regret per rule and budget, for each half and for "all" beliefs."""
     both = pd.concat([df, df.assign(half="all")]) if "half" in df else df.assign(half="all")
     g = both.groupby(["half", "rule", "queries"], sort=False)
-    out = g.agg(beliefs=("belief", "nunique"), agreement=("agree", "mean"),
-                regret_mean=("regret", "mean"),
-                regret_p95=("regret", lambda x: float(np.nanpercentile(x, 95))),
-                planning_ms=("planning_ms", "median")).reset_index()
+    out = g.agg(
+        beliefs=("belief", "nunique"),
+        agreement=("agree", "mean"),
+        regret_mean=("regret", "mean"),
+        regret_p95=("regret", lambda x: float(np.nanpercentile(x, 95))),
+        planning_ms=("planning_ms", "median"),
+    ).reset_index()
     return out
 
 
@@ -259,15 +308,19 @@ def matching_budget(table: pd.DataFrame, column: str = "agreement") -> dict[str,
     target = _eps1_at_20k(table, column)
     out = {}
     for rule, g in table.groupby("rule", sort=False):
-        ok = g[g[column] >= target - 1e-12].queries if column == "agreement" \
+        ok = (
+            g[g[column] >= target - 1e-12].queries
+            if column == "agreement"
             else g[g[column] <= target + 1e-12].queries
+        )
         out[rule] = int(ok.min()) if len(ok) else None
     return out
 
 
 def _eps1_at_20k(table: pd.DataFrame, column: str) -> float:
-    return float(table[(table.rule == "epsilon 1") & (table.queries == BUDGETS[-1])]
-                 [column].iloc[0])
+    return float(
+        table[(table.rule == "epsilon 1") & (table.queries == BUDGETS[-1])][column].iloc[0]
+    )
 
 
 def allocation_figure(table: pd.DataFrame, n_beliefs: int, half: str = "held-out"):
@@ -287,8 +340,11 @@ def allocation_figure(table: pd.DataFrame, n_beliefs: int, half: str = "held-out
         ax.set_xlabel("queries per decision [thousands]")
         ax.grid(alpha=0.3)
     a1.legend(fontsize=7)
-    fig.suptitle(f"Spending the queries: each rule against a 200K-query reference, the "
-                 f"{half} half ({n_beliefs} recorded beliefs)", fontsize=10)
+    fig.suptitle(
+        f"Spending the queries: each rule against a 200K-query reference, the "
+        f"{half} half ({n_beliefs} recorded beliefs)",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig
 
@@ -302,27 +358,40 @@ def rule_table(table: pd.DataFrame) -> pd.DataFrame:
 
     def k(x):
         return "-" if x is None else f"{x // 1000}K"
-    return pd.DataFrame({"rule": list(RULES), **{
-        f"{b // 1000}K agreement / regret": [f"{wide.loc[r, b]:.3f} / {reg.loc[r, b]:.3f}"
-                                             for r in RULES] for b in BUDGETS},
-        "queries to epsilon 1's 20K agreement": [k(agree[r]) for r in RULES],
-        "queries to epsilon 1's 20K regret": [k(regret[r]) for r in RULES]})
+
+    return pd.DataFrame(
+        {
+            "rule": list(RULES),
+            **{
+                f"{b // 1000}K agreement / regret": [
+                    f"{wide.loc[r, b]:.3f} / {reg.loc[r, b]:.3f}" for r in RULES
+                ]
+                for b in BUDGETS
+            },
+            "queries to epsilon 1's 20K agreement": [k(agree[r]) for r in RULES],
+            "queries to epsilon 1's 20K regret": [k(regret[r]) for r in RULES],
+        }
+    )
 
 
 def verdict(table: pd.DataFrame) -> list[str]:
     """The targets on one half's table: issue 22's (halving's mean regret at 5K <= epsilon
     1's at 20K) and issue 14's (a new rule's agreement at <= 5K >= epsilon 1's at 20K)."""
     target = _eps1_at_20k(table, "regret_mean")
-    got = float(table[(table.rule == "halving") & (table.queries == 5_000)]
-                .regret_mean.iloc[0])
+    got = float(table[(table.rule == "halving") & (table.queries == 5_000)].regret_mean.iloc[0])
     agree = matching_budget(table)
-    return [f"Target of issue 22 (held-out half): halving's mean regret at 5K ({got:.4f}) "
-            f"<= epsilon 1's at 20K ({target:.4f}): "
-            + ("reached." if got <= target + 1e-12 else "not reached."), "",
-            f"Target of issue 14 (held-out half): a new rule reaches epsilon 1's agreement "
-            f"at 20K ({_eps1_at_20k(table, 'agreement'):.3f}) with at most 5K queries: "
-            + ", ".join(f"{r}: {'-' if agree[r] is None else str(agree[r] // 1000) + 'K'}"
-                        for r in NEW_RULES) + "."]
+    return [
+        f"Target of issue 22 (held-out half): halving's mean regret at 5K ({got:.4f}) "
+        f"<= epsilon 1's at 20K ({target:.4f}): "
+        + ("reached." if got <= target + 1e-12 else "not reached."),
+        "",
+        f"Target of issue 14 (held-out half): a new rule reaches epsilon 1's agreement "
+        f"at 20K ({_eps1_at_20k(table, 'agreement'):.3f}) with at most 5K queries: "
+        + ", ".join(
+            f"{r}: {'-' if agree[r] is None else str(agree[r] // 1000) + 'K'}" for r in NEW_RULES
+        )
+        + ".",
+    ]
 
 
 def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
@@ -333,28 +402,43 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     per_half = {h: table[table.half == h] for h in ("held-out", "tuning", "all")}
     size = {h: int(t.beliefs.max()) if len(t) else 0 for h, t in per_half.items()}
     held = per_half["held-out"]
-    text = ["# Spending the queries: agreement with a 10x reference, and regret", "",
-            f"{n} beliefs recorded from RA-QMDP's own episodes ("
-            + ", ".join(f"{v} from {k}" for k, v in sources.items())
-            + "; tests/data/recorded_beliefs.json). Reference: 200K queries, epsilon 1, "
-            "even split. Regret in cost units (the reference's score of its choice minus "
-            "of the rule's). Rules: raqmdp/allocation.py, docs/allocation.md. Written by "
-            "`raqmdp reproduce` (runners/paper/allocation_study.py).", "",
-            f"The halves: within each recorded episode, blocks of {HALF_BLOCK} consecutive "
-            f"decisions alternate between a tuning half ({size['tuning']} beliefs) and a "
-            f"held-out half ({size['held-out']}), the first block's half drawn with seed "
-            f"{HALF_SEED} (`allocation_study.halves`). Halving's settings "
-            f"({_settings_text(HALVING)}) were chosen on the tuning half only "
-            "(tests/data/halving_calibration.csv, `python -m "
-            "runners.paper.halving_calibration`).", ""]
+    text = [
+        "# Spending the queries: agreement with a 10x reference, and regret",
+        "",
+        f"{n} beliefs recorded from RA-QMDP's own episodes ("
+        + ", ".join(f"{v} from {k}" for k, v in sources.items())
+        + "; tests/data/recorded_beliefs.json). Reference: 200K queries, epsilon 1, "
+        "even split. Regret in cost units (the reference's score of its choice minus "
+        "of the rule's). Rules: raqmdp/allocation.py, docs/allocation.md. Written by "
+        "`raqmdp reproduce` (runners/paper/allocation_study.py).",
+        "",
+        f"The halves: within each recorded episode, blocks of {HALF_BLOCK} consecutive "
+        f"decisions alternate between a tuning half ({size['tuning']} beliefs) and a "
+        f"held-out half ({size['held-out']}), the first block's half drawn with seed "
+        f"{HALF_SEED} (`allocation_study.halves`). Halving's settings "
+        f"({_settings_text(HALVING)}) were chosen on the tuning half only "
+        "(tests/data/halving_calibration.csv, `python -m "
+        "runners.paper.halving_calibration`).",
+        "",
+    ]
     if len(held):
-        text += [f"## Held-out half ({size['held-out']} beliefs)", "",
-                 markdown_table(rule_table(held)), "", *verdict(held), ""]
+        text += [
+            f"## Held-out half ({size['held-out']} beliefs)",
+            "",
+            markdown_table(rule_table(held)),
+            "",
+            *verdict(held),
+            "",
+        ]
     for half in ("tuning", "all"):
         if len(per_half[half]):
-            text += [f"## {half.capitalize()} {'half ' if half == 'tuning' else ''}"
-                     f"({size[half]} beliefs)", "", markdown_table(rule_table(per_half[half])),
-                     ""]
+            text += [
+                f"## {half.capitalize()} {'half ' if half == 'tuning' else ''}"
+                f"({size[half]} beliefs)",
+                "",
+                markdown_table(rule_table(per_half[half])),
+                "",
+            ]
     (out_dir / "allocation.md").write_text("\n".join(text))
     shown = held if len(held) else per_half["all"]
     fig = allocation_figure(shown, size["held-out"] or n, "held-out" if len(held) else "all")
@@ -364,19 +448,27 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
 
 
 def _settings_text(s: HalvingSettings) -> str:
-    return (f"first {s.first:g}, floor {s.floor}, halve {s.halve}, final {s.final}, "
-            f"ties {s.ties}")
+    return f"first {s.first:g}, floor {s.floor}, halve {s.halve}, final {s.final}, ties {s.ties}"
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.paper.allocation_study",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--record", action="store_true",
-                        help="re-record the beliefs into tests/data/recorded_beliefs.json")
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.paper.allocation_study",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--record",
+        action="store_true",
+        help="re-record the beliefs into tests/data/recorded_beliefs.json",
+    )
     parser.add_argument("--out-dir", default="results")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="processes over the beliefs (default: the usable cores, <= 8)")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="processes over the beliefs (default: the usable cores, <= 8)",
+    )
     args = parser.parse_args(argv)
     if args.record:
         print(f"recorded {record()} beliefs into {BELIEFS_PATH}")

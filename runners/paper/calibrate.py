@@ -55,8 +55,7 @@ def candidates() -> list[dict]:
     return [dict(zip(keys, values)) for values in itertools.product(*GRID.values())]
 
 
-def configs(candidate_list: list[dict] | None = None,
-            ranges: tuple = RANGES_M) -> list[dict]:
+def configs(candidate_list: list[dict] | None = None, ranges: tuple = RANGES_M) -> list[dict]:
     """MCTS-P1 at each range and RA-QMDP(0, 1) at 60 m, per candidate (default: all of
     `candidates()`; --quick: a few, at fewer ranges)."""
     out = []
@@ -66,10 +65,27 @@ def configs(candidate_list: list[dict] | None = None,
     for cand in candidates() if candidate_list is None else candidate_list:
         cand = {**fixed, **cand}
         for r in ranges:
-            out.append({"scenario": SCENARIO, "planner": "mcts-p1", "epsilon": 1.0,
-                        "sensor_range_m": float(r), "seed": 0, **cand})
-        out.append({"scenario": SCENARIO, "planner": "ra-qmdp", "alpha": 0.0, "epsilon": 1.0,
-                    "sensor_range_m": TABLE_RANGE_M, "seed": 0, **cand})
+            out.append(
+                {
+                    "scenario": SCENARIO,
+                    "planner": "mcts-p1",
+                    "epsilon": 1.0,
+                    "sensor_range_m": float(r),
+                    "seed": 0,
+                    **cand,
+                }
+            )
+        out.append(
+            {
+                "scenario": SCENARIO,
+                "planner": "ra-qmdp",
+                "alpha": 0.0,
+                "epsilon": 1.0,
+                "sensor_range_m": TABLE_RANGE_M,
+                "seed": 0,
+                **cand,
+            }
+        )
     return out
 
 
@@ -88,8 +104,9 @@ def score(df: pd.DataFrame, ranges: tuple = RANGES_M) -> pd.DataFrame:
         sel = pd.Series(True, index=df.index)
         for k, v in cand.items():
             sel &= df[k] == v
-        p1 = df[sel & (df["planner"] == "mcts-p1") & df["sensor_range_m"].isin(ranges)] \
-            .sort_values("sensor_range_m")
+        p1 = df[sel & (df["planner"] == "mcts-p1") & df["sensor_range_m"].isin(ranges)].sort_values(
+            "sensor_range_m"
+        )
         ra0 = df[sel & (df["planner"] == "ra-qmdp")]
         if len(p1) < len(ranges) or ra0.empty:
             continue
@@ -100,11 +117,19 @@ def score(df: pd.DataFrame, ranges: tuple = RANGES_M) -> pd.DataFrame:
         crashes = int(p1["crashed"].sum())
         v0 = float(ra0["v_mean_mps"].iloc[0])
         risky = safe_distance(v0, 0.0) > TABLE_RANGE_M
-        rows.append({**cand, "p1_crashes": crashes, "p1_unsafe_ranges": unsafe,
-                     "p1_drop_sum_mps": round(drops, 3),
-                     "p1_speeds": " ".join(f"{x:.1f}" for x in v),
-                     "ra0_v60_mps": v0, "ra0_risky": risky, "changed": changed(cand),
-                     "score": 100 * crashes + 10 * unsafe + drops + (0 if risky else 100)})
+        rows.append(
+            {
+                **cand,
+                "p1_crashes": crashes,
+                "p1_unsafe_ranges": unsafe,
+                "p1_drop_sum_mps": round(drops, 3),
+                "p1_speeds": " ".join(f"{x:.1f}" for x in v),
+                "ra0_v60_mps": v0,
+                "ra0_risky": risky,
+                "changed": changed(cand),
+                "score": 100 * crashes + 10 * unsafe + drops + (0 if risky else 100),
+            }
+        )
     return pd.DataFrame(rows).sort_values(["score", "changed"]).reset_index(drop=True)
 
 
@@ -122,30 +147,45 @@ def best_is_default(table: pd.DataFrame) -> bool:
 def write(table: pd.DataFrame, out_dir: Path, ranges: tuple = RANGES_M) -> None:
     table.to_csv(out_dir / "exp1_calibration.csv", index=False)
     head = table.head(12)
-    text = ["# Experiment 1: calibration search of the cost weights", "",
-            "The rule is in docs/cost.md (\"Calibration rule\") and runners/paper/calibrate.py; "
-            f"{len(table)} candidates, one seed, MCTS-P1 at R = "
-            + ", ".join(f"{r:g}" for r in ranges)
-            + " m and RA-QMDP(0, 1) at 60 m. Lower score is better; the 12 best:", "",
-            markdown_table(head), "",
-            f"The best candidate is the default profile `{DEFAULT_PROFILE}`: "
-            f"{'yes' if best_is_default(table) else 'NO: update raqmdp/data/cost_profiles.toml'}.",
-            ""]
+    text = [
+        "# Experiment 1: calibration search of the cost weights",
+        "",
+        'The rule is in docs/cost.md ("Calibration rule") and runners/paper/calibrate.py; '
+        f"{len(table)} candidates, one seed, MCTS-P1 at R = "
+        + ", ".join(f"{r:g}" for r in ranges)
+        + " m and RA-QMDP(0, 1) at 60 m. Lower score is better; the 12 best:",
+        "",
+        markdown_table(head),
+        "",
+        f"The best candidate is the default profile `{DEFAULT_PROFILE}`: "
+        f"{'yes' if best_is_default(table) else 'NO: update raqmdp/data/cost_profiles.toml'}.",
+        "",
+    ]
     (out_dir / "exp1_calibration.md").write_text("\n".join(text))
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.paper.calibrate", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.paper.calibrate",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--out-dir", default="results")
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args(argv)
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "exp1_calibration_episodes.csv"
-    run_configs(configs(), path, workers=args.workers, progress=sys.stderr.isatty(),
-                source="calibration", timeout_s=900.0)
+    run_configs(
+        configs(),
+        path,
+        workers=args.workers,
+        progress=sys.stderr.isatty(),
+        source="calibration",
+        timeout_s=900.0,
+    )
     from .sensitivity import load
+
     table = score(load(path))
     write(table, out)
     print(markdown_table(table.head(5)))

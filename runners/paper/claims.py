@@ -38,8 +38,9 @@ def _share_verdict(hits: int, total: int) -> str:
 
 
 def _f(x, digits=2) -> str:
-    return ("-" if x is None or (isinstance(x, float) and not math.isfinite(x))
-            else f"{x:.{digits}f}")
+    return (
+        "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+    )
 
 
 def exp1_claims(out: Path) -> list[str]:
@@ -56,8 +57,9 @@ def _t1(t1: pd.DataFrame, alpha: float, epsilon: float, column: str) -> float:
     return float(hit[column].iloc[0]) if len(hit) else math.nan
 
 
-def exp1_verdicts(rng: pd.DataFrame, t1: pd.DataFrame,
-                  range_m: float = TABLE_RANGE_M) -> list[tuple[str, str, str]]:
+def exp1_verdicts(
+    rng: pd.DataFrame, t1: pd.DataFrame, range_m: float = TABLE_RANGE_M
+) -> list[tuple[str, str, str]]:
     """(claim, verdict, README line) for each claim of section 4.1.
 
     rng: one row per (planner, sensor_range_m) with v_mean_mps, max_abs_jerk_mps3 and
@@ -77,47 +79,73 @@ def _range_verdicts(rng: pd.DataFrame) -> list[tuple[str, str, str]]:
 
     p0_v = piv_v["mcts-p0"]
     ok = bool((abs(p0_v - V_DESIRED) < 0.3).all())
-    out.append(("p0_v_desired", _verdict(ok),
-                f"1. *MCTS-P0 drives at v_desired.* {_verdict(ok)}: P0's mean speed over the "
-                f"approach is {_f(p0_v.min())}-{_f(p0_v.max())} m/s across R "
-                f"(v_desired = {V_DESIRED})."))
-    worst = (piv_j.idxmax(axis=1) == "mcts-p0")
+    out.append(
+        (
+            "p0_v_desired",
+            _verdict(ok),
+            f"1. *MCTS-P0 drives at v_desired.* {_verdict(ok)}: P0's mean speed over the "
+            f"approach is {_f(p0_v.min())}-{_f(p0_v.max())} m/s across R "
+            f"(v_desired = {V_DESIRED}).",
+        )
+    )
+    worst = piv_j.idxmax(axis=1) == "mcts-p0"
     v = _share_verdict(int(worst.sum()), len(worst))
-    out.append(("p0_worst_jerk", v,
-                f"2. *MCTS-P0 has the worst jerk.* {v}: P0 has the "
-                f"largest mean max |jerk| at {int(worst.sum())} of {len(worst)} sensor ranges "
-                f"(P0 {_f(piv_j['mcts-p0'].mean())}, P1 {_f(piv_j['mcts-p1'].mean())}, "
-                f"RA-QMDP {_f(piv_j['ra-qmdp'].mean())} m/s^3 averaged over R)."))
+    out.append(
+        (
+            "p0_worst_jerk",
+            v,
+            f"2. *MCTS-P0 has the worst jerk.* {v}: P0 has the "
+            f"largest mean max |jerk| at {int(worst.sum())} of {len(worst)} sensor ranges "
+            f"(P0 {_f(piv_j['mcts-p0'].mean())}, P1 {_f(piv_j['mcts-p1'].mean())}, "
+            f"RA-QMDP {_f(piv_j['ra-qmdp'].mean())} m/s^3 averaged over R).",
+        )
+    )
     short = piv_c.loc[piv_c.index < 53, "mcts-p0"]
     long_ = piv_c.loc[piv_c.index > 53, "mcts-p0"]
     ok = bool(len(short) and (short > 0.5).all() and (long_ <= 0.5).all())
-    out.append(("p0_crash_below_53", _verdict(ok),
-                f"3. *MCTS-P0 crashes for R < 53 m* (rule: crash share > 0.5 below 53 m, <= 0.5 "
-                f"above it; 53 m itself is the boundary). {_verdict(ok)}: P0's crash share is "
-                + ", ".join(f"{_f(v, 1)} at {r:g} m" for r, v in piv_c['mcts-p0'].items())
-                + ". The footnote's 53 m is the stopping distance from v_desired at b_max "
-                "(29.17^2 / 16 = 53.2 m); here the threshold is blurred by where the "
-                "detection curve first fires (exp1_detection_width.md) and by the motion "
-                "planner's jerk-limited onset of braking."))
+    out.append(
+        (
+            "p0_crash_below_53",
+            _verdict(ok),
+            f"3. *MCTS-P0 crashes for R < 53 m* (rule: crash share > 0.5 below 53 m, <= 0.5 "
+            f"above it; 53 m itself is the boundary). {_verdict(ok)}: P0's crash share is "
+            + ", ".join(f"{_f(v, 1)} at {r:g} m" for r, v in piv_c["mcts-p0"].items())
+            + ". The footnote's 53 m is the stopping distance from v_desired at b_max "
+            "(29.17^2 / 16 = 53.2 m); here the threshold is blurred by where the "
+            "detection curve first fires (exp1_detection_width.md) and by the motion "
+            "planner's jerk-limited onset of braking.",
+        )
+    )
     lower = int((piv_v["mcts-p1"] < piv_v["ra-qmdp"] - 0.5).sum())
     least = int((piv_j.idxmin(axis=1) == "mcts-p1").sum())
     v_lower, v_least = _share_verdict(lower, len(piv_v)), _share_verdict(least, len(piv_j))
     out.append(("p1_lower", v_lower, ""))
-    out.append(("p1_least_jerk", v_least,
-                f"4. *MCTS-P1 settles much lower (rule: > 0.5 m/s below RA-QMDP), with the least "
-                f"jerk.* lower: {v_lower}; least jerk: {v_least}: P1's "
-                f"mean speed {_f(piv_v['mcts-p1'].min())}-{_f(piv_v['mcts-p1'].max())} m/s vs "
-                f"RA-QMDP {_f(piv_v['ra-qmdp'].min())}-{_f(piv_v['ra-qmdp'].max())} m/s; P1 is "
-                f"lower by more than 0.5 m/s at {lower} of {len(piv_v)} ranges and has the least "
-                f"jerk at {least}; RA-QMDP's speed is within 0.5 m/s of P1's at "
-                f"{int(((piv_v['ra-qmdp'] - piv_v['mcts-p1']).abs() <= 0.5).sum())} ranges."))
-    between = (piv_v["ra-qmdp"] <= piv_v["mcts-p0"] + 1e-9) \
-        & (piv_v["ra-qmdp"] >= piv_v["mcts-p1"] - 1e-9)
+    out.append(
+        (
+            "p1_least_jerk",
+            v_least,
+            f"4. *MCTS-P1 settles much lower (rule: > 0.5 m/s below RA-QMDP), with the least "
+            f"jerk.* lower: {v_lower}; least jerk: {v_least}: P1's "
+            f"mean speed {_f(piv_v['mcts-p1'].min())}-{_f(piv_v['mcts-p1'].max())} m/s vs "
+            f"RA-QMDP {_f(piv_v['ra-qmdp'].min())}-{_f(piv_v['ra-qmdp'].max())} m/s; P1 is "
+            f"lower by more than 0.5 m/s at {lower} of {len(piv_v)} ranges and has the least "
+            f"jerk at {least}; RA-QMDP's speed is within 0.5 m/s of P1's at "
+            f"{int(((piv_v['ra-qmdp'] - piv_v['mcts-p1']).abs() <= 0.5).sum())} ranges.",
+        )
+    )
+    between = (piv_v["ra-qmdp"] <= piv_v["mcts-p0"] + 1e-9) & (
+        piv_v["ra-qmdp"] >= piv_v["mcts-p1"] - 1e-9
+    )
     v = _share_verdict(int(between.sum()), len(between))
-    out.append(("ra_between", v,
-                f"5. *RA-QMDP lies between (Fig. 1).* {v}: its "
-                f"speed lies between P1's and P0's at {int(between.sum())} of {len(between)} "
-                "ranges (exp1_fig1_velocity_jerk.png)."))
+    out.append(
+        (
+            "ra_between",
+            v,
+            f"5. *RA-QMDP lies between (Fig. 1).* {v}: its "
+            f"speed lies between P1's and P0's at {int(between.sum())} of {len(between)} "
+            "ranges (exp1_fig1_velocity_jerk.png).",
+        )
+    )
     return out
 
 
@@ -127,28 +155,43 @@ def _table1_verdicts(t1: pd.DataFrame, range_m: float) -> list[tuple[str, str, s
     s0 = _t1(t1, 0.0, 1.0, "s_star_v_mean_m")
     s1 = _t1(t1, 0.01, 1.0, "s_star_v_mean_m")
     ok = None if math.isnan(s0) or math.isnan(s1) else bool(s0 > range_m and s1 < range_m)
-    out.append(("alpha_crosses_r", _verdict(ok),
-                f"6. *alpha = 0 is risky (s*(v_mean) > R), alpha = 0.01 keeps s* below R = "
-                f"{range_m:g} m.* {_verdict(ok)}: s*(v_mean, 0) = {_f(s0)} m at alpha 0 "
-                f"(v_mean {_f(_t1(t1, 0.0, 1.0, 'v_mean_mps'))}), {_f(s1)} m at alpha 0.01 "
-                f"(v_mean {_f(_t1(t1, 0.01, 1.0, 'v_mean_mps'))}), "
-                f"{_f(_t1(t1, 0.1, 1.0, 's_star_v_mean_m'))} m at alpha 0.1."))
+    out.append(
+        (
+            "alpha_crosses_r",
+            _verdict(ok),
+            f"6. *alpha = 0 is risky (s*(v_mean) > R), alpha = 0.01 keeps s* below R = "
+            f"{range_m:g} m.* {_verdict(ok)}: s*(v_mean, 0) = {_f(s0)} m at alpha 0 "
+            f"(v_mean {_f(_t1(t1, 0.0, 1.0, 'v_mean_mps'))}), {_f(s1)} m at alpha 0.01 "
+            f"(v_mean {_f(_t1(t1, 0.01, 1.0, 'v_mean_mps'))}), "
+            f"{_f(_t1(t1, 0.1, 1.0, 's_star_v_mean_m'))} m at alpha 0.1.",
+        )
+    )
     v0, v1 = _t1(t1, 0.0, 1.0, "v_mean_mps"), _t1(t1, 0.01, 1.0, "v_mean_mps")
     slower = None if math.isnan(v0) or math.isnan(v1) else bool(v1 < v0)
-    out.append(("alpha_slower", _verdict(slower),
-                f"7. *alpha = 0.01 drives slower than alpha = 0.* {_verdict(slower)}: "
-                f"{_f(v1)} vs {_f(v0)} m/s (paper 19.17 vs 23.17)."))
-    eps = [e for e in (0.0, 0.2, 0.5, 1.0)
-           if not math.isnan(_t1(t1, 0.01, e, "max_abs_jerk_mps3"))]
+    out.append(
+        (
+            "alpha_slower",
+            _verdict(slower),
+            f"7. *alpha = 0.01 drives slower than alpha = 0.* {_verdict(slower)}: "
+            f"{_f(v1)} vs {_f(v0)} m/s (paper 19.17 vs 23.17).",
+        )
+    )
+    eps = [e for e in (0.0, 0.2, 0.5, 1.0) if not math.isnan(_t1(t1, 0.01, e, "max_abs_jerk_mps3"))]
     j_eps = {e: _t1(t1, 0.01, e, "max_abs_jerk_mps3") for e in eps}
     v_eps = {e: _t1(t1, 0.01, e, "v_mean_mps") for e in eps}
     ok = bool(j_eps[0.0] > j_eps[1.0]) if 0.0 in j_eps and 1.0 in j_eps else None
     seen = "seen" if v_eps and min(v_eps, key=v_eps.get) == 0.5 else "not seen"
-    out.append(("epsilon_unstable", _verdict(ok),
-                f"8. *epsilon near 0 is unstable (larger jerk).* {_verdict(ok)}: mean max |jerk| "
-                + ", ".join(f"{_f(j)} at epsilon {e:g}" for e, j in j_eps.items())
-                + "; mean speed " + ", ".join(f"{_f(v)} at {e:g}" for e, v in v_eps.items())
-                + f". The paper's lowest speed at epsilon 0.5 (13.67 m/s) is {seen} here."))
+    out.append(
+        (
+            "epsilon_unstable",
+            _verdict(ok),
+            f"8. *epsilon near 0 is unstable (larger jerk).* {_verdict(ok)}: mean max |jerk| "
+            + ", ".join(f"{_f(j)} at epsilon {e:g}" for e, j in j_eps.items())
+            + "; mean speed "
+            + ", ".join(f"{_f(v)} at {e:g}" for e, v in v_eps.items())
+            + f". The paper's lowest speed at epsilon 0.5 (13.67 m/s) is {seen} here.",
+        )
+    )
     return out
 
 
@@ -163,20 +206,28 @@ def exp2_claims(out: Path, info: dict) -> list[str]:
     g, n, r = ("ours MCTS-Genie", "ours MCTS-Noisy", "ours RA-QMDP(0.01, 1)")
     hw = {k: float(t2.loc["headway_at_merge_s", k]) for k in (g, n, r)}
     lines = []
-    lines.append(f"1. *In the realization with low first measurements (seed {seed}), MCTS-Noisy "
-                 f"merges with a smaller headway than MCTS-Genie.* {_verdict(hw[n] < hw[g])}: "
-                 f"{_f(hw[n])} s vs {_f(hw[g])} s (paper 0.54 vs 1.27).")
-    lines.append(f"2. *...and RA-QMDP with a larger one than MCTS-Noisy.* "
-                 f"{_verdict(hw[r] > hw[n])}: "
-                 f"{_f(hw[r])} s (paper 1.41).")
+    lines.append(
+        f"1. *In the realization with low first measurements (seed {seed}), MCTS-Noisy "
+        f"merges with a smaller headway than MCTS-Genie.* {_verdict(hw[n] < hw[g])}: "
+        f"{_f(hw[n])} s vs {_f(hw[g])} s (paper 0.54 vs 1.27)."
+    )
+    lines.append(
+        f"2. *...and RA-QMDP with a larger one than MCTS-Noisy.* "
+        f"{_verdict(hw[r] > hw[n])}: "
+        f"{_f(hw[r])} s (paper 1.41)."
+    )
     jerk = {k: float(t2.loc["max_abs_jerk_mps3", k]) for k in (g, n, r)}
-    lines.append(f"3. *MCTS-Noisy brakes hardest (jerk -6.8 m/s^3).* "
-                 f"{_verdict(jerk[n] >= max(jerk.values()) - 1e-9)}: max |jerk| Genie "
-                 f"{_f(jerk[g])}, Noisy {_f(jerk[n])}, RA-QMDP {_f(jerk[r])} m/s^3.")
+    lines.append(
+        f"3. *MCTS-Noisy brakes hardest (jerk -6.8 m/s^3).* "
+        f"{_verdict(jerk[n] >= max(jerk.values()) - 1e-9)}: max |jerk| Genie "
+        f"{_f(jerk[g])}, Noisy {_f(jerk[n])}, RA-QMDP {_f(jerk[r])} m/s^3."
+    )
     mvs = [float(t2.loc["mv_speed_at_merge_mps", k]) for k in (g, n, r)]
-    lines.append(f"4. *The MV's speed at the merge point does not depend on the EV's planner.* "
-                 f"{_verdict(max(mvs) - min(mvs) < 0.05)}: {', '.join(_f(v) for v in mvs)} m/s "
-                 "(paper 25.46 for all).")
+    lines.append(
+        f"4. *The MV's speed at the merge point does not depend on the EV's planner.* "
+        f"{_verdict(max(mvs) - min(mvs) < 0.05)}: {', '.join(_f(v) for v in mvs)} m/s "
+        "(paper 25.46 for all)."
+    )
     mc = mc.set_index("planner")
     p = paired.set_index(["comparison", "metric"])
     key = ("RA-QMDP - MCTS-Noisy", "headway_at_merge_s")
@@ -185,9 +236,12 @@ def exp2_claims(out: Path, info: dict) -> list[str]:
     fewer = crashes["ra-qmdp"] < crashes["mcts-noisy"]
     no_more = crashes["ra-qmdp"] <= crashes["mcts-noisy"]
     if no_more and d["lo"] > 0:
-        verdict = ("**reproduced**" if fewer else
-                   "**reproduced for the headway** (no more crashes, but equal crash counts "
-                   "cannot show fewer)")
+        verdict = (
+            "**reproduced**"
+            if fewer
+            else "**reproduced for the headway** (no more crashes, but equal crash counts "
+            "cannot show fewer)"
+        )
     elif no_more and d["hi"] >= 0:
         verdict = "**partly: not worse, not shown better**"
     else:
@@ -203,7 +257,8 @@ def exp2_claims(out: Path, info: dict) -> list[str]:
         f"{_f(d['mean_diff'])} s [{_f(d['lo'])}, {_f(d['hi'])}] over {int(d['pairs'])} pairs; "
         f"headway below 1 s: Genie {int(mc.loc['mcts-genie', 'headway_below_1s'])}, Noisy "
         f"{int(mc.loc['mcts-noisy', 'headway_below_1s'])}, RA-QMDP "
-        f"{int(mc.loc['ra-qmdp', 'headway_below_1s'])} episodes.")
+        f"{int(mc.loc['ra-qmdp', 'headway_below_1s'])} episodes."
+    )
     return lines
 
 
@@ -217,8 +272,9 @@ def _failures(out: Path) -> str:
             counts = status[status != OK].value_counts()
             detail = ", ".join(f"{n} {s}" for s, n in counts.items())
             parts.append(f"{name} {int(counts.sum())}" + (f" ({detail})" if detail else ""))
-    return ("- failed episodes (killed, timeout, error; counted apart, never as safe "
-            "episodes): " + ("; ".join(parts) or "-"))
+    return "- failed episodes (killed, timeout, error; counted apart, never as safe episodes): " + (
+        "; ".join(parts) or "-"
+    )
 
 
 def tradeoff_lines(out: Path) -> list[str]:
@@ -229,27 +285,34 @@ def tradeoff_lines(out: Path) -> list[str]:
     piv_v = rng.pivot(index="sensor_range_m", columns="planner", values="v_mean_mps")
     piv_c = rng.pivot(index="sensor_range_m", columns="planner", values="crashes")
     p1 = piv_v["mcts-p1"].sort_index()
-    drops = [(r, p1.iloc[i] - p1.iloc[i + 1]) for i, r in enumerate(p1.index[1:])
-             if p1.iloc[i] - p1.iloc[i + 1] > 0.5]
+    drops = [
+        (r, p1.iloc[i] - p1.iloc[i + 1])
+        for i, r in enumerate(p1.index[1:])
+        if p1.iloc[i] - p1.iloc[i + 1] > 0.5
+    ]
     unsafe = [r for r, v in p1.items() if safe_distance(v, 0.0) > r]
     crashes = int(piv_c["mcts-p1"].sum() + piv_c["ra-qmdp"].sum())
     ok = not drops and not unsafe and int(piv_c["mcts-p1"].sum()) == 0
-    lines = [f"9. *(calibrated) MCTS-P1 is conservative and stops comfortably: no crash, "
-             f"s*(v_P1) <= R, speed non-decreasing in R within 0.5 m/s.* {_verdict(ok)}: "
-             f"P1 {', '.join(f'{v:.1f}' for v in p1)} m/s at "
-             f"{', '.join(f'{r:g}' for r in p1.index)} m; drops beyond 0.5 m/s: "
-             + (", ".join(f"{d:.2f} at {r:g} m" for r, d in drops) or "none")
-             + f"; ranges with s*(v_P1) > R: {', '.join(f'{r:g}' for r in unsafe) or 'none'}."]
+    lines = [
+        f"9. *(calibrated) MCTS-P1 is conservative and stops comfortably: no crash, "
+        f"s*(v_P1) <= R, speed non-decreasing in R within 0.5 m/s.* {_verdict(ok)}: "
+        f"P1 {', '.join(f'{v:.1f}' for v in p1)} m/s at "
+        f"{', '.join(f'{r:g}' for r in p1.index)} m; drops beyond 0.5 m/s: "
+        + (", ".join(f"{d:.2f} at {r:g} m" for r, d in drops) or "none")
+        + f"; ranges with s*(v_P1) > R: {', '.join(f'{r:g}' for r in unsafe) or 'none'}."
+    ]
     safe = piv_c.index[piv_c["mcts-p0"] == 0]
     v0, v_ra, v1 = piv_v["mcts-p0"], piv_v["ra-qmdp"], piv_v["mcts-p1"]
     order = [r for r in safe if v0[r] > v_ra[r] + 0.5 and v_ra[r] > v1[r] + 0.5]
     missed = [r for r in safe if r not in order]
-    lines.append(f"10. *(issue 10's trade-off) v(P0) > v(RA-QMDP(0.01, 1)) > v(P1), each by more "
-                 f"than 0.5 m/s, at every R where P0 does not crash; P1 and RA-QMDP never "
-                 f"crash.* {_share_verdict(len(order), len(safe))} ({crashes} crashes of P1 "
-                 f"and RA-QMDP): the order holds at {len(order)} of {len(safe)} such ranges"
-                 + (f"; not at {', '.join(f'{r:g}' for r in missed)} m" if missed else "")
-                 + ".")
+    lines.append(
+        f"10. *(issue 10's trade-off) v(P0) > v(RA-QMDP(0.01, 1)) > v(P1), each by more "
+        f"than 0.5 m/s, at every R where P0 does not crash; P1 and RA-QMDP never "
+        f"crash.* {_share_verdict(len(order), len(safe))} ({crashes} crashes of P1 "
+        f"and RA-QMDP): the order holds at {len(order)} of {len(safe)} such ranges"
+        + (f"; not at {', '.join(f'{r:g}' for r in missed)} m" if missed else "")
+        + "."
+    )
     return lines
 
 
@@ -265,11 +328,17 @@ def calibration_lines(out: Path, info: dict) -> list[str]:
             f"hard brake {best['cost_hard_brake']:g} above "
             f"{best['cost_hard_brake_threshold_mps2']:g} m/s^2, jerk {best['cost_jerk']:g}; "
             "it is the default profile: "
-            + ("yes." if info.get("calibration", {}).get("best_is_default") else "**no**."))
+            + ("yes." if info.get("calibration", {}).get("best_is_default") else "**no**.")
+        )
     if sens is not None and len(sens):
         for _, row in sens.iterrows():
-            shown = ("yes" if row["all_shown"] else
-                     "where s*(v_des) > R" if row["all_shown_where_needed"] else "no")
+            shown = (
+                "yes"
+                if row["all_shown"]
+                else "where s*(v_des) > R"
+                if row["all_shown_where_needed"]
+                else "no"
+            )
             lines.append(
                 f"- `{row['configuration']}`: trade-off shown: {shown} (a: "
                 f"{'yes' if row['a_alpha_crosses_r'] else 'no'}, b: "
@@ -278,7 +347,8 @@ def calibration_lines(out: Path, info: dict) -> list[str]:
                 f"{'yes' if row['d_p1_monotone'] else 'no'}); at 60 m P0 / P1 / RA(0,1) / "
                 f"RA(0.01,1) / RA(0.1,1) = {row['v60 P0']:.2f} / {row['v60 P1']:.2f} / "
                 f"{row['v60 RA(0,1)']:.2f} / {row['v60 RA(0.01,1)']:.2f} / "
-                f"{row['v60 RA(0.1,1)']:.2f} m/s.")
+                f"{row['v60 RA(0.1,1)']:.2f} m/s."
+            )
     return lines
 
 
@@ -287,10 +357,15 @@ def allocation_lines(out: Path) -> list[str]:
     if not path.exists():
         return []
     target = [line for line in path.read_text().splitlines() if line.startswith("Target")]
-    return ["## Spending the queries: racing, an adaptive split, Sequential Halving", "",
-            "Files: `allocation.md/.csv/.png` (agreement with a 10x-budget reference and "
-            "regret vs the budget, per rule, on the recorded beliefs; docs/allocation.md).",
-            "", *target, ""]
+    return [
+        "## Spending the queries: racing, an adaptive split, Sequential Halving",
+        "",
+        "Files: `allocation.md/.csv/.png` (agreement with a 10x-budget reference and "
+        "regret vs the budget, per rule, on the recorded beliefs; docs/allocation.md).",
+        "",
+        *target,
+        "",
+    ]
 
 
 def risk_lines(out: Path) -> list[str]:
@@ -299,9 +374,15 @@ def risk_lines(out: Path) -> list[str]:
         return []
     text = path.read_text()
     verdicts = text.split("## Which measure gives the better trade-off", 1)[-1].strip()
-    return ["## Risk measures beside mean-variance (CVaR, lower confidence bound)", "",
-            "Files: `risk_measures.md/.csv/.png` (RA-QMDP with each measure at three levels, "
-            "experiments 1 and 2). The rule and the answer:", "", verdicts, ""]
+    return [
+        "## Risk measures beside mean-variance (CVaR, lower confidence bound)",
+        "",
+        "Files: `risk_measures.md/.csv/.png` (RA-QMDP with each measure at three levels, "
+        "experiments 1 and 2). The rule and the answer:",
+        "",
+        verdicts,
+        "",
+    ]
 
 
 def exp3_lines(out: Path) -> list[str]:
@@ -317,11 +398,18 @@ def intention_lines(out: Path) -> list[str]:
     text = path.read_text()
     findings = text.split("## Findings", 1)[-1].strip()
     ece = [line for line in text.splitlines() if line.startswith("Expected calibration error")]
-    return ["## The merging vehicle's intention (highway-ramp-yield)", "",
-            "Files: `intention.md/.csv/.png` (RA-QMDP with and without the intention "
-            "variable, MCTS-Genie with the true and MCTS-Noisy with the most likely intention, "
-            "at yield shares 0, 0.3, 0.7; the reliability of p(yield); docs/intention.md).",
-            "", findings, "", *[f"- reliability of p(yield): {line}" for line in ece], ""]
+    return [
+        "## The merging vehicle's intention (highway-ramp-yield)",
+        "",
+        "Files: `intention.md/.csv/.png` (RA-QMDP with and without the intention "
+        "variable, MCTS-Genie with the true and MCTS-Noisy with the most likely intention, "
+        "at yield shares 0, 0.3, 0.7; the reliability of p(yield); docs/intention.md).",
+        "",
+        findings,
+        "",
+        *[f"- reliability of p(yield): {line}" for line in ece],
+        "",
+    ]
 
 
 def exp4_lines(out: Path) -> list[str]:
@@ -335,10 +423,16 @@ def network_lines(out: Path) -> list[str]:
     if not path.exists():
         return []
     findings = [line for line in path.read_text().splitlines() if line.startswith("- ")]
-    return ["## Experiment 2 on a real-world-shaped network (curved-ramp)", "",
-            "Files: `exp2_curved_ramp.md/.csv`, `exp2_curved_ramp_episodes.csv` (the same "
-            "planners and seeds as experiment 2 on curves, several edges and a slip road "
-            "through a junction; docs/scenarios.md).", "", *findings, ""]
+    return [
+        "## Experiment 2 on a real-world-shaped network (curved-ramp)",
+        "",
+        "Files: `exp2_curved_ramp.md/.csv`, `exp2_curved_ramp_episodes.csv` (the same "
+        "planners and seeds as experiment 2 on curves, several edges and a slip road "
+        "through a junction; docs/scenarios.md).",
+        "",
+        *findings,
+        "",
+    ]
 
 
 def _revision(sha, dirty) -> str:
@@ -358,8 +452,9 @@ def _seeds(df: pd.DataFrame) -> str:
 
     if "scenario" not in df.columns or df["scenario"].nunique() < 2:
         return count(df)
-    return "seeds per scenario: " + ", ".join(f"{name} {count(g)}"
-                                              for name, g in df.groupby("scenario"))
+    return "seeds per scenario: " + ", ".join(
+        f"{name} {count(g)}" for name, g in df.groupby("scenario")
+    )
 
 
 def table_provenance(out: Path, info: dict) -> list[str]:
@@ -373,35 +468,50 @@ def table_provenance(out: Path, info: dict) -> list[str]:
         if df.empty:
             continue
         seen = _seeds(df)
-        revs = pd.Series([_revision(a, b) for a, b in zip(df.get("git_sha", [""] * len(df)),
-                                                          df.get("git_dirty", [""] * len(df)))])
+        revs = pd.Series(
+            [
+                _revision(a, b)
+                for a, b in zip(
+                    df.get("git_sha", [""] * len(df)), df.get("git_dirty", [""] * len(df))
+                )
+            ]
+        )
         counts = revs.value_counts()
         if len(counts) > 1:
-            detail = ", ".join(f"{n} of {rev}" + (" (this run's)" if rev == this else "")
-                               for rev, n in counts.items())
+            detail = ", ".join(
+                f"{n} of {rev}" + (" (this run's)" if rev == this else "")
+                for rev, n in counts.items()
+            )
             where = f"**mixed revisions**: {detail}"
         elif counts.index[0] != this:
-            where = (f"revision {counts.index[0]}, **not this README's {this}** (rows of an "
-                     "earlier run, reused)")
+            where = (
+                f"revision {counts.index[0]}, **not this README's {this}** (rows of an "
+                "earlier run, reused)"
+            )
         else:
             where = f"revision {this}"
         lines.append(f"- `{path.name}`: {len(df)} episodes, {seen}; {where}")
     alloc = info.get("allocation")
     if alloc and (out / "allocation.csv").exists():
-        lines.append(f"- `allocation.csv`: {alloc.get('beliefs', '-')} of "
-                     f"{alloc.get('recorded_beliefs', alloc.get('beliefs', '-'))} recorded "
-                     f"beliefs; revision {this} (written by the last run of that part)")
+        lines.append(
+            f"- `allocation.csv`: {alloc.get('beliefs', '-')} of "
+            f"{alloc.get('recorded_beliefs', alloc.get('beliefs', '-'))} recorded "
+            f"beliefs; revision {this} (written by the last run of that part)"
+        )
     return lines
 
 
 def _quick_banner(info: dict) -> list[str]:
     if not info.get("quick"):
         return []
-    return ["**Quick run (`raqmdp reproduce --quick`)**: every part with fewer seeds, values, "
-            "calibration candidates and beliefs (docs/sweeps.md, \"A quick reproduce\"). "
-            "Its verdicts are indicative only: they check that the pipeline runs and point "
-            "the way, with wide intervals; the numbers of record are the full run's in "
-            "results/.", ""]
+    return [
+        "**Quick run (`raqmdp reproduce --quick`)**: every part with fewer seeds, values, "
+        'calibration candidates and beliefs (docs/sweeps.md, "A quick reproduce"). '
+        "Its verdicts are indicative only: they check that the pipeline runs and point "
+        "the way, with wide intervals; the numbers of record are the full run's in "
+        "results/.",
+        "",
+    ]
 
 
 def write_readme(out: Path, info: dict) -> None:

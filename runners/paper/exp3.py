@@ -38,10 +38,24 @@ YIELD_SCENARIO = "highway-ramp"
 SEEDS, SEEDS_QUICK = 10, 3
 YIELD_SEEDS_QUICK = 10
 LANE_KEEP = "ra-qmdp (lane-keep)"
-METRICS = ("v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes", "unsafe_lane_changes",
-           "aborted_lane_changes", "time_lane0_s", "time_lane1_s", "time_lane2_s",
-           "min_gap_m", "sim_time_s", "traffic_density", "sensor_range_m",
-           "headway_at_merge_s", "v_mean_mps", "min_time_headway_s", "seed")
+METRICS = (
+    "v_mean_stretch_mps",
+    "min_ttc_lane_s",
+    "lane_changes",
+    "unsafe_lane_changes",
+    "aborted_lane_changes",
+    "time_lane0_s",
+    "time_lane1_s",
+    "time_lane2_s",
+    "min_gap_m",
+    "sim_time_s",
+    "traffic_density",
+    "sensor_range_m",
+    "headway_at_merge_s",
+    "v_mean_mps",
+    "min_time_headway_s",
+    "seed",
+)
 ORDER = ("ra-qmdp", LANE_KEEP, "mcts-p0", "mcts-p1", "mcts-genie", "mcts-noisy", "sumo")
 
 
@@ -69,16 +83,27 @@ def yield_table(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
         for planner in ("mcts-genie", "mcts-noisy", "ra-qmdp"):
             k = h[h["planner"] == planner]
             hw, v = mean_ci(k["headway_at_merge_s"]), mean_ci(k["v_mean_mps"])
-            rows.append({"actions": actions, "planner": planner, "n": len(k),
-                         "crashes": int(k["crashed"].sum()), "headway_s": hw[0],
-                         "headway_lo": hw[1], "headway_hi": hw[2], "v_mean": v[0],
-                         "min_time_headway_s": float(k["min_time_headway_s"].mean())})
+            rows.append(
+                {
+                    "actions": actions,
+                    "planner": planner,
+                    "n": len(k),
+                    "crashes": int(k["crashed"].sum()),
+                    "headway_s": hw[0],
+                    "headway_lo": hw[1],
+                    "headway_hi": hw[2],
+                    "v_mean": v[0],
+                    "min_time_headway_s": float(k["min_time_headway_s"].mean()),
+                }
+            )
         pivot = h.pivot_table(index="seed", columns="planner", values="headway_at_merge_s")
         if {"ra-qmdp", "mcts-noisy"} <= set(pivot.columns):
             diff = mean_ci((pivot["ra-qmdp"] - pivot["mcts-noisy"]).dropna())
-            lines.append(f"- {actions}: paired headway at the merge RA-QMDP - MCTS-Noisy "
-                         f"{diff[0]:+.2f} s [{diff[1]:+.2f}, {diff[2]:+.2f}] over {diff[3]} "
-                         "seeds.")
+            lines.append(
+                f"- {actions}: paired headway at the merge RA-QMDP - MCTS-Noisy "
+                f"{diff[0]:+.2f} s [{diff[1]:+.2f}, {diff[2]:+.2f}] over {diff[3]} "
+                "seeds."
+            )
     return pd.DataFrame(rows), lines
 
 
@@ -110,20 +135,34 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
             ok = h[h["status"] == OK]
             v = mean_ci(ok["v_mean_stretch_mps"])
             ttc = ok["min_ttc_lane_s"].dropna()
-            rows.append({
-                "scenario": scenario, "traffic_density": density, "sensor_range_m": r,
-                "planner": name, "n": len(ok), "failed": int(len(h) - len(ok)),
-                "crashes": int(ok["crashed"].sum()),
-                "v_mean": v[0], "v_lo": v[1], "v_hi": v[2],
-                "min_ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
-                "min_ttc_p10_s": float(ttc.quantile(0.1)) if len(ttc) else math.nan,
-                "lane_changes": float(ok["lane_changes"].mean()),
-                "unsafe_lane_changes": int(ok["unsafe_lane_changes"].sum()),
-                "aborted_lane_changes": int(ok["aborted_lane_changes"].sum()),
-                **{f"time_lane{i}_share": float((ok[f"time_lane{i}_s"] / ok[
-                    [f"time_lane{k}_s" for k in range(3)]].sum(axis=1)).mean())
-                   for i in range(3)},
-            })
+            rows.append(
+                {
+                    "scenario": scenario,
+                    "traffic_density": density,
+                    "sensor_range_m": r,
+                    "planner": name,
+                    "n": len(ok),
+                    "failed": int(len(h) - len(ok)),
+                    "crashes": int(ok["crashed"].sum()),
+                    "v_mean": v[0],
+                    "v_lo": v[1],
+                    "v_hi": v[2],
+                    "min_ttc_median_s": float(ttc.median()) if len(ttc) else math.nan,
+                    "min_ttc_p10_s": float(ttc.quantile(0.1)) if len(ttc) else math.nan,
+                    "lane_changes": float(ok["lane_changes"].mean()),
+                    "unsafe_lane_changes": int(ok["unsafe_lane_changes"].sum()),
+                    "aborted_lane_changes": int(ok["aborted_lane_changes"].sum()),
+                    **{
+                        f"time_lane{i}_share": float(
+                            (
+                                ok[f"time_lane{i}_s"]
+                                / ok[[f"time_lane{k}_s" for k in range(3)]].sum(axis=1)
+                            ).mean()
+                        )
+                        for i in range(3)
+                    },
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -131,23 +170,29 @@ def verdicts(table: pd.DataFrame) -> list[str]:
     """What lane changes buy, by stated rules, per scenario x density x range: RA-QMDP
     against the LaneKeep-only RA-QMDP (mean speed, crashes) and against sumo."""
     lines = []
-    for (scenario, density, r), g in table.groupby(["scenario", "traffic_density",
-                                                    "sensor_range_m"], sort=True):
+    for (scenario, density, r), g in table.groupby(
+        ["scenario", "traffic_density", "sensor_range_m"], sort=True
+    ):
         by = {row["planner"]: row for _, row in g.iterrows()}
         ra, lk, sumo = by.get("ra-qmdp"), by.get(LANE_KEEP), by.get("sumo")
         if ra is None or lk is None:
             continue
         where = f"{scenario}, {density:g} veh/km/lane" + (
-            f", R = {r:g} m" if math.isfinite(r) else "")
+            f", R = {r:g} m" if math.isfinite(r) else ""
+        )
         dv = ra["v_mean"] - lk["v_mean"]
-        text = (f"- {where}: RA-QMDP {ra['v_mean']:.2f} m/s with {ra['lane_changes']:.1f} "
-                f"lane changes per episode, {ra['crashes']} crashes, "
-                f"{ra['unsafe_lane_changes']} unsafe changes; LaneKeep-only "
-                f"{lk['v_mean']:.2f} m/s, {lk['crashes']} crashes: lane changes buy "
-                f"{dv:+.2f} m/s")
+        text = (
+            f"- {where}: RA-QMDP {ra['v_mean']:.2f} m/s with {ra['lane_changes']:.1f} "
+            f"lane changes per episode, {ra['crashes']} crashes, "
+            f"{ra['unsafe_lane_changes']} unsafe changes; LaneKeep-only "
+            f"{lk['v_mean']:.2f} m/s, {lk['crashes']} crashes: lane changes buy "
+            f"{dv:+.2f} m/s"
+        )
         if sumo is not None:
-            text += (f"; sumo {sumo['v_mean']:.2f} m/s, {sumo['crashes']} crashes, "
-                     f"{sumo['lane_changes']:.1f} changes")
+            text += (
+                f"; sumo {sumo['v_mean']:.2f} m/s, {sumo['crashes']} crashes, "
+                f"{sumo['lane_changes']:.1f} changes"
+            )
         lines.append(text + ".")
     return lines
 
@@ -160,8 +205,9 @@ def ttc_positions(ttc: pd.Series, none_x: float, seed: int = 0) -> pd.Series:
     """x of each episode: its min TTC [s], or, without one (SUMO's lane never closed in),
     the "none" column at none_x, spread deterministically so the points stay apart."""
     rng = np.random.default_rng(seed)
-    spread = pd.Series(none_x * (1.0 + rng.uniform(-NONE_JITTER, NONE_JITTER, len(ttc))),
-                       index=ttc.index)
+    spread = pd.Series(
+        none_x * (1.0 + rng.uniform(-NONE_JITTER, NONE_JITTER, len(ttc))), index=ttc.index
+    )
     return ttc.where(ttc.notna(), spread)
 
 
@@ -169,8 +215,7 @@ def figure(df: pd.DataFrame, out_dir: Path) -> Path:
     """Mean speed against the min TTC in the EV's lane, per episode; an episode without
     a TTC (no closing vehicle) is in a "none" column right of the axis, not at a value."""
     scenarios = sorted(df["scenario"].unique())
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(5.2 * len(scenarios), 4.2),
-                             squeeze=False)
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(5.2 * len(scenarios), 4.2), squeeze=False)
     colors = dict(zip(ORDER, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
     for ax, scenario in zip(axes[0], scenarios):
         g = df[(df["scenario"] == scenario) & (df["status"] == OK)]
@@ -182,11 +227,22 @@ def figure(df: pd.DataFrame, out_dir: Path) -> Path:
                 continue
             x = ttc_positions(h["min_ttc_lane_s"], none_x, seed=k)
             none = int(h["min_ttc_lane_s"].isna().sum())
-            ax.scatter(x, h["v_mean_stretch_mps"], s=14, alpha=0.6, color=colors[name],
-                       label=f"{name} ({int(h['crashed'].sum())} crashes, {none} none)")
+            ax.scatter(
+                x,
+                h["v_mean_stretch_mps"],
+                s=14,
+                alpha=0.6,
+                color=colors[name],
+                label=f"{name} ({int(h['crashed'].sum())} crashes, {none} none)",
+            )
             crashed = h["crashed"].astype(bool)
-            ax.scatter(x[crashed], h.loc[crashed, "v_mean_stretch_mps"], marker="x", s=40,
-                       color=colors[name])
+            ax.scatter(
+                x[crashed],
+                h.loc[crashed, "v_mean_stretch_mps"],
+                marker="x",
+                s=40,
+                color=colors[name],
+            )
         separator = none_x / (1 + 2 * NONE_JITTER)
         ax.axvline(separator, color="grey", lw=0.8, ls=":")
         ax.set_xlim(0.0, none_x * (1 + 3 * NONE_JITTER))
@@ -209,37 +265,80 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     table = summarise(lanes)
     table.to_csv(out_dir / "exp3_lanes.csv", index=False)
     shown = table.copy()
-    shown["v_mean"] = [f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
-                       zip(table["v_mean"], table["v_lo"], table["v_hi"])]
-    cols = ["scenario", "traffic_density", "sensor_range_m", "planner", "n", "crashes",
-            "v_mean", "min_ttc_median_s", "min_ttc_p10_s", "lane_changes",
-            "unsafe_lane_changes", "aborted_lane_changes", "time_lane0_share",
-            "time_lane1_share", "time_lane2_share"]
-    text = ["# Experiment 3: lane changes under uncertainty (issue 12)", "",
-            "Per scenario, traffic density [veh/km/lane], sensor range [m] and planner: "
-            "episodes, crashes, mean speed over the episode with its 95% CI, min time to "
-            "collision in the EV's lane (median and 10th percentile over episodes; none "
-            "closing: empty), lane changes per episode, unsafe and aborted changes (totals), "
-            "share of time in each lane. Metrics: docs/metrics.md; planners: "
-            "runners/paper/exp3.py.", "",
-            markdown_table(shown[cols]), "",
-            "## What lane changes buy", "",
-            "Rule: RA-QMDP (lane changes) against the LaneKeep-only RA-QMDP, the same "
-            "planner, belief and cost, seed-matched.", "", *verdicts(table), ""]
+    shown["v_mean"] = [
+        f"{v:.2f} [{lo:.2f}, {hi:.2f}]"
+        for v, lo, hi in zip(table["v_mean"], table["v_lo"], table["v_hi"])
+    ]
+    cols = [
+        "scenario",
+        "traffic_density",
+        "sensor_range_m",
+        "planner",
+        "n",
+        "crashes",
+        "v_mean",
+        "min_ttc_median_s",
+        "min_ttc_p10_s",
+        "lane_changes",
+        "unsafe_lane_changes",
+        "aborted_lane_changes",
+        "time_lane0_share",
+        "time_lane1_share",
+        "time_lane2_share",
+    ]
+    text = [
+        "# Experiment 3: lane changes under uncertainty (issue 12)",
+        "",
+        "Per scenario, traffic density [veh/km/lane], sensor range [m] and planner: "
+        "episodes, crashes, mean speed over the episode with its 95% CI, min time to "
+        "collision in the EV's lane (median and 10th percentile over episodes; none "
+        "closing: empty), lane changes per episode, unsafe and aborted changes (totals), "
+        "share of time in each lane. Metrics: docs/metrics.md; planners: "
+        "runners/paper/exp3.py.",
+        "",
+        markdown_table(shown[cols]),
+        "",
+        "## What lane changes buy",
+        "",
+        "Rule: RA-QMDP (lane changes) against the LaneKeep-only RA-QMDP, the same "
+        "planner, belief and cost, seed-matched.",
+        "",
+        *verdicts(table),
+        "",
+    ]
     ytable, ylines = yield_table(df)
     if len(ytable):
         ytable.to_csv(out_dir / "exp3_yield.csv", index=False)
         shown = ytable.copy()
-        shown["headway_s"] = [f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
-                              zip(ytable["headway_s"], ytable["headway_lo"],
-                                  ytable["headway_hi"])]
-        text += ["## Yield on experiment 2's ramp", "",
-                 "Experiment 2's scenario (no lane to move to) with the five LaneKeep "
-                 "intervals (lane-keep: experiment 2's own rows) and with Yield added "
-                 "(lane-keep-yield; docs/lanes.md), the same seeds; headway at the merge "
-                 "with its 95% CI, mean speed to the merge.", "",
-                 markdown_table(shown[["actions", "planner", "n", "crashes", "headway_s",
-                                       "v_mean", "min_time_headway_s"]]), "", *ylines, ""]
+        shown["headway_s"] = [
+            f"{v:.2f} [{lo:.2f}, {hi:.2f}]"
+            for v, lo, hi in zip(ytable["headway_s"], ytable["headway_lo"], ytable["headway_hi"])
+        ]
+        text += [
+            "## Yield on experiment 2's ramp",
+            "",
+            "Experiment 2's scenario (no lane to move to) with the five LaneKeep "
+            "intervals (lane-keep: experiment 2's own rows) and with Yield added "
+            "(lane-keep-yield; docs/lanes.md), the same seeds; headway at the merge "
+            "with its 95% CI, mean speed to the merge.",
+            "",
+            markdown_table(
+                shown[
+                    [
+                        "actions",
+                        "planner",
+                        "n",
+                        "crashes",
+                        "headway_s",
+                        "v_mean",
+                        "min_time_headway_s",
+                    ]
+                ]
+            ),
+            "",
+            *ylines,
+            "",
+        ]
     (out_dir / "exp3_lanes.md").write_text("\n".join(text))
     figure(lanes, out_dir)
     return table
@@ -251,8 +350,14 @@ def readme_lines(out: Path) -> list[str]:
         return []
     verdict = path.read_text().split("## What lane changes buy", 1)[-1].strip()
     verdict = verdict.replace("## Yield on experiment 2's ramp", "### Yield on experiment 2's ramp")
-    return ["## Experiment 3: lane changes (beyond the paper)", "",
-            "Files: `exp3_episodes.csv`, `exp3_lanes.md/.csv` (per scenario, density, range "
-            "and planner), `exp3_speed_ttc.png` (speed vs min TTC). Scenarios: "
-            "stationary-object-lanes, dense-highway, highway-ramp-lanes (docs/scenarios.md); "
-            "the model of a lane change: docs/lanes.md.", "", verdict, ""]
+    return [
+        "## Experiment 3: lane changes (beyond the paper)",
+        "",
+        "Files: `exp3_episodes.csv`, `exp3_lanes.md/.csv` (per scenario, density, range "
+        "and planner), `exp3_speed_ttc.png` (speed vs min TTC). Scenarios: "
+        "stationary-object-lanes, dense-highway, highway-ramp-lanes (docs/scenarios.md); "
+        "the model of a lane change: docs/lanes.md.",
+        "",
+        verdict,
+        "",
+    ]

@@ -32,8 +32,9 @@ QUERIES = 5_000  # the target's budget (issue 22)
 CANDIDATES = tuple(
     HalvingSettings(first=first, floor=floor, halve=halve, final=final, ties=ties)
     for first, floor, halve, final, ties in itertools.product(
-        (0.0, 0.25, 0.5, 0.75), (2, 3), ("ceil", "floor"), ("all", "survivors"),
-        ("keep", "index")))
+        (0.0, 0.25, 0.5, 0.75), (2, 3), ("ceil", "floor"), ("all", "survivors"), ("keep", "index")
+    )
+)
 
 
 def _belief_rows(item) -> list[dict]:
@@ -42,8 +43,14 @@ def _belief_rows(item) -> list[dict]:
     rows = []
     for c, settings in enumerate(CANDIDATES):
         d = study._decide(belief, QUERIES, k, actions, halving=settings, root_rule="halving")
-        rows.append({"candidate": c, "belief": k, "agree": d.action_index == ref.action_index,
-                     "regret": study.regret_of(ref, d)})
+        rows.append(
+            {
+                "candidate": c,
+                "belief": k,
+                "agree": d.action_index == ref.action_index,
+                "regret": study.regret_of(ref, d),
+            }
+        )
     return rows
 
 
@@ -52,11 +59,12 @@ def search(beliefs, workers: int | None = None) -> pd.DataFrame:
     and whether it is the chosen one."""
     halves = study.halves(beliefs)
     items = [(k, b) for k, (b, h) in enumerate(zip(beliefs, halves)) if h == "tuning"]
-    df = pd.DataFrame([r for rows in study.parallel_map(_belief_rows, items, workers)
-                       for r in rows])
-    g = df.groupby("candidate").agg(beliefs=("belief", "nunique"),
-                                    regret_mean=("regret", "mean"),
-                                    agreement=("agree", "mean"))
+    df = pd.DataFrame(
+        [r for rows in study.parallel_map(_belief_rows, items, workers) for r in rows]
+    )
+    g = df.groupby("candidate").agg(
+        beliefs=("belief", "nunique"), regret_mean=("regret", "mean"), agreement=("agree", "mean")
+    )
     table = pd.DataFrame([asdict(s) for s in CANDIDATES]).join(g)
     table.insert(0, "candidate", range(len(CANDIDATES)))
     table["queries"] = QUERIES
@@ -68,15 +76,21 @@ def search(beliefs, workers: int | None = None) -> pd.DataFrame:
 
 def chosen(table: pd.DataFrame) -> HalvingSettings:
     row = table[table.chosen].iloc[0]
-    return HalvingSettings(first=float(row["first"]), floor=int(row["floor"]),
-                           final=str(row["final"]), ties=str(row["ties"]),
-                           halve=str(row["halve"]))
+    return HalvingSettings(
+        first=float(row["first"]),
+        floor=int(row["floor"]),
+        final=str(row["final"]),
+        ties=str(row["ties"]),
+        halve=str(row["halve"]),
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m runners.paper.halving_calibration",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m runners.paper.halving_calibration",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--out", default=str(OUT), help=f"the table (default {OUT})")
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args(argv)
@@ -84,8 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     table = search(study.load_beliefs(), args.workers)
     table.to_csv(args.out, index=False, float_format="%.6g")
     print(markdown_table(table.sort_values("regret_mean").head(12)))
-    print(f"chosen: {chosen(table)}; {len(CANDIDATES)} candidates on "
-          f"{int(table.beliefs.max())} tuning beliefs in {time.time() - start:.0f} s")
+    print(
+        f"chosen: {chosen(table)}; {len(CANDIDATES)} candidates on "
+        f"{int(table.beliefs.max())} tuning beliefs in {time.time() - start:.0f} s"
+    )
     return 0
 
 

@@ -52,15 +52,18 @@ def compare(curved: pd.DataFrame, straight: pd.DataFrame) -> tuple[pd.DataFrame,
         if d.empty:
             continue
         diff = (d["headway_at_merge_s_curved"] - d["headway_at_merge_s_straight"]).abs()
-        rows.append({
-            "planner": planner, "seeds": len(d),
-            "headway_curved_s": round(d["headway_at_merge_s_curved"].mean(), 3),
-            "headway_straight_s": round(d["headway_at_merge_s_straight"].mean(), 3),
-            "max_seed_difference_s": round(diff.max(), 4),
-            "seeds_within_tolerance": int((diff < HEADWAY_TOLERANCE_S).sum()),
-            "crashes_curved": int(d["crashed_curved"].sum()),
-            "crashes_straight": int(d["crashed_straight"].sum()),
-        })
+        rows.append(
+            {
+                "planner": planner,
+                "seeds": len(d),
+                "headway_curved_s": round(d["headway_at_merge_s_curved"].mean(), 3),
+                "headway_straight_s": round(d["headway_at_merge_s_straight"].mean(), 3),
+                "max_seed_difference_s": round(diff.max(), 4),
+                "seeds_within_tolerance": int((diff < HEADWAY_TOLERANCE_S).sum()),
+                "crashes_curved": int(d["crashed_curved"].sum()),
+                "crashes_straight": int(d["crashed_straight"].sum()),
+            }
+        )
     table = pd.DataFrame(rows)
     lines = []
     for name, df in (("curved-ramp", curved), ("highway-ramp", straight)):
@@ -68,23 +71,37 @@ def compare(curved: pd.DataFrame, straight: pd.DataFrame) -> tuple[pd.DataFrame,
         if {"ra-qmdp", "mcts-noisy"} <= set(pivot.columns):
             paired = (pivot["ra-qmdp"] - pivot["mcts-noisy"]).dropna()
             mean, low, high, n = mean_ci(paired)
-            lines.append(f"- {name}: paired headway RA-QMDP - MCTS-Noisy "
-                         f"{fmt_ci(mean, low, high)} s over {n} seeds.")
-    ok = not table.empty and bool((table["max_seed_difference_s"] < HEADWAY_TOLERANCE_S).all()
-                                  and (table["crashes_curved"] == table["crashes_straight"]).all())
-    lines.append(f"- Rule (stated before the run, in this module): every seed's headway "
-                 f"within {HEADWAY_TOLERANCE_S} s on both networks and the same crashes: "
-                 f"**{'reproduced' if ok else 'not reproduced'}**.")
+            lines.append(
+                f"- {name}: paired headway RA-QMDP - MCTS-Noisy "
+                f"{fmt_ci(mean, low, high)} s over {n} seeds."
+            )
+    ok = not table.empty and bool(
+        (table["max_seed_difference_s"] < HEADWAY_TOLERANCE_S).all()
+        and (table["crashes_curved"] == table["crashes_straight"]).all()
+    )
+    lines.append(
+        f"- Rule (stated before the run, in this module): every seed's headway "
+        f"within {HEADWAY_TOLERANCE_S} s on both networks and the same crashes: "
+        f"**{'reproduced' if ok else 'not reproduced'}**."
+    )
     return table, lines
 
 
 def write(curved: pd.DataFrame, straight: pd.DataFrame, out_dir: Path) -> list[str]:
     table, lines = compare(curved, straight)
     table.to_csv(out_dir / "exp2_curved_ramp.csv", index=False)
-    text = ["# Experiment 2 on a real-world-shaped network (curved-ramp)", "",
-            "The straight ramp's planners and seeds on sumo_scenarios/curved-ramp (curves of "
-            "R 900 m and 1200 m, five main-road edges, a two-edge slip road through junction "
-            "M, an auxiliary lane to an exit), paired by seed with experiment 2's rows "
-            "(exp2_episodes.csv, offset 0).", "", markdown_table(table), "", *lines, ""]
+    text = [
+        "# Experiment 2 on a real-world-shaped network (curved-ramp)",
+        "",
+        "The straight ramp's planners and seeds on sumo_scenarios/curved-ramp (curves of "
+        "R 900 m and 1200 m, five main-road edges, a two-edge slip road through junction "
+        "M, an auxiliary lane to an exit), paired by seed with experiment 2's rows "
+        "(exp2_episodes.csv, offset 0).",
+        "",
+        markdown_table(table),
+        "",
+        *lines,
+        "",
+    ]
     (out_dir / "exp2_curved_ramp.md").write_text("\n".join(text))
     return lines

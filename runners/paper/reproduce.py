@@ -20,8 +20,18 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import (allocation_study, calibrate, exp1, exp2, exp3, exp4, intention_study,
-               network_study, risk_study, sensitivity)
+from . import (
+    allocation_study,
+    calibrate,
+    exp1,
+    exp2,
+    exp3,
+    exp4,
+    intention_study,
+    network_study,
+    risk_study,
+    sensitivity,
+)
 from .claims import write_readme
 from ..sweeps.episodes import run_episode
 from ..sweeps.progress import Progress
@@ -63,12 +73,24 @@ class Sizes:
 
 
 FULL = Sizes()
-QUICK = Sizes(exp1_seeds=2, exp2_seeds=8, offset_seeds=2, calibration_candidates=6,
-              calibration_ranges=(40.0, 60.0, 80.0, 120.0), sensitivity_seeds=1,
-              sensitivity_configurations=(("calibrated", "at-range"),),
-              risk_exp1_seeds=1, risk_exp2_seeds=4, exp3_seeds=1, exp3_yield_seeds=4,
-              exp3_dense_densities=(10.0,), intention_seeds=3, network_seeds=4,
-              exp4_seeds=2, beliefs=40)
+QUICK = Sizes(
+    exp1_seeds=2,
+    exp2_seeds=8,
+    offset_seeds=2,
+    calibration_candidates=6,
+    calibration_ranges=(40.0, 60.0, 80.0, 120.0),
+    sensitivity_seeds=1,
+    sensitivity_configurations=(("calibrated", "at-range"),),
+    risk_exp1_seeds=1,
+    risk_exp2_seeds=4,
+    exp3_seeds=1,
+    exp3_yield_seeds=4,
+    exp3_dense_densities=(10.0,),
+    intention_seeds=3,
+    network_seeds=4,
+    exp4_seeds=2,
+    beliefs=40,
+)
 
 
 @dataclass
@@ -105,13 +127,23 @@ def _run(run: Run, configs: list[dict], name: str, label: str, **record) -> Path
     """
     path = run.out_dir / name
     start = time.time()
-    summary = run_configs(configs, path, workers=run.workers, progress=run.progress,
-                          source=label, timeout_s=900.0, check_scenario=identify,
-                          resume=run.resume, progress_label=label)
+    summary = run_configs(
+        configs,
+        path,
+        workers=run.workers,
+        progress=run.progress,
+        source=label,
+        timeout_s=900.0,
+        check_scenario=identify,
+        resume=run.resume,
+        progress_label=label,
+    )
     wall = time.time() - start
     done = "already done" if run.resume == "any" else "already done at this revision"
-    _say(f"{label}: {summary.total} episodes ({summary.skipped} {done}, "
-         f"{summary.ran} ran, {summary.failed} failed) in {wall:.0f} s -> {path}")
+    _say(
+        f"{label}: {summary.total} episodes ({summary.skipped} {done}, "
+        f"{summary.ran} ran, {summary.failed} failed) in {wall:.0f} s -> {path}"
+    )
     entry = run.info.setdefault(label, {})
     entry.update({"episodes": summary.total, "quick": run.quick, **record})
     if summary.ran:
@@ -134,8 +166,7 @@ def _paper_seed() -> int:
 
 def _exp1(run: Run) -> None:
     seeds = run.sizes.exp1_seeds
-    path = _run(run, exp1.configs(seeds, run.quick), "exp1_episodes.csv", "exp1",
-                seeds=seeds)
+    path = _run(run, exp1.configs(seeds, run.quick), "exp1_episodes.csv", "exp1", seeds=seeds)
     df = exp1._load(path)
     tables = exp1.summaries(df, run.out_dir)
     exp1.figure1(tables["by_range"], run.out_dir)
@@ -145,16 +176,23 @@ def _exp1(run: Run) -> None:
 def _exp2(run: Run) -> None:
     paper_seed = _paper_seed()
     seeds = exp2.mc_seeds(run.sizes.exp2_seeds, paper_seed)
-    path = _run(run, exp2.configs(seeds, run.sizes.offset_seeds, run.quick),
-                "exp2_episodes.csv", "exp2", seeds=len(seeds),
-                offset_seeds=run.sizes.offset_seeds, paper_seed=paper_seed)
+    path = _run(
+        run,
+        exp2.configs(seeds, run.sizes.offset_seeds, run.quick),
+        "exp2_episodes.csv",
+        "exp2",
+        seeds=len(seeds),
+        offset_seeds=run.sizes.offset_seeds,
+        paper_seed=paper_seed,
+    )
     df = exp2._load(path)
     exp2.table2(df, paper_seed, run.out_dir)
     exp2.mc_summary(df, run.out_dir)
     exp2.offset_sweep(df, run.out_dir)
     exp2.distributions(df, run.out_dir)
-    exp2.speed_figure(_traces({p: exp2.base(p, paper_seed) for p in exp2.PLANNERS}),
-                      run.out_dir, paper_seed)
+    exp2.speed_figure(
+        _traces({p: exp2.base(p, paper_seed) for p in exp2.PLANNERS}), run.out_dir, paper_seed
+    )
 
 
 def nearest_candidates(n: int | None) -> list[dict]:
@@ -167,8 +205,12 @@ def nearest_candidates(n: int | None) -> list[dict]:
     steps = {k: list(v) for k, v in calibrate.GRID.items()}
 
     def distance(cand: dict) -> tuple:
-        moved = [abs(steps[k].index(v) - steps[k].index(getattr(default, k[5:])))
-                 if getattr(default, k[5:]) in steps[k] else 9 for k, v in cand.items()]
+        moved = [
+            abs(steps[k].index(v) - steps[k].index(getattr(default, k[5:])))
+            if getattr(default, k[5:]) in steps[k]
+            else 9
+            for k, v in cand.items()
+        ]
         return (sum(m > 0 for m in moved), sum(moved))
 
     ordered = sorted(calibrate.candidates(), key=distance)  # stable: the grid's order
@@ -178,8 +220,15 @@ def nearest_candidates(n: int | None) -> list[dict]:
 def _calibration(run: Run) -> None:
     cands = nearest_candidates(run.sizes.calibration_candidates)
     ranges = run.sizes.calibration_ranges or calibrate.RANGES_M
-    path = _run(run, calibrate.configs(cands, ranges), "exp1_calibration_episodes.csv",
-                "calibration", candidates=len(cands), seeds=1, ranges=list(ranges))
+    path = _run(
+        run,
+        calibrate.configs(cands, ranges),
+        "exp1_calibration_episodes.csv",
+        "calibration",
+        candidates=len(cands),
+        seeds=1,
+        ranges=list(ranges),
+    )
     table = calibrate.score(sensitivity.load(path), ranges)
     calibrate.write(table, run.out_dir, ranges)
     run.info["calibration"]["best_is_default"] = calibrate.best_is_default(table)
@@ -187,18 +236,34 @@ def _calibration(run: Run) -> None:
 
 def _sensitivity(run: Run) -> None:
     seeds, keep = run.sizes.sensitivity_seeds, run.sizes.sensitivity_configurations
-    configs = [c for c in sensitivity.configs(seeds) if keep is None
-               or any(c["cost_profile"] == p and c.get("phantom", ph) == ph for p, ph in keep)]
-    path = _run(run, configs, "exp1_sensitivity_episodes.csv", "sensitivity", seeds=seeds,
-                configurations="all" if keep is None else [f"{p}/*/{ph}" for p, ph in keep])
+    configs = [
+        c
+        for c in sensitivity.configs(seeds)
+        if keep is None
+        or any(c["cost_profile"] == p and c.get("phantom", ph) == ph for p, ph in keep)
+    ]
+    path = _run(
+        run,
+        configs,
+        "exp1_sensitivity_episodes.csv",
+        "sensitivity",
+        seeds=seeds,
+        configurations="all" if keep is None else [f"{p}/*/{ph}" for p, ph in keep],
+    )
     sensitivity.write(sensitivity.load(path), run.out_dir)
 
 
 def _risk(run: Run) -> None:
     seeds = exp2.mc_seeds(run.sizes.risk_exp2_seeds, _paper_seed())
     e1 = run.sizes.risk_exp1_seeds
-    path = _run(run, risk_study.configs(e1, seeds), "risk_episodes.csv", "risk",
-                exp1_seeds=e1, exp2_seeds=len(seeds))
+    path = _run(
+        run,
+        risk_study.configs(e1, seeds),
+        "risk_episodes.csv",
+        "risk",
+        exp1_seeds=e1,
+        exp2_seeds=len(seeds),
+    )
     risk_study.write(risk_study.load(path), run.out_dir)
 
 
@@ -209,32 +274,46 @@ def _exp3(run: Run) -> None:
         if c["scenario"] == exp3.YIELD_SCENARIO:
             return s.exp3_yield_seeds is None or c["seed"] < s.exp3_yield_seeds
         dense = s.exp3_dense_densities
-        return c["seed"] < s.exp3_seeds and (dense is None or c["scenario"] != "dense-highway"
-                                             or float(c["traffic_density"]) in dense)
+        return c["seed"] < s.exp3_seeds and (
+            dense is None
+            or c["scenario"] != "dense-highway"
+            or float(c["traffic_density"]) in dense
+        )
 
     configs = [c for c in exp3.configs(run.quick or s.exp3_seeds < exp3.SEEDS) if kept(c)]
-    path = _run(run, configs, "exp3_episodes.csv", "exp3", seeds=s.exp3_seeds,
-                yield_seeds=s.exp3_yield_seeds or "all",
-                dense_densities=list(s.exp3_dense_densities or ()) or "all")
+    path = _run(
+        run,
+        configs,
+        "exp3_episodes.csv",
+        "exp3",
+        seeds=s.exp3_seeds,
+        yield_seeds=s.exp3_yield_seeds or "all",
+        dense_densities=list(s.exp3_dense_densities or ()) or "all",
+    )
     exp3.write(exp3.load(path), run.out_dir)
 
 
 def _intention(run: Run) -> None:
     seeds = run.sizes.intention_seeds
-    path = _run(run, intention_study.configs(seeds), "intention_episodes.csv", "intention",
-                seeds=seeds)
+    path = _run(
+        run, intention_study.configs(seeds), "intention_episodes.csv", "intention", seeds=seeds
+    )
     intention_study.write(intention_study.load(path), run.out_dir)
 
 
 def _network(run: Run) -> None:
     """Experiment 2's planners on curved-ramp, paired by seed with experiment 2's rows."""
     seeds = exp2.mc_seeds(run.sizes.network_seeds, _paper_seed())
-    path = _run(run, network_study.configs(seeds), "exp2_curved_ramp_episodes.csv",
-                "network", seeds=len(seeds))
+    path = _run(
+        run,
+        network_study.configs(seeds),
+        "exp2_curved_ramp_episodes.csv",
+        "network",
+        seeds=len(seeds),
+    )
     straight = run.out_dir / "exp2_episodes.csv"
     if straight.exists():
-        network_study.write(network_study.load(path), network_study.load(straight),
-                            run.out_dir)
+        network_study.write(network_study.load(path), network_study.load(straight), run.out_dir)
     else:
         _say("network: no exp2_episodes.csv to compare with (run --only exp2 first)")
 
@@ -242,8 +321,14 @@ def _network(run: Run) -> None:
 def _exp4(run: Run) -> None:
     """The hazard library (issue 19): its own wall time beside the others'."""
     seeds = run.sizes.exp4_seeds
-    path = _run(run, exp4.configs(seeds), "exp4_episodes.csv", "exp4", seeds=seeds,
-                hazards=list(exp4.hazards()))
+    path = _run(
+        run,
+        exp4.configs(seeds),
+        "exp4_episodes.csv",
+        "exp4",
+        seeds=seeds,
+        hazards=list(exp4.hazards()),
+    )
     exp4.write(exp4.load(path), run.out_dir)
 
 
@@ -261,21 +346,36 @@ def _allocation(run: Run) -> None:
     beliefs = belief_subset(recorded, run.sizes.beliefs)
     bar = Progress(len(beliefs), enabled=run.progress, label="allocation", unit="beliefs")
     try:
-        allocation_study.write(allocation_study.run(beliefs, run.workers,
-                                                    on_done=lambda: bar.update("ok")),
-                               run.out_dir)
+        allocation_study.write(
+            allocation_study.run(beliefs, run.workers, on_done=lambda: bar.update("ok")),
+            run.out_dir,
+        )
     finally:
         bar.close()
-    run.info["allocation"] = {"beliefs": len(beliefs), "recorded_beliefs": len(recorded),
-                              "quick": run.quick, "wall_s": round(time.time() - start_s, 1)}
-    _say(f"allocation: {len(beliefs)} of {len(recorded)} recorded beliefs in "
-         f"{run.info['allocation']['wall_s']:.0f} s")
+    run.info["allocation"] = {
+        "beliefs": len(beliefs),
+        "recorded_beliefs": len(recorded),
+        "quick": run.quick,
+        "wall_s": round(time.time() - start_s, 1),
+    }
+    _say(
+        f"allocation: {len(beliefs)} of {len(recorded)} recorded beliefs in "
+        f"{run.info['allocation']['wall_s']:.0f} s"
+    )
 
 
-PARTS = {"exp1": _exp1, "exp2": _exp2, "calibration": _calibration,
-         "sensitivity": _sensitivity, "risk": _risk, "exp3": _exp3,
-         "intention": _intention, "network": _network, "exp4": _exp4,
-         "allocation": _allocation}
+PARTS = {
+    "exp1": _exp1,
+    "exp2": _exp2,
+    "calibration": _calibration,
+    "sensitivity": _sensitivity,
+    "risk": _risk,
+    "exp3": _exp3,
+    "intention": _intention,
+    "network": _network,
+    "exp4": _exp4,
+    "allocation": _allocation,
+}
 
 
 def warm_up() -> float:
@@ -292,8 +392,10 @@ def refuses(out_dir: Path, quick: bool) -> str | None:
     if not quick:
         return None
     if out_dir.resolve() == COMMITTED_DIR.resolve():
-        return (f"--quick does not write into the committed {out_dir}/ (its tables are the "
-                f"full run's); its default folder is {QUICK_DIR}/, or give --out-dir")
+        return (
+            f"--quick does not write into the committed {out_dir}/ (its tables are the "
+            f"full run's); its default folder is {QUICK_DIR}/, or give --out-dir"
+        )
     info_path = out_dir / "run_info.json"
     if info_path.exists():
         try:
@@ -301,14 +403,22 @@ def refuses(out_dir: Path, quick: bool) -> str | None:
         except (OSError, ValueError):
             command = ""
         if command.startswith("raqmdp reproduce") and "--quick" not in command:
-            return (f"--out-dir {out_dir}: holds a full run's results ({command!r}); "
-                    "--quick would mix its rows into them; pick another folder")
+            return (
+                f"--out-dir {out_dir}: holds a full run's results ({command!r}); "
+                "--quick would mix its rows into them; pick another folder"
+            )
     return None
 
 
-def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
-              only: str | None = None, resume: str = "revision",
-              progress: bool = True, quiet: bool = False) -> int:
+def reproduce(
+    out_dir: Path,
+    quick: bool = False,
+    workers: int | None = None,
+    only: str | None = None,
+    resume: str = "revision",
+    progress: bool = True,
+    quiet: bool = False,
+) -> int:
     _QUIET["on"] = quiet
     why = refuses(out_dir, quick)
     if why:
@@ -328,12 +438,20 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
         _say(f"{exc}")
         return 128 + exc.signum
     prov = provenance()
-    info.update({"finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                 "command": "raqmdp reproduce" + (" --quick" if quick else "")
-                 + (f" --only {only}" if only else "")
-                 + (f" --resume {resume}" if resume != "revision" else ""),
-                 "quick": quick, "last_wall_s": round(time.time() - start, 1),
-                 "host_cpus": _cpus(), "python": platform.python_version(), **prov})
+    info.update(
+        {
+            "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "command": "raqmdp reproduce"
+            + (" --quick" if quick else "")
+            + (f" --only {only}" if only else "")
+            + (f" --resume {resume}" if resume != "revision" else ""),
+            "quick": quick,
+            "last_wall_s": round(time.time() - start, 1),
+            "host_cpus": _cpus(),
+            "python": platform.python_version(),
+            **prov,
+        }
+    )
     info_path.write_text(json.dumps(info, indent=2) + "\n")
     write_readme(out_dir, info)
     _say(f"done in {time.time() - start:.0f} s; see {out_dir / 'README.md'}")
@@ -342,4 +460,5 @@ def reproduce(out_dir: Path, quick: bool = False, workers: int | None = None,
 
 def _cpus() -> int:
     import os
+
     return os.cpu_count() or 1

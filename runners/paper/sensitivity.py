@@ -33,8 +33,12 @@ from ..sweeps.statuses import latest  # noqa: E402
 PROFILES = ("calibrated", "testbed-v1", "plain")
 BACKUPS = ("max", "mean")
 PHANTOMS = ("at-range", "spread")
-CONFIGURATIONS = tuple({"cost_profile": c, "backup": b, "phantom": p}
-                       for c in PROFILES for b in BACKUPS for p in PHANTOMS)
+CONFIGURATIONS = tuple(
+    {"cost_profile": c, "backup": b, "phantom": p}
+    for c in PROFILES
+    for b in BACKUPS
+    for p in PHANTOMS
+)
 # (label, planner, alpha, epsilon): the MCTS baselines are risk-neutral (alpha None).
 VARIANTS = (
     ("P0", "mcts-p0", None, 1.0),
@@ -65,9 +69,15 @@ def configs(seeds: int) -> list[dict]:
                 continue
             for r in RANGES_M:
                 for seed in range(seeds):
-                    cfg = {"scenario": SCENARIO, "planner": planner,
-                           "epsilon": epsilon, "sensor_range_m": r, "seed": seed,
-                           "cost_profile": conf["cost_profile"], "backup": conf["backup"]}
+                    cfg = {
+                        "scenario": SCENARIO,
+                        "planner": planner,
+                        "epsilon": epsilon,
+                        "sensor_range_m": r,
+                        "seed": seed,
+                        "cost_profile": conf["cost_profile"],
+                        "backup": conf["backup"],
+                    }
                     if alpha is not None:
                         cfg["alpha"] = alpha
                     if planner != "mcts-p0":
@@ -78,17 +88,29 @@ def configs(seeds: int) -> list[dict]:
 
 def load(path: Path) -> pd.DataFrame:
     df = latest(pd.read_csv(path))  # last row per episode; failures are counted apart
-    for col in ("alpha", "epsilon", "sensor_range_m", "v_mean_mps", "max_abs_jerk_mps3",
-                "max_abs_jerk_20hz_mps3", "min_gap_m", "s_star_v_mean_m",
-                "first_detection_gap_m"):
+    for col in (
+        "alpha",
+        "epsilon",
+        "sensor_range_m",
+        "v_mean_mps",
+        "max_abs_jerk_mps3",
+        "max_abs_jerk_20hz_mps3",
+        "min_gap_m",
+        "s_star_v_mean_m",
+        "first_detection_gap_m",
+    ):
         df[col] = pd.to_numeric(df[col], errors="coerce")
     df["crashed"] = df["crashed"].astype(str).str.lower() == "true"
     return df
 
 
 def _variant(df: pd.DataFrame, conf: dict, planner: str, alpha: float, epsilon: float):
-    sel = (df["cost_profile"] == conf["cost_profile"]) & (df["backup"] == conf["backup"]) \
-        & (df["planner"] == planner) & (df["epsilon"] == epsilon)
+    sel = (
+        (df["cost_profile"] == conf["cost_profile"])
+        & (df["backup"] == conf["backup"])
+        & (df["planner"] == planner)
+        & (df["epsilon"] == epsilon)
+    )
     if alpha is not None:
         sel &= df["alpha"] == alpha
     if planner != "mcts-p0":
@@ -113,20 +135,28 @@ def tradeoff(by: dict[str, pd.DataFrame]) -> dict:
     s_ra0 = safe_distance(by["RA(0,1)"].loc[r60, "v_mean_mps"], 0.0)
     a = bool(s_ra <= r60 < s_ra0)
     safe = p0.index[p0["crashes"] == 0]
-    order = (p0["v_mean_mps"] > ra["v_mean_mps"] + MARGIN_MPS) \
-        & (ra["v_mean_mps"] > p1["v_mean_mps"] + MARGIN_MPS)
+    order = (p0["v_mean_mps"] > ra["v_mean_mps"] + MARGIN_MPS) & (
+        ra["v_mean_mps"] > p1["v_mean_mps"] + MARGIN_MPS
+    )
     b_hits, b_n = int(order[safe].sum()), len(safe)
     need = [r for r in safe if safe_distance(V_DESIRED, 0.0) > r]
     b_need = int(order[need].sum())
-    crashes = int(p1["crashes"].sum()) + sum(int(by[k]["crashes"].sum())
-                                           for k in by if k.startswith("RA"))
+    crashes = int(p1["crashes"].sum()) + sum(
+        int(by[k]["crashes"].sum()) for k in by if k.startswith("RA")
+    )
     v1 = p1["v_mean_mps"].sort_index().to_numpy()
     d = bool(all(v1[i + 1] >= v1[i] - MARGIN_MPS for i in range(len(v1) - 1)))
-    return {"a_alpha_crosses_r": a, "b_order_hits": b_hits, "b_order_ranges": b_n,
-            "b_order_hits_where_needed": b_need, "b_order_ranges_where_needed": len(need),
-            "c_p1_ra_crashes": crashes, "d_p1_monotone": d,
-            "all_shown": bool(a and b_hits == b_n and crashes == 0 and d),
-            "all_shown_where_needed": bool(a and b_need == len(need) and crashes == 0 and d)}
+    return {
+        "a_alpha_crosses_r": a,
+        "b_order_hits": b_hits,
+        "b_order_ranges": b_n,
+        "b_order_hits_where_needed": b_need,
+        "b_order_ranges_where_needed": len(need),
+        "c_p1_ra_crashes": crashes,
+        "d_p1_monotone": d,
+        "all_shown": bool(a and b_hits == b_n and crashes == 0 and d),
+        "all_shown_where_needed": bool(a and b_need == len(need) and crashes == 0 and d),
+    }
 
 
 def analyse(df: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, dict[str, pd.DataFrame]]]:
@@ -137,17 +167,26 @@ def analyse(df: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, dict[str, pd.Data
         by: dict[str, pd.DataFrame] = {}
         for name, planner, alpha, epsilon in VARIANTS:
             g = _variant(df, conf, planner, alpha, epsilon)
-            summ = [{"sensor_range_m": r, **_summarise(gr)} for r, gr in
-                    g.groupby("sensor_range_m")]
+            summ = [
+                {"sensor_range_m": r, **_summarise(gr)} for r, gr in g.groupby("sensor_range_m")
+            ]
             by[name] = pd.DataFrame(summ).set_index("sensor_range_m") if summ else None
         if any(v is None or TABLE_RANGE_M not in v.index for v in by.values()):
             continue  # not run (yet)
         curves[label(conf)] = by
-        rng = pd.concat([by[k].assign(planner=p).reset_index() for k, p in
-                         (("P0", "mcts-p0"), ("P1", "mcts-p1"), ("RA(0.01,1)", "ra-qmdp"))])
-        t1 = pd.DataFrame([{"alpha": alpha, "epsilon": epsilon,
-                            **by[name].loc[TABLE_RANGE_M].to_dict()}
-                           for name, planner, alpha, epsilon in VARIANTS if planner == "ra-qmdp"])
+        rng = pd.concat(
+            [
+                by[k].assign(planner=p).reset_index()
+                for k, p in (("P0", "mcts-p0"), ("P1", "mcts-p1"), ("RA(0.01,1)", "ra-qmdp"))
+            ]
+        )
+        t1 = pd.DataFrame(
+            [
+                {"alpha": alpha, "epsilon": epsilon, **by[name].loc[TABLE_RANGE_M].to_dict()}
+                for name, planner, alpha, epsilon in VARIANTS
+                if planner == "ra-qmdp"
+            ]
+        )
         row = {"configuration": label(conf), **conf}
         for claim, verdict, _ in exp1_verdicts(rng, t1):
             row[claim] = verdict.replace("*", "")
@@ -167,30 +206,60 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     if table.empty:
         (out_dir / "exp1_sensitivity.md").write_text("# Experiment 1 sensitivity: not run\n")
         return table
-    claims = ["p0_v_desired", "p0_worst_jerk", "p0_crash_below_53", "p1_lower",
-              "p1_least_jerk", "ra_between", "alpha_crosses_r", "alpha_slower",
-              "epsilon_unstable"]
+    claims = [
+        "p0_v_desired",
+        "p0_worst_jerk",
+        "p0_crash_below_53",
+        "p1_lower",
+        "p1_least_jerk",
+        "ra_between",
+        "alpha_crosses_r",
+        "alpha_slower",
+        "epsilon_unstable",
+    ]
     verdicts = table[["configuration"] + claims].copy()
     crit = table.assign(
         a=table["a_alpha_crosses_r"].map({True: "yes", False: "no"}),
-        b=[f"{h}/{n} ({hn}/{nn} where s*(v_des) > R)" for h, n, hn, nn in zip(
-            table.b_order_hits, table.b_order_ranges, table.b_order_hits_where_needed,
-            table.b_order_ranges_where_needed)],
+        b=[
+            f"{h}/{n} ({hn}/{nn} where s*(v_des) > R)"
+            for h, n, hn, nn in zip(
+                table.b_order_hits,
+                table.b_order_ranges,
+                table.b_order_hits_where_needed,
+                table.b_order_ranges_where_needed,
+            )
+        ],
         c=table["c_p1_ra_crashes"],
         d=table["d_p1_monotone"].map({True: "yes", False: "no"}),
-        shown=[("yes" if x else ("where needed" if y else "no"))
-               for x, y in zip(table.all_shown, table.all_shown_where_needed)],
+        shown=[
+            ("yes" if x else ("where needed" if y else "no"))
+            for x, y in zip(table.all_shown, table.all_shown_where_needed)
+        ],
     )[["configuration", "a", "b", "c", "d", "shown"]]
     names = [n for n, *_ in VARIANTS]
-    head = pd.DataFrame({"configuration": table["configuration"], **{
-        n: [f"{v:.2f} ({s:.1f})" for v, s in zip(table[f"v60 {n}"], table[f"s60 {n}"])]
-        for n in names}})
-    eps = pd.DataFrame({"configuration": table["configuration"], **{
-        f"{n} v / jerk": [f"{v:.2f} / {j:.1f}" for v, j in
-                          zip(table[f"v60 {n}"], table[f"jerk60 {n}"])]
-        for n in ("RA(0.01,0)", "RA(0.01,0.5)", "RA(0.01,1)")}})
-    seeds = int(df.groupby(["planner", "sensor_range_m", "cost_profile", "backup"])
-                ["seed"].nunique().min())
+    head = pd.DataFrame(
+        {
+            "configuration": table["configuration"],
+            **{
+                n: [f"{v:.2f} ({s:.1f})" for v, s in zip(table[f"v60 {n}"], table[f"s60 {n}"])]
+                for n in names
+            },
+        }
+    )
+    eps = pd.DataFrame(
+        {
+            "configuration": table["configuration"],
+            **{
+                f"{n} v / jerk": [
+                    f"{v:.2f} / {j:.1f}" for v, j in zip(table[f"v60 {n}"], table[f"jerk60 {n}"])
+                ]
+                for n in ("RA(0.01,0)", "RA(0.01,0.5)", "RA(0.01,1)")
+            },
+        }
+    )
+    seeds = int(
+        df.groupby(["planner", "sensor_range_m", "cost_profile", "backup"])["seed"].nunique().min()
+    )
     text = [
         "# Experiment 1: sensitivity to the choices the paper leaves open",
         "",
@@ -225,10 +294,12 @@ def figure(curves: dict[str, dict[str, pd.DataFrame]], out_dir: Path) -> None:
     n = len(curves)
     cols = 4
     rows = max(1, math.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.2 * rows), sharex=True,
-                             sharey=True, squeeze=False)
-    styles = dict(zip([n for n, *_ in VARIANTS],
-                      ["k-o", "b-s", "r--^", "r-D", "m-v", "g:x", "c-.+"]))
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.6 * cols, 3.2 * rows), sharex=True, sharey=True, squeeze=False
+    )
+    styles = dict(
+        zip([n for n, *_ in VARIANTS], ["k-o", "b-s", "r--^", "r-D", "m-v", "g:x", "c-.+"])
+    )
     for ax, (name, by) in zip(axes.flat, curves.items()):
         for variant, summ in by.items():
             s = summ.sort_index()
@@ -242,8 +313,10 @@ def figure(curves: dict[str, dict[str, pd.DataFrame]], out_dir: Path) -> None:
     for ax in axes[:, 0]:
         ax.set_ylabel("mean speed before detection [m/s]")
     axes.flat[0].legend(fontsize=7, loc="lower right")
-    fig.suptitle("Experiment 1 sensitivity: speed vs R per planner "
-                 "(cost profile / backup / phantom)", fontsize=11)
+    fig.suptitle(
+        "Experiment 1 sensitivity: speed vs R per planner (cost profile / backup / phantom)",
+        fontsize=11,
+    )
     fig.tight_layout()
     fig.savefig(out_dir / "exp1_sensitivity.png", dpi=110)
     plt.close(fig)

@@ -29,9 +29,9 @@ def proportion_ci(successes: int, n: int, level: float = 0.95) -> tuple[float, f
         return math.nan, math.nan, math.nan
     z = stats.norm.ppf(0.5 + level / 2)
     p = successes / n
-    denom = 1 + z ** 2 / n
-    centre = (p + z ** 2 / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z ** 2 / (4 * n ** 2)) / denom
+    denom = 1 + z**2 / n
+    centre = (p + z**2 / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / denom
     return p, max(0.0, centre - half), min(1.0, centre + half)
 
 

@@ -29,23 +29,78 @@ from .fields import BY_NAME
 from .grid import CONFIG_COLUMNS, COST_KEYS, episode_key, validate_config
 
 COLUMNS = (
-    "scenario", "planner", "alpha", "epsilon", "sensor_range_m", "queries", "depth", "seed",
-    "status", "crashed", "v_mean_mps", "s_star_v_mean_m", "max_abs_jerk_mps3", "min_gap_m",
-    "min_time_headway_s", "gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
-    "mv_speed_at_merge_mps", "decisions", "decision_ms_median", "decision_ms_max",
-    "raqmdp_version", "git_sha", "sumo_version",
+    "scenario",
+    "planner",
+    "alpha",
+    "epsilon",
+    "sensor_range_m",
+    "queries",
+    "depth",
+    "seed",
+    "status",
+    "crashed",
+    "v_mean_mps",
+    "s_star_v_mean_m",
+    "max_abs_jerk_mps3",
+    "min_gap_m",
+    "min_time_headway_s",
+    "gap_at_merge_m",
+    "headway_at_merge_s",
+    "ev_speed_at_merge_mps",
+    "mv_speed_at_merge_mps",
+    "decisions",
+    "decision_ms_median",
+    "decision_ms_max",
+    "raqmdp_version",
+    "git_sha",
+    "sumo_version",
     # beyond the base columns (runners.sweeps.table.BASE_COLUMNS)
-    "max_abs_jerk_20hz_mps3", "speed_std_mps", "first_detection_gap_m", "speed_at_detection_mps",
-    "final_gap_m", "sim_time_s", "end_reason", "detection_width_m", "speed_noise_mps",
-    "ego_start_offset_m", "error", "cost_profile", *COST_KEYS, "uct_c", "backup", "phantom",
-    "risk", "risk_beta", "risk_kappa", "root_rule", "split", "rounds", "terminal_steps",
-    "dominated", "actions", "sumo_outputs", "sumo_output_dir", "sumo_args",
-    "sumo_seed", "min_ttc_s", "sumo_output_files",
+    "max_abs_jerk_20hz_mps3",
+    "speed_std_mps",
+    "first_detection_gap_m",
+    "speed_at_detection_mps",
+    "final_gap_m",
+    "sim_time_s",
+    "end_reason",
+    "detection_width_m",
+    "speed_noise_mps",
+    "ego_start_offset_m",
+    "error",
+    "cost_profile",
+    *COST_KEYS,
+    "uct_c",
+    "backup",
+    "phantom",
+    "risk",
+    "risk_beta",
+    "risk_kappa",
+    "root_rule",
+    "split",
+    "rounds",
+    "terminal_steps",
+    "dominated",
+    "actions",
+    "sumo_outputs",
+    "sumo_output_dir",
+    "sumo_args",
+    "sumo_seed",
+    "min_ttc_s",
+    "sumo_output_files",
     # lanes (issue 12; docs/metrics.md)
-    "traffic_density", "v_mean_stretch_mps", "min_ttc_lane_s", "lane_changes",
-    "unsafe_lane_changes", "aborted_lane_changes", "time_lane0_s", "time_lane1_s",
-    "time_lane2_s", "max_follower_brake_mps2",
-    "intention", "yield_share", "intention_prior", *INTENTION_COLUMNS,
+    "traffic_density",
+    "v_mean_stretch_mps",
+    "min_ttc_lane_s",
+    "lane_changes",
+    "unsafe_lane_changes",
+    "aborted_lane_changes",
+    "time_lane0_s",
+    "time_lane1_s",
+    "time_lane2_s",
+    "max_follower_brake_mps2",
+    "intention",
+    "yield_share",
+    "intention_prior",
+    *INTENTION_COLUMNS,
 )
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 
@@ -60,8 +115,9 @@ def checked_config(config: dict) -> dict:
 
     unknown = set(config) - set(CONFIG_COLUMNS)
     if unknown:
-        raise ValueError(f"unknown config key(s) {sorted(unknown)}: allowed are "
-                         f"{', '.join(CONFIG_COLUMNS)}")
+        raise ValueError(
+            f"unknown config key(s) {sorted(unknown)}: allowed are {', '.join(CONFIG_COLUMNS)}"
+        )
     try:
         return validate_config({**DEFAULTS, **config}, "config")
     except GridError as exc:
@@ -81,8 +137,12 @@ def build_config(config: dict, given: dict | None = None):
     from raqmdp.cosim.scenario import load_scenario, with_overrides
 
     given = checked_config(config) if given is None else given
-    groups: dict[str, dict] = {"PlannerConfig": {}, "SensorParams": {}, "CostWeights": {},
-                               "IntentionConfig": {}}
+    groups: dict[str, dict] = {
+        "PlannerConfig": {},
+        "SensorParams": {},
+        "CostWeights": {},
+        "IntentionConfig": {},
+    }
     for name, value in given.items():
         owner, _, attr = BY_NAME[name].target.partition(".")
         if owner in groups:
@@ -94,16 +154,24 @@ def build_config(config: dict, given: dict | None = None):
         scenario = with_overrides(scenario, traffic_density=given["traffic_density"])
     if given.get("ego_start_offset_m"):
         from raqmdp.cosim.variants import with_ego_start_offset
+
         scenario = with_ego_start_offset(scenario, given["ego_start_offset_m"])
     profile_name = given.get("cost_profile", DEFAULT_PROFILE)
     profile = cost_profile(profile_name)
     cost = replace(profile.weights, **groups["CostWeights"])  # CostWeights validates
     planner_fields = {"uct_c": profile.uct_c, **groups["PlannerConfig"]}
     planner_config = replace(PlannerConfig(), **planner_fields)  # PlannerConfig validates
-    return EpisodeConfig(scenario, given["planner"], planner_config, given["seed"], cost=cost,
-                         phantom=given.get("phantom", "at-range"), cost_profile=profile_name,
-                         actions=given.get("actions", ""),
-                         intention=IntentionConfig(**groups["IntentionConfig"]))
+    return EpisodeConfig(
+        scenario,
+        given["planner"],
+        planner_config,
+        given["seed"],
+        cost=cost,
+        phantom=given.get("phantom", "at-range"),
+        cost_profile=profile_name,
+        actions=given.get("actions", ""),
+        intention=IntentionConfig(**groups["IntentionConfig"]),
+    )
 
 
 def sumo_output_dir(table: str | Path | None) -> Path:
@@ -135,8 +203,10 @@ def config_columns(episode) -> dict:
         "traffic_density": scenario.traffic.density_per_km if scenario.traffic else None,
         **{k: v for k, v in kind_columns.items() if k != "phantom"},
         "cost_profile": episode.cost_profile if tree else None,
-        **{key: (getattr(episode.cost, key.removeprefix("cost_")) if tree else None)
-           for key in COST_KEYS},
+        **{
+            key: (getattr(episode.cost, key.removeprefix("cost_")) if tree else None)
+            for key in COST_KEYS
+        },
         "uct_c": pc.uct_c if tree else None,
         "backup": pc.backup if tree else None,
         "phantom": kind_columns["phantom"],
@@ -145,13 +215,16 @@ def config_columns(episode) -> dict:
         "risk_kappa": pc.risk_kappa if ra and pc.risk == "lcb" else None,
         "root_rule": pc.root_rule if tree else None,
         "split": pc.split if tree else None,
-        "rounds": pc.rounds if tree and pc.root_rule != "halving"
+        "rounds": pc.rounds
+        if tree
+        and pc.root_rule != "halving"
         and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
         else None,
         "terminal_steps": pc.terminal_steps if tree else None,
         "dominated": pc.dominated if ra else None,
         "actions": (episode.actions or getattr(scenario, "actions", "") or "lane-keep")
-        if tree else None,
+        if tree
+        else None,
         **intention_config_columns(episode, tree),
     }
 
@@ -166,10 +239,11 @@ def intention_config_columns(episode, tree: bool) -> dict:
         return {"intention": None, "yield_share": None, "intention_prior": None}
     spec = read_intention(scenario)
     share = episode.intention.yield_share
-    return {"intention": episode.intention.mode if tree else None,
-            "yield_share": None if spec is None else
-            (spec.yield_share if share is None else share),
-            "intention_prior": episode.intention.prior}
+    return {
+        "intention": episode.intention.mode if tree else None,
+        "yield_share": None if spec is None else (spec.yield_share if share is None else share),
+        "intention_prior": episode.intention.prior,
+    }
 
 
 def row_from_result(episode, result, git_sha: str = "") -> dict:
@@ -178,16 +252,18 @@ def row_from_result(episode, result, git_sha: str = "") -> dict:
     m = result.metrics
     row.update({k: m.get(k) for k in COLUMNS if k in m})
     ms = np.asarray(result.decisions_ms, dtype=float)
-    row.update({
-        "status": result.status,
-        "decisions": int(ms.size),
-        "decision_ms_median": round(float(np.median(ms)), 3) if ms.size else None,
-        "decision_ms_max": round(float(ms.max()), 3) if ms.size else None,
-        "raqmdp_version": __version__,
-        "git_sha": git_sha,
-        "sumo_version": result.sumo_version,
-        "end_reason": result.end_reason,
-    })
+    row.update(
+        {
+            "status": result.status,
+            "decisions": int(ms.size),
+            "decision_ms_median": round(float(np.median(ms)), 3) if ms.size else None,
+            "decision_ms_max": round(float(ms.max()), 3) if ms.size else None,
+            "raqmdp_version": __version__,
+            "git_sha": git_sha,
+            "sumo_version": result.sumo_version,
+            "end_reason": result.end_reason,
+        }
+    )
     for key, value in row.items():  # config columns exact (repr round-trips), metrics rounded
         if isinstance(value, float):
             exact = key in CONFIG_COLUMNS
@@ -212,6 +288,7 @@ def prepare_episode(config: dict, *, keep_trace: bool = False, backend=None):
     patterned = any(sumo_outputs.EPISODE_FIELD in word for word in extra)
     if given.get("sumo_outputs") or patterned:
         from .scenarios import identify
+
         key = episode_key(config, identify(given["scenario"]).hash)
         directory = Path(given.get("sumo_output_dir", ".")).resolve()  # SUMO: cwd-free
         directory.mkdir(parents=True, exist_ok=True)
@@ -226,8 +303,9 @@ def prepare_episode(config: dict, *, keep_trace: bool = False, backend=None):
     return given, episode, paths
 
 
-def row_of(config: dict, given: dict, episode, result, paths: dict | None = None,
-           git_sha: str = "") -> dict:
+def row_of(
+    config: dict, given: dict, episode, result, paths: dict | None = None, git_sha: str = ""
+) -> dict:
     """The table row of an episode run from `prepare_episode(config)`'s parts."""
     from . import sumo_outputs
 
@@ -244,8 +322,7 @@ def row_of(config: dict, given: dict, episode, result, paths: dict | None = None
     return row
 
 
-def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "",
-                backend=None):
+def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "", backend=None):
     """Run one episode; returns the row (and the trace when keep_trace).
 
     git_sha is left empty by default: the sweep driver fills provenance in once.

@@ -18,8 +18,14 @@ from typing import Any, Callable
 
 from .worker import DEFAULT_MAX_EPISODES, WorkerProcess, resolve
 
-__all__ = ["DaskExecutor", "ExecutorError", "LocalExecutor", "release_workers", "resolve",
-           "run_in_worker"]
+__all__ = [
+    "DaskExecutor",
+    "ExecutorError",
+    "LocalExecutor",
+    "release_workers",
+    "resolve",
+    "run_in_worker",
+]
 
 log = logging.getLogger(__name__)
 
@@ -69,9 +75,13 @@ def release_workers() -> None:
         workers.kill_all()
 
 
-def run_in_worker(config: dict, episode_fn: str, timeout_s: float,
-                  should_stop: Callable[[], bool] | None = None,
-                  max_episodes: int = DEFAULT_MAX_EPISODES) -> dict:
+def run_in_worker(
+    config: dict,
+    episode_fn: str,
+    timeout_s: float,
+    should_stop: Callable[[], bool] | None = None,
+    max_episodes: int = DEFAULT_MAX_EPISODES,
+) -> dict:
     """Run one episode in this thread's warm worker process of this (Dask) process."""
     with _DASK_LOCK:
         workers = _DASK_WORKERS.setdefault(max_episodes, _Workers(max_episodes))
@@ -103,8 +113,9 @@ class LocalExecutor:
         self._pending[future] = job_id
 
     def poll(self, timeout_s: float) -> list[tuple[Any, dict]]:
-        done, _ = concurrent.futures.wait(self._pending, timeout_s,
-                                          concurrent.futures.FIRST_COMPLETED)
+        done, _ = concurrent.futures.wait(
+            self._pending, timeout_s, concurrent.futures.FIRST_COMPLETED
+        )
         return [(self._pending.pop(f), f.result()) for f in done]
 
     def __len__(self) -> int:
@@ -135,16 +146,21 @@ class _DaskStopFlag:
             self._checked_at = now
             try:
                 import distributed
+
                 self._value = distributed.Event(self.name).is_set()
             except Exception:  # no scheduler reachable: keep running, the timeout holds
                 self._value = False
         return self._value
 
 
-def _run_on_worker(config: dict, episode_fn: str, timeout_s: float, stop_name: str,
-                   max_episodes: int = DEFAULT_MAX_EPISODES) -> dict:
-    return run_in_worker(config, episode_fn, timeout_s, _DaskStopFlag(stop_name),
-                         max_episodes)
+def _run_on_worker(
+    config: dict,
+    episode_fn: str,
+    timeout_s: float,
+    stop_name: str,
+    max_episodes: int = DEFAULT_MAX_EPISODES,
+) -> dict:
+    return run_in_worker(config, episode_fn, timeout_s, _DaskStopFlag(stop_name), max_episodes)
 
 
 class DaskExecutor:
@@ -158,8 +174,9 @@ class DaskExecutor:
         try:
             import distributed
         except ImportError:
-            raise ExecutorError("a --scheduler needs Dask distributed: "
-                                "pip install raqmdp[dask]") from None
+            raise ExecutorError(
+                "a --scheduler needs Dask distributed: pip install raqmdp[dask]"
+            ) from None
         try:
             # Connect timeout: dask config distributed.comm.timeouts.connect (30 s).
             self._client = distributed.Client(address)
@@ -172,8 +189,15 @@ class DaskExecutor:
         self._pending: dict[Any, Any] = {}
 
     def submit(self, job_id: Any, config: dict, episode_fn: str, timeout_s: float) -> None:
-        future = self._client.submit(_run_on_worker, config, episode_fn, timeout_s,
-                                     self._stop_name, self._max_episodes, pure=False)
+        future = self._client.submit(
+            _run_on_worker,
+            config,
+            episode_fn,
+            timeout_s,
+            self._stop_name,
+            self._max_episodes,
+            pure=False,
+        )
         self._pending[future] = job_id
         self._completed.add(future)
 
@@ -188,9 +212,15 @@ class DaskExecutor:
             try:
                 record = future.result()
             except Exception as exc:  # the task itself failed (e.g. its worker died)
-                record = {"status": "killed", "row": None, "host": "", "started_at": "",
-                          "wall_s": "", "stderr_tail": "",
-                          "error": f"dask task failed: {type(exc).__name__}: {exc}"}
+                record = {
+                    "status": "killed",
+                    "row": None,
+                    "host": "",
+                    "started_at": "",
+                    "wall_s": "",
+                    "stderr_tail": "",
+                    "error": f"dask task failed: {type(exc).__name__}: {exc}",
+                }
             results.append((job_id, record))
         return results
 

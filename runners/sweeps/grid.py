@@ -63,22 +63,22 @@ class Grid:
 
     def configs(self) -> list[dict[str, Any]]:
         names = [name for name, _ in self.axes]
-        return [dict(zip(names, values))
-                for values in itertools.product(*(vals for _, vals in self.axes))]
+        return [
+            dict(zip(names, values))
+            for values in itertools.product(*(vals for _, vals in self.axes))
+        ]
 
     def __len__(self) -> int:
         return math.prod(len(vals) for _, vals in self.axes)
 
 
-def normalize_value(key: str, value: Any, source: str = "<config>",
-                    name: str | None = None) -> Any:
+def normalize_value(key: str, value: Any, source: str = "<config>", name: str | None = None) -> Any:
     """Checked, canonical value of field `key` (called `name` in messages, default `key`):
     floats as float, integers as int."""
     kind, allowed = FIELDS[key]
 
     def bad(why: str) -> GridError:
-        error = GridError(f"{source}: key '{name or key}': {why} {value!r}; "
-                          f"allowed: {allowed}")
+        error = GridError(f"{source}: key '{name or key}': {why} {value!r}; allowed: {allowed}")
         error.why, error.allowed = why, allowed  # for callers that word it their way
         return error
 
@@ -95,6 +95,7 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
         return ",".join(p for p in SUMO_OUTPUTS if p in parts)  # canonical order
     if kind == "args":
         import shlex
+
         if not isinstance(value, str):
             raise bad("wrong type")
         try:
@@ -137,8 +138,13 @@ def normalize_value(key: str, value: Any, source: str = "<config>",
     number = float(value) + 0.0  # + 0.0 turns -0.0 into 0.0, so both hash alike
     if not math.isfinite(number):
         raise bad("non-finite value")
-    in_range = {"float": True, "float>=0": number >= 0.0, "float>0": number > 0.0,
-                "float01": 0.0 <= number <= 1.0, "float(0,1)": 0.0 < number < 1.0}[kind]
+    in_range = {
+        "float": True,
+        "float>=0": number >= 0.0,
+        "float>0": number > 0.0,
+        "float01": 0.0 <= number <= 1.0,
+        "float(0,1)": 0.0 < number < 1.0,
+    }[kind]
     if not in_range or abs(number) > UPPER.get(key, math.inf):
         raise bad("out-of-range value")
     return number
@@ -150,21 +156,27 @@ def validate_config(config: dict[str, Any], source: str = "<config>") -> dict[st
         raise GridError(f"{source}: an episode config must be a dict, got {config!r}")
     unknown = sorted(set(config) - set(FIELDS))
     if unknown:
-        raise GridError(f"{source}: unknown key '{unknown[0]}'; allowed keys: "
-                        + ", ".join(FIELDS))
+        raise GridError(f"{source}: unknown key '{unknown[0]}'; allowed keys: " + ", ".join(FIELDS))
     missing = [k for k in REQUIRED if k not in config]
     if missing:
-        raise GridError(f"{source}: key '{missing[0]}' is required; allowed: "
-                        + FIELDS[missing[0]][1])
+        raise GridError(
+            f"{source}: key '{missing[0]}' is required; allowed: " + FIELDS[missing[0]][1]
+        )
     return {k: normalize_value(k, config[k], source) for k in FIELDS if k in config}
 
 
 def check_timeout(value: Any, name: str = "timeout_s") -> float:
     """A per-episode timeout in seconds: a finite number in (0, MAX_TIMEOUT_S]."""
-    if (isinstance(value, bool) or not isinstance(value, (int, float))
-            or not math.isfinite(value) or not 0 < value <= MAX_TIMEOUT_S):
-        raise GridError(f"{name}: bad value {value!r}; allowed: a number of seconds > 0 "
-                        f"and <= {MAX_TIMEOUT_S:g}")
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or not 0 < value <= MAX_TIMEOUT_S
+    ):
+        raise GridError(
+            f"{name}: bad value {value!r}; allowed: a number of seconds > 0 "
+            f"and <= {MAX_TIMEOUT_S:g}"
+        )
     return float(value)
 
 
@@ -189,28 +201,37 @@ def _values(key: str, raw: Any, source: str, name: str | None = None) -> tuple[A
     name = name or key
     items = raw if isinstance(raw, list) else [raw]
     if not items:
-        raise GridError(f"{source}: key '{name}': empty list; allowed: a non-empty list, "
-                        f"each value {FIELDS[key][1]}")
+        raise GridError(
+            f"{source}: key '{name}': empty list; allowed: a non-empty list, "
+            f"each value {FIELDS[key][1]}"
+        )
     values = tuple(normalize_value(key, item, source, name) for item in items)
     if len(set(values)) != len(values):
         dup = next(v for v in values if values.count(v) > 1)
-        raise GridError(f"{source}: key '{name}': value {dup!r} appears twice; "
-                        "each grid point must be distinct")
+        raise GridError(
+            f"{source}: key '{name}': value {dup!r} appears twice; each grid point must be distinct"
+        )
     return values
 
 
 def _seeds(raw: Any, source: str) -> tuple[int, ...]:
     if isinstance(raw, int) and not isinstance(raw, bool):
         if raw > MAX_EPISODES:
-            raise GridError(f"{source}: key 'seeds': {raw} seeds; allowed: a grid of at most "
-                            f"{MAX_EPISODES} episodes")
+            raise GridError(
+                f"{source}: key 'seeds': {raw} seeds; allowed: a grid of at most "
+                f"{MAX_EPISODES} episodes"
+            )
         if raw < 1:
-            raise GridError(f"{source}: key 'seeds': out-of-range value {raw!r}; allowed: "
-                            "a count N >= 1 (seeds 0..N-1) or a list of integers >= 0")
+            raise GridError(
+                f"{source}: key 'seeds': out-of-range value {raw!r}; allowed: "
+                "a count N >= 1 (seeds 0..N-1) or a list of integers >= 0"
+            )
         return tuple(range(raw))
     if not isinstance(raw, list):
-        raise GridError(f"{source}: key 'seeds': wrong type {raw!r}; allowed: a count "
-                        "N >= 1 (seeds 0..N-1) or a list of integers >= 0")
+        raise GridError(
+            f"{source}: key 'seeds': wrong type {raw!r}; allowed: a count "
+            "N >= 1 (seeds 0..N-1) or a list of integers >= 0"
+        )
     return _values("seed", raw, source, name="seeds")
 
 
@@ -218,21 +239,24 @@ def parse_grid(data: dict[str, Any], source: str = "<grid>") -> Grid:
     """A `Grid` from the parsed TOML table `data`; `source` names it in messages."""
     unknown = [k for k in data if k not in GRID_KEYS]
     if unknown:
-        raise GridError(f"{source}: unknown key '{unknown[0]}'; allowed keys: "
-                        + ", ".join(GRID_KEYS))
+        raise GridError(
+            f"{source}: unknown key '{unknown[0]}'; allowed keys: " + ", ".join(GRID_KEYS)
+        )
     for key in ("scenario", "planner", "seeds"):
         if key not in data:
             allowed = FIELDS[key][1] if key in FIELDS else "a count N or a list of seeds"
             raise GridError(f"{source}: key '{key}' is required; allowed: {allowed}")
-    axes = [(key, _values(key, data[key], source))
-            for key in FIELDS if key in data and key != "seed"]
+    axes = [
+        (key, _values(key, data[key], source)) for key in FIELDS if key in data and key != "seed"
+    ]
     axes.append(("seed", _seeds(data["seeds"], source)))
     size = math.prod(len(values) for _, values in axes)
     if size > MAX_EPISODES:
-        raise GridError(f"{source}: the grid has {size} episodes; allowed: at most "
-                        f"{MAX_EPISODES} (split it into several grids)")
-    timeout = check_timeout(data.get("timeout_s", DEFAULT_TIMEOUT_S),
-                            f"{source}: key 'timeout_s'")
+        raise GridError(
+            f"{source}: the grid has {size} episodes; allowed: at most "
+            f"{MAX_EPISODES} (split it into several grids)"
+        )
+    timeout = check_timeout(data.get("timeout_s", DEFAULT_TIMEOUT_S), f"{source}: key 'timeout_s'")
     return Grid(path=source, axes=tuple(axes), timeout_s=timeout)
 
 
@@ -247,6 +271,7 @@ def load_grid(path: str | Path) -> Grid:
     except tomllib.TOMLDecodeError as exc:
         raise GridError(f"{source}: not valid TOML: {exc}") from None
     except UnicodeDecodeError as exc:
-        raise GridError(f"{source}: not UTF-8 text (byte {exc.start}); allowed: a TOML "
-                        "grid file in UTF-8") from None
+        raise GridError(
+            f"{source}: not UTF-8 text (byte {exc.start}); allowed: a TOML grid file in UTF-8"
+        ) from None
     return parse_grid(data, source)

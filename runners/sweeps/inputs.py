@@ -28,6 +28,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 def number(kind: str, allowed: str):
     """An argparse type for an int or float flag whose error says what is allowed."""
+
     def parse(text: str):
         try:
             if kind == "int":
@@ -35,8 +36,10 @@ def number(kind: str, allowed: str):
             return float(text)
         except ValueError:
             word = "an integer" if kind == "int" else "a number"
-            raise argparse.ArgumentTypeError(f"{text!r} is not {word}; allowed: {allowed}"
-                                             ) from None
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not {word}; allowed: {allowed}"
+            ) from None
+
     parse.__name__ = kind  # argparse names the type in some messages
     return parse
 
@@ -49,8 +52,9 @@ def _is_number(word: str) -> bool:
     return True
 
 
-def values_joined(argv: list[str], flags: set[str],
-                  options: frozenset[str] = frozenset({"--sumo-args"})) -> list[str]:
+def values_joined(
+    argv: list[str], flags: set[str], options: frozenset[str] = frozenset({"--sumo-args"})
+) -> list[str]:
     """`--flag -5` -> `--flag=-5` for flags that take a number, so that a negative number
     or `-inf` is read as the flag's value (argparse takes `-inf` for an option); and
     `--sumo-args --random` -> `--sumo-args=--random` (its value is options)."""
@@ -61,8 +65,11 @@ def values_joined(argv: list[str], flags: set[str],
         if word == "--":
             out += argv[i:]
             break
-        if i + 1 < len(argv) and argv[i + 1].startswith("-") and (
-                word in options or word in flags and _is_number(argv[i + 1])):
+        if (
+            i + 1 < len(argv)
+            and argv[i + 1].startswith("-")
+            and (word in options or word in flags and _is_number(argv[i + 1]))
+        ):
             out.append(f"{word}={argv[i + 1]}")
             i += 2
             continue
@@ -115,7 +122,8 @@ def check_distinct_outputs(outputs: list[tuple[str, str]]) -> None:
                 raise InputError(
                     f"{flag} {path} and {other_flag} {other} name the same file (by "
                     "spelling, case, symlink or hard link); one would overwrite the "
-                    "other: give files that are distinct")
+                    "other: give files that are distinct"
+                )
         for identity in _spellings(Path(path)):
             seen[identity] = (flag, path)
 
@@ -133,7 +141,8 @@ def check_output_dir(path: str, flag: str) -> None:
     while not ancestor.exists():
         ancestor = ancestor.parent
     if not ancestor.is_dir():
-        raise InputError(f"{flag} {path}: {ancestor} is a file, so the folder cannot be "
-                         f"created; {allowed}")
+        raise InputError(
+            f"{flag} {path}: {ancestor} is a file, so the folder cannot be created; {allowed}"
+        )
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise InputError(f"{flag} {path}: {ancestor} is not writable; {allowed}")

@@ -20,8 +20,9 @@ from .table import EpisodeTable, provenance, revision_of
 log = logging.getLogger(__name__)
 
 
-def identities_of(checked: Sequence[dict], check_scenario: Callable[[str], Any] | None,
-                source: str) -> dict[str, tuple[str, str] | None]:
+def identities_of(
+    checked: Sequence[dict], check_scenario: Callable[[str], Any] | None, source: str
+) -> dict[str, tuple[str, str] | None]:
     """scenario -> (folder, content hash), or None where the check gives no identity."""
     identities: dict[str, tuple[str, str] | None] = {}
     if check_scenario is None:
@@ -31,8 +32,9 @@ def identities_of(checked: Sequence[dict], check_scenario: Callable[[str], Any] 
             found = check_scenario(scenario)
         except ValueError as exc:
             raise GridError(f"{source}: key 'scenario': {exc}") from None
-        identities[scenario] = (found.folder, found.hash) \
-            if isinstance(found, ScenarioIdentity) else None
+        identities[scenario] = (
+            (found.folder, found.hash) if isinstance(found, ScenarioIdentity) else None
+        )
     return identities
 
 
@@ -47,14 +49,22 @@ class Plan:
     driver: dict[str, str]
 
 
-def plan_of(table: EpisodeTable, checked: Sequence[dict],
-          identities: dict[str, tuple[str, str] | None], resume: str,
-          out_path: str | Path, source: str) -> Plan:
+def plan_of(
+    table: EpisodeTable,
+    checked: Sequence[dict],
+    identities: dict[str, tuple[str, str] | None],
+    resume: str,
+    out_path: str | Path,
+    source: str,
+) -> Plan:
     """Which episodes run: the distinct keys not yet done in the table."""
     if not table.content_keys:
-        log.warning("%s: written by an older version (no scenario_hash column): its "
-                    "episodes stay keyed by scenario name; start a new table to key "
-                    "them by scenario content", out_path)
+        log.warning(
+            "%s: written by an older version (no scenario_hash column): its "
+            "episodes stay keyed by scenario name; start a new table to key "
+            "them by scenario content",
+            out_path,
+        )
     unique: dict[str, dict] = {}
     for config in checked:
         identity = identities.get(config["scenario"])
@@ -69,8 +79,7 @@ def plan_of(table: EpisodeTable, checked: Sequence[dict],
         done = {k for k in table.keys if table.revision.get(k) == here}
         older = len(set(unique) & (table.keys - done))
         if older:
-            log.info("%s: %d finished episodes of another revision run again", out_path,
-                     older)
+            log.info("%s: %d finished episodes of another revision run again", out_path, older)
     todo = [(k, c) for k, c in unique.items() if k not in done]
     rerun = sum(1 for k, _ in todo if k in table.last and k not in table.keys)
     if rerun:
@@ -78,8 +87,9 @@ def plan_of(table: EpisodeTable, checked: Sequence[dict],
     return Plan(unique, todo, len(unique), len(unique) - len(todo), driver)
 
 
-def as_simulated(key: str, config: dict, identity: tuple[str, str] | None, record: dict,
-                 content_keys: bool) -> tuple[str, tuple[str, str] | None, dict]:
+def as_simulated(
+    key: str, config: dict, identity: tuple[str, str] | None, record: dict, content_keys: bool
+) -> tuple[str, tuple[str, str] | None, dict]:
     """(key, identity, record) of what the episode simulated: the worker hashed the
     scenario when the episode started and when it ended. Files that changed while it
     ran make it a failure (run again on resume); files edited before it started key
@@ -89,14 +99,23 @@ def as_simulated(key: str, config: dict, identity: tuple[str, str] | None, recor
         return key, identity, record
     before, after = hashes
     if before is None or before != after:
-        error = (f"scenario {config['scenario']} changed during the episode (scenario_hash "
-                 f"{before} when it started, {after} when it ended): its row would describe "
-                 "neither; a resume runs it again")
+        error = (
+            f"scenario {config['scenario']} changed during the episode (scenario_hash "
+            f"{before} when it started, {after} when it ended): its row would describe "
+            "neither; a resume runs it again"
+        )
         return key, identity, {**record, "status": "error", "row": None, "error": error}
     if before == identity[1]:
         return key, identity, record
-    log.warning("scenario %s: episode %s ran content %s, not the %s the sweep identified "
-                "(edited since, or another copy on host %s); its row is keyed by what it "
-                "ran", config["scenario"], key, before, identity[1], record.get("host", ""))
+    log.warning(
+        "scenario %s: episode %s ran content %s, not the %s the sweep identified "
+        "(edited since, or another copy on host %s); its row is keyed by what it "
+        "ran",
+        config["scenario"],
+        key,
+        before,
+        identity[1],
+        record.get("host", ""),
+    )
     new_key = episode_key(config, before) if content_keys else key
     return new_key, (identity[0], before), record

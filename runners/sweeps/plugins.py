@@ -14,8 +14,10 @@ from __future__ import annotations
 import inspect
 
 FACTORY_MARK = "raqmdp_planner_factory"
-WHAT = ("a class with a decide(belief) method, or a function marked "
-        f"{FACTORY_MARK} = True (docs/planner_plugins.md)")
+WHAT = (
+    "a class with a decide(belief) method, or a function marked "
+    f"{FACTORY_MARK} = True (docs/planner_plugins.md)"
+)
 
 
 def plugin_problem(target: object) -> str | None:
@@ -24,8 +26,7 @@ def plugin_problem(target: object) -> str | None:
         decide = inspect.getattr_static(target, "decide", None)
         if decide is None:
             return "is a class without a decide method"
-        if not (inspect.isfunction(decide) or isinstance(decide, (staticmethod,
-                                                                  classmethod))):
+        if not (inspect.isfunction(decide) or isinstance(decide, (staticmethod, classmethod))):
             return "is a class whose decide is not a method"
         return None
     if inspect.isfunction(target):

@@ -24,10 +24,18 @@ class Progress:
     what is counted. `enabled=False` shows nothing.
     """
 
-    def __init__(self, total: int, skipped: int = 0, stream: TextIO | None = None,
-                 enabled: bool = True, line_every_s: float = 30.0, redraw_s: float = 0.2,
-                 clock: Callable[[], float] = time.monotonic, label: str = "sweep",
-                 unit: str = "episodes"):
+    def __init__(
+        self,
+        total: int,
+        skipped: int = 0,
+        stream: TextIO | None = None,
+        enabled: bool = True,
+        line_every_s: float = 30.0,
+        redraw_s: float = 0.2,
+        clock: Callable[[], float] = time.monotonic,
+        label: str = "sweep",
+        unit: str = "episodes",
+    ):
         self.total = total
         self.label = label
         self.unit = unit
@@ -50,8 +58,10 @@ class Progress:
         left = self.total - self.done
         eta = _duration(left / rate * 60.0) if rate > 0 else "?"
         skipped = f" ({self.skipped} already in table)" if self.skipped else ""
-        return (f"{self.label}: {self.done}/{self.total} {self.unit}{skipped}, "
-                f"{self.failed} failed, {rate:.1f}/min, ETA {eta}")
+        return (
+            f"{self.label}: {self.done}/{self.total} {self.unit}{skipped}, "
+            f"{self.failed} failed, {rate:.1f}/min, ETA {eta}"
+        )
 
     def update(self, status: str) -> None:
         """Count one finished episode with its status ("ok" or a failure)."""
@@ -66,7 +76,8 @@ class Progress:
             return
         tenths = 10 * self.done // self.total if self.total else 0
         if self._clock() - self._shown_at >= self._interval_s or (
-                not self._tty and tenths > self._tenths_shown and self.done < self.total):
+            not self._tty and tenths > self._tenths_shown and self.done < self.total
+        ):
             self._show()
 
     def _show(self) -> None:

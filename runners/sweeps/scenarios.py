@@ -27,7 +27,7 @@ from raqmdp.cosim.scenario import SCENARIO_FILE, Scenario, ScenarioError, load_s
 
 ALLOW_OUTSIDE_ENV = "RAQMDP_ALLOW_OUTSIDE_FILES"
 EGO_WAIT_S = 400 * 0.05  # the episode loop steps at most 400 times of 0.05 s for the ego [s]
-UNSAFE_CHARACTERS = ',&"<>\';'  # file-list separators and XML markup
+UNSAFE_CHARACTERS = ",&\"<>';"  # file-list separators and XML markup
 PLAIN_SOURCES = (".nod.xml", ".edg.xml", ".con.xml", ".rou.xml", ".add.xml")  # .add.xml: occluders
 
 
@@ -47,8 +47,11 @@ def _listed(cfg: Path, option: str) -> list[tuple[str, Path]]:
         return []  # load_scenario has already refused a malformed .sumocfg
     element = root.find(f".//{option}")
     raw = "" if element is None else element.get("value") or ""
-    return [(item.strip(), (cfg.parent / item.strip()).resolve())
-            for item in raw.split(",") if item.strip()]
+    return [
+        (item.strip(), (cfg.parent / item.strip()).resolve())
+        for item in raw.split(",")
+        if item.strip()
+    ]
 
 
 def scenario_files(scenario: Scenario) -> list[Path]:
@@ -69,10 +72,13 @@ def scenario_files(scenario: Scenario) -> list[Path]:
         referenced += [(f"input.{option}", raw, path, cfg) for raw, path in _listed(cfg, option)]
     for field, raw, path, where in referenced:
         if not path.is_relative_to(folder) and not outside_ok:
-            raise ScenarioError(where, field,
-                                f"{raw!r} is outside the scenario folder {folder}: keep the "
-                                f"scenario's files in its folder (or set "
-                                f"{ALLOW_OUTSIDE_ENV}=1)")
+            raise ScenarioError(
+                where,
+                field,
+                f"{raw!r} is outside the scenario folder {folder}: keep the "
+                f"scenario's files in its folder (or set "
+                f"{ALLOW_OUTSIDE_ENV}=1)",
+            )
         files.append(path)
     return files
 
@@ -80,10 +86,13 @@ def scenario_files(scenario: Scenario) -> list[Path]:
 def _check_folder_name(folder: Path) -> None:
     bad = sorted({c for c in str(folder) if c in UNSAFE_CHARACTERS})
     if bad:
-        raise ScenarioError(folder, "folder name",
-                            f"the path holds {' '.join(repr(c) for c in bad)}, which SUMO's "
-                            "file lists and configuration XML cannot carry: rename the "
-                            "folder (letters, digits, '-', '_', '.', spaces)")
+        raise ScenarioError(
+            folder,
+            "folder name",
+            f"the path holds {' '.join(repr(c) for c in bad)}, which SUMO's "
+            "file lists and configuration XML cannot carry: rename the "
+            "folder (letters, digits, '-', '_', '.', spaces)",
+        )
 
 
 def _check_ego_depart(scenario: Scenario) -> None:
@@ -98,14 +107,19 @@ def _check_ego_depart(scenario: Scenario) -> None:
                 try:
                     depart = float(raw)
                 except ValueError:
-                    raise ScenarioError(path, f"vehicle {scenario.ego_id!r} depart",
-                                        f"{raw!r}: the ego needs a depart time in seconds "
-                                        f"in [0, {EGO_WAIT_S:g}]") from None
+                    raise ScenarioError(
+                        path,
+                        f"vehicle {scenario.ego_id!r} depart",
+                        f"{raw!r}: the ego needs a depart time in seconds in [0, {EGO_WAIT_S:g}]",
+                    ) from None
                 if not math.isfinite(depart) or depart > EGO_WAIT_S:
-                    raise ScenarioError(path, f"vehicle {scenario.ego_id!r} depart",
-                                        f"{raw} s is later than the {EGO_WAIT_S:g} s an "
-                                        f"episode waits for the ego: depart in "
-                                        f"[0, {EGO_WAIT_S:g}]")
+                    raise ScenarioError(
+                        path,
+                        f"vehicle {scenario.ego_id!r} depart",
+                        f"{raw} s is later than the {EGO_WAIT_S:g} s an "
+                        f"episode waits for the ego: depart in "
+                        f"[0, {EGO_WAIT_S:g}]",
+                    )
                 return
 
 

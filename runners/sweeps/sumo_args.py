@@ -33,41 +33,116 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-ALLOWED = ("SUMO options that tune its models, e.g. '--default.speeddev 0' (not those "
-           "that drive SUMO or place files: docs/sweeps.md)")
-SHORT = {"c": "configuration-file", "C": "save-configuration", "n": "net-file",
-         "r": "route-files", "a": "additional-files", "w": "weight-files",
-         "x": "weight-attribute", "H": "human-readable-time", "b": "begin", "e": "end",
-         "s": "route-steps", "v": "verbose", "?": "help", "V": "version",
-         "X": "xml-validation", "W": "no-warnings", "l": "log", "t": "duration-log.statistics",
-         "g": "gui-settings-file", "Q": "quit-on-end", "G": "game", "S": "start", "d": "delay",
-         "B": "breakpoints", "m": "edgedata-files", "N": "alternative-net-file", "D": "demo",
-         "T": "disable-textures"}
+ALLOWED = (
+    "SUMO options that tune its models, e.g. '--default.speeddev 0' (not those "
+    "that drive SUMO or place files: docs/sweeps.md)"
+)
+SHORT = {
+    "c": "configuration-file",
+    "C": "save-configuration",
+    "n": "net-file",
+    "r": "route-files",
+    "a": "additional-files",
+    "w": "weight-files",
+    "x": "weight-attribute",
+    "H": "human-readable-time",
+    "b": "begin",
+    "e": "end",
+    "s": "route-steps",
+    "v": "verbose",
+    "?": "help",
+    "V": "version",
+    "X": "xml-validation",
+    "W": "no-warnings",
+    "l": "log",
+    "t": "duration-log.statistics",
+    "g": "gui-settings-file",
+    "Q": "quit-on-end",
+    "G": "game",
+    "S": "start",
+    "d": "delay",
+    "B": "breakpoints",
+    "m": "edgedata-files",
+    "N": "alternative-net-file",
+    "D": "demo",
+    "T": "disable-textures",
+}
 GROUPS = {  # SUMO's option groups refused whole (names as in `sumo --save-template`)
-    "configuration": ("configuration-file", "save-configuration", "save-configuration.relative",
-                      "save-template", "save-schema", "save-commented"),
-    "input": ("net-file", "route-files", "additional-files", "weight-files",
-              "weight-attribute", "load-state", "load-state.offset",
-              "load-state.remove-vehicles", "junction-taz"),
+    "configuration": (
+        "configuration-file",
+        "save-configuration",
+        "save-configuration.relative",
+        "save-template",
+        "save-schema",
+        "save-commented",
+    ),
+    "input": (
+        "net-file",
+        "route-files",
+        "additional-files",
+        "weight-files",
+        "weight-attribute",
+        "load-state",
+        "load-state.offset",
+        "load-state.remove-vehicles",
+        "junction-taz",
+    ),
     "time": ("begin", "end", "step-length"),
     "random number": ("random", "seed", "thread-rngs"),
     "TraCI server": ("remote-port", "num-clients"),
-    "GUI only": ("gui-settings-file", "quit-on-end", "game", "game.mode", "start", "delay",
-                 "breakpoints", "edgedata-files", "alternative-net-file", "selection-file",
-                 "demo", "disable-textures", "registry-viewport", "window-size",
-                 "window-pos", "tracker-interval", "gui-testing", "gui-testing-debug",
-                 "gui-testing.setting-output"),
-    "report": ("help", "version", "print-options", "log", "message-log", "error-log",
-               "log.timestamps", "log.processid"),
+    "GUI only": (
+        "gui-settings-file",
+        "quit-on-end",
+        "game",
+        "game.mode",
+        "start",
+        "delay",
+        "breakpoints",
+        "edgedata-files",
+        "alternative-net-file",
+        "selection-file",
+        "demo",
+        "disable-textures",
+        "registry-viewport",
+        "window-size",
+        "window-pos",
+        "tracker-interval",
+        "gui-testing",
+        "gui-testing-debug",
+        "gui-testing.setting-output",
+    ),
+    "report": (
+        "help",
+        "version",
+        "print-options",
+        "log",
+        "message-log",
+        "error-log",
+        "log.timestamps",
+        "log.processid",
+    ),
     "processing": ("threads", "ignore-accidents", "lanechange.duration"),
     "mesoscopic": ("mesosim",),
 }
-PREFIXES = {"collision.": "processing", "intermodal-collision.": "processing",
-            "time-to-teleport": "processing", "device.ssm.": "SSM device",
-            "save-state.": "output", "netstate-dump": "output", "output": "output",
-            "precision": "output", "pedestrian.jupedsim.wkt": "output"}
-OUTPUT_NAMES = ("write-license", "write-metadata", "human-readable-time",
-                "pedestrian.jupedsim.py", "output-prefix", "output-suffix")
+PREFIXES = {
+    "collision.": "processing",
+    "intermodal-collision.": "processing",
+    "time-to-teleport": "processing",
+    "device.ssm.": "SSM device",
+    "save-state.": "output",
+    "netstate-dump": "output",
+    "output": "output",
+    "precision": "output",
+    "pedestrian.jupedsim.wkt": "output",
+}
+OUTPUT_NAMES = (
+    "write-license",
+    "write-metadata",
+    "human-readable-time",
+    "pedestrian.jupedsim.py",
+    "output-prefix",
+    "output-suffix",
+)
 BY_NAME = {name: group for group, names in GROUPS.items() for name in names}
 
 
@@ -111,13 +186,16 @@ def refusal(text: str) -> str | None:
     for i, word in enumerate(words):
         name = option_name(word)
         group = refused_group(name) if name else None
-        value = word.split("=", 1)[1] if "=" in word else \
-            (words[i + 1] if i + 1 < len(words) else "")
+        value = (
+            word.split("=", 1)[1] if "=" in word else (words[i + 1] if i + 1 < len(words) else "")
+        )
         if group in PER_EPISODE_GROUPS and PER_EPISODE in value:
             continue
         if group:
-            return (f"{word.split('=', 1)[0]} is one of SUMO's {group} options, which the "
-                    "testbed sets itself")
+            return (
+                f"{word.split('=', 1)[0]} is one of SUMO's {group} options, which the "
+                "testbed sets itself"
+            )
     return None
 
 
@@ -125,6 +203,7 @@ def _sumo_binary() -> str | None:
     """The eclipse-sumo wheel's `sumo` program (the co-simulation layer finds it)."""
     try:
         from raqmdp.cosim.session import SumoBackend
+
         path = Path(SumoBackend("traci").binary())
     except (ImportError, AttributeError, TypeError, ValueError):
         return None
@@ -143,14 +222,25 @@ def sumo_rejects(text: str) -> str | None:
         return None
     with tempfile.TemporaryDirectory() as tmp:
         try:
-            done = subprocess.run([binary, *shlex.split(text), "--save-configuration",
-                                   os.path.join(tmp, "check.sumocfg")], cwd=tmp,
-                                  capture_output=True, text=True, timeout=60)
+            done = subprocess.run(
+                [
+                    binary,
+                    *shlex.split(text),
+                    "--save-configuration",
+                    os.path.join(tmp, "check.sumocfg"),
+                ],
+                cwd=tmp,
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
         except (OSError, subprocess.SubprocessError) as exc:
             return f"SUMO could not check them ({exc})"
     if done.returncode == 0:
         return None
-    said = " ".join(line.strip() for line in (done.stderr or done.stdout).splitlines()
-                    if line.strip() and "Quitting" not in line
-                    and "Could not parse commandline" not in line)
+    said = " ".join(
+        line.strip()
+        for line in (done.stderr or done.stdout).splitlines()
+        if line.strip() and "Quitting" not in line and "Could not parse commandline" not in line
+    )
     return f"SUMO refuses them: {said[:300] or f'exit status {done.returncode}'}"

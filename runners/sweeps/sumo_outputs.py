@@ -23,9 +23,12 @@ from .sumo_args import PER_EPISODE
 
 
 EPISODE_FIELD = PER_EPISODE  # in a sumo_args word: <dir>/<episode_key>
-OPTIONS = {"fcd": ["--fcd-output"],
-           "tripinfo": ["--tripinfo-output.write-unfinished", "true", "--tripinfo-output"],
-           "emission": ["--emission-output"], "lanechange": ["--lanechange-output"]}
+OPTIONS = {
+    "fcd": ["--fcd-output"],
+    "tripinfo": ["--tripinfo-output.write-unfinished", "true", "--tripinfo-output"],
+    "emission": ["--emission-output"],
+    "lanechange": ["--lanechange-output"],
+}
 
 
 def expand_pattern(words: list[str], base: Path) -> tuple[list[str], dict[str, Path]]:
@@ -52,8 +55,14 @@ def sumo_options(paths: dict[str, Path], ego_id: str) -> list[str]:
         if name in paths:
             args += options + [str(paths[name])]
     if "ssm" in paths:
-        args += ["--device.ssm.explicit", ego_id, "--device.ssm.measures", "TTC",
-                 "--device.ssm.file", str(paths["ssm"])]
+        args += [
+            "--device.ssm.explicit",
+            ego_id,
+            "--device.ssm.measures",
+            "TTC",
+            "--device.ssm.file",
+            str(paths["ssm"]),
+        ]
     return args
 
 

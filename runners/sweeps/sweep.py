@@ -22,8 +22,17 @@ from typing import Any, Callable, Sequence
 from .executors import DaskExecutor, ExecutorError, LocalExecutor
 from .worker import DEFAULT_MAX_EPISODES
 from .episodes import sumo_output_dir
-from .grid import (CONFIG_COLUMNS, DEFAULT_TIMEOUT_S, MAX_EPISODES, MAX_TIMEOUT_S, Grid,
-                   GridError, check_timeout, load_grid, validate_config)
+from .grid import (
+    CONFIG_COLUMNS,
+    DEFAULT_TIMEOUT_S,
+    MAX_EPISODES,
+    MAX_TIMEOUT_S,
+    Grid,
+    GridError,
+    check_timeout,
+    load_grid,
+    validate_config,
+)
 from .inputs import InputError, OneLineParser, check_output_dir, number, values_joined
 from .sumo_args import sumo_rejects
 from .plan import Plan, as_simulated, identities_of, plan_of
@@ -61,11 +70,17 @@ class SweepInterrupted(Exception):
         super().__init__(
             f"interrupted by {signal.Signals(signum).name}: {summary.ran} rows written to "
             f"{out_path}; the table is resumable: run the same command again to run the "
-            f"{missing} missing episodes")
+            f"{missing} missing episodes"
+        )
 
 
-def build_row(config: dict, key: str, record: dict, driver: dict[str, str],
-              identity: tuple[str, str] | None = None) -> dict:
+def build_row(
+    config: dict,
+    key: str,
+    record: dict,
+    driver: dict[str, str],
+    identity: tuple[str, str] | None = None,
+) -> dict:
     """The table row of one episode: config columns, key, scenario folder and hash, status,
     error, the episode's own columns, then provenance (the row's own values win, else the
     driver's). A config field that was not given and not reported stays empty.
@@ -84,8 +99,9 @@ def build_row(config: dict, key: str, record: dict, driver: dict[str, str],
             continue
         if name in config and value is not None and value != config[name]:
             # (None: the field does not apply, e.g. alpha for a risk-neutral baseline)
-            log.warning("episode %s reports %s=%r but was asked for %r", key, name, value,
-                        config[name])
+            log.warning(
+                "episode %s reports %s=%r but was asked for %r", key, name, value, config[name]
+            )
         row[name] = value
     if record["status"] == "ok" and episode.get("status") == "crashed":
         row["crashed"] = True  # an episode function of the old contract
@@ -112,8 +128,7 @@ def _check_episode_fn(episode_fn: str) -> None:
 def _check_files_and_options(checked: Sequence[dict], source: str) -> None:
     """Each distinct sumo_output_dir must be a folder that can be made, and each distinct
     sumo_args must be taken by SUMO (checked without simulating); `GridError` if not."""
-    for folder in dict.fromkeys(c["sumo_output_dir"] for c in checked
-                                if "sumo_output_dir" in c):
+    for folder in dict.fromkeys(c["sumo_output_dir"] for c in checked if "sumo_output_dir" in c):
         try:
             check_output_dir(folder, "sumo_output_dir")
         except InputError as exc:
@@ -145,13 +160,21 @@ class _StopRequest:
             signal.signal(signum, handler)
 
 
-def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int | None = None,
-                scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
-                progress: bool = True, timeout_s: float = DEFAULT_TIMEOUT_S,
-                source: str = "<configs>",
-                check_scenario: Callable[[str], Any] | None = identify,
-                episodes_per_process: int = DEFAULT_MAX_EPISODES,
-                resume: str = "any", progress_label: str = "sweep") -> SweepSummary:
+def run_configs(
+    configs: Sequence[dict],
+    out_path: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    episode_fn: str = DEFAULT_EPISODE_FN,
+    progress: bool = True,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+    source: str = "<configs>",
+    check_scenario: Callable[[str], Any] | None = identify,
+    episodes_per_process: int = DEFAULT_MAX_EPISODES,
+    resume: str = "any",
+    progress_label: str = "sweep",
+) -> SweepSummary:
     """Run each config not yet finished in the table at `out_path`, one row each.
 
     configs: episode config dicts (keys of `runners.sweeps.grid.FIELDS`); checked before anything
@@ -175,8 +198,9 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
         `progress_label`.
     Raises `SweepInterrupted` on Ctrl-C/SIGTERM after writing every finished row.
     """
-    checked = _checked_configs(configs, out_path, timeout_s, source, episode_fn,
-                               episodes_per_process, resume)
+    checked = _checked_configs(
+        configs, out_path, timeout_s, source, episode_fn, episodes_per_process, resume
+    )
     identities = identities_of(checked, check_scenario, source)
     table = EpisodeTable.open(out_path)
     try:
@@ -191,8 +215,16 @@ def run_configs(configs: Sequence[dict], out_path: str | Path, *, workers: int |
                 warm_kernels()
             executor = LocalExecutor(n_workers, episodes_per_process)
         with _StopRequest() as stop:
-            ran, failed = _drive(executor, table, plan, identities, stop, episode_fn,
-                                 timeout_s, progress and progress_label)
+            ran, failed = _drive(
+                executor,
+                table,
+                plan,
+                identities,
+                stop,
+                episode_fn,
+                timeout_s,
+                progress and progress_label,
+            )
     finally:  # a sweep that wrote no row leaves no table or lock it created
         table.close(discard_if_new=True)
     summary = SweepSummary(plan.total, plan.skipped, ran, failed)
@@ -206,43 +238,70 @@ def warm_kernels() -> bool:
     the workers start (each worker would otherwise compile them itself, all at once);
     whether it compiled."""
     from raqmdp import jit
+
     if not jit.is_cold():
         return False
     from raqmdp import Belief, EgoState, PlannerConfig, RAQMDPPlanner
+
     RAQMDPPlanner(PlannerConfig(queries=50)).decide(Belief(EgoState(0.0, 20.0, 0.0), ()))
     return True
 
 
-def _checked_configs(configs: Sequence[dict], out_path: str | Path, timeout_s: float,
-                     source: str, episode_fn: str, episodes_per_process: int,
-                     resume: str) -> list[dict]:
+def _checked_configs(
+    configs: Sequence[dict],
+    out_path: str | Path,
+    timeout_s: float,
+    source: str,
+    episode_fn: str,
+    episodes_per_process: int,
+    resume: str,
+) -> list[dict]:
     """The configs checked and canonical (`GridError` for anything that cannot run)."""
     if resume not in RESUME_MODES:
         raise GridError(f"resume {resume!r}: allowed: {', '.join(RESUME_MODES)}")
     check_timeout(timeout_s, f"{source}: timeout_s")
-    if isinstance(episodes_per_process, bool) or not isinstance(episodes_per_process, int) \
-            or episodes_per_process < 1:
-        raise GridError(f"episodes per process: bad value {episodes_per_process!r}; "
-                        "allowed: an integer >= 1")
+    if (
+        isinstance(episodes_per_process, bool)
+        or not isinstance(episodes_per_process, int)
+        or episodes_per_process < 1
+    ):
+        raise GridError(
+            f"episodes per process: bad value {episodes_per_process!r}; allowed: an integer >= 1"
+        )
     if len(configs) > MAX_EPISODES:
         raise GridError(f"{source}: {len(configs)} episodes; allowed: at most {MAX_EPISODES}")
     checked = [validate_config(c, f"{source}[{i}]") for i, c in enumerate(configs)]
     beside = str(sumo_output_dir(out_path))  # SUMO outputs go beside the table by default
-    checked = [{**c, "sumo_output_dir": beside} if c.get("sumo_outputs")
-               and "sumo_output_dir" not in c else c for c in checked]
+    checked = [
+        {**c, "sumo_output_dir": beside}
+        if c.get("sumo_outputs") and "sumo_output_dir" not in c
+        else c
+        for c in checked
+    ]
     _check_episode_fn(episode_fn)
     _check_files_and_options(checked, source)
     return checked
 
 
-def _drive(executor, table: EpisodeTable, plan: Plan,
-           identities: dict[str, tuple[str, str] | None], stop: "_StopRequest",
-           episode_fn: str, timeout_s: float, progress: str | bool) -> tuple[int, int]:
+def _drive(
+    executor,
+    table: EpisodeTable,
+    plan: Plan,
+    identities: dict[str, tuple[str, str] | None],
+    stop: "_StopRequest",
+    episode_fn: str,
+    timeout_s: float,
+    progress: str | bool,
+) -> tuple[int, int]:
     """Run the plan's episodes and append each row as it comes; (ran, failed).
     progress: the progress line's label, or False for none."""
     ran = failed = 0
-    bar = Progress(len(plan.todo), plan.skipped, enabled=bool(progress),
-                   label=progress if isinstance(progress, str) else "sweep")
+    bar = Progress(
+        len(plan.todo),
+        plan.skipped,
+        enabled=bool(progress),
+        label=progress if isinstance(progress, str) else "sweep",
+    )
     held: list[dict] = []  # failure rows waiting for an "ok" row to fix the header
 
     def write(row: dict) -> None:
@@ -263,8 +322,8 @@ def _drive(executor, table: EpisodeTable, plan: Plan,
                     continue
                 config = plan.unique[key]
                 key, identity, record = as_simulated(
-                    key, config, identities.get(config["scenario"]), record,
-                    table.content_keys)
+                    key, config, identities.get(config["scenario"]), record, table.content_keys
+                )
                 row = build_row(config, key, record, plan.driver, identity)
                 write(row)
                 ran += 1
@@ -291,43 +350,74 @@ def _drive(executor, table: EpisodeTable, plan: Plan,
     return ran, failed
 
 
-def run_sweep(grid: Grid | str | Path, out_path: str | Path, workers: int | None = None,
-              scheduler: str | None = None, episode_fn: str = DEFAULT_EPISODE_FN,
-              progress: bool = True, timeout_s: float | None = None,
-              check_scenario: Callable[[str], Any] | None = identify,
-              episodes_per_process: int = DEFAULT_MAX_EPISODES) -> SweepSummary:
+def run_sweep(
+    grid: Grid | str | Path,
+    out_path: str | Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    episode_fn: str = DEFAULT_EPISODE_FN,
+    progress: bool = True,
+    timeout_s: float | None = None,
+    check_scenario: Callable[[str], Any] | None = identify,
+    episodes_per_process: int = DEFAULT_MAX_EPISODES,
+) -> SweepSummary:
     """Run every episode of `grid` (a `Grid` or a grid file) not yet finished in `out_path`.
 
     timeout_s overrides the grid's `timeout_s`. See `run_configs` for the rest.
     """
     if not isinstance(grid, Grid):
         grid = load_grid(grid)
-    return run_configs(grid.configs(), out_path, workers=workers, scheduler=scheduler,
-                       episode_fn=episode_fn, progress=progress,
-                       timeout_s=grid.timeout_s if timeout_s is None else timeout_s,
-                       source=grid.path, check_scenario=check_scenario,
-                       episodes_per_process=episodes_per_process)
+    return run_configs(
+        grid.configs(),
+        out_path,
+        workers=workers,
+        scheduler=scheduler,
+        episode_fn=episode_fn,
+        progress=progress,
+        timeout_s=grid.timeout_s if timeout_s is None else timeout_s,
+        source=grid.path,
+        check_scenario=check_scenario,
+        episodes_per_process=episodes_per_process,
+    )
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The `raqmdp sweep` options, for the CLI's subparser."""
     parser.add_argument("grid", help="grid file (TOML), e.g. runners/grids/example.toml")
     parser.add_argument("--out", required=True, help="episode table (CSV); resumed if it exists")
-    parser.add_argument("--workers", type=number("int", "an integer >= 1"), default=None,
-                        help="concurrent episode processes (default: number of CPUs)")
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="Dask scheduler address, e.g. tcp://10.0.0.1:8786")
-    parser.add_argument("--timeout", type=number("float", "a number of seconds > 0 and <= "
-                                                 f"{MAX_TIMEOUT_S:g}"),
-                        default=None, metavar="S",
-                        help="per-episode timeout in seconds (default: the grid's timeout_s, "
-                             "else 600)")
-    parser.add_argument("--episode-fn", default=DEFAULT_EPISODE_FN, metavar="MODULE:FUNC",
-                        help=f"episode function (default {DEFAULT_EPISODE_FN})")
-    parser.add_argument("--episodes-per-process", type=number("int", "an integer >= 1"),
-                        default=DEFAULT_MAX_EPISODES,
-                        metavar="N", help="episodes a warm worker process runs before it is "
-                        f"replaced (default {DEFAULT_MAX_EPISODES}; 1: a fresh process each)")
+    parser.add_argument(
+        "--workers",
+        type=number("int", "an integer >= 1"),
+        default=None,
+        help="concurrent episode processes (default: number of CPUs)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="Dask scheduler address, e.g. tcp://10.0.0.1:8786",
+    )
+    parser.add_argument(
+        "--timeout",
+        type=number("float", f"a number of seconds > 0 and <= {MAX_TIMEOUT_S:g}"),
+        default=None,
+        metavar="S",
+        help="per-episode timeout in seconds (default: the grid's timeout_s, else 600)",
+    )
+    parser.add_argument(
+        "--episode-fn",
+        default=DEFAULT_EPISODE_FN,
+        metavar="MODULE:FUNC",
+        help=f"episode function (default {DEFAULT_EPISODE_FN})",
+    )
+    parser.add_argument(
+        "--episodes-per-process",
+        type=number("int", "an integer >= 1"),
+        default=DEFAULT_MAX_EPISODES,
+        metavar="N",
+        help="episodes a warm worker process runs before it is "
+        f"replaced (default {DEFAULT_MAX_EPISODES}; 1: a fresh process each)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress display")
     return parser
 
@@ -335,6 +425,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
 def scenario_checker() -> Callable[[str], Any]:
     """The scenario check of the command line: validation and content identity."""
     from .scenarios import identify
+
     return identify
 
 
@@ -347,8 +438,9 @@ def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
     if not isinstance(args, argparse.Namespace):
         parser = add_sweep_arguments(OneLineParser(prog="raqmdp sweep"))
         try:
-            args = parser.parse_args(values_joined(list(args), {"--timeout", "--workers",
-                                                                "--episodes-per-process"}))
+            args = parser.parse_args(
+                values_joined(list(args), {"--timeout", "--workers", "--episodes-per-process"})
+            )
         except InputError as exc:
             print(f"raqmdp sweep: {exc}", file=sys.stderr)
             return 2
@@ -359,14 +451,17 @@ def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
     try:
         if getattr(args, "timeout", None) is not None:
             check_timeout(args.timeout, "--timeout")
-        summary = run_sweep(args.grid, args.out, workers=workers,
-                            scheduler=getattr(args, "scheduler", None),
-                            episode_fn=getattr(args, "episode_fn", DEFAULT_EPISODE_FN),
-                            progress=not getattr(args, "no_progress", False),
-                            timeout_s=getattr(args, "timeout", None),
-                            check_scenario=scenario_checker(),
-                            episodes_per_process=getattr(args, "episodes_per_process",
-                                                         DEFAULT_MAX_EPISODES))
+        summary = run_sweep(
+            args.grid,
+            args.out,
+            workers=workers,
+            scheduler=getattr(args, "scheduler", None),
+            episode_fn=getattr(args, "episode_fn", DEFAULT_EPISODE_FN),
+            progress=not getattr(args, "no_progress", False),
+            timeout_s=getattr(args, "timeout", None),
+            check_scenario=scenario_checker(),
+            episodes_per_process=getattr(args, "episodes_per_process", DEFAULT_MAX_EPISODES),
+        )
     except (GridError, TableError, ExecutorError, ValueError) as exc:
         print(f"raqmdp sweep: {exc}", file=sys.stderr)
         return 2
@@ -376,6 +471,9 @@ def main_sweep(args: argparse.Namespace | Sequence[str]) -> int:
     except KeyboardInterrupt:  # before the episodes started: nothing was written
         print("raqmdp sweep: interrupted; the table is resumable", file=sys.stderr)
         return 128 + signal.SIGINT
-    print(f"raqmdp sweep: {summary.total} episodes, {summary.skipped} already in "
-          f"{args.out}, {summary.ran} ran, {summary.failed} failed", file=sys.stderr)
+    print(
+        f"raqmdp sweep: {summary.total} episodes, {summary.skipped} already in "
+        f"{args.out}, {summary.ran} ran, {summary.failed} failed",
+        file=sys.stderr,
+    )
     return 0

@@ -28,9 +28,20 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .grid import CONFIG_COLUMNS
-from .table_format import (BOM, CHECK_COLUMN, TableError, cell, check_lines, decode,
-                           encode_row, header_problem, line, record, tail_is_row,
-                           torn_header)
+from .table_format import (
+    BOM,
+    CHECK_COLUMN,
+    TableError,
+    cell,
+    check_lines,
+    decode,
+    encode_row,
+    header_problem,
+    line,
+    record,
+    tail_is_row,
+    torn_header,
+)
 from .statuses import OK, normalized
 
 try:
@@ -42,17 +53,40 @@ log = logging.getLogger(__name__)
 
 # The columns every episode table has, in this order (docs/sweeps.md, "The table").
 METRIC_COLUMNS = (
-    "crashed", "v_mean_mps", "s_star_v_mean_m", "max_abs_jerk_mps3", "min_gap_m",
-    "min_time_headway_s", "gap_at_merge_m", "headway_at_merge_s", "ev_speed_at_merge_mps",
-    "mv_speed_at_merge_mps", "decisions", "decision_ms_median", "decision_ms_max",
+    "crashed",
+    "v_mean_mps",
+    "s_star_v_mean_m",
+    "max_abs_jerk_mps3",
+    "min_gap_m",
+    "min_time_headway_s",
+    "gap_at_merge_m",
+    "headway_at_merge_s",
+    "ev_speed_at_merge_mps",
+    "mv_speed_at_merge_mps",
+    "decisions",
+    "decision_ms_median",
+    "decision_ms_max",
 )
 PROVENANCE_COLUMNS = (
-    "raqmdp_version", "git_sha", "git_dirty", "sumo_version", "numpy_version",
-    "numba_version", "host", "started_at", "wall_s",
+    "raqmdp_version",
+    "git_sha",
+    "git_dirty",
+    "sumo_version",
+    "numpy_version",
+    "numba_version",
+    "host",
+    "started_at",
+    "wall_s",
 )
 # The columns that say which code and libraries wrote a row: `EpisodeTable.revision`.
-REVISION_COLUMNS = ("git_sha", "git_dirty", "raqmdp_version", "sumo_version",
-                    "numpy_version", "numba_version")
+REVISION_COLUMNS = (
+    "git_sha",
+    "git_dirty",
+    "raqmdp_version",
+    "sumo_version",
+    "numpy_version",
+    "numba_version",
+)
 IDENTITY_COLUMNS = ("episode_key", "scenario_dir", "scenario_hash", "status", "error")
 BASE_COLUMNS = CONFIG_COLUMNS + IDENTITY_COLUMNS + METRIC_COLUMNS + PROVENANCE_COLUMNS
 # A file is an episode table of this project only if its header has all of these.
@@ -69,8 +103,9 @@ def _version(dist: str) -> str:
 
 def _git(repo: Path, *args: str) -> str | None:
     try:
-        done = subprocess.run(["git", "-C", str(repo), *args], capture_output=True,
-                              text=True, timeout=5)
+        done = subprocess.run(
+            ["git", "-C", str(repo), *args], capture_output=True, text=True, timeout=5
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     return done.stdout.strip() if done.returncode == 0 else None
@@ -83,18 +118,23 @@ def provenance() -> dict[str, str]:
     """
     try:
         import raqmdp
+
         version = raqmdp.__version__
     except Exception:  # a broken package must not stop the sweep from recording rows
         version = _version("raqmdp")
     repo = Path(__file__).resolve().parents[2]  # runners/sweeps/ -> the checkout
     # Only the source checkout's own repository: an installed copy inside some other
     # git work tree (a venv in a project folder) has no revision of its own.
-    top = _git(repo, "rev-parse", "--show-toplevel") if (repo / "pyproject.toml").is_file() \
-        else None
+    top = (
+        _git(repo, "rev-parse", "--show-toplevel") if (repo / "pyproject.toml").is_file() else None
+    )
     sha = _git(repo, "rev-parse", "HEAD") if top and Path(top).resolve() == repo else None
     # results/ is written by the runs themselves: only code and data changes count.
-    dirty = _git(repo, "status", "--porcelain", "--untracked-files=no", "--", ".",
-                 ":(exclude)results") if sha else None
+    dirty = (
+        _git(repo, "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)results")
+        if sha
+        else None
+    )
     return {
         "raqmdp_version": version,
         "git_sha": sha or "",
@@ -153,9 +193,15 @@ class EpisodeTable:
     `REVISION_COLUMNS` values of its last row (empty strings for absent columns).
     """
 
-    def __init__(self, path: Path, columns: tuple[str, ...] | None,
-                 last: dict[str, str], fd: int, lock_fd: int,
-                 revision: dict[str, tuple[str, ...]] | None = None):
+    def __init__(
+        self,
+        path: Path,
+        columns: tuple[str, ...] | None,
+        last: dict[str, str],
+        fd: int,
+        lock_fd: int,
+        revision: dict[str, tuple[str, ...]] | None = None,
+    ):
         self.path = path
         self.columns = columns
         self.last = last
@@ -182,8 +228,9 @@ class EpisodeTable:
         try:
             real.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise TableError(f"{path}: cannot create folder {real.parent}: "
-                             f"{exc.strerror or exc}") from None
+            raise TableError(
+                f"{path}: cannot create folder {real.parent}: {exc.strerror or exc}"
+            ) from None
         lock_path = real.with_name(real.name + ".lock")
         new_lock = not lock_path.exists()
         new_table = not real.exists()
@@ -223,10 +270,13 @@ class EpisodeTable:
         extra = [k for k in row if k not in columns and k not in self._warned]
         if extra:
             self._warned.update(extra)
-            log.warning("%s: columns %s are not in the table header; their values are "
-                        "dropped", self.path, ", ".join(extra))
+            log.warning(
+                "%s: columns %s are not in the table header; their values are dropped",
+                self.path,
+                ", ".join(extra),
+            )
         checked = columns[-1] == CHECK_COLUMN  # tables written before have no CRC
-        data = encode_row([row.get(c) for c in columns[:-1 if checked else None]], checked)
+        data = encode_row([row.get(c) for c in columns[: -1 if checked else None]], checked)
         header = b"" if self.columns else line(columns).encode("utf-8")
         self._check_still_here(columns)
         if self._recreated:
@@ -247,16 +297,17 @@ class EpisodeTable:
         try:
             view = memoryview(data)
             while view:
-                view = view[_os_write(self._fd, view):]
+                view = view[_os_write(self._fd, view) :]
             os.fsync(self._fd)
         except OSError as exc:
             try:  # leave no torn line behind: the table keeps exactly its complete rows
                 os.ftruncate(self._fd, size)
             except OSError:
                 pass
-            raise TableError(f"{self.path}: cannot write: {exc.strerror or exc}; the table "
-                             "keeps its complete rows: fix that and run again to resume"
-                             ) from None
+            raise TableError(
+                f"{self.path}: cannot write: {exc.strerror or exc}; the table "
+                "keeps its complete rows: fix that and run again to resume"
+            ) from None
         self._pending = []
 
     def _check_still_here(self, columns: tuple[str, ...]) -> None:
@@ -278,17 +329,22 @@ class EpisodeTable:
                 self._fd = fd
                 if fcntl is not None:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                log.error("%s was deleted during the run: recreated it with this run's %d "
-                          "rows; rows from before this run are not in it", self.path,
-                          len(self._written))
+                log.error(
+                    "%s was deleted during the run: recreated it with this run's %d "
+                    "rows; rows from before this run are not in it",
+                    self.path,
+                    len(self._written),
+                )
                 self._pending = list(self._written)
                 self._recreated = True
                 return
         rescue = self.path.with_name(f"{self.path.name}.rescued-{int(time.time())}.csv")
         with open(rescue, "wb") as handle:
             handle.write(line(columns).encode("utf-8") + b"".join(self._written))
-        raise TableError(f"{self.path}: replaced by another file during the run; left it "
-                         f"alone and wrote this run's {len(self._written)} rows to {rescue}")
+        raise TableError(
+            f"{self.path}: replaced by another file during the run; left it "
+            f"alone and wrote this run's {len(self._written)} rows to {rescue}"
+        )
 
     def close(self, discard_if_new: bool = False) -> None:
         """Release the table. discard_if_new: a table this open created and that is still
@@ -296,7 +352,8 @@ class EpisodeTable:
         if discard_if_new and self._created[0] and not self._written:
             try:
                 if os.fstat(self._fd).st_size == 0 and os.path.samestat(
-                        os.fstat(self._fd), os.stat(self.path)):
+                    os.fstat(self._fd), os.stat(self.path)
+                ):
                     os.unlink(self.path)
                     if self._created[1]:
                         os.unlink(self.path.with_name(self.path.name + ".lock"))
@@ -319,7 +376,7 @@ def _read_header(handle, path: Path) -> tuple[tuple[str, ...] | None, int, bytes
     """(columns or None for an empty file, offset after the header, a header line that
     still needs its newline (b"\n") or b""). Refuses a file that is not a table."""
     first = handle.readline()
-    body = first[len(BOM):] if first.startswith(BOM) else first
+    body = first[len(BOM) :] if first.startswith(BOM) else first
     if not first:
         return None, 0, b""
     complete = body.endswith(b"\n")
@@ -336,8 +393,10 @@ def _read_header(handle, path: Path) -> tuple[tuple[str, ...] | None, int, bytes
     if why:
         if text is None and complete:
             why = "not UTF-8 text"
-        raise TableError(f"{path}: {why}; not an episode table of this project, so it is "
-                         "left untouched: choose another file")
+        raise TableError(
+            f"{path}: {why}; not an episode table of this project, so it is "
+            "left untouched: choose another file"
+        )
     return tuple(header), len(first), b"" if complete else b"\n"
 
 
@@ -351,13 +410,12 @@ def _repair(fd: int, path: Path, cut: int, fixed: bytes) -> None:
         os.fsync(fd)
     except OSError as exc:
         code = errno.errorcode.get(exc.errno or 0, "")
-        raise TableError(f"{path}: cannot repair the last line: "
-                         f"{exc.strerror or code}") from None
+        raise TableError(f"{path}: cannot repair the last line: {exc.strerror or code}") from None
 
 
-def _check_and_repair(fd: int, path: Path
-                      ) -> tuple[tuple[str, ...] | None, dict[str, str],
-                                 dict[str, tuple[str, ...]]]:
+def _check_and_repair(
+    fd: int, path: Path
+) -> tuple[tuple[str, ...] | None, dict[str, str], dict[str, tuple[str, ...]]]:
     """Check the whole file (`runners.sweeps.table_format`), then repair what is after
     the last newline (the only change). Returns (header or None for an empty file,
     key -> status of its last row, key -> `REVISION_COLUMNS` values of its last row)."""
@@ -383,7 +441,8 @@ def _check_and_repair(fd: int, path: Path
             crashed = parsed[crashed_at] if crashed_at is not None else ""
             last[parsed[index]] = normalized(parsed[status_at], crashed)
             revision[parsed[index]] = revision_of(
-                {c: parsed[i] for c, i in zip(REVISION_COLUMNS, at) if i is not None})
+                {c: parsed[i] for c, i in zip(REVISION_COLUMNS, at) if i is not None}
+            )
             return True
 
         if fix_header:
@@ -396,7 +455,11 @@ def _check_and_repair(fd: int, path: Path
             log.warning("%s: the last row had no final newline; added it", path)
             _repair(fd, path, cut + len(tail), b"\n")
         else:
-            log.warning("%s: removed a torn last line (%d bytes, an interrupted write): %r",
-                        path, len(tail), tail[:200])
+            log.warning(
+                "%s: removed a torn last line (%d bytes, an interrupted write): %r",
+                path,
+                len(tail),
+                tail[:200],
+            )
             _repair(fd, path, cut, b"")
     return columns, last, revision

@@ -95,18 +95,17 @@ def decode(raw: bytes) -> str | None:
 
 
 def header_problem(header: list[str] | None, required: tuple[str, ...]) -> str | None:
-    if header is None or len(set(header)) != len(header) or \
-            any(c not in header for c in required):
+    if header is None or len(set(header)) != len(header) or any(c not in header for c in required):
         return "no episode-table header (it needs the columns " + ", ".join(required) + ")"
     if CHECK_COLUMN in header and header[-1] != CHECK_COLUMN:
         after = len(header) - 1 - header.index(CHECK_COLUMN)
-        return (f"the header has {after} extra column(s) after {CHECK_COLUMN}, which "
-                "must be its last")
+        return (
+            f"the header has {after} extra column(s) after {CHECK_COLUMN}, which must be its last"
+        )
     return None
 
 
-def _count_message(path, number: int, fields: int, columns: int,
-                   rest: Iterable[bytes]) -> str:
+def _count_message(path, number: int, fields: int, columns: int, rest: Iterable[bytes]) -> str:
     """A field-count mismatch at line `number`: a header with an extra (or missing)
     column when every row agrees on another count, else that line."""
     counts = {fields}
@@ -115,15 +114,20 @@ def _count_message(path, number: int, fields: int, columns: int,
         counts.add(len(parsed) if parsed is not None else -1)
     if number == 2 and len(counts) == 1:
         what = "an extra column" if columns > fields else "a missing column"
-        return (f"{path}: the header (line 1) has {columns} columns but every row has "
-                f"{fields} fields: the header has {what}; the file is unchanged: fix the "
-                "header, then run again")
-    return (f"{path}: line {number} is malformed ({fields} CSV fields where the header has "
-            f"{columns}); the file is unchanged: fix or delete that line, then run again")
+        return (
+            f"{path}: the header (line 1) has {columns} columns but every row has "
+            f"{fields} fields: the header has {what}; the file is unchanged: fix the "
+            "header, then run again"
+        )
+    return (
+        f"{path}: line {number} is malformed ({fields} CSV fields where the header has "
+        f"{columns}); the file is unchanged: fix or delete that line, then run again"
+    )
 
 
-def check_lines(handle, path, columns: tuple[str, ...], take: Callable[[list[str]], bool],
-                start: int) -> tuple[int, bytes]:
+def check_lines(
+    handle, path, columns: tuple[str, ...], take: Callable[[list[str]], bool], start: int
+) -> tuple[int, bytes]:
     """Check every line after the header; `take(record)` accepts a record's content.
     Returns (offset after the last complete line, the bytes after it)."""
     checked = columns[-1] == CHECK_COLUMN
@@ -145,13 +149,13 @@ def check_lines(handle, path, columns: tuple[str, ...], take: Callable[[list[str
             raise TableError(
                 f"{path}: line {number} is malformed ({why}; an episode-table row is one "
                 f"UTF-8 line of {len(columns)} CSV fields); the file is unchanged: fix or "
-                "delete that line, then run again")
+                "delete that line, then run again"
+            )
         cut += len(raw)
     return cut, b""
 
 
-def tail_is_row(tail: bytes, columns: tuple[str, ...],
-                take: Callable[[list[str]], bool]) -> bool:
+def tail_is_row(tail: bytes, columns: tuple[str, ...], take: Callable[[list[str]], bool]) -> bool:
     """Whether the bytes after the last newline are a complete row (it gets its newline)
     rather than a torn write (removed)."""
     text = decode(tail)
@@ -168,6 +172,8 @@ def torn_header(raw: bytes, full_header: str, before_extras: str) -> bool:
     first write was cut before the header ended. `full_header`: the standard header;
     `before_extras`: its columns up to where a first row's own columns go."""
     text = decode(raw)
-    return text is not None and (0 < len(text) < len(full_header) and
-                                 full_header.startswith(text)
-                                 or text.startswith(before_extras))
+    return text is not None and (
+        0 < len(text) < len(full_header)
+        and full_header.startswith(text)
+        or text.startswith(before_extras)
+    )

@@ -59,6 +59,7 @@ def resolve(episode_fn: str) -> Callable[[dict], dict]:
     if not module_name or not attr:
         raise ValueError(f"episode function {episode_fn!r}: expected 'package.module:function'")
     import importlib
+
     target: Any = importlib.import_module(module_name)
     for part in attr.split("."):
         target = getattr(target, part)
@@ -76,6 +77,7 @@ def _die_with_parent(parent_pid: int) -> None:
     a Dask worker killed by its nanny), so no episode outlives its sweep."""
     try:
         import ctypes
+
         libc = ctypes.CDLL(None, use_errno=True)
         pr_set_pdeathsig = 1
         libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
@@ -111,8 +113,11 @@ def _worker_main(init: dict) -> None:
             row = resolve(job["episode_fn"])(job["config"])
             if not isinstance(row, dict):
                 raise TypeError(f"episode function returned {type(row).__name__}, not a dict")
-            record = {"ok": True, "row": row,
-                      "scenario_hashes": [before, scenario_hash(job["config"])]}
+            record = {
+                "ok": True,
+                "row": row,
+                "scenario_hashes": [before, scenario_hash(job["config"])],
+            }
         except BaseException as exc:  # the sweep turns any failure into an "error" row
             traceback.print_exc()
             record = {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
@@ -132,6 +137,7 @@ def scenario_hash(config: dict) -> str | None:
     its files, and again after it ran), None if it cannot be identified."""
     try:
         from .scenarios import identify
+
         return identify(config["scenario"]).hash
     except Exception:  # noqa: BLE001 - a fake scenario of a test, or one gone
         return None
@@ -142,8 +148,12 @@ def _telling_line(stderr: str) -> str:
     the last line that is not part of a traceback."""
     lines = [line.rstrip() for line in stderr.splitlines() if line.strip()]
     fatal = [line for line in lines if line.startswith("Fatal Python error")]
-    plain = [line for line in lines if not line[0].isspace()
-             and not line.startswith(("Current thread", "Thread 0x", "Traceback"))]
+    plain = [
+        line
+        for line in lines
+        if not line[0].isspace()
+        and not line.startswith(("Current thread", "Thread 0x", "Traceback"))
+    ]
     return (fatal or plain or [""])[-1]
 
 
@@ -178,16 +188,25 @@ class WorkerProcess:
         env = dict(os.environ)
         for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
             env.setdefault(var, "1")  # N worker processes share N cores
-        proc = subprocess.Popen([sys.executable, "-c", _BOOTSTRAP], stdin=subprocess.PIPE,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                start_new_session=True, env=env)
+        proc = subprocess.Popen(
+            [sys.executable, "-c", _BOOTSTRAP],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+            env=env,
+        )
         self._proc, self._episodes, self._buffer = proc, 0, b""
         with self._stderr_lock:
             self._stderr = []
-        threading.Thread(target=self._drain, args=(proc,), daemon=True,
-                         name=f"worker-stderr-{proc.pid}").start()
-        init = {"sys_path": [p or os.getcwd() for p in sys.path], "parent_pid": os.getpid(),
-                "episode_fn": episode_fn}
+        threading.Thread(
+            target=self._drain, args=(proc,), daemon=True, name=f"worker-stderr-{proc.pid}"
+        ).start()
+        init = {
+            "sys_path": [p or os.getcwd() for p in sys.path],
+            "parent_pid": os.getpid(),
+            "episode_fn": episode_fn,
+        }
         proc.stdin.write((json.dumps(init) + "\n").encode())
         proc.stdin.flush()
 
@@ -199,7 +218,7 @@ class WorkerProcess:
                     if proc is self._proc:
                         self._stderr.append(text)
                         if sum(len(t) for t in self._stderr) > 4 * STDERR_TAIL_CHARS:
-                            self._stderr = ["".join(self._stderr)[-2 * STDERR_TAIL_CHARS:]]
+                            self._stderr = ["".join(self._stderr)[-2 * STDERR_TAIL_CHARS :]]
         finally:
             proc.stderr.close()
 
@@ -226,8 +245,9 @@ class WorkerProcess:
 
     close = kill  # a worker holds nothing worth a graceful exit
 
-    def _read_line(self, deadline: float, should_stop: Callable[[], bool] | None
-                   ) -> tuple[str, dict | None]:
+    def _read_line(
+        self, deadline: float, should_stop: Callable[[], bool] | None
+    ) -> tuple[str, dict | None]:
         """("ok", message) | ("eof", None) | ("timeout", None) | ("stopped", None)."""
         fd = self._proc.stdout.fileno()
         while b"\n" not in self._buffer:
@@ -251,8 +271,13 @@ class WorkerProcess:
 
     # --------------------------------------------------------------------- run
 
-    def run(self, config: dict, episode_fn: str, timeout_s: float,
-            should_stop: Callable[[], bool] | None = None) -> dict:
+    def run(
+        self,
+        config: dict,
+        episode_fn: str,
+        timeout_s: float,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> dict:
         """Run `episode_fn(config)` in the worker and describe what happened.
 
         Returns a record: status ("ok", "killed", "error", "timeout" or "stopped"), error
@@ -263,15 +288,19 @@ class WorkerProcess:
         true and the worker was killed; such a record must not be written.
         """
         started_at = datetime.now(timezone.utc).isoformat(timespec="seconds")
-        base = {"row": None, "error": "", "host": socket.gethostname(),
-                "started_at": started_at, "stderr_tail": ""}
+        base = {
+            "row": None,
+            "error": "",
+            "host": socket.gethostname(),
+            "started_at": started_at,
+            "stderr_tail": "",
+        }
         t0 = time.monotonic()
 
         def finish(status: str, **fields: Any) -> dict:
             if status != "ok" or self._episodes >= self.max_episodes:
                 self.kill()
-            return {**base, "status": status, "wall_s": round(time.monotonic() - t0, 3),
-                    **fields}
+            return {**base, "status": status, "wall_s": round(time.monotonic() - t0, 3), **fields}
 
         if should_stop is not None and should_stop():
             return {**base, "status": "stopped", "wall_s": 0.0}
@@ -284,8 +313,11 @@ class WorkerProcess:
             t0 = time.monotonic()  # the worker's start is not the episode's time
             with self._stderr_lock:
                 self._stderr = []
-            job = {"config": config, "episode_fn": episode_fn,
-                   "watchdog_s": math.ceil(timeout_s) + WATCHDOG_GRACE_S}
+            job = {
+                "config": config,
+                "episode_fn": episode_fn,
+                "watchdog_s": math.ceil(timeout_s) + WATCHDOG_GRACE_S,
+            }
             try:
                 self._proc.stdin.write((json.dumps(job) + "\n").encode())
                 self._proc.stdin.flush()
@@ -299,19 +331,19 @@ class WorkerProcess:
             self.kill()
             raise
         if record.get("ok"):
-            return finish("ok", row=record["row"],
-                          scenario_hashes=record.get("scenario_hashes"))
-        return finish("error", error=str(record.get("error", "")),
-                      stderr_tail=self._stderr_tail())
+            return finish("ok", row=record["row"], scenario_hashes=record.get("scenario_hashes"))
+        return finish("error", error=str(record.get("error", "")), stderr_tail=self._stderr_tail())
 
-    def _failed(self, state: str, finish: Callable[..., dict], timeout_s: float,
-                when: str) -> dict:
+    def _failed(self, state: str, finish: Callable[..., dict], timeout_s: float, when: str) -> dict:
         if state == "stopped":
             return finish("stopped")
         if state == "timeout":
             tail = self._stderr_tail()
-            what = f"no result within timeout_s={timeout_s:g}" if not when else \
-                f"the worker did not start within {STARTUP_TIMEOUT_S:g} s"
+            what = (
+                f"no result within timeout_s={timeout_s:g}"
+                if not when
+                else f"the worker did not start within {STARTUP_TIMEOUT_S:g} s"
+            )
             return finish("timeout", stderr_tail=tail, error=f"{what}; process killed")
         proc = self._proc
         try:
@@ -321,9 +353,13 @@ class WorkerProcess:
             code = proc.returncode
         tail = self._stderr_tail()
         last = _telling_line(tail)
-        why = (f"killed by {_signal_name(-code)} (return code {code})" if code and code < 0
-               else f"exited with code {code} without a result")
+        why = (
+            f"killed by {_signal_name(-code)} (return code {code})"
+            if code and code < 0
+            else f"exited with code {code} without a result"
+        )
         if when:
             why += f" {when}"
-        return finish("killed", error=why + (f"; stderr: {last[:300]}" if last else ""),
-                      stderr_tail=tail)
+        return finish(
+            "killed", error=why + (f"; stderr: {last[:300]}" if last else ""), stderr_tail=tail
+        )
