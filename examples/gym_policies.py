@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import raqmdp.envs  # noqa: E402  (registers the ids)
 from runners.sweeps.episodes import prepare_episode, row_of  # noqa: E402
-from runners.sweeps.grid import episode_key  # noqa: E402
+from runners.sweeps.grid_file import episode_key  # noqa: E402
 from runners.sweeps.scenarios import identify  # noqa: E402
 from runners.sweeps.table import EpisodeTable, provenance  # noqa: E402
 

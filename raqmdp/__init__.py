@@ -4,14 +4,15 @@ The planner API (this package's top level) never imports libsumo; the co-simulat
 layer (`raqmdp.cosim`) does.
 """
 
-from importlib.metadata import PackageNotFoundError, version as _dist_version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _dist_version
 
 from .actions import LANE_KEEP_FIVE, Action, ActionSpace, HighLevel
-from .belief import Belief, EgoState, ObjectEstimate, Sample
-from .models import idm_acceleration, safe_distance
 from .params import CostWeights, IDMParams, PlannerConfig
-from .planner import Decision, RAQMDPPlanner, combine
-from .unscented import SamplingConfig, belief_samples, sigma_points
+from .planning.belief import Belief, EgoState, ObjectEstimate, Sample
+from .planning.planner import Decision, RAQMDPPlanner, combine
+from .planning.unscented import SamplingConfig, belief_samples, sigma_points
+from .tree.models import idm_acceleration, safe_distance
 
 try:  # the one version source is pyproject.toml's [project] version
     __version__ = _dist_version("raqmdp")

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
-from .risk import RISK_MEASURES
+RISK_MEASURES = ("mean-variance", "cvar", "lcb")  # PlannerConfig.risk (raqmdp.planning.risk)
 
 
 def _check(condition: bool, owner: str, name: str, value, allowed: str) -> None:
@@ -111,7 +111,7 @@ class CostWeights:
 @dataclass(frozen=True)
 class StopParams:
     """The comfortable stop behind a (nearly) stationary lead: part of the one lane-keeping
-    acceleration model that the tree and the motion planner share (`raqmdp.models`).
+    acceleration model that the tree and the motion planner share (`raqmdp.tree.models`).
 
     The paper's IDM/RSS alone ends every stop at -b_max with about 0.5 m left; a driver
     (and the paper's MCTS-P1, which "has sufficient time in order to decelerate and stop
@@ -131,7 +131,7 @@ class StopParams:
         _check_finite_nonnegative(self, "stationary_lead_mps")
 
 
-MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.mcts.TreeBuffers)
+MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.tree.mcts.TreeBuffers)
 MAX_DEPTH = 64
 DOMINATED = ("allowed", "excluded")  # PlannerConfig.dominated
 MAX_TERMINAL_STEPS = 600  # 5 minutes of rollout at 0.5 s
@@ -153,16 +153,16 @@ class PlannerConfig:
         exact for this deterministic model) or "mean" (average return of the queries
         through the edge, the textbook MCTS). See docs/planner.md for why max is default.
     seed: seed of the planner's random stream (epsilon-greedy draws).
-    risk: the decision's risk measure over the weighted per-sample Q (`raqmdp.risk`):
+    risk: the decision's risk measure over the weighted per-sample Q (`raqmdp.planning.risk`):
         "mean-variance" (eq. 1, uses alpha), "cvar" (CVaR_risk_beta), "lcb"
         (Q mean - risk_kappa x Q standard deviation).
     risk_beta: beta of CVaR in [0, 1] (1: the mean; 0: the worst sample).
     risk_kappa: kappa of the lower confidence bound, >= 0.
-    root_rule / split / rounds: how the queries are spent (`raqmdp.allocation`): the
+    root_rule / split / rounds: how the queries are spent (`raqmdp.planning.allocation`): the
         paper's "epsilon-greedy" root and "even" split (defaults, one round), or "racing"
         at the root and/or an "adaptive" split over the samples, in `rounds` rounds, or
         "halving" (Sequential Halving at the root: its phases, not `rounds`; its settings
-        `raqmdp.allocation.HalvingSettings`, a planner argument).
+        `raqmdp.planning.allocation.HalvingSettings`, a planner argument).
     dominated: "allowed" (eq. 1's argmax over every action, the paper's) or "excluded"
         (over the actions no other action beats in every sample; `planner.combine`).
     terminal_steps: the terminal value at the horizon, in planner steps: a state at depth

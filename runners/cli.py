@@ -11,7 +11,6 @@ import logging
 import sys
 from pathlib import Path
 
-
 from .run_command import UsageError, _backend, cmd_run, flag_type  # noqa: F401
 from .sweeps.fields import DECLARATIONS
 from .sweeps.inputs import InputError, OneLineParser, number, values_joined
@@ -81,7 +80,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if out_dir.exists() and not out_dir.is_dir():
         raise UsageError(f"--out-dir {args.out_dir}: is a file; expected a folder")
     from .sweeps.executors import ExecutorError
-    from .sweeps.grid import GridError
+    from .sweeps.grid_file import GridError
     from .sweeps.table import TableError
 
     try:

@@ -71,7 +71,7 @@ def _table_config(path: str, key: str) -> dict:
 
 def run_config(args: argparse.Namespace) -> dict:
     """The episode config of `raqmdp run`: --from/--key's row, then the flags given."""
-    from .sweeps.grid import GridError, normalize_value
+    from .sweeps.grid_file import GridError, normalize_value
 
     config: dict = {}
     if args.from_table is not None or args.key is not None:
@@ -204,7 +204,7 @@ def _episode_row(args: argparse.Namespace, config: dict, identity, table):
     """Run the episode; its row (keyed, with provenance) and trace. The scenario must
     be the one identified before: a scenario edited during the episode gives no row."""
     from .sweeps.episodes import run_episode
-    from .sweeps.grid import episode_key
+    from .sweeps.grid_file import episode_key
     from .sweeps.scenarios import identify
     from .sweeps.table import provenance
 

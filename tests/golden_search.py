@@ -23,7 +23,7 @@ if __name__ == "__main__":  # run as a script from anywhere: import the checkout
 
 
 from raqmdp import PlannerConfig, RAQMDPPlanner
-from raqmdp.belief import EgoState
+from raqmdp.planning.belief import EgoState
 from runners.checks.bench import exp1_belief, exp2_belief, traffic_belief
 
 PATH = Path(__file__).parent / "data" / "golden_search.json"

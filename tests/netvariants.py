@@ -1,5 +1,5 @@
 """Variants of a shipped scenario's network, built with the eclipse-sumo wheel's netconvert
-from its plain sources (the tests of "any SUMO network", tests/test_any_network.py).
+from its plain sources (the tests of "any SUMO network", tests/cosim/test_any_network.py).
 
 A variant copies the scenario folder, edits its .nod.xml / .edg.xml / .con.xml / .rou.xml
 and drops the .net.xml and .sumocfg, so that the loader builds the net as it does for a

@@ -2,8 +2,8 @@
 
 import time
 
-from raqmdp.planner import Decision
-from raqmdp.planners import PlannerContext
+from raqmdp.planning.planner import Decision
+from raqmdp.planning.registry import PlannerContext
 
 
 class HeadwayKeeper:

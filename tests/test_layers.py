@@ -14,11 +14,10 @@ from __future__ import annotations
 import ast
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from repo_paths import REPO
 
-REPO = Path(__file__).resolve().parents[1]
 SIMULATOR_PACKAGES = ("libsumo", "traci", "sumolib", "sumo")
 
 CODE = r"""
@@ -44,7 +43,8 @@ for info in pkgutil.walk_packages(raqmdp.__path__, 'raqmdp.'):
         continue
     importlib.import_module(info.name)
     imported.append(info.name)
-for needed in ('raqmdp.planner', 'raqmdp.perception', 'raqmdp.baselines', 'raqmdp.mcts'):
+for needed in ('raqmdp.planning.planner', 'raqmdp.perception', 'raqmdp.planning.baselines',
+               'raqmdp.tree.mcts'):
     assert needed in imported, (needed, imported)
 
 import numpy as np

@@ -18,8 +18,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
-REPO = Path(__file__).resolve().parents[1]
+from repo_paths import REPO
 
 
 def _pyproject_version() -> str:

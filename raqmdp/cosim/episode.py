@@ -15,9 +15,9 @@ import logging
 from dataclasses import replace
 
 from ..actions import LANE_KEEP_FIVE, ActionSpace
-from ..belief import Belief, EgoState, ObjectEstimate
-from ..planner import Decision, RAQMDPPlanner
-from ..planners import BehaviorPlanner, PlannerContext, planner_spec
+from ..planning.belief import Belief, EgoState, ObjectEstimate
+from ..planning.planner import Decision, RAQMDPPlanner
+from ..planning.registry import BehaviorPlanner, PlannerContext, planner_spec
 from .episode_config import (
     EpisodeConfig,
     EpisodeResult,  # noqa: F401 (API)

@@ -8,13 +8,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..actions import ACTION_SPACES, ActionSpace
-from ..baselines import PHANTOM_MODELS
 from ..params import CostWeights, IDMParams, PlannerConfig, StopParams
 from ..perception import episode_seed_sequences
 from ..perception.sensor import PLANNER_STREAM
-from ..planners import planner_spec
-from ..unscented import SamplingConfig
-from .intention import IntentionConfig
+from ..planning.baselines import PHANTOM_MODELS
+from ..planning.registry import planner_spec
+from ..planning.unscented import SamplingConfig
+from .merger_intention import IntentionConfig
 from .motion import MotionConfig
 from .scenario import Scenario
 from .session import SumoBackend
@@ -41,7 +41,7 @@ class EpisodeConfig:
     sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
     backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
     actions: str = ""  # the action space, one of ACTION_SPACES; "": the scenario's default
-    intention: IntentionConfig = IntentionConfig()  # the merger's (raqmdp.cosim.intention)
+    intention: IntentionConfig = IntentionConfig()  # the merger's (raqmdp.cosim.merger_intention)
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..models import safe_distance
+from ..tree.models import safe_distance
 from ..world import VehicleTruth, WorldSnapshot
 from .kinds import APPROACH_WINDOW_S, KINDS, Kind  # noqa: F401 (APPROACH_WINDOW_S: API)
 

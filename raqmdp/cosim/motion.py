@@ -4,7 +4,7 @@ Rules (paper section 4), in order:
 
 1. a_ref = the lane-keeping model's reference acceleration toward the lead that the
    perception layer reports: IDM/RSS with the comfortable stop behind a (nearly)
-   stationary lead (`raqmdp.models.reference_accel_k`, `raqmdp.params.StopParams`). The
+   stationary lead (`raqmdp.tree.models.reference_accel_k`, `raqmdp.params.StopParams`). The
    behavior planner's tree calls the same kernel, so what it plans is what runs here.
 2. The upper bound of the interval is never exceeded. The lower bound is respected unless
    safety needs more braking (a lead is reported and a_ref is below the bound, or at
@@ -26,8 +26,8 @@ import math
 from dataclasses import dataclass
 
 from ..actions import Action
-from ..models import reference_acceleration
 from ..params import IDMParams, StopParams, kernel_params
+from ..tree.models import reference_acceleration
 
 
 @dataclass(frozen=True)

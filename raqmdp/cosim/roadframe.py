@@ -33,7 +33,7 @@ from statistics import median_high
 
 import numpy as np
 
-from ..road import Road
+from ..tree.road import Road
 from .lanegeom import _pos_fast, _pos_on, _pos_table, _segments  # noqa: F401 (_pos_on: tests)
 from .net import Lane, Net, NetGeometryError, net_of, read_net  # noqa: F401 (net_of: API)
 

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from .kinds import CUSTOM, END_RULES, KINDS as KIND_REGISTRY, ROLES, WINDOWS, Kind
+from .kinds import CUSTOM, END_RULES, ROLES, WINDOWS, Kind
+from .kinds import KINDS as KIND_REGISTRY
 from .net import NetGeometryError
 from .roadframe import RouteFrame, net_of
 from .scenario_files import (
@@ -39,7 +40,7 @@ from .scenario_tables import Problems, as_float, finite_nonnegative, finite_posi
 
 SCENARIO_FILE = "scenario.toml"
 KINDS = tuple(KIND_REGISTRY)  # the preset kinds (raqmdp.cosim.kinds)
-ACTION_SPACES = ("lane-keep", "lane-change")  # [planner] actions: the default action space
+SCENARIO_ACTION_SPACES = ("lane-keep", "lane-change")  # [planner] actions: the default action space
 MERGE_TOLERANCE_M = 0.5  # how far a given merge.x_m may lie from the net's merge point
 TOP_TABLES = {
     "scenario",
@@ -51,7 +52,7 @@ TOP_TABLES = {
     "planner",
     "traffic",
     "intention",
-}  # [intention]: raqmdp.cosim.intention
+}  # [intention]: raqmdp.cosim.merger_intention
 _cache_root = cache_root  # the name other modules import
 
 
@@ -158,7 +159,7 @@ class Scenario:
     sensor: Mapping[str, Any]  # the [sensor] fields: floats (+-inf allowed), one boolean
     episode: EpisodeSpec
     description: str = ""
-    actions: str = "lane-keep"  # [planner] actions: one of ACTION_SPACES
+    actions: str = "lane-keep"  # [planner] actions: one of SCENARIO_ACTION_SPACES
     traffic: TrafficSpec | None = None  # [traffic]: generated vehicles, or none
     lanes: int = 1  # road lanes along the ego's route
     route: tuple[str, ...] = ()  # the ego's route: the edges the road frame is laid on
@@ -362,7 +363,7 @@ def check_roles(problems: Problems, kind: Kind, objects: tuple[ObjectOfInterest,
 
 
 __all__ = [
-    "ACTION_SPACES",
+    "SCENARIO_ACTION_SPACES",
     "EpisodeSpec",
     "KINDS",
     "MergeSpec",

@@ -17,8 +17,8 @@ from .kinds import MERGING, ROLES
 from .net import NetGeometryError
 from .roadframe import RouteFrame, net_of
 from .scenario import (
-    ACTION_SPACES,
     MERGE_TOLERANCE_M,
+    SCENARIO_ACTION_SPACES,
     TOP_TABLES,
     EpisodeSpec,
     MergeSpec,
@@ -156,7 +156,10 @@ def _episode(p: Problems, table: Mapping, needed: dict[str, bool]) -> EpisodeSpe
 def _actions(p: Problems, config: Mapping) -> str:
     table = p.table(config, "planner")
     p.unknown("planner", table, {"actions"})
-    return p.choice(table, "planner", "actions", ACTION_SPACES, default="lane-keep") or "lane-keep"
+    return (
+        p.choice(table, "planner", "actions", SCENARIO_ACTION_SPACES, default="lane-keep")
+        or "lane-keep"
+    )
 
 
 def _files(

@@ -381,7 +381,7 @@ class SumoSession:
         return self._frame
 
     def road(self):
-        """The planner's `raqmdp.road.Road` of this network (lanes, their extents, merge)."""
+        """The planner's `raqmdp.tree.road.Road` of this network (lanes, their extents, merge)."""
         if self._frame is None:
             raise RuntimeError("the SUMO session is not running (start it or use `with`)")
         return self._frame.road()

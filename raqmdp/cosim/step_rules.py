@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..actions import ActionSpace
-from ..baselines import track_lane
-from ..belief import EgoState
+from ..planning.baselines import track_lane
+from ..planning.belief import EgoState
 
 if TYPE_CHECKING:
     from .stepping import _LaneChange

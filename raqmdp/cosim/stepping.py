@@ -27,12 +27,12 @@ from time import perf_counter
 import numpy as np
 
 from ..actions import Action, ActionSpace, HighLevel
-from ..baselines import BeliefContext, build_belief
-from ..belief import Belief, EgoState
 from ..perception import Perception, SensorParams, Track, perception_rng
-from ..planner import Decision
-from ..planners import planner_spec
-from ..road import LEAD_SWITCH
+from ..planning.baselines import BeliefContext, build_belief
+from ..planning.belief import Belief, EgoState
+from ..planning.planner import Decision
+from ..planning.registry import planner_spec
+from ..tree.road import LEAD_SWITCH
 from ..world import WorldSnapshot
 from .episode_config import (
     EpisodeConfig,
@@ -42,7 +42,7 @@ from .episode_config import (
     stream_seeds,
 )
 from .gui import GuiView
-from .intention import IntentionRuntime
+from .merger_intention import IntentionRuntime
 from .metrics import EpisodeMetrics
 from .motion import MotionPlanner
 from .occluders import read_occluders
@@ -100,7 +100,7 @@ class _LaneChange:
 
     def lead_lanes(self, now_s: float, duration_s: float) -> set[int]:
         """Whose lead the motion planner follows: both lanes' nearer one in the first
-        LEAD_SWITCH of the change, the target lane's after (as the tree, raqmdp.road)."""
+        LEAD_SWITCH of the change, the target lane's after (as the tree, raqmdp.tree.road)."""
         done = 1.0 - (self.end_s - now_s) / duration_s
         return {self.to_lane} if done >= LEAD_SWITCH else {self.from_lane, self.to_lane}
 

@@ -5,7 +5,7 @@ the motion planner knew and the true one, the decision time on the step after a
 decision); `decisions` one row per decision x action x belief sample (actions and samples
 by name, the sample's weight, its tree's Q and root visits, the action's Q mean,
 variance, score and whether it was chosen, and the cost of its first step per term,
-cost_<term> of raqmdp.costs.TERMS); `vehicles` one row per step x other vehicle
+cost_<term> of raqmdp.tree.costs.TERMS); `vehicles` one row per step x other vehicle
 (its true position and speed, and the tracker's estimate with its speed std when it is
 tracked). Iterating an `EpisodeTrace` gives its steps.
 """
@@ -65,7 +65,7 @@ class EpisodeTrace:
     ) -> None:
         """step_costs: float [S, A, terms] of `RAQMDPPlanner.first_step_costs`, shown as
         cost_<term> columns (the first step's cost per term), or None."""
-        from ..costs import TERMS
+        from ..tree.costs import TERMS
 
         index = self.decisions[-1]["decision"] + 1 if self.decisions else 0
         for a, label in enumerate(labels):

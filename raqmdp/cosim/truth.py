@@ -5,7 +5,7 @@ once (when it is first seen) to the variables a snapshot needs, and each step's 
 come in one `getAllSubscriptionResults` call instead of seven getter calls per vehicle.
 SUMO fills a subscription at the end of each step and at the call that subscribes, so a
 vehicle that just departed has its values at once. The values are the same doubles the
-getters return (tests/test_truth.py checks the two snapshots equal on departures,
+getters return (tests/cosim/test_truth.py checks the two snapshots equal on departures,
 arrivals, lane changes and a ramp merge); `read_by_getters` is the getter path, kept as
 that reference. Length and width are read once per vehicle (getters, cached).
 

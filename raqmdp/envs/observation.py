@@ -25,7 +25,7 @@ TRACK_FIELDS = ("existence", "lane", "dx_m", "speed_mps", "speed_std_mps", "leng
 
 
 def encode(ego, rows, n_tracks: int) -> dict[str, np.ndarray]:
-    """The observation dict. ego: a `raqmdp.belief.EgoState`; rows: (lane, position_m,
+    """The observation dict. ego: a `raqmdp.planning.belief.EgoState`; rows: (lane, position_m,
     speed_mps, speed_var_mps2, length_m) per track or vehicle."""
     ego_array = np.array(
         [ego.position_m, ego.speed_mps, ego.accel_mps2, ego.lane, ego.lateral[1]], dtype=np.float32

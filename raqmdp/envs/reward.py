@@ -1,4 +1,4 @@
-"""The environments' reward: minus the planner's step cost (`raqmdp.costs`, the same
+"""The environments' reward: minus the planner's step cost (`raqmdp.tree.costs`, the same
 kernels the tree sums) of what happened over one 0.5 s decision interval, on SUMO's truth.
 
 Per interval: speed (v at its end against v_des), hard braking and jerk of the interval's
@@ -15,13 +15,13 @@ import math
 
 import numpy as np
 
-from ..costs import brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k, speed_cost_k
-from ..jit import BIG
-from ..road import N_COLUMNS
+from ..tree.costs import brake_cost_k, jerk_cost_k, lane_change_cost_k, object_costs_k, speed_cost_k
+from ..tree.jit import BIG
+from ..tree.road import N_COLUMNS
 
 
 def vehicle_rows(world, lanes: set[int]) -> np.ndarray:
-    """float64 [K, 5] object rows (raqmdp.road) of the true vehicles in `lanes`."""
+    """float64 [K, 5] object rows (raqmdp.tree.road) of the true vehicles in `lanes`."""
     rows = [
         (v.position_m, v.speed_mps, v.length_m, min(max(v.road_from_m, -BIG), BIG), v.road_lane)
         for v in world.others

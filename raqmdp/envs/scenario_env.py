@@ -22,14 +22,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..belief import EgoState
 from ..cosim.episode import EpisodeConfig
 from ..cosim.episode_config import episode_actions
 from ..cosim.scenario import load_scenario
 from ..cosim.stepping import DecisionPoint, Episode
 from ..params import kernel_params
-from ..planner import Decision
-from ..planners import planner_spec
+from ..planning.belief import EgoState
+from ..planning.planner import Decision
+from ..planning.registry import planner_spec
 from . import observation
 from .reward import interval_cost
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..world import WorldSnapshot
+from .occlusion import known_blockers, lane_hidden_from_m
 from .sensor import (
     EPISODE_STREAMS,
     PERCEPTION_STREAM,
@@ -27,7 +28,6 @@ from .sensor import (
     paper_realization_seed,
     perception_rng,
 )
-from .occlusion import known_blockers, lane_hidden_from_m
 from .tracker import SpeedFilter, Track, Tracker, TrackerParams
 
 __all__ = [

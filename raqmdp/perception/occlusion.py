@@ -30,11 +30,11 @@ choice, not a measurement; docs/sensor_model.md).
 
 Lanes (`lane_hidden_from_m`): the first road coordinate s along a lane's centre line at
 which the straight line from S to the centre line is blocked, for the belief's prior
-object where the sensor cannot see (raqmdp.baselines). The blockers given there must be
+object where the sensor cannot see (raqmdp.planning.baselines). The blockers given there must be
 what the sensor knows (the map's occluders and the outlines of vehicles it sees), never
 a hidden vehicle's truth.
 
-Kernels through raqmdp.jit.kernel; fastmath assumes no NaN or inf, so the wrappers reject
+Kernels through raqmdp.tree.jit.kernel; fastmath assumes no NaN or inf, so the wrappers reject
 non-finite input and the kernels use BIG for "never".
 """
 
@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import BIG, kernel
+from ..tree.jit import BIG, kernel
 from ..world import WorldSnapshot
 
 DEFAULT_MIN_VISIBLE_SHARE = 0.4  # see the module docstring

@@ -157,7 +157,7 @@ class SpeedFilter:
 
 def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
     """`flt.predict(dt)` of each pair, as one stacked product (np.matmul of the [n, 3, 3]
-    stack runs the same kernel per slice: the same bits, tests/test_truth.py)."""
+    stack runs the same kernel per slice: the same bits, tests/cosim/test_truth.py)."""
     pairs = [(flt, dt) for flt, dt in zip(filters, dts) if dt > 0]
     if len(pairs) < 2:
         for flt, dt in pairs:

@@ -28,7 +28,7 @@ import numpy as np
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
 from raqmdp.actions import LANE_CHANGE_SEVEN, LANE_KEEP_FIVE, ActionSpace
 from raqmdp.perception.occlusion import snapshot_sight, vehicle_outlines, visible_shares
-from raqmdp.road import Road
+from raqmdp.tree.road import Road
 from raqmdp.world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
 
 

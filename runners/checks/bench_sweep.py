@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..sweeps.grid import load_grid
+from ..sweeps.grid_file import load_grid
 from ..sweeps.sweep import DEFAULT_EPISODE_FN, run_configs
 from ..sweeps.table import provenance
 

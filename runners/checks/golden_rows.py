@@ -7,7 +7,7 @@ episode loop as one stepping core, driven by `run_episode` and by `raqmdp.envs`.
 Each case is a `runners.sweeps.episodes.run_episode` config; every column is compared
 exactly except the timing ones and the provenance (`IGNORED`). Prints the differing
 columns per case and "k/n rows identical"; exit status 1 if any differs.
-tests/test_golden_rows.py runs the same comparison.
+tests/cosim/test_golden_rows.py runs the same comparison.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-from raqmdp.intention import INTENTION_COLUMNS
+from raqmdp.planning.intention import INTENTION_COLUMNS
 
 CONFIG = {
     "scenario": "highway-ramp-yield",

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner
-from raqmdp.planner import combine
+from raqmdp.planning.planner import combine
 
 MERGE_M = 300.0
 QUERIES = 6667  # one sample's share of 20K over three sigma points

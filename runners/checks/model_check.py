@@ -1,7 +1,7 @@
 """How far the executed step is from the step the tree planned: \
 `python -m runners.checks.model_check`.
 
-The tree and the motion planner share one acceleration model (`raqmdp.models`), but the
+The tree and the motion planner share one acceleration model (`raqmdp.tree.models`), but the
 motion planner also limits jerk, may override an interval's lower bound for safety, and
 re-evaluates the model at 20 Hz where the tree holds the acceleration for the 0.5 s step;
 SUMO integrates the result. For every decision of a few real episodes this compares the
@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 from raqmdp.actions import LANE_KEEP_FIVE
-from raqmdp.models import advance, lane_keep_acceleration, reference_acceleration
+from raqmdp.tree.models import advance, lane_keep_acceleration, reference_acceleration
 
 from ..sweeps.episodes import run_episode
 

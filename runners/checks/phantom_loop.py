@@ -14,10 +14,10 @@ import argparse
 import sys
 
 from raqmdp import PlannerConfig, RAQMDPPlanner
-from raqmdp.baselines import BeliefContext, build_belief
-from raqmdp.belief import EgoState
-from raqmdp.models import advance, lane_keep_acceleration
-from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
+from raqmdp.planning.baselines import BeliefContext, build_belief
+from raqmdp.planning.belief import EgoState
+from raqmdp.planning.profiles import DEFAULT_PROFILE, cost_profile
+from raqmdp.tree.models import advance, lane_keep_acceleration
 
 DECISIONS = 80
 STEP_S = 0.5

@@ -98,7 +98,7 @@ def _last(df: pd.DataFrame, columns: list[str] | None = None) -> pd.DataFrame:
 
 
 def against(rev: str, tables: list[str], by_config: bool = False) -> int:
-    from ..sweeps.grid import CONFIG_COLUMNS
+    from ..sweeps.grid_file import CONFIG_COLUMNS
 
     bad = total = 0
     for table in tables:

@@ -68,7 +68,7 @@ import json, sys, time
 config = json.loads(sys.argv[1])
 from runners.sweeps.episodes import prepare_episode, row_of
 from raqmdp.cosim.episode import run_episode
-import raqmdp.planner as planner_module
+import raqmdp.planning.planner as planner_module
 decide_s = [0.0]
 original = planner_module.RAQMDPPlanner.decide
 def timed(self, *a, **k):

@@ -32,9 +32,9 @@ import pandas as pd  # noqa: E402
 
 from raqmdp import Belief, EgoState, ObjectEstimate, PlannerConfig, RAQMDPPlanner  # noqa: E402
 from raqmdp.actions import ACTION_SPACES  # noqa: E402
-from raqmdp.allocation import HALVING, HalvingSettings  # noqa: E402
-from raqmdp.planners import PlannerContext  # noqa: E402
-from raqmdp.road import Road  # noqa: E402
+from raqmdp.planning.allocation import HALVING, HalvingSettings  # noqa: E402
+from raqmdp.planning.registry import PlannerContext  # noqa: E402
+from raqmdp.tree.road import Road  # noqa: E402
 
 from .stats import markdown_table  # noqa: E402
 
@@ -409,7 +409,7 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
         + ", ".join(f"{v} from {k}" for k, v in sources.items())
         + "; tests/data/recorded_beliefs.json). Reference: 200K queries, epsilon 1, "
         "even split. Regret in cost units (the reference's score of its choice minus "
-        "of the rule's). Rules: raqmdp/allocation.py, docs/allocation.md. Written by "
+        "of the rule's). Rules: raqmdp/planning/allocation.py, docs/allocation.md. Written by "
         "`raqmdp reproduce` (runners/paper/allocation_study.py).",
         "",
         f"The halves: within each recorded episode, blocks of {HALF_BLOCK} consecutive "

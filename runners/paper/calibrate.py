@@ -33,12 +33,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from raqmdp.models import safe_distance
-from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
+from raqmdp.planning.profiles import DEFAULT_PROFILE, cost_profile
+from raqmdp.tree.models import safe_distance
 
+from ..sweeps.sweep import run_configs
 from .exp1 import RANGES_M, SCENARIO, TABLE_RANGE_M
 from .stats import markdown_table
-from ..sweeps.sweep import run_configs
 
 GRID = {
     "cost_speed": (5.0, 10.0, 20.0),

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from raqmdp.models import safe_distance
+from raqmdp.tree.models import safe_distance
 
-from .exp1 import TABLE_RANGE_M
 from ..sweeps.statuses import OK, latest
+from .exp1 import TABLE_RANGE_M
 
 V_DESIRED = 29.17
 

@@ -18,13 +18,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from raqmdp.models import safe_distance  # noqa: E402
 from raqmdp.params import IDMParams  # noqa: E402
+from raqmdp.tree.models import safe_distance  # noqa: E402
 
-from .plots import speed_over_time  # noqa: E402
-from .grids import axis, grid_configs  # noqa: E402
-from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
+from .plots import speed_over_time  # noqa: E402
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
+from .study_grids import axis, grid_configs  # noqa: E402
 
 SCENARIO = "stationary-object"
 GRIDS = ("exp1_range.toml", "exp1_alpha.toml", "exp1_epsilon.toml", "exp1_width.toml")

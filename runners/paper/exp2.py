@@ -20,10 +20,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .plots import merge_over_time  # noqa: E402
-from .grids import axis, grid_configs  # noqa: E402
-from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
+from .plots import merge_over_time  # noqa: E402
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
+from .study_grids import axis, grid_configs  # noqa: E402
 
 SCENARIO = "highway-ramp"
 PLANNERS = ("mcts-genie", "mcts-noisy", "ra-qmdp")

@@ -24,13 +24,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
 import numpy as np
 import pandas as pd  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from .grids import grid_configs  # noqa: E402
-from .stats import markdown_table, mean_ci  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
+from .stats import markdown_table, mean_ci  # noqa: E402
+from .study_grids import grid_configs  # noqa: E402
 
 GRIDS = ("exp3_object.toml", "exp3_highway.toml", "exp3_ramp.toml")
 YIELD_GRID = "exp3_ramp_yield.toml"  # experiment 2's ramp with Yield, and without (paired)

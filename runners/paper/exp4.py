@@ -22,9 +22,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from .grids import GRID_DIR, grid_configs  # noqa: E402
-from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
+from .study_grids import GRID_DIR, grid_configs  # noqa: E402
 
 GRIDS = {
     "hazard-cut-out": "exp4_cut_out.toml",

@@ -2,12 +2,12 @@
 
     python -m runners.paper.halving_calibration [--out tests/data/halving_calibration.csv]
 
-Every candidate of `CANDIDATES` (raqmdp.allocation.HalvingSettings) decides every belief
+Every candidate of `CANDIDATES` (raqmdp.planning.allocation.HalvingSettings) decides every belief
 of the tuning half (`allocation_study.halves`) at `QUERIES` queries; each is scored by
 its mean regret against the study's 200K-query reference (the same seeds as the study).
 The chosen settings are the lowest mean regret, ties to the earlier candidate (Karnin's
-own settings come first); `raqmdp.allocation.HALVING` must be them
-(tests/test_allocation_halving.py checks it against the committed table). The held-out
+own settings come first); `raqmdp.planning.allocation.HALVING` must be them
+(tests/planning/test_allocation_halving.py checks it against the committed table). The held-out
 half is never decided here.
 """
 
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from raqmdp.allocation import HalvingSettings
+from raqmdp.planning.allocation import HalvingSettings
 
 from . import allocation_study as study
 from .stats import markdown_table

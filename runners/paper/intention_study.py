@@ -20,10 +20,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .grids import axis, grid_configs  # noqa: E402
-from .stats import markdown_table, mean_ci  # noqa: E402
 from ..checks.intention_calibration import expected_calibration_error, reliability  # noqa: E402
 from ..sweeps.statuses import OK, latest  # noqa: E402
+from .stats import markdown_table, mean_ci  # noqa: E402
+from .study_grids import axis, grid_configs  # noqa: E402
 
 GRID = "exp2_intention.toml"
 SEEDS, SEEDS_QUICK = 50, 10

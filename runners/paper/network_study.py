@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from .grids import grid_configs
-from .stats import fmt_ci, markdown_table, mean_ci
 from ..sweeps.statuses import OK, latest
+from .stats import fmt_ci, markdown_table, mean_ci
+from .study_grids import grid_configs
 
 GRID = "exp2_curved_ramp.toml"
 STRAIGHT, CURVED = "highway-ramp", "curved-ramp"

@@ -20,6 +20,11 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
+from ..sweeps.episodes import run_episode
+from ..sweeps.progress import Progress
+from ..sweeps.scenarios import identify
+from ..sweeps.sweep import SweepInterrupted, run_configs
+from ..sweeps.table import provenance
 from . import (
     allocation_study,
     calibrate,
@@ -33,11 +38,6 @@ from . import (
     sensitivity,
 )
 from .claims import write_readme
-from ..sweeps.episodes import run_episode
-from ..sweeps.progress import Progress
-from ..sweeps.scenarios import identify
-from ..sweeps.sweep import SweepInterrupted, run_configs
-from ..sweeps.table import provenance
 
 log = logging.getLogger(__name__)
 
@@ -199,7 +199,7 @@ def nearest_candidates(n: int | None) -> list[dict]:
     """The calibration's candidates, the default profile's weights first, then by how many
     weights differ from them (a quick run keeps the first n: the default and its
     neighbours)."""
-    from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
+    from raqmdp.planning.profiles import DEFAULT_PROFILE, cost_profile
 
     default = cost_profile(DEFAULT_PROFILE).weights
     steps = {k: list(v) for k, v in calibrate.GRID.items()}

@@ -1,6 +1,6 @@
 """Other risk measures beside the paper's mean-variance (issue 14, part 3).
 
-RA-QMDP with the score of `raqmdp.risk` set to mean-variance (alpha), CVaR_beta or the
+RA-QMDP with the score of `raqmdp.planning.risk` set to mean-variance (alpha), CVaR_beta or the
 lower confidence bound (kappa), each at three levels, on experiment 1 (R = 40, 60, 80 m)
 and experiment 2 (the Monte Carlo noise seeds), seed-matched with the experiments.
 Outputs (results/): risk_episodes.csv, risk_measures.csv, risk_measures.md,
@@ -18,12 +18,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from raqmdp.models import safe_distance  # noqa: E402
+from raqmdp.tree.models import safe_distance  # noqa: E402
 
+from ..sweeps.statuses import OK, latest  # noqa: E402
 from .exp1 import SCENARIO as EXP1_SCENARIO  # noqa: E402
 from .exp2 import SCENARIO as EXP2_SCENARIO  # noqa: E402
 from .stats import markdown_table, mean_ci  # noqa: E402
-from ..sweeps.statuses import OK, latest  # noqa: E402
 
 # (label, config keys of the risk measure)
 VARIANTS = (
@@ -213,7 +213,7 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     text = [
         "# Risk measures beside mean-variance (RA-QMDP, epsilon = 1)",
         "",
-        "Formulas in `raqmdp/risk.py` and docs/planner.md. Experiment 1: mean speed "
+        "Formulas in `raqmdp/planning/risk.py` and docs/planner.md. Experiment 1: mean speed "
         f"before detection v [m/s] and s*(v, 0) [m] at R = 40, 60, 80 m ({n1} seeds); "
         "experiment 2: mean speed to the merge, headway at the merge and minimum time "
         f"headway [s] over {int(table['exp2_n'].max())} noise seeds. Written by "

@@ -1,7 +1,7 @@
 """Experiment 1's sensitivity to the choices the paper leaves open (issue 10, item 2).
 
 Configurations: cost profile (raqmdp/data/cost_profiles.toml) x tree backup x where the
-undetected object is placed (`raqmdp.baselines.PHANTOM_MODELS`); in each, the planners of
+undetected object is placed (`raqmdp.planning.baselines.PHANTOM_MODELS`); in each, the planners of
 `VARIANTS` at the sensor ranges `RANGES_M`, seed-matched. Every configuration's claims of
 section 4.1 get their verdicts from `runners.paper.claims.exp1_verdicts`, the rules of
 results/README.md, plus the trade-off criteria of `tradeoff` (what the testbed must show
@@ -22,13 +22,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from raqmdp.models import safe_distance  # noqa: E402
 from raqmdp.params import IDMParams  # noqa: E402
+from raqmdp.tree.models import safe_distance  # noqa: E402
 
+from ..sweeps.statuses import latest  # noqa: E402
 from .claims import exp1_verdicts  # noqa: E402
 from .exp1 import SCENARIO, TABLE_RANGE_M, _summarise  # noqa: E402
 from .stats import markdown_table  # noqa: E402
-from ..sweeps.statuses import latest  # noqa: E402
 
 PROFILES = ("calibrated", "testbed-v1", "plain")
 BACKUPS = ("max", "mean")

@@ -1,6 +1,6 @@
 """One episode from a flat config dict to one episode-table row (docs/sweeps.md).
 
-Config keys are the table's column names (`runners.sweeps.grid.FIELDS`): scenario, planner,
+Config keys are the table's column names (`runners.sweeps.grid_file.FIELDS`): scenario, planner,
 alpha, epsilon, sensor_range_m, queries, depth, seed, detection_width_m, speed_noise_mps,
 ego_start_offset_m, traffic_density, and the planner's open choices: \
 cost_profile (a named profile of
@@ -19,14 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from raqmdp import __version__
-from raqmdp.intention import INTENTION_COLUMNS
-from raqmdp.planners import planner_spec
 from raqmdp.params import PlannerConfig
-
-from raqmdp.profiles import DEFAULT_PROFILE, cost_profile
+from raqmdp.planning.intention import INTENTION_COLUMNS
+from raqmdp.planning.profiles import DEFAULT_PROFILE, cost_profile
+from raqmdp.planning.registry import planner_spec
 
 from .fields import BY_NAME
-from .grid import CONFIG_COLUMNS, COST_KEYS, episode_key, validate_config
+from .grid_file import CONFIG_COLUMNS, COST_KEYS, episode_key, validate_config
 
 COLUMNS = (
     "scenario",
@@ -111,7 +110,7 @@ DEFAULTS = {"scenario": "stationary-object", "planner": "ra-qmdp", "seed": 0}
 def checked_config(config: dict) -> dict:
     """The config with every value checked by its field's declaration and the required
     fields' defaults filled in (ValueError naming the key)."""
-    from .grid import GridError
+    from .grid_file import GridError
 
     unknown = set(config) - set(CONFIG_COLUMNS)
     if unknown:
@@ -128,12 +127,12 @@ def build_config(config: dict, given: dict | None = None):
     """Validate a config dict and build the EpisodeConfig (ValueError names the key).
 
     Every value is checked by the one declaration of its field (`runners.sweeps.fields`,
-    `runners.sweeps.grid.validate_config`); each goes where its declaration's target says:
+    `runners.sweeps.grid_file.validate_config`); each goes where its declaration's target says:
     PlannerConfig.<x>, SensorParams.<x> (a scenario override), CostWeights.<x> (over the
     profile's), or the episode's own fields.
     """
     from raqmdp.cosim.episode import EpisodeConfig
-    from raqmdp.cosim.intention import IntentionConfig
+    from raqmdp.cosim.merger_intention import IntentionConfig
     from raqmdp.cosim.scenario import load_scenario, with_overrides
 
     given = checked_config(config) if given is None else given
@@ -232,7 +231,7 @@ def config_columns(episode) -> dict:
 def intention_config_columns(episode, tree: bool) -> dict:
     """intention, yield_share and intention_prior where they apply: a scenario with a
     merging vehicle (the estimate runs and is recorded), yield_share one with [intention]."""
-    from raqmdp.cosim.intention import read_intention
+    from raqmdp.cosim.merger_intention import read_intention
 
     scenario = episode.scenario
     if scenario.object_with_role("merging-vehicle") is None or scenario.merge is None:

@@ -1,7 +1,7 @@
 """Every episode config field, declared once: name, kind, what is allowed, help, where it
-goes. The grid's validation (`runners.sweeps.grid.normalize_value`), the `raqmdp run` flags
+goes. The grid's validation (`runners.sweeps.grid_file.normalize_value`), the `raqmdp run` flags
 (`--<name with dashes>`, plus older aliases), the table's config columns (in this order)
-and `runners.sweeps.episodes.build_config` all read this table; `tests/test_fields.py` walks it.
+and `runners.sweeps.episodes.build_config` all read this table; `tests/runners/sweeps/test_fields.py` walks it.
 
 kind: "str", "planner", "choice" (one of `CHOICES[name]`), "outputs" (a comma-separated
 subset of `SUMO_OUTPUTS`), "args" (SUMO options, split like a shell), "int>=0", "int>=1",
@@ -15,13 +15,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from raqmdp.actions import ACTION_SPACES
-from raqmdp.allocation import ROOT_RULES, SPLITS
-from raqmdp.baselines import PHANTOM_MODELS
-from raqmdp.intention import INTENTION_MODES
 from raqmdp.params import DOMINATED, MAX_DEPTH, MAX_QUERIES
-from raqmdp.planners import BUILT_IN
-from raqmdp.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
-from raqmdp.risk import RISK_MEASURES
+from raqmdp.planning.allocation import ROOT_RULES, SPLITS
+from raqmdp.planning.baselines import PHANTOM_MODELS
+from raqmdp.planning.intention import INTENTION_MODES
+from raqmdp.planning.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
+from raqmdp.planning.registry import BUILT_IN
+from raqmdp.planning.risk import RISK_MEASURES
 
 from .plugins import WHAT as PLUGIN
 from .sumo_args import ALLOWED as SUMO_ARGS_ALLOWED
@@ -75,7 +75,7 @@ DECLARATIONS: tuple[Field, ...] = (
         "planner",
         "one of " + ", ".join(BUILT_IN) + " or 'package.module:Name' (" + PLUGIN + ")",
         "the behavior planner (docs/planner_plugins.md); default ra-qmdp",
-        "raqmdp.planners.planner_spec",
+        "raqmdp.planning.registry.planner_spec",
     ),
     Field(
         "alpha",
@@ -166,7 +166,7 @@ DECLARATIONS: tuple[Field, ...] = (
         "one of " + ", ".join(profile_names()),
         f"named cost weights and UCT constant (default {DEFAULT_PROFILE}; "
         "raqmdp/data/cost_profiles.toml)",
-        "raqmdp.profiles.cost_profile",
+        "raqmdp.planning.profiles.cost_profile",
     ),
     *(
         Field(
@@ -228,7 +228,7 @@ DECLARATIONS: tuple[Field, ...] = (
         "choice",
         "one of " + ", ".join(ROOT_RULES),
         "how the root spends the queries: the paper's epsilon-greedy, racing or "
-        "Sequential Halving (halving) on the risk-averse score (raqmdp/allocation.py, "
+        "Sequential Halving (halving) on the risk-averse score (raqmdp/planning/allocation.py, "
         "docs/allocation.md)",
         "PlannerConfig.root_rule",
     ),

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from .grid import GridError, episode_key
+from .grid_file import GridError, episode_key
 from .scenarios import ScenarioIdentity
 from .table import EpisodeTable, provenance, revision_of
 

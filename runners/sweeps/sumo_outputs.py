@@ -21,7 +21,6 @@ from pathlib import Path
 
 from .sumo_args import PER_EPISODE
 
-
 EPISODE_FIELD = PER_EPISODE  # in a sumo_args word: <dir>/<episode_key>
 OPTIONS = {
     "fcd": ["--fcd-output"],

@@ -19,10 +19,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from .executors import DaskExecutor, ExecutorError, LocalExecutor
-from .worker import DEFAULT_MAX_EPISODES
 from .episodes import sumo_output_dir
-from .grid import (
+from .executors import DaskExecutor, ExecutorError, LocalExecutor
+from .grid_file import (
     CONFIG_COLUMNS,
     DEFAULT_TIMEOUT_S,
     MAX_EPISODES,
@@ -34,11 +33,12 @@ from .grid import (
     validate_config,
 )
 from .inputs import InputError, OneLineParser, check_output_dir, number, values_joined
-from .sumo_args import sumo_rejects
 from .plan import Plan, as_simulated, identities_of, plan_of
-from .scenarios import identify
 from .progress import Progress
+from .scenarios import identify
+from .sumo_args import sumo_rejects
 from .table import PROVENANCE_COLUMNS, EpisodeTable, TableError
+from .worker import DEFAULT_MAX_EPISODES
 
 log = logging.getLogger(__name__)
 
@@ -177,8 +177,8 @@ def run_configs(
 ) -> SweepSummary:
     """Run each config not yet finished in the table at `out_path`, one row each.
 
-    configs: episode config dicts (keys of `runners.sweeps.grid.FIELDS`); checked before anything
-        runs (`GridError`, naming `source`). Duplicates (same key) run once.
+    configs: episode config dicts (keys of `runners.sweeps.grid_file.FIELDS`); checked before
+        anything runs (`GridError`, naming `source`). Duplicates (same key) run once.
     workers: concurrent episode processes on this machine (default os.cpu_count()).
     scheduler: address of a Dask scheduler; if given, episodes run on that cluster.
     episode_fn: "module:function" taking a config dict and returning a row dict.
@@ -237,7 +237,7 @@ def warm_kernels() -> bool:
     """On a cold kernel cache, compile the planner's kernels once in this process before
     the workers start (each worker would otherwise compile them itself, all at once);
     whether it compiled."""
-    from raqmdp import jit
+    from raqmdp.tree import jit
 
     if not jit.is_cold():
         return False

@@ -27,7 +27,8 @@ import time
 from pathlib import Path
 from typing import Any, Mapping
 
-from .grid import CONFIG_COLUMNS
+from .grid_file import CONFIG_COLUMNS
+from .statuses import OK, normalized
 from .table_format import (
     BOM,
     CHECK_COLUMN,
@@ -42,7 +43,6 @@ from .table_format import (
     tail_is_row,
     torn_header,
 )
-from .statuses import OK, normalized
 
 try:
     import fcntl
