@@ -212,74 +212,99 @@ def build_belief(
     tracks = nearest_in_lane(
         tracks, ego.position_m, context.nearest_per_lane, lambda t: track_lane(t)[0]
     )
-    objects: list[ObjectEstimate] = []
-    variances: list[float] = []
     if planner == "mcts-genie":
         if truth is None:
             raise ValueError("mcts-genie needs the true world state")
-        interest = set(objects_of_interest)
-        track_ids = {t.id for t in tracks}
-        seen = [
-            v
-            for v in truth.others
-            if (
-                v.road_lane in wanted
-                if wanted is not None
-                else v.id in interest or v.id in track_ids
-            )
-        ]
-        seen_ids = set(
-            id(v)
-            for v in nearest_in_lane(
-                seen, ego.position_m, context.nearest_per_lane, lambda v: v.road_lane
-            )
-        )
-        for v in sorted(truth.others, key=lambda v: v.id):
-            if id(v) not in seen_ids:
-                continue
-            objects.append(
-                ObjectEstimate(
-                    v.id, v.position_m, v.speed_mps, v.length_m, v.road_from_m, lane=v.road_lane
-                )
-            )
-            variances += [0.0, 0.0]
+        objects = _truth_objects(ego, tracks, context, truth, wanted, set(objects_of_interest))
+        variances = [0.0, 0.0] * len(objects)
     else:
-        for t in tracks:
-            lane, lane_from = track_lane(t)
-            objects.append(
-                ObjectEstimate(t.id, t.position_m, t.speed_mps, t.length_m, lane_from, lane=lane)
-            )
-            if planner == "ra-qmdp":
-                variances += [float(getattr(t, "position_var_m2", 0.0)), float(t.speed_var_mps2)]
-            else:
-                variances += [0.0, 0.0]
-        p = phantom_probability(planner, context)
-        free = set(phantom_lanes_free(ego, tracks, context.phantom_lanes)) if p > 0 else set()
-        for lane in context.phantom_lanes if p > 0 else ():
-            if lane in free:
-                lane_gap = context.phantom_gap_m(lane, ego.position_m)
-            else:  # a tracked vehicle ahead: a prior only where the view past it is
-                # blocked, and not inside it (beyond its front)
-                lane_gap = context.hidden_gap_m(
-                    lane, ego.position_m, _nearest_front_m(ego, tracks, lane)
-                )
-            if math.isinf(lane_gap):
-                continue
-            stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"
-            for name, gap, prob in phantom_placements(context, p, lane_gap):
-                front = ego.position_m + gap + context.phantom_length_m
-                objects.append(
-                    ObjectEstimate(
-                        name.replace("phantom", stem, 1),
-                        front,
-                        0.0,
-                        context.phantom_length_m,
-                        IN_LANE,
-                        existence_prob=prob,
-                        group=stem if prob < 1.0 else "",
-                        lane=lane,
-                    )
-                )
-                variances += [0.0, 0.0]
+        objects, variances = _track_objects(planner, tracks)
+        phantoms = _phantom_objects(planner, ego, tracks, context)
+        objects += phantoms
+        variances += [0.0, 0.0] * len(phantoms)
     cov = np.diag(variances) if variances else None
     return Belief(ego, tuple(objects), cov, road=context.road)
+
+
+def _truth_objects(
+    ego: EgoState,
+    tracks: list,
+    context: BeliefContext,
+    truth: WorldSnapshot,
+    wanted: set[int] | None,
+    interest: set[str],
+) -> list[ObjectEstimate]:
+    """mcts-genie's objects: the true vehicles of the belief's lanes (every lane: the
+    objects of interest and the tracked ones), the nearest per lane, in id order."""
+    track_ids = {t.id for t in tracks}
+    seen = [
+        v
+        for v in truth.others
+        if (v.road_lane in wanted if wanted is not None else v.id in interest or v.id in track_ids)
+    ]
+    seen_ids = set(
+        id(v)
+        for v in nearest_in_lane(
+            seen, ego.position_m, context.nearest_per_lane, lambda v: v.road_lane
+        )
+    )
+    return [
+        ObjectEstimate(v.id, v.position_m, v.speed_mps, v.length_m, v.road_from_m, lane=v.road_lane)
+        for v in sorted(truth.others, key=lambda v: v.id)
+        if id(v) in seen_ids
+    ]
+
+
+def _track_objects(planner: str, tracks: list) -> tuple[list[ObjectEstimate], list[float]]:
+    """The tracks as objects, and their (position, speed) variances: the tracker's for
+    ra-qmdp, none for the baselines (their means only)."""
+    objects: list[ObjectEstimate] = []
+    variances: list[float] = []
+    for t in tracks:
+        lane, lane_from = track_lane(t)
+        objects.append(
+            ObjectEstimate(t.id, t.position_m, t.speed_mps, t.length_m, lane_from, lane=lane)
+        )
+        if planner == "ra-qmdp":
+            variances += [float(getattr(t, "position_var_m2", 0.0)), float(t.speed_var_mps2)]
+        else:
+            variances += [0.0, 0.0]
+    return objects, variances
+
+
+def _phantom_objects(
+    planner: str, ego: EgoState, tracks: list, context: BeliefContext
+) -> list[ObjectEstimate]:
+    """The phantoms of `planner`'s belief, lane by lane of `context.phantom_lanes` (none
+    when its phantom probability is 0)."""
+    p = phantom_probability(planner, context)
+    if not p > 0:  # not `p <= 0`: a NaN p(R) places no phantom either
+        return []
+    objects: list[ObjectEstimate] = []
+    free = set(phantom_lanes_free(ego, tracks, context.phantom_lanes))
+    for lane in context.phantom_lanes:
+        if lane in free:
+            lane_gap = context.phantom_gap_m(lane, ego.position_m)
+        else:  # a tracked vehicle ahead: a prior only where the view past it is
+            # blocked, and not inside it (beyond its front)
+            lane_gap = context.hidden_gap_m(
+                lane, ego.position_m, _nearest_front_m(ego, tracks, lane)
+            )
+        if math.isinf(lane_gap):
+            continue
+        stem = "phantom" if lane == ego.lane else f"phantom@lane{lane}"
+        for name, gap, prob in phantom_placements(context, p, lane_gap):
+            front = ego.position_m + gap + context.phantom_length_m
+            objects.append(
+                ObjectEstimate(
+                    name.replace("phantom", stem, 1),
+                    front,
+                    0.0,
+                    context.phantom_length_m,
+                    IN_LANE,
+                    existence_prob=prob,
+                    group=stem if prob < 1.0 else "",
+                    lane=lane,
+                )
+            )
+    return objects
