@@ -301,41 +301,10 @@ def _traffic(
         return None
     p.unknown("traffic", table, _TRAFFIC_FIELDS)
     lanes = frame.n_lanes if frame else 1
-    density = p.number(
-        table,
-        "traffic",
-        "density_per_km",
-        finite_nonnegative,
-        "a finite number >= 0 (vehicles per km per lane)",
+    density, lane_list, from_m, to_m = _traffic_where(
+        p, table, lanes, frame.length_m if frame else math.inf
     )
-    lane_list = p.lane_list(table, "traffic", "lanes", lanes)
-    length = frame.length_m if frame else math.inf
-    bounds = [
-        p.number(
-            table,
-            "traffic",
-            key,
-            lambda v: finite_nonnegative(v) and v <= length,
-            f"a finite number >= 0 [m] within the ego's route (0 .. {length:.2f})",
-        )
-        for key in ("from_m", "to_m")
-    ]
-    from_m, to_m = bounds
-    if from_m is not None and to_m is not None and to_m <= from_m:
-        p.add("traffic.to_m", f"{to_m} must be > from_m ({from_m})")
-    vtype = p.string(table, "traffic", "vtype")
-    route = p.string(table, "traffic", "route")
-    defined = route_definitions(routes)
-    for key, value, tags in (
-        ("vtype", vtype, ("vType", "vTypeDistribution")),
-        ("route", route, ("route",)),
-    ):
-        known = sorted(i for tag in tags for i in defined.get(tag, ()))
-        if value is not None and value not in known:
-            p.add(
-                f"traffic.{key}",
-                f"no {'/'.join(tags)} {value!r} in the route files; known: {known}",
-            )
+    vtype, route = _traffic_names(p, table, routes)
     clear = p.number(
         table,
         "traffic",
@@ -375,3 +344,52 @@ def _traffic(
     return TrafficSpec(
         density + 0.0, lane_list, from_m, to_m, vtype, route, clear, alongside, seed, inflow
     )
+
+
+def _traffic_where(
+    p: Problems, table: dict, lanes: int, length: float
+) -> tuple[float | None, tuple[int, ...] | None, float | None, float | None]:
+    """[traffic]'s density, lanes and stretch (from_m, to_m) of the ego's route, of
+    length `length` [m] (None: a problem, in p)."""
+    density = p.number(
+        table,
+        "traffic",
+        "density_per_km",
+        finite_nonnegative,
+        "a finite number >= 0 (vehicles per km per lane)",
+    )
+    lane_list = p.lane_list(table, "traffic", "lanes", lanes)
+    bounds = [
+        p.number(
+            table,
+            "traffic",
+            key,
+            lambda v: finite_nonnegative(v) and v <= length,
+            f"a finite number >= 0 [m] within the ego's route (0 .. {length:.2f})",
+        )
+        for key in ("from_m", "to_m")
+    ]
+    from_m, to_m = bounds
+    if from_m is not None and to_m is not None and to_m <= from_m:
+        p.add("traffic.to_m", f"{to_m} must be > from_m ({from_m})")
+    return density, lane_list, from_m, to_m
+
+
+def _traffic_names(
+    p: Problems, table: dict, routes: tuple[Path, ...]
+) -> tuple[str | None, str | None]:
+    """[traffic]'s vtype and route, each one the route files define (None: a problem)."""
+    vtype = p.string(table, "traffic", "vtype")
+    route = p.string(table, "traffic", "route")
+    defined = route_definitions(routes)
+    for key, value, tags in (
+        ("vtype", vtype, ("vType", "vTypeDistribution")),
+        ("route", route, ("route",)),
+    ):
+        known = sorted(i for tag in tags for i in defined.get(tag, ()))
+        if value is not None and value not in known:
+            p.add(
+                f"traffic.{key}",
+                f"no {'/'.join(tags)} {value!r} in the route files; known: {known}",
+            )
+    return vtype, route
