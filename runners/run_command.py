@@ -261,7 +261,7 @@ def _backend(args: argparse.Namespace):
     """libsumo, or sumo-gui through TraCI with --gui (the same episode, watched)."""
     if not args.gui:
         return None
-    from raqmdp.cosim.session import SumoBackend
+    from raqmdp.cosim.sumo_command import SumoBackend
 
     return SumoBackend.watch(
         50.0 if args.gui_delay is None else args.gui_delay, record_dir=args.record or ""

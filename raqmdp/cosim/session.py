@@ -1,13 +1,14 @@
 """The SUMO simulation of an episode, as a context manager.
 
 This is the only module that imports libsumo or traci (inside `SumoSession.start`, so
-importing raqmdp never needs them). The session reaches SUMO through its `SumoBackend`:
-in process through libsumo (the default), or through TraCI to a SUMO process of the
-eclipse-sumo wheel (`sumo`, or `sumo-gui` to watch the episode). Both expose one API, so
-the episode is the same code either way. libsumo runs one simulation per process: a
-second libsumo session started while one is running is refused with RuntimeError rather
-than silently replacing it. The connection belongs to the session (TraCI's module-level
-"current connection" is never switched).
+importing raqmdp never needs them). The session reaches SUMO through its `SumoBackend`
+(`raqmdp.cosim.sumo_command`, with the command line the session starts): in process
+through libsumo (the default), or through TraCI to a SUMO process of the eclipse-sumo
+wheel (`sumo`, or `sumo-gui` to watch the episode). Both expose one API, so the episode
+is the same code either way. libsumo runs one simulation per process: a second libsumo
+session started while one is running is refused with RuntimeError rather than silently
+replacing it. The connection belongs to the session (TraCI's module-level "current
+connection" is never switched).
 
     with SumoSession(load_scenario("highway-ramp"), seed=1) as sim:
         while not sim.ego_present():
@@ -32,13 +33,13 @@ import os
 import subprocess
 import tempfile
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
 from ..world import WorldSnapshot
 from .roadframe import RouteFrame
 from .scenario import Scenario, ScenarioError
+from .sumo_command import SumoBackend, sumo_command
 from .truth import TruthReader
 
 logger = logging.getLogger(__name__)
@@ -49,88 +50,9 @@ EGO_LANE_CHANGE_MODE = 0  # no lane change of SUMO's own for the ego
 SUMO_SPEED_MODE = 31  # SUMO's default: every safety check on (the `sumo` planner)
 SUMO_LANE_CHANGE_MODE = 1621  # SUMO's default lane-change mode (the `sumo` planner)
 SUMO_EGO_TYPE = "raqmdp-sumo-ego"  # the ego's vType under the `sumo` planner
-
-
-BACKENDS = ("libsumo", "traci")
 GUI_VIEW = "View #0"  # sumo-gui's main view
 TRACI_RETRIES = 5  # TraCI: connection attempts (1 s apart), and restarts of a SUMO that died
 _labels = itertools.count()  # TraCI connection labels, unique in the process
-
-
-@dataclass(frozen=True)
-class SumoBackend:
-    """How a session reaches SUMO.
-
-    kind: "libsumo" (in process, the default) or "traci" (a SUMO process of the
-    eclipse-sumo wheel over a socket); gui: run `sumo-gui` instead of `sumo` (TraCI only),
-    started at once and closed at the end; gui_delay_ms: sumo-gui's pause per step [ms]
-    (50 ms plays a 0.05 s step in real time; 0 as fast as it can draw). With the GUI the
-    view follows the ego (`raqmdp.cosim.gui`): window_px is sumo-gui's window size
-    (width, height) [px], zoom its zoom [%] (100: the whole net; the default shows
-    about 130 m of road across the default window), and record_dir, if set, where one \
-screenshot per decision and the
-    episode's MP4 go.
-    """
-
-    kind: str = "libsumo"
-    gui: bool = False
-    gui_delay_ms: float = 50.0
-    record_dir: str = ""
-    window_px: tuple[int, int] = (960, 540)
-    zoom: float = 1000.0
-
-    def __post_init__(self) -> None:
-        if self.kind not in BACKENDS:
-            raise ValueError(f"backend kind = {self.kind!r}: must be one of {', '.join(BACKENDS)}")
-        if self.gui and self.kind != "traci":
-            raise ValueError("gui = True needs kind 'traci': sumo-gui is driven over TraCI")
-        if not (math.isfinite(self.gui_delay_ms) and self.gui_delay_ms >= 0):
-            raise ValueError(f"gui_delay_ms = {self.gui_delay_ms!r}: must be a finite number >= 0")
-        if self.record_dir and not self.gui:
-            raise ValueError("record_dir needs gui = True: the screenshots are sumo-gui's")
-        if len(self.window_px) != 2 or not all(
-            isinstance(n, int) and 64 <= n <= 8192 for n in self.window_px
-        ):
-            raise ValueError(
-                f"window_px = {self.window_px!r}: must be two integers in "
-                "[64, 8192] (width, height)"
-            )
-        if not (math.isfinite(self.zoom) and self.zoom > 0):
-            raise ValueError(f"zoom = {self.zoom!r}: must be a finite number > 0")
-
-    @classmethod
-    def watch(cls, delay_ms: float = 50.0, record_dir: str = "") -> SumoBackend:
-        """sumo-gui through TraCI (recording into record_dir if given)."""
-        return cls("traci", gui=True, gui_delay_ms=delay_ms, record_dir=str(record_dir))
-
-    def binary(self) -> str:
-        """The SUMO program: "sumo" for libsumo (a name only: libsumo runs in process),
-        else the eclipse-sumo wheel's `sumo` or `sumo-gui` (never a system SUMO)."""
-        if self.kind == "libsumo":
-            return "sumo"
-        import sumo  # the eclipse-sumo wheel
-
-        return str(Path(sumo.SUMO_HOME) / "bin" / ("sumo-gui" if self.gui else "sumo"))
-
-    def options(self) -> list[str]:
-        """Options of this backend's program (sumo-gui's start, quit and delay)."""
-        if not self.gui:
-            return []
-        from .gui import settings_file
-
-        width, height = self.window_px
-        return [
-            "--start",
-            "true",
-            "--quit-on-end",
-            "true",
-            "--delay",
-            repr(float(self.gui_delay_ms)),
-            "--gui-settings-file",
-            str(settings_file()),
-            "--window-size",
-            f"{width},{height}",
-        ]
 
 
 class EgoNotPresent(RuntimeError):
@@ -181,30 +103,14 @@ class SumoSession:
 
     def command(self) -> list[str]:
         """The SUMO command line this session starts (its program: `SumoBackend.binary`)."""
-        args = [
-            self.backend.binary(),
-            "-c",
-            str(self.scenario.sumocfg),
-            "--step-length",
-            repr(self.step_s),
-            "--seed",
-            str(self.seed),
-            "--begin",
-            "0",
-            "--time-to-teleport",
-            "-1",
-            "--collision.action",
-            "warn",
-            "--collision.check-junctions",
-            "true",
-            "--no-step-log",
-            "true",
-            "--duration-log.disable",
-            "true",
-        ]
-        if not self._warnings:
-            args += ["--no-warnings", "true"]
-        return args + self.backend.options() + list(self._extra_args)
+        return sumo_command(
+            self.backend,
+            self.scenario.sumocfg,
+            self.step_s,
+            self.seed,
+            self._warnings,
+            self._extra_args,
+        )
 
     def start(self) -> SumoSession:
         in_process = self.backend.kind == "libsumo"

@@ -325,7 +325,7 @@ def run_episode(config: dict, *, keep_trace: bool = False, git_sha: str = "", ba
     """Run one episode; returns the row (and the trace when keep_trace).
 
     git_sha is left empty by default: the sweep driver fills provenance in once.
-    backend: a `raqmdp.cosim.session.SumoBackend` (default libsumo); not a config key:
+    backend: a `raqmdp.cosim.sumo_command.SumoBackend` (default libsumo); not a config key:
     the episode and its row are the same through every backend.
     """
     from raqmdp.cosim.episode import run_episode as run

@@ -202,7 +202,7 @@ def refusal(text: str) -> str | None:
 def _sumo_binary() -> str | None:
     """The eclipse-sumo wheel's `sumo` program (the co-simulation layer finds it)."""
     try:
-        from raqmdp.cosim.session import SumoBackend
+        from raqmdp.cosim.sumo_command import SumoBackend
 
         path = Path(SumoBackend("traci").binary())
     except (ImportError, AttributeError, TypeError, ValueError):

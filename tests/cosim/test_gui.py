@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 
 from raqmdp.cosim.scenario import load_scenario
-from raqmdp.cosim.session import SumoBackend, SumoSession
+from raqmdp.cosim.session import SumoSession
+from raqmdp.cosim.sumo_command import SumoBackend
 from runners import cli
 
 TIMING = {"decision_ms_median", "decision_ms_max"}
