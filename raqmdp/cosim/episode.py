@@ -18,13 +18,14 @@ from ..actions import LANE_KEEP_FIVE, ActionSpace
 from ..planning.belief import Belief, EgoState, ObjectEstimate
 from ..planning.planner import Decision, RAQMDPPlanner
 from ..planning.registry import BehaviorPlanner, PlannerContext, planner_spec
+from .decision_point import DecisionPoint  # noqa: F401 (API)
 from .episode_config import (
     EpisodeConfig,
     EpisodeResult,  # noqa: F401 (API)
     episode_actions,
     stream_seeds,
 )
-from .stepping import DECISION_EVERY, IDM_ACTION, DecisionPoint, Episode  # noqa: F401 (API)
+from .stepping import DECISION_EVERY, IDM_ACTION, Episode  # noqa: F401 (API)
 
 logger = logging.getLogger(__name__)
 

@@ -1,21 +1,37 @@
-"""The stepping core's rules that need no episode state (raqmdp.cosim.stepping): the
-motion planner's lead from the tracks, the EV's state for the planner, the lanes the
-planner can occupy, where a blocked view starts per lane, the trace's merger columns and
-whether a lane exists at the EV."""
+"""The stepping core's rules that need no episode state (raqmdp.cosim.stepping): a lane
+change under way, the motion planner's lead from the tracks, the EV's state for the
+planner, the lanes the planner can occupy, where a blocked view starts per lane, the
+trace's merger columns and whether a lane exists at the EV."""
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..actions import ActionSpace
 from ..planning.baselines import track_lane
 from ..planning.belief import EgoState
+from ..tree.road import LEAD_SWITCH
 
-if TYPE_CHECKING:
-    from .stepping import _LaneChange
+
+@dataclass
+class _LaneChange:
+    """A lane change under way in SUMO: from, to, and when it ends [s]."""
+
+    from_lane: int
+    to_lane: int
+    end_s: float
+
+    def remaining_steps(self, now_s: float, step_s: float) -> int:
+        return max(0, math.ceil((self.end_s - now_s) / step_s - 1e-9))
+
+    def lead_lanes(self, now_s: float, duration_s: float) -> set[int]:
+        """Whose lead the motion planner follows: both lanes' nearer one in the first
+        LEAD_SWITCH of the change, the target lane's after (as the tree, raqmdp.tree.road)."""
+        done = 1.0 - (self.end_s - now_s) / duration_s
+        return {self.to_lane} if done >= LEAD_SWITCH else {self.from_lane, self.to_lane}
 
 
 def _lead_from_tracks(

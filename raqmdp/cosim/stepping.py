@@ -3,7 +3,8 @@ DECISION_EVERY steps) -> motion planner (20 Hz) -> libsumo.
 
 `Episode` owns one episode's SUMO session, perception, metrics and trace. It runs the
 simulation up to the next decision point and hands over a `DecisionPoint` (the truth, the
-tracks and the belief a behavior planner gets); `act(decision)` executes the decision
+tracks and the belief a behavior planner gets, raqmdp.cosim.decision_point); the rules that
+need no episode state are raqmdp.cosim.step_rules'. `act(decision)` executes the decision
 there and runs on to the next point. Whoever decides drives it: the planner of the episode
 (`raqmdp.cosim.episode.run_episode`) or an agent (`raqmdp.envs`). The same decisions give
 the same episode, bit for bit, whoever makes them.
@@ -20,7 +21,6 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from time import perf_counter
 
@@ -28,12 +28,10 @@ import numpy as np
 
 from ..actions import Action, ActionSpace, HighLevel
 from ..perception import Perception, SensorParams, Track, perception_rng
-from ..planning.baselines import BeliefContext, build_belief
-from ..planning.belief import Belief, EgoState
 from ..planning.planner import Decision
 from ..planning.registry import planner_spec
-from ..tree.road import LEAD_SWITCH
 from ..world import WorldSnapshot
+from .decision_point import DecisionBelief, DecisionPoint
 from .episode_config import (
     EpisodeConfig,
     EpisodeResult,
@@ -49,11 +47,10 @@ from .occluders import read_occluders
 from .session import SumoSession
 from .step_rules import (
     _ego_state,
-    _hidden_from,
     _lane_here,
+    _LaneChange,
     _lead_from_tracks,
     _merging_columns,
-    _planner_lanes,
 )
 from .traffic import with_traffic
 
@@ -67,42 +64,6 @@ START_STEPS = 400  # steps SUMO may take to insert the ego
 # insertion, simulation steps, snapshots, perception (sensor, tracker, intention),
 # belief building, metrics and end rules, the trace
 PHASES = ("start", "sumo_step", "snapshot", "perception", "belief", "metrics", "trace")
-
-
-@dataclass(frozen=True)
-class DecisionPoint:
-    """What a behavior planner gets at one decision.
-
-    time_s: simulation time [s]. ego: the EV as the planner sees it (lane, a change under
-    way, the last step's acceleration). tracks: the sensor model's tracks (raqmdp.perception
-    Track, road frame, SI units). belief: the belief of the episode's planner kind (None
-    without a behavior planner). world: SUMO's truth (for metrics, genie beliefs and
-    rewards; a planner gets the belief).
-    """
-
-    time_s: float
-    ego: EgoState
-    tracks: tuple
-    belief: Belief | None
-    world: WorldSnapshot
-
-
-@dataclass
-class _LaneChange:
-    """A lane change under way in SUMO: from, to, and when it ends [s]."""
-
-    from_lane: int
-    to_lane: int
-    end_s: float
-
-    def remaining_steps(self, now_s: float, step_s: float) -> int:
-        return max(0, math.ceil((self.end_s - now_s) / step_s - 1e-9))
-
-    def lead_lanes(self, now_s: float, duration_s: float) -> set[int]:
-        """Whose lead the motion planner follows: both lanes' nearer one in the first
-        LEAD_SWITCH of the change, the target lane's after (as the tree, raqmdp.tree.road)."""
-        done = 1.0 - (self.end_s - now_s) / duration_s
-        return {self.to_lane} if done >= LEAD_SWITCH else {self.from_lane, self.to_lane}
 
 
 class Episode:
@@ -224,6 +185,17 @@ class Episode:
             self.sensor, perception_rng(self.config.seed), self.interest, occluders=occluders
         )
         self.road = sim.road()
+        self.beliefs = DecisionBelief(
+            self.spec.belief,
+            self.config,
+            self.sensor,
+            self.actions,
+            self.road,
+            self.perception,
+            sim.frame,
+            self.intention,
+            self.interest,
+        )
         self.start_s = sim.time_s
         if math.isfinite(self.sensor.tracking_range_m):
             sim.truth_range_m = TRUTH_RANGE_FACTOR * self.sensor.tracking_range_m
@@ -322,36 +294,11 @@ class Episode:
         belief = None
         if self.behavior:
             t0 = perf_counter()
-            belief = self._belief(ego_state, tracks, world)
+            belief = self.beliefs.build(ego_state, tracks, world)
             self.result.phase_s["belief"] += perf_counter() - t0
         if self.view is not None:
             self.view.on_decision(world, belief)
         return DecisionPoint(world.time_s, ego_state, tuple(tracks), belief, world)
-
-    def _belief(self, ego_state: EgoState, tracks, world: WorldSnapshot) -> Belief:
-        config, sensor, actions = self.config, self.sensor, self.actions
-        lanes = _planner_lanes(ego_state, self.road, actions)
-        context = BeliefContext(
-            sensor_range_m=sensor.range_m,
-            detection_at_range=config.detection_at_range,
-            phantom=config.phantom,
-            detection_width_m=sensor.detection_width_m,
-            phantom_lanes=lanes,
-            lanes=None if actions.changes_lanes else tuple(sorted(set(ego_state.lateral[:2]))),
-            road=self.road,
-            hidden_from_m=_hidden_from(self.perception, self._sumo.frame, world.ego, lanes, sensor)
-            if sensor.line_of_sight
-            else None,
-        )
-        belief = build_belief(
-            self.spec.belief,
-            ego_state,
-            tracks,
-            context,
-            truth=world,
-            objects_of_interest=self.interest,
-        )
-        return self.intention.cross(belief, self.spec.belief)
 
     def _drive(self) -> bool:
         """One simulation step under the current action; True when the episode ends."""

@@ -22,10 +22,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..cosim.decision_point import DecisionPoint
 from ..cosim.episode import EpisodeConfig
 from ..cosim.episode_config import episode_actions
 from ..cosim.scenario import load_scenario
-from ..cosim.stepping import DecisionPoint, Episode
+from ..cosim.stepping import Episode
 from ..params import kernel_params
 from ..planning.belief import EgoState
 from ..planning.planner import Decision
