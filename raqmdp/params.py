@@ -9,8 +9,10 @@ kernels receive them as the NamedTuples built by `kernel_params`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import NamedTuple
+
+from .rules import Rule, check_fields, ruled
 
 RISK_MEASURES = ("mean-variance", "cvar", "lcb")  # PlannerConfig.risk (raqmdp.planning.risk)
 
@@ -73,6 +75,10 @@ class IDMParams:
         )
 
 
+WEIGHT_MAX = 1e6  # cost weights and UCT's C: the tree's costs must stay finite
+WEIGHT = Rule("float", 0, WEIGHT_MAX, help="a weight of the per-step cost (docs/cost.md)")
+
+
 @dataclass(frozen=True)
 class CostWeights:
     """Weights of the per-step cost (paper section 4: safety, comfort, performance).
@@ -95,17 +101,17 @@ class CostWeights:
     any avoidable trajectory over the horizon.
     """
 
-    speed: float = 5.0
-    closeness: float = 20.0
-    crash: float = 1000.0
-    crash_per_mps: float = 50.0
-    hard_brake: float = 1.0
-    hard_brake_threshold_mps2: float = 2.0
-    jerk: float = 0.02
-    lane_change: float = 1.0
+    speed: float = ruled(5.0, WEIGHT)
+    closeness: float = ruled(20.0, WEIGHT)
+    crash: float = ruled(1000.0, WEIGHT)
+    crash_per_mps: float = ruled(50.0, WEIGHT)
+    hard_brake: float = ruled(1.0, WEIGHT)
+    hard_brake_threshold_mps2: float = ruled(2.0, Rule("float", 0, WEIGHT_MAX, unit="m/s^2"))
+    jerk: float = ruled(0.02, WEIGHT)
+    lane_change: float = ruled(1.0, WEIGHT)
 
     def __post_init__(self) -> None:
-        _check_finite_nonnegative(self, *(f.name for f in fields(self)))
+        check_fields(self)
 
 
 @dataclass(frozen=True)
@@ -133,31 +139,27 @@ class StopParams:
 
 MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.tree.mcts.TreeBuffers)
 MAX_DEPTH = 64
-DOMINATED = ("allowed", "excluded")  # PlannerConfig.dominated
+MAX_ROUNDS = 64  # racing / the adaptive split: beyond it a round has too few queries to rank
 MAX_TERMINAL_STEPS = 600  # 5 minutes of rollout at 0.5 s
+ALPHA_MAX = 1e6  # alpha * Var(Q) must stay finite (Var(Q) ~ 1e6 at most)
+KAPPA_MAX = 1e3  # lcb's standard deviations below the mean
+BACKUPS = ("max", "mean")  # PlannerConfig.backup
+ROOT_RULES = ("epsilon-greedy", "racing", "halving")  # PlannerConfig.root_rule (allocation)
+SPLITS = ("even", "adaptive")  # PlannerConfig.split (raqmdp.planning.allocation)
+DOMINATED = ("allowed", "excluded")  # PlannerConfig.dominated
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Tree-search and risk settings (paper sections 3-4).
+    """Tree-search and risk settings (paper sections 3-4); each field's rule (bounds,
+    allowed values, help) is declared with it, and `__post_init__` checks them.
 
-    depth: tree depth, planner steps (15 at 0.5 s = 7.5 s horizon).
-    step_s: planner step (the behavior planner runs at 2 Hz).
-    queries: tree queries per decision, split evenly over the belief samples (20K).
-    uct_c: C, exploration constant of the UCT bound, in cost units.
-    epsilon: epsilon of the epsilon-greedy rule at the root (1 = always least visited).
-    alpha: risk-aversion coefficient of eq. 1 (Q mean - alpha * Q variance).
-    discount: per-step discount of the cost (1 = plain sum over the horizon).
-    rollout_a_min_mps2 / rollout_a_max_mps2: the rollout policy's IDM clip, [-8, 0].
     backup: "max" (Bellman backup: Q(s, a) = r + gamma max(rollout(s'), max_a' Q(s', a')),
         exact for this deterministic model) or "mean" (average return of the queries
         through the edge, the textbook MCTS). See docs/planner.md for why max is default.
-    seed: seed of the planner's random stream (epsilon-greedy draws).
     risk: the decision's risk measure over the weighted per-sample Q (`raqmdp.planning.risk`):
         "mean-variance" (eq. 1, uses alpha), "cvar" (CVaR_risk_beta), "lcb"
         (Q mean - risk_kappa x Q standard deviation).
-    risk_beta: beta of CVaR in [0, 1] (1: the mean; 0: the worst sample).
-    risk_kappa: kappa of the lower confidence bound, >= 0.
     root_rule / split / rounds: how the queries are spent (`raqmdp.planning.allocation`): the
         paper's "epsilon-greedy" root and "even" split (defaults, one round), or "racing"
         at the root and/or an "adaptive" split over the samples, in `rounds` rounds, or
@@ -165,128 +167,98 @@ class PlannerConfig:
         `raqmdp.planning.allocation.HalvingSettings`, a planner argument).
     dominated: "allowed" (eq. 1's argmax over every action, the paper's) or "excluded"
         (over the actions no other action beats in every sample; `planner.combine`).
-    terminal_steps: the terminal value at the horizon, in planner steps: a state at depth
-        `depth` is worth the rollout policy continued for this many more steps (IDM
-        clipped to [rollout_a_min, rollout_a_max], the same cost, the objects driving on);
-        0 (default, the paper's): the horizon ends the sum (docs/planner.md).
+    terminal_steps: a state at depth `depth` is worth the rollout policy continued for
+        this many more steps (IDM clipped to [rollout_a_min, rollout_a_max], the same cost,
+        the objects driving on); 0 (the paper's): the horizon ends the sum (docs/planner.md).
     """
 
-    depth: int = 15
-    step_s: float = 0.5
-    queries: int = 20_000
-    uct_c: float = 10.0
-    epsilon: float = 1.0
-    alpha: float = 0.01
-    discount: float = 1.0
-    rollout_a_min_mps2: float = -8.0
+    depth: int = ruled(15, Rule("int", 1, MAX_DEPTH, unit="planner steps", help="tree depth"))
+    step_s: float = ruled(
+        0.5, Rule("float", 0, low_open=True, unit="s", help="planner step (2 Hz)")
+    )
+    queries: int = ruled(
+        20_000,
+        Rule("int", 1, MAX_QUERIES, help="tree queries per decision, split over the samples"),
+    )
+    uct_c: float = ruled(
+        10.0, Rule("float", 0, WEIGHT_MAX, help="UCT exploration constant C in cost units")
+    )
+    epsilon: float = ruled(
+        1.0,
+        Rule("float", 0, 1, help="root epsilon-greedy: share of least-visited picks"),
+    )
+    alpha: float = ruled(
+        0.01, Rule("float", 0, ALPHA_MAX, help="risk aversion alpha of eq. 1 (mean-variance)")
+    )
+    discount: float = ruled(
+        1.0, Rule("float", 0, 1, low_open=True, help="per-step discount (1: plain sum)")
+    )
+    rollout_a_min_mps2: float = -8.0  # the rollout policy's IDM clip, [-8, 0] [m/s^2]
     rollout_a_max_mps2: float = 0.0
-    backup: str = "max"
-    seed: int = 0
-    risk: str = "mean-variance"
-    risk_beta: float = 0.1
-    risk_kappa: float = 1.0
-    root_rule: str = "epsilon-greedy"
-    split: str = "even"
-    rounds: int = 8
-    terminal_steps: int = 0
-    dominated: str = "allowed"
+    backup: str = ruled(
+        "max", Rule("choice", choices=BACKUPS, help="tree backup: max (Bellman) or mean")
+    )
+    seed: int = ruled(0, Rule("int", 0, help="seed of the planner's epsilon-greedy draws"))
+    risk: str = ruled(
+        "mean-variance",
+        Rule("choice", choices=RISK_MEASURES, help="the decision's risk measure (eq. 1)"),
+    )
+    risk_beta: float = ruled(0.1, Rule("float", 0, 1, help="CVaR's tail share beta"))
+    risk_kappa: float = ruled(
+        1.0, Rule("float", 0, KAPPA_MAX, help="lcb: standard deviations below the mean")
+    )
+    root_rule: str = ruled(
+        "epsilon-greedy",
+        Rule(
+            "choice",
+            choices=ROOT_RULES,
+            help="how the root spends the queries: the paper's epsilon-greedy, racing or "
+            "Sequential Halving (halving) on the risk-averse score (docs/allocation.md)",
+        ),
+    )
+    split: str = ruled(
+        "even",
+        Rule(
+            "choice",
+            choices=SPLITS,
+            help="how the queries are split over the belief samples: even (the paper's) "
+            "or adaptive",
+        ),
+    )
+    rounds: int = ruled(
+        8,
+        Rule(
+            "int",
+            1,
+            MAX_ROUNDS,
+            help="search rounds of racing / the adaptive split (halving has its own phases)",
+        ),
+    )
+    terminal_steps: int = ruled(
+        0,
+        Rule(
+            "int",
+            0,
+            MAX_TERMINAL_STEPS,
+            help="terminal value at the horizon: the rollout policy continued this many "
+            "planner steps past depth (0: none, the paper's; docs/planner.md)",
+        ),
+    )
+    dominated: str = ruled(
+        "allowed",
+        Rule(
+            "choice",
+            choices=DOMINATED,
+            help="eq. 1's argmax over every action (allowed, the paper's) or only over those "
+            "no other action beats in every belief sample (excluded)",
+        ),
+    )
 
     def __post_init__(self) -> None:
-        name = "PlannerConfig"
-        for key in ("depth", "queries", "seed"):
-            value = getattr(self, key)
-            _check(
-                isinstance(value, int) and not isinstance(value, bool),
-                name,
-                key,
-                value,
-                "an integer",
-            )
-        _check(
-            1 <= self.depth <= MAX_DEPTH,
-            name,
-            "depth",
-            self.depth,
-            f"an integer in [1, {MAX_DEPTH}]",
-        )
-        _check(
-            1 <= self.queries <= MAX_QUERIES,
-            name,
-            "queries",
-            self.queries,
-            f"an integer in [1, {MAX_QUERIES}]",
-        )
-        _check(self.seed >= 0, name, "seed", self.seed, "an integer >= 0")
-        _check_finite_positive(self, "step_s")
-        _check_finite_nonnegative(self, "uct_c", "alpha")
-        _check(
-            isinstance(self.epsilon, (int, float)) and 0.0 <= self.epsilon <= 1.0,
-            name,
-            "epsilon",
-            self.epsilon,
-            "a number in [0, 1]",
-        )
-        _check(
-            isinstance(self.discount, (int, float)) and 0.0 < self.discount <= 1.0,
-            name,
-            "discount",
-            self.discount,
-            "a number in (0, 1]",
-        )
-        _check(self.backup in ("max", "mean"), name, "backup", self.backup, '"max" or "mean"')
-        _check(
-            self.risk in RISK_MEASURES,
-            name,
-            "risk",
-            self.risk,
-            "one of " + ", ".join(RISK_MEASURES),
-        )
-        _check(
-            isinstance(self.risk_beta, (int, float)) and 0.0 <= self.risk_beta <= 1.0,
-            name,
-            "risk_beta",
-            self.risk_beta,
-            "a number in [0, 1]",
-        )
-        _check_finite_nonnegative(self, "risk_kappa")
-        _check(
-            self.root_rule in ("epsilon-greedy", "racing", "halving"),
-            name,
-            "root_rule",
-            self.root_rule,
-            '"epsilon-greedy", "racing" or "halving"',
-        )
-        _check(
-            self.split in ("even", "adaptive"), name, "split", self.split, '"even" or "adaptive"'
-        )
-        _check(
-            isinstance(self.rounds, int)
-            and not isinstance(self.rounds, bool)
-            and 1 <= self.rounds <= 64,
-            name,
-            "rounds",
-            self.rounds,
-            "an integer in [1, 64]",
-        )
-        _check(
-            self.dominated in DOMINATED,
-            name,
-            "dominated",
-            self.dominated,
-            " or ".join(f'"{d}"' for d in DOMINATED),
-        )
-        _check(
-            isinstance(self.terminal_steps, int)
-            and not isinstance(self.terminal_steps, bool)
-            and 0 <= self.terminal_steps <= MAX_TERMINAL_STEPS,
-            name,
-            "terminal_steps",
-            self.terminal_steps,
-            f"an integer in [0, {MAX_TERMINAL_STEPS}]",
-        )
+        check_fields(self)
         _check(
             self.rollout_a_min_mps2 <= self.rollout_a_max_mps2,
-            name,
+            "PlannerConfig",
             "rollout_a_min_mps2",
             self.rollout_a_min_mps2,
             "<= rollout_a_max_mps2",

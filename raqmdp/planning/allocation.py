@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-ROOT_RULES = ("epsilon-greedy", "racing", "halving")
-SPLITS = ("even", "adaptive")
+from ..params import ROOT_RULES, SPLITS  # noqa: F401  declared with PlannerConfig's rules
+
 HALVING_FINAL = ("all", "survivors")
 HALVING_TIES = ("keep", "index")
 HALVING_HALVE = ("ceil", "floor")
