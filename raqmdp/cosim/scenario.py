@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.resources
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..perception.sensor_params import TABLE_DEFAULTS, TABLE_RULES
 from .kinds import CUSTOM, END_RULES, ROLES, WINDOWS, Kind
 from .kinds import KINDS as KIND_REGISTRY
 from .net import NetGeometryError
@@ -112,36 +112,10 @@ class TrafficSpec:
     inflow_speed_mps: float = 0.0
 
 
-SENSOR_DEFAULTS: dict[str, float] = {  # as raqmdp.perception (docs/sensor_model.md)
-    "range_m": math.inf,  # required in scenario.toml; the default serves overrides only
-    "detection_width_m": 3.0,
-    "position_noise_m": 0.0,
-    "visible_from_m": -math.inf,
-    "speed_bias_std_mps": 0.0,
-    "speed_bias_final_std_mps": 0.0,
-    "speed_noise_decay_s": math.inf,
-    "speed_bias_corr_s": 2.0,
-    "speed_white_std_mps": 0.0,
-    "tracking_range_m": math.inf,
-    "line_of_sight": False,  # a boolean: hide what the EV's sensor cannot see
-    "mount_x_m": 0.0,
-    "mount_y_m": 0.0,
-    "min_visible_share": 0.4,
-}
-_SENSOR_RULES = {  # field -> (check, what is allowed)
-    "range_m": (lambda v: v > 0, 'a number > 0 or "inf"'),
-    "detection_width_m": (finite_positive, "a finite number > 0"),
-    "position_noise_m": (finite_nonnegative, "a finite number >= 0"),
-    "visible_from_m": (lambda v: v < math.inf, 'a number or "-inf"'),
-    "speed_bias_std_mps": (finite_nonnegative, "a finite number >= 0"),
-    "speed_bias_final_std_mps": (finite_nonnegative, "a finite number >= 0"),
-    "speed_noise_decay_s": (lambda v: v > 0, 'a number > 0 or "inf"'),
-    "speed_bias_corr_s": (finite_positive, "a finite number > 0"),
-    "speed_white_std_mps": (finite_nonnegative, "a finite number >= 0"),
-    "tracking_range_m": (lambda v: v > 0, 'a number > 0 or "inf"'),
-    "mount_x_m": (math.isfinite, "a finite number [m]"),
-    "mount_y_m": (math.isfinite, "a finite number [m]"),
-    "min_visible_share": (lambda v: 0.0 < v <= 1.0, "a number in (0, 1]"),
+# The [sensor] table's defaults and rules are SensorParams' own (raqmdp.perception.sensor_params).
+SENSOR_DEFAULTS = TABLE_DEFAULTS
+_SENSOR_RULES = {  # field -> (check, what is allowed); line_of_sight, a boolean, apart
+    name: (rule.allows, rule.allowed) for name, rule in TABLE_RULES.items() if rule.kind != "bool"
 }
 
 

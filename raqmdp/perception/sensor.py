@@ -49,116 +49,13 @@ import numpy as np
 from scipy.special import expit
 
 from ..world import VehicleTruth, WorldSnapshot
-from .occlusion import DEFAULT_MIN_VISIBLE_SHARE, Sight, snapshot_sight
+from .occlusion import Sight, snapshot_sight
+from .sensor_params import SensorParams  # its rules: raqmdp.perception.sensor_params
 
 EPISODE_STREAMS = 3  # numpy.random.SeedSequence(seed).spawn(EPISODE_STREAMS)
 PERCEPTION_STREAM = 0  # index of the perception stream (detection + sensor noise)
 PLANNER_STREAM = 1  # index of the planner stream (epsilon-greedy draws)
 # index 2 is reserved (e.g. scenario randomisation); SUMO gets its own --seed.
-
-
-def _fail(name: str, value, allowed: str) -> None:
-    raise ValueError(f"SensorParams.{name} = {value!r}: must be {allowed}")
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and not math.isnan(value)
-
-
-@dataclass(frozen=True)
-class SensorParams:
-    """Sensor model parameters (SI units); the scenario file's [sensor] table.
-
-    range_m: R, sensor range, the gap at which the per-frame detection probability is 0.1.
-    detection_width_m: k, width of the logistic detection curve (docs/sensor_model.md).
-    speed_bias_std_mps: sigma_0, std of the speed bias at the first measurement.
-    speed_bias_final_std_mps / speed_noise_decay_s: sigma_inf and T, the bias std tends to
-    sigma_inf with time constant T as the object is tracked (`speed_bias_std_at`);
-    T = inf (default) keeps it at sigma_0 (sigma_inf then plays no role).
-    speed_bias_corr_s: tau, correlation time of the standardized bias.
-    speed_white_std_mps: sigma_w of the white speed noise (does not decay).
-    tracking_range_m: a detected vehicle is measured while its bumper gap to the EV
-        (ahead or behind) is at most this; beyond it the track is lost and the vehicle
-        must be detected again. inf (default): once detected, always measured (the
-        paper's experiments). The lane scenarios use 150 m: traffic that drove out of
-        sight leaves the belief.
-    line_of_sight: hide what the sensor cannot see in the world frame (module docstring).
-    mount_x_m, mount_y_m: the sensor's mount point, forward and left of the EV's
-        front-bumper centre in the EV's frame (line of sight only).
-    min_visible_share: a vehicle is visible iff at least this share of its outline's
-        angular width is unobstructed (raqmdp.perception.occlusion: why 0.4).
-    """
-
-    range_m: float  # R, > 0, may be inf (always detected) [m]
-    detection_width_m: float = 3.0  # k, logistic width [m]
-    position_noise_m: float = 0.0  # std of the per-frame position noise [m]
-    visible_from_m: float = -math.inf  # objects with road coordinate below it are hidden [m]
-    speed_bias_std_mps: float = 0.0  # sigma_0, std of the speed bias at first sight [m/s]
-    speed_bias_final_std_mps: float = 0.0  # sigma_inf, its limit as the track ages [m/s]
-    speed_noise_decay_s: float = math.inf  # T, time constant of that decay, inf: none [s]
-    speed_bias_corr_s: float = 2.0  # tau, correlation time of the speed bias [s]
-    speed_white_std_mps: float = 0.0  # sigma_w, std of the white speed noise [m/s]
-    frame_s: float = 0.05  # sensor frame (the 20 Hz simulation step) [s]
-    tracking_range_m: float = math.inf  # measured while the |gap| is at most this [m]
-    line_of_sight: bool = False  # occlusion by outlines and occluders (world frame)
-    mount_x_m: float = 0.0  # sensor mount point, forward of the front-bumper centre [m]
-    mount_y_m: float = 0.0  # sensor mount point, left of the front-bumper centre [m]
-    min_visible_share: float = DEFAULT_MIN_VISIBLE_SHARE  # visible iff share >= this [-]
-
-    def __post_init__(self) -> None:
-        if not (_is_number(self.range_m) and self.range_m > 0):
-            _fail("range_m", self.range_m, "a number > 0 (inf allowed)")
-        for name in ("detection_width_m", "speed_bias_corr_s", "frame_s"):
-            value = getattr(self, name)
-            if not (_is_number(value) and math.isfinite(value) and value > 0):
-                _fail(name, value, "a finite number > 0")
-        for name in (
-            "position_noise_m",
-            "speed_bias_std_mps",
-            "speed_bias_final_std_mps",
-            "speed_white_std_mps",
-        ):
-            value = getattr(self, name)
-            if not (_is_number(value) and math.isfinite(value) and value >= 0):
-                _fail(name, value, "a finite number >= 0")
-        if not (_is_number(self.speed_noise_decay_s) and self.speed_noise_decay_s > 0):
-            _fail("speed_noise_decay_s", self.speed_noise_decay_s, "a number > 0 (inf allowed)")
-        if not (_is_number(self.tracking_range_m) and self.tracking_range_m > 0):
-            _fail("tracking_range_m", self.tracking_range_m, "a number > 0 (inf allowed)")
-        if not (_is_number(self.visible_from_m) and self.visible_from_m < math.inf):
-            _fail("visible_from_m", self.visible_from_m, "a number < inf (-inf allowed)")
-        if not isinstance(self.line_of_sight, bool):
-            _fail("line_of_sight", self.line_of_sight, "true or false")
-        for name in ("mount_x_m", "mount_y_m"):
-            value = getattr(self, name)
-            if not (_is_number(value) and math.isfinite(value)):
-                _fail(name, value, "a finite number")
-        share = self.min_visible_share
-        if not (_is_number(share) and 0.0 < share <= 1.0):
-            _fail("min_visible_share", share, "a number in (0, 1]")
-
-    @property
-    def speed_noise_decays(self) -> bool:
-        """True if the bias std changes with the track age (T finite, sigma_inf != sigma_0)."""
-        return (
-            math.isfinite(self.speed_noise_decay_s)
-            and self.speed_bias_final_std_mps != self.speed_bias_std_mps
-        )
-
-    def speed_bias_std_at(self, age_s: float) -> float:
-        """sigma_b(age) = sigma_inf + (sigma_0 - sigma_inf) exp(-age / T) [m/s]; exactly
-        sigma_0 when the noise does not decay. age_s: time since the first measurement."""
-        if not self.speed_noise_decays:
-            return self.speed_bias_std_mps
-        final = self.speed_bias_final_std_mps
-        return final + (self.speed_bias_std_mps - final) * math.exp(
-            -max(age_s, 0.0) / self.speed_noise_decay_s
-        )
-
-    @property
-    def d50_m(self) -> float:
-        """Gap at which the per-frame detection probability is 0.5: R - k ln 9 [m]."""
-        return self.range_m - self.detection_width_m * math.log(9.0)
 
 
 def detection_probability(distance_m, params: SensorParams):
