@@ -14,6 +14,7 @@ from ..perception.sensor import PLANNER_STREAM
 from ..planning.baselines import PHANTOM_MODELS
 from ..planning.registry import planner_spec
 from ..planning.unscented import SamplingConfig
+from ..rules import Rule, check_fields, ruled
 from .merger_intention import IntentionConfig
 from .motion import MotionConfig
 from .scenario import Scenario
@@ -23,12 +24,22 @@ from .trace import EpisodeTrace
 SUMO_STREAM = 2
 
 
+# Seeds are stored and read back as 64-bit integers (pandas, numpy); SUMO's own seed is
+# derived from SeedSequence(seed) (a 31-bit draw: the row's sumo_seed), never truncated.
+SEED_MAX = 2**63 - 1
+
+
 @dataclass(frozen=True)
 class EpisodeConfig:
+    """One episode; the rules of its own settings (seed, phantom, actions) are declared
+    with them (raqmdp.rules), the planner's in PlannerConfig, the sensor's in SensorParams."""
+
     scenario: Scenario
     planner: str = "ra-qmdp"
     planner_config: PlannerConfig = PlannerConfig()
-    seed: int = 0
+    seed: int = ruled(
+        0, Rule("int", 0, SEED_MAX, help="episode seed (every random stream of the episode)")
+    )
     detection_at_range: float = 0.1  # p(R): the definition of the sensor range R
     keep_trace: bool = False
     idm: IDMParams = IDMParams()
@@ -36,25 +47,32 @@ class EpisodeConfig:
     sampling: SamplingConfig = SamplingConfig()
     motion: MotionConfig = MotionConfig()
     stop: StopParams = StopParams()
-    phantom: str = "at-range"  # where an undetected stationary object is assumed
+    phantom: str = ruled(
+        "at-range",
+        Rule(
+            "choice",
+            choices=PHANTOM_MODELS,
+            help="where an undetected stationary object is assumed",
+        ),
+    )
     cost_profile: str = ""  # the name of the profile `cost` came from (for the record)
     sumo_args: tuple[str, ...] = ()  # further SUMO options (outputs, devices), appended last
     backend: SumoBackend = SumoBackend()  # how SUMO is reached; the episode is the same
-    actions: str = ""  # the action space, one of ACTION_SPACES; "": the scenario's default
+    actions: str = ruled(  # "": the scenario's [planner] actions
+        "",
+        Rule(
+            "choice",
+            choices=tuple(ACTION_SPACES),
+            unset="",
+            help="the planner's action space: lane-keep (the paper's five intervals), "
+            "lane-change (+ LaneChange_L/R), lane-change-yield (+ Yield) (docs/lanes.md)",
+        ),
+    )
     intention: IntentionConfig = IntentionConfig()  # the merger's (raqmdp.cosim.merger_intention)
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)  # ValueError says what is allowed
-        if self.actions and self.actions not in ACTION_SPACES:
-            raise ValueError(
-                f"actions = {self.actions!r}: must be one of {', '.join(ACTION_SPACES)}"
-            )
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed = {self.seed!r}: must be an integer >= 0")
-        if self.phantom not in PHANTOM_MODELS:
-            raise ValueError(
-                f"phantom = {self.phantom!r}: must be one of {', '.join(PHANTOM_MODELS)}"
-            )
+        check_fields(self)
 
 
 @dataclass

@@ -37,6 +37,7 @@ from ..planning.intention import (
     intention_probability,
     with_intention,
 )
+from ..rules import Rule, check_fields, ruled
 from .scenario import SCENARIO_FILE, Scenario, ScenarioError, parse_xml
 from .variants import with_route_file
 
@@ -66,24 +67,32 @@ class IntentionConfig:
         share: 0.5 by default).
     """
 
-    mode: str = "none"
-    yield_share: float | None = None
-    prior: float = 0.5
+    mode: str = ruled(
+        "none",
+        Rule(
+            "choice",
+            choices=INTENTION_MODES,
+            help="the merging vehicle's intention in the belief: none (it always goes) or "
+            "estimate (p(yield) from perception; docs/intention.md)",
+        ),
+    )
+    yield_share: float | None = ruled(
+        None,
+        Rule(
+            "float",
+            0,
+            1,
+            unset=None,
+            help="share of seeds in which the merging vehicle yields, seed-matched across shares",
+        ),
+    )
+    prior: float = ruled(  # open: a prior of 0 or 1 could never change
+        0.5,
+        Rule("float", 0, 1, low_open=True, high_open=True, help="the estimate's prior p(yield)"),
+    )
 
     def __post_init__(self) -> None:
-        if self.mode not in INTENTION_MODES:
-            raise ValueError(
-                f"intention = {self.mode!r}: must be one of {', '.join(INTENTION_MODES)}"
-            )
-        if self.yield_share is not None and not (
-            isinstance(self.yield_share, (int, float)) and 0.0 <= self.yield_share <= 1.0
-        ):
-            raise ValueError(f"yield_share = {self.yield_share!r}: must be a number in [0, 1]")
-        if not (isinstance(self.prior, (int, float)) and 0.0 < self.prior < 1.0):
-            raise ValueError(
-                f"intention_prior = {self.prior!r}: must be a number in (0, 1) "
-                "(a prior of 0 or 1 could never change)"
-            )
+        check_fields(self)
 
 
 def read_intention(scenario: Scenario) -> IntentionSpec | None:
