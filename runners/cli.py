@@ -39,7 +39,10 @@ def _fail(message: str) -> int:
 
 
 def _add_field_flags(parser: argparse.ArgumentParser) -> None:
-    """One flag per declared field (runners/sweeps/fields.py), named like its column."""
+    """One flag per declared field (runners/sweeps/fields.py), named like its column, with
+    its rule's choices and its help (what, unit, default; allowed). No argparse default: a
+    flag left out leaves the field out of the config (the episode's default applies and
+    the episode key is the one without it)."""
     for f in DECLARATIONS:
         if f.name == "scenario":
             continue
@@ -49,6 +52,7 @@ def _add_field_flags(parser: argparse.ArgumentParser) -> None:
             *f.aliases,
             dest=f.name,
             type=number(kind.__name__, f.allowed) if kind is not str else str,
+            choices=f.choices or None,
             metavar=f.name.split("_")[-1].upper()
             if f.kind == "str"
             else {"int": "N", "flo": "X"}.get(f.kind[:3], "NAME"),
@@ -140,8 +144,38 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-q", "--quiet", action="store_true", help="only errors")
     parser.add_argument("--version", action="version", version=f"raqmdp {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_run(sub.add_parser("run", help="run one episode and append its row", parents=[common]))
+    sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)", parents=[common])
+    from .sweeps.sweep import add_sweep_arguments
 
-    run = sub.add_parser("run", help="run one episode and append its row", parents=[common])
+    add_sweep_arguments(sweep)
+    sweep.set_defaults(func=cmd_sweep)
+    _add_reproduce(
+        sub.add_parser(
+            "reproduce", help="the paper's two experiments into results/", parents=[common]
+        )
+    )
+    plot = sub.add_parser(
+        "plot", help="draw one episode from its trace (raqmdp run --trace)", parents=[common]
+    )
+    plot.add_argument("trace", help="TRACE.csv written by raqmdp run --trace")
+    plot.add_argument("--out", help="PNG to write (default: TRACE.png)")
+    plot.set_defaults(func=cmd_plot)
+    bench = sub.add_parser("bench", help="planner decision timing", parents=[common])
+    bench.add_argument("--json", action="store_true", help="one JSON object")
+    bench.add_argument(
+        "--decisions",
+        type=number("int", "an integer >= 1"),
+        default=30,
+        help="timed decisions per belief",
+    )
+    bench.add_argument("--quick", action="store_true", help="skip the scaling rows")
+    bench.set_defaults(func=cmd_bench)
+    return parser
+
+
+def _add_run(run: argparse.ArgumentParser) -> None:
+    """`raqmdp run`'s arguments: SCENARIO, a flag per episode field, and its outputs."""
     run.add_argument(
         "scenario", nargs="?", default=None, help="a folder under sumo_scenarios/ or a path to one"
     )
@@ -181,15 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.set_defaults(func=cmd_run)
 
-    sweep = sub.add_parser("sweep", help="run a grid of episodes (resumable)", parents=[common])
-    from .sweeps.sweep import add_sweep_arguments
 
-    add_sweep_arguments(sweep)
-    sweep.set_defaults(func=cmd_sweep)
-
-    rep = sub.add_parser(
-        "reproduce", help="the paper's two experiments into results/", parents=[common]
-    )
+def _add_reproduce(rep: argparse.ArgumentParser) -> None:
     rep.add_argument(
         "--quick",
         action="store_true",
@@ -227,25 +254,6 @@ def build_parser() -> argparse.ArgumentParser:
         "any row (rebuild tables and figures from the committed rows)",
     )
     rep.set_defaults(func=cmd_reproduce)
-
-    plot = sub.add_parser(
-        "plot", help="draw one episode from its trace (raqmdp run --trace)", parents=[common]
-    )
-    plot.add_argument("trace", help="TRACE.csv written by raqmdp run --trace")
-    plot.add_argument("--out", help="PNG to write (default: TRACE.png)")
-    plot.set_defaults(func=cmd_plot)
-
-    bench = sub.add_parser("bench", help="planner decision timing", parents=[common])
-    bench.add_argument("--json", action="store_true", help="one JSON object")
-    bench.add_argument(
-        "--decisions",
-        type=number("int", "an integer >= 1"),
-        default=30,
-        help="timed decisions per belief",
-    )
-    bench.add_argument("--quick", action="store_true", help="skip the scaling rows")
-    bench.set_defaults(func=cmd_bench)
-    return parser
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -57,12 +57,14 @@ def _table_config(path: str, key: str) -> dict:
     if hit.empty:
         raise UsageError(f"--key {key}: no such episode in {path}")
     row = hit.iloc[-1]
-    config = {}
+    config: dict = {}
     for f in DECLARATIONS:
         text = str(row.get(f.name, "")).strip()
         if text:
             t = flag_type(f.kind)
             config[f.name] = t(float(text)) if t is int else t(text)
+        elif f.name in row.index and f.rule is not None and f.rule.inf:
+            config[f.name] = math.inf  # rows hold finite numbers: an empty range is unlimited
     folder = str(row.get("scenario_dir", "")).strip()
     if folder and Path(folder).is_dir():
         config["scenario"] = folder  # the folder the row was made from

@@ -24,18 +24,21 @@ from raqmdp.planning.intention import INTENTION_COLUMNS
 from raqmdp.planning.profiles import DEFAULT_PROFILE, cost_profile
 from raqmdp.planning.registry import planner_spec
 
-from .fields import BY_NAME
-from .grid_file import CONFIG_COLUMNS, COST_KEYS, episode_key, validate_config
+from .fields import BY_NAME, DECLARATIONS
+from .grid_file import CONFIG_COLUMNS, episode_key, validate_config
 
+
+def _config(first: str, last: str) -> tuple[str, ...]:
+    """The declared fields from `first` to `last`, in declaration order (fields.py)."""
+    names = list(CONFIG_COLUMNS)
+    return tuple(names[names.index(first) : names.index(last) + 1])
+
+
+# The table's columns: the config fields (declared in runners/sweeps/fields.py, taken in
+# runs of their declaration order) where they have always been, between the metrics, so
+# that rows written before are read as they were.
 COLUMNS = (
-    "scenario",
-    "planner",
-    "alpha",
-    "epsilon",
-    "sensor_range_m",
-    "queries",
-    "depth",
-    "seed",
+    *_config("scenario", "seed"),
     "status",
     "crashed",
     "v_mean_mps",
@@ -61,32 +64,15 @@ COLUMNS = (
     "final_gap_m",
     "sim_time_s",
     "end_reason",
-    "detection_width_m",
-    "speed_noise_mps",
-    "ego_start_offset_m",
+    *_config("detection_width_m", "ego_start_offset_m"),
     "error",
-    "cost_profile",
-    *COST_KEYS,
-    "uct_c",
-    "backup",
-    "phantom",
-    "risk",
-    "risk_beta",
-    "risk_kappa",
-    "root_rule",
-    "split",
-    "rounds",
-    "terminal_steps",
-    "dominated",
-    "actions",
-    "sumo_outputs",
-    "sumo_output_dir",
-    "sumo_args",
+    *_config("cost_profile", "actions"),
+    *_config("sumo_outputs", "sumo_args"),
     "sumo_seed",
     "min_ttc_s",
     "sumo_output_files",
     # lanes (issue 12; docs/metrics.md)
-    "traffic_density",
+    *_config("traffic_density", "traffic_density"),
     "v_mean_stretch_mps",
     "min_ttc_lane_s",
     "lane_changes",
@@ -96,11 +82,11 @@ COLUMNS = (
     "time_lane1_s",
     "time_lane2_s",
     "max_follower_brake_mps2",
-    "intention",
-    "yield_share",
-    "intention_prior",
+    *_config("intention", "intention_prior"),
     *INTENTION_COLUMNS,
 )
+if sorted(set(CONFIG_COLUMNS) - set(COLUMNS)) or len(set(COLUMNS)) != len(COLUMNS):
+    raise AssertionError("every declared field is one column of COLUMNS (runners/sweeps/fields.py)")
 TIMING_COLUMNS = ("decision_ms_median", "decision_ms_max")
 
 
@@ -181,51 +167,55 @@ def sumo_output_dir(table: str | Path | None) -> Path:
     return p.with_name((p.name[:-4] if p.name.endswith(".csv") else p.name) + ".sumo")
 
 
+# Where a setting acts (else its column is empty, never made up): the tree planners'
+# search settings, the risk-averse planners' decision rule (the baselines are neutral).
+TREE_FIELDS = (
+    *_config("epsilon", "epsilon"),
+    *_config("queries", "depth"),
+    *_config("cost_profile", "backup"),
+    *_config("root_rule", "terminal_steps"),
+    "actions",
+)
+RISK_AVERSE_FIELDS = ("risk", "dominated")
+
+
 def config_columns(episode) -> dict:
-    """The config part of the row, with the values actually used."""
+    """The config part of the row, with the values actually used: each field read where
+    its declaration's target says (`runners.sweeps.fields`), empty where it does not act."""
     scenario = episode.scenario
     spec = planner_spec(episode.planner)
     tree = spec.make is not None
     sensor = scenario.sensor
     pc = episode.planner_config
-    ra = spec.risk_averse  # the baselines are risk-neutral
+    ra = spec.risk_averse
+    owners = {"PlannerConfig": pc, "CostWeights": episode.cost, "EpisodeConfig": episode}
+    row = {}
+    for f in DECLARATIONS:
+        owner, _, attr = f.target.partition(".")
+        if owner in owners and f.rule is not None:
+            row[f.name] = getattr(owners[owner], attr)
     kind_columns = scenario.kind_rules.config_columns(sensor, episode.phantom, tree)
-    return {
-        "scenario": scenario.name,
-        "planner": episode.planner,
-        "alpha": pc.alpha if ra and pc.risk == "mean-variance" else None,  # where it acts
-        "epsilon": pc.epsilon if tree else None,
-        "sensor_range_m": sensor["range_m"] if math.isfinite(sensor["range_m"]) else None,
-        "queries": pc.queries if tree else None,
-        "depth": pc.depth if tree else None,
-        "seed": episode.seed,
-        "traffic_density": scenario.traffic.density_per_km if scenario.traffic else None,
-        **{k: v for k, v in kind_columns.items() if k != "phantom"},
-        "cost_profile": episode.cost_profile if tree else None,
-        **{
-            key: (getattr(episode.cost, key.removeprefix("cost_")) if tree else None)
-            for key in COST_KEYS
-        },
-        "uct_c": pc.uct_c if tree else None,
-        "backup": pc.backup if tree else None,
-        "phantom": kind_columns["phantom"],
-        "risk": pc.risk if ra else None,
-        "risk_beta": pc.risk_beta if ra and pc.risk == "cvar" else None,
-        "risk_kappa": pc.risk_kappa if ra and pc.risk == "lcb" else None,
-        "root_rule": pc.root_rule if tree else None,
-        "split": pc.split if tree else None,
-        "rounds": pc.rounds
-        if tree
-        and pc.root_rule != "halving"
-        and (pc.root_rule, pc.split) != ("epsilon-greedy", "even")
-        else None,
-        "terminal_steps": pc.terminal_steps if tree else None,
-        "dominated": pc.dominated if ra else None,
-        "actions": (episode.actions or getattr(scenario, "actions", "") or "lane-keep")
-        if tree
-        else None,
+    row.update(
+        scenario=scenario.name,
+        planner=episode.planner,
+        sensor_range_m=sensor["range_m"] if math.isfinite(sensor["range_m"]) else None,
+        traffic_density=scenario.traffic.density_per_km if scenario.traffic else None,
+        cost_profile=episode.cost_profile,
+        actions=episode.actions or getattr(scenario, "actions", "") or "lane-keep",
+        **kind_columns,
         **intention_config_columns(episode, tree),
+    )
+    acts = {
+        **dict.fromkeys(TREE_FIELDS, tree),
+        **dict.fromkeys(RISK_AVERSE_FIELDS, ra),
+        "alpha": ra and pc.risk == "mean-variance",
+        "risk_beta": ra and pc.risk == "cvar",
+        "risk_kappa": ra and pc.risk == "lcb",
+        "rounds": tree
+        and pc.root_rule != "halving"
+        and (pc.root_rule, pc.split) != ("epsilon-greedy", "even"),
     }
+    return {k: v if acts.get(k, True) else None for k, v in row.items()}
 
 
 def intention_config_columns(episode, tree: bool) -> dict:

@@ -1,50 +1,45 @@
-"""Every episode config field, declared once: name, kind, what is allowed, help, where it
-goes. The grid's validation (`runners.sweeps.grid_file.normalize_value`), the `raqmdp run` flags
-(`--<name with dashes>`, plus older aliases), the table's config columns (in this order)
-and `runners.sweeps.episodes.build_config` all read this table; `tests/runners/sweeps/test_fields.py` walks it.
+"""Every episode config field, declared once: name, rule, help, where it goes.
 
-kind: "str", "planner", "choice" (one of `CHOICES[name]`), "outputs" (a comma-separated
-subset of `SUMO_OUTPUTS`), "args" (SUMO options, split like a shell), "int>=0", "int>=1",
-"float", "float>=0", "float>0", "float01" (in [0, 1]), "float(0,1)" (open). \
-Units are in the names (SI).
-`NOT_IN_KEY` fields say where results go, not what they are: the episode key ignores them.
+A field that sets a dataclass field (PlannerConfig, CostWeights, SensorParams,
+EpisodeConfig, IntentionConfig) reads that field's rule (`raqmdp.rules`: kind, bounds,
+allowed values, unit, help) and default from the dataclass; only the fields with no
+dataclass behind them (scenario, planner, ego_start_offset_m, traffic_density,
+cost_profile and the SUMO options) are declared here. The grid's validation
+(`runners.sweeps.grid_file.normalize_value`), the `raqmdp run` flags (`--<name with
+dashes>`, plus older aliases, their choices and help), the table's config columns (in
+this order) and `runners.sweeps.episodes.build_config` all read this table;
+`tests/runners/sweeps/test_fields.py` and `test_field_rules.py` walk it.
+
+kind: "str", "planner", "outputs" (a comma-separated subset of `SUMO_OUTPUTS`), "args"
+(SUMO options, split like a shell), or a rule's "int", "float", "choice". Units are in the
+names (SI). `NOT_IN_KEY` fields say where results go, not what they are: the episode key
+ignores them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass
+from typing import Any
 
-from raqmdp.actions import ACTION_SPACES
-from raqmdp.params import DOMINATED, MAX_DEPTH, MAX_QUERIES
-from raqmdp.planning.allocation import ROOT_RULES, SPLITS
-from raqmdp.planning.baselines import PHANTOM_MODELS
-from raqmdp.planning.intention import INTENTION_MODES
+from raqmdp.cosim.episode_config import EpisodeConfig
+from raqmdp.cosim.merger_intention import IntentionConfig
+from raqmdp.params import CostWeights, PlannerConfig
+from raqmdp.perception.sensor_params import LENGTH_MAX_M, SensorParams
 from raqmdp.planning.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
 from raqmdp.planning.registry import BUILT_IN
-from raqmdp.planning.risk import RISK_MEASURES
+from raqmdp.rules import Rule, default_of, rule_of
 
 from .plugins import WHAT as PLUGIN
 from .sumo_args import ALLOWED as SUMO_ARGS_ALLOWED
 
 COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)  # cost_<CostWeights field>
-BACKUPS = ("max", "mean")
 # SUMO's own outputs an episode can write (new ones go last: the canonical order of a
 # value, and so the episode keys of the older ones, stay as they were)
 SUMO_OUTPUTS = ("fcd", "ssm", "tripinfo", "emission", "lanechange")
 NOT_IN_KEY = ("sumo_output_dir",)
-# Upper bounds of numbers, each with its reason:
-ALPHA_MAX = 1e6  # alpha * Var(Q) must stay finite (Var(Q) ~ 1e6 at most)
-# A sensor range or detection width of 10 km is longer than every road of a scenario (at
-# that range detection is certain wherever the ego can be); beyond it the logistic
-# p(R) and the at-range phantom overflow to inf and the row's metrics come out empty.
-LENGTH_MAX_M = 1e4
-SPEED_NOISE_MAX_MPS = 100.0  # a speed bias std beyond any road speed
 DENSITY_MAX_PER_KM = 200.0  # a standstill jam holds about 140 vehicles per km and lane
-WEIGHT_MAX = 1e6  # cost weights and UCT's C: the tree's costs must stay finite
-KAPPA_MAX = 1e3  # lcb's standard deviations below the mean
-# Seeds are stored and read back as 64-bit integers (pandas, numpy); SUMO's own seed is
-# derived from SeedSequence(seed) (a 31-bit draw: the row's sumo_seed), never truncated.
-SEED_MAX = 2**63 - 1
+SCENARIOS = "the scenario's"  # the default of a field a scenario gives
+PROFILES = "the cost profile's"  # the default of a field a cost profile gives
 
 
 @dataclass(frozen=True)
@@ -52,14 +47,61 @@ class Field:
     name: str
     kind: str
     allowed: str
-    help: str
+    help: str  # what it is, its unit and its default
     target: str  # where the value goes (documentation; build_config does it)
     aliases: tuple[str, ...] = ()  # older flag spellings that still work
-    upper: float | None = None  # inclusive upper bound of a number (kind "float": of |x|)
+    rule: Rule | None = None  # the bounds or values of an "int", "float" or "choice" field
 
     @property
     def flag(self) -> str:
         return "--" + self.name.replace("_", "-")
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        return self.rule.choices if self.rule is not None else ()
+
+
+def _shown(default: Any) -> str:
+    return (
+        SCENARIOS
+        if default is MISSING
+        else f"{default:g}"
+        if isinstance(default, float)
+        else str(default)
+    )
+
+
+def _help(rule: Rule, default: str, text: str = "") -> str:
+    unit = f" [{rule.unit}]" if rule.unit else ""
+    return f"{text or rule.help}{unit} (default: {default})"
+
+
+def ruled_field(name: str, rule: Rule, target: str, default: str, **kw: Any) -> Field:
+    """A field with a rule of its own (no dataclass behind it)."""
+    return Field(name, rule.kind, rule.allowed, _help(rule, default), target, rule=rule, **kw)
+
+
+def from_dataclass(
+    owner: type,
+    attr: str,
+    name: str = "",
+    aliases: tuple[str, ...] = (),
+    default: str = "",
+    text: str = "",
+) -> Field:
+    """A field that sets `owner.attr`: its rule and default are the dataclass field's
+    (`default` names another source: the scenario's, the profile's)."""
+    rule = rule_of(owner, attr)
+    shown = default or _shown(default_of(owner, attr))
+    return Field(
+        name or attr,
+        rule.kind,
+        rule.allowed,
+        _help(rule, shown, text),
+        f"{owner.__name__}.{attr}",
+        aliases,
+        rule,
+    )
 
 
 DECLARATIONS: tuple[Field, ...] = (
@@ -74,228 +116,83 @@ DECLARATIONS: tuple[Field, ...] = (
         "planner",
         "planner",
         "one of " + ", ".join(BUILT_IN) + " or 'package.module:Name' (" + PLUGIN + ")",
-        "the behavior planner (docs/planner_plugins.md); default ra-qmdp",
+        "the behavior planner (docs/planner_plugins.md) "
+        f"(default: {default_of(EpisodeConfig, 'planner')})",
         "raqmdp.planning.registry.planner_spec",
     ),
-    Field(
-        "alpha",
-        "float>=0",
-        f"a number in [0, {ALPHA_MAX:g}]",
-        "risk aversion alpha of eq. 1 (mean-variance; default 0.01)",
-        "PlannerConfig.alpha",
-        upper=ALPHA_MAX,
+    from_dataclass(PlannerConfig, "alpha"),
+    from_dataclass(PlannerConfig, "epsilon"),
+    from_dataclass(SensorParams, "range_m", "sensor_range_m", ("--sensor-range",), SCENARIOS),
+    from_dataclass(PlannerConfig, "queries"),
+    from_dataclass(PlannerConfig, "depth"),
+    from_dataclass(EpisodeConfig, "seed"),
+    from_dataclass(
+        SensorParams, "detection_width_m", aliases=("--detection-width",), default=SCENARIOS
     ),
-    Field(
-        "epsilon",
-        "float01",
-        "a number in [0, 1]",
-        "root epsilon-greedy: share of least-visited picks (default 1)",
-        "PlannerConfig.epsilon",
+    from_dataclass(
+        SensorParams, "speed_bias_std_mps", "speed_noise_mps", ("--speed-noise",), SCENARIOS
     ),
-    Field(
-        "sensor_range_m",
-        "float>0",
-        f"a number > 0 and <= {LENGTH_MAX_M:g}",
-        "sensor range R: 10% detection probability [m] (default: the scenario's)",
-        "SensorParams.range_m",
-        ("--sensor-range",),
-        upper=LENGTH_MAX_M,
-    ),
-    Field(
-        "queries",
-        "int>=1",
-        f"an integer in [1, {MAX_QUERIES}]",
-        "tree queries per decision, split over the samples (default 20000)",
-        "PlannerConfig.queries",
-        upper=MAX_QUERIES,
-    ),
-    Field(
-        "depth",
-        "int>=1",
-        f"an integer in [1, {MAX_DEPTH}]",
-        "tree depth in 0.5 s steps (default 15)",
-        "PlannerConfig.depth",
-        upper=MAX_DEPTH,
-    ),
-    Field(
-        "seed",
-        "int>=0",
-        f"an integer in [0, {SEED_MAX}]",
-        "episode seed (every random stream; default 0)",
-        "EpisodeConfig.seed",
-        upper=SEED_MAX,
-    ),
-    Field(
-        "detection_width_m",
-        "float>0",
-        f"a number > 0 and <= {LENGTH_MAX_M:g}",
-        "width k of the logistic detection curve [m] (default: the scenario's)",
-        "SensorParams.detection_width_m",
-        ("--detection-width",),
-        upper=LENGTH_MAX_M,
-    ),
-    Field(
-        "speed_noise_mps",
-        "float>=0",
-        f"a number in [0, {SPEED_NOISE_MAX_MPS:g}]",
-        "initial std of the merging vehicle's speed bias [m/s] (default: the scenario's)",
-        "SensorParams.speed_bias_std_mps",
-        ("--speed-noise",),
-        upper=SPEED_NOISE_MAX_MPS,
-    ),
-    Field(
+    ruled_field(
         "ego_start_offset_m",
-        "float",
-        f"a number in [-{LENGTH_MAX_M:g}, {LENGTH_MAX_M:g}] (shift of the EV's start)",
-        "shift of the EV's start along its lane [m] (default 0)",
+        Rule(
+            "float",
+            -LENGTH_MAX_M,
+            LENGTH_MAX_M,
+            unit="m",
+            help="shift of the EV's start along its lane",
+        ),
         "the route file's departPos (raqmdp.cosim.variants)",
-        upper=LENGTH_MAX_M,
+        "0",
     ),
-    Field(
+    ruled_field(
         "traffic_density",
-        "float>=0",
-        f"a number in [0, {DENSITY_MAX_PER_KM:g}] (vehicles per km per lane)",
-        "generated traffic: vehicles per km per lane on the scenario's [traffic] lanes "
-        "(0: none; default: the scenario's; docs/scenarios.md)",
+        Rule(
+            "float",
+            0,
+            DENSITY_MAX_PER_KM,
+            unit="vehicles per km per lane",
+            help="generated traffic on the scenario's [traffic] lanes (0: none; docs/scenarios.md)",
+        ),
         "Scenario.traffic.density_per_km (with_overrides)",
-        upper=DENSITY_MAX_PER_KM,
+        SCENARIOS,
     ),
-    Field(
+    ruled_field(
         "cost_profile",
-        "choice",
-        "one of " + ", ".join(profile_names()),
-        f"named cost weights and UCT constant (default {DEFAULT_PROFILE}; "
-        "raqmdp/data/cost_profiles.toml)",
+        Rule(
+            "choice",
+            choices=profile_names(),
+            help="named cost weights and UCT constant (raqmdp/data/cost_profiles.toml)",
+        ),
         "raqmdp.planning.profiles.cost_profile",
+        DEFAULT_PROFILE,
     ),
     *(
-        Field(
+        from_dataclass(
+            CostWeights,
             key,
-            "float>=0",
-            f"a number in [0, {WEIGHT_MAX:g}]",
-            f"override the profile's {key.removeprefix('cost_')} weight (docs/cost.md)",
-            f"CostWeights.{key.removeprefix('cost_')}",
-            upper=WEIGHT_MAX,
+            f"cost_{key}",
+            default=PROFILES,
+            text=f"override the profile's {key} weight (docs/cost.md)",
         )
-        for key in COST_KEYS
+        for key in WEIGHT_KEYS
     ),
-    Field(
-        "uct_c",
-        "float>=0",
-        f"a number in [0, {WEIGHT_MAX:g}] (UCT exploration constant, cost units)",
-        "UCT exploration constant C in cost units (default: the profile's)",
-        "PlannerConfig.uct_c",
-        upper=WEIGHT_MAX,
+    from_dataclass(PlannerConfig, "uct_c", default=PROFILES),
+    from_dataclass(PlannerConfig, "backup"),
+    from_dataclass(EpisodeConfig, "phantom"),
+    from_dataclass(PlannerConfig, "risk"),
+    from_dataclass(PlannerConfig, "risk_beta"),
+    from_dataclass(PlannerConfig, "risk_kappa"),
+    from_dataclass(PlannerConfig, "root_rule"),
+    from_dataclass(PlannerConfig, "split"),
+    from_dataclass(PlannerConfig, "rounds"),
+    from_dataclass(PlannerConfig, "terminal_steps"),
+    from_dataclass(PlannerConfig, "dominated"),
+    from_dataclass(EpisodeConfig, "actions", default=SCENARIOS),
+    from_dataclass(IntentionConfig, "mode", "intention"),
+    from_dataclass(
+        IntentionConfig, "yield_share", default="the scenario's [intention] yield_share"
     ),
-    Field(
-        "backup",
-        "choice",
-        "one of " + ", ".join(BACKUPS),
-        "tree backup: max (Bellman) or mean (default max)",
-        "PlannerConfig.backup",
-    ),
-    Field(
-        "phantom",
-        "choice",
-        "one of " + ", ".join(PHANTOM_MODELS),
-        "where an undetected stationary object is assumed (default at-range)",
-        "EpisodeConfig.phantom",
-    ),
-    Field(
-        "risk",
-        "choice",
-        "one of " + ", ".join(RISK_MEASURES),
-        "the decision's risk measure (default mean-variance, eq. 1)",
-        "PlannerConfig.risk",
-    ),
-    Field(
-        "risk_beta",
-        "float01",
-        "a number in [0, 1] (CVaR's tail share)",
-        "CVaR's tail share beta (default 0.1)",
-        "PlannerConfig.risk_beta",
-    ),
-    Field(
-        "risk_kappa",
-        "float>=0",
-        f"a number in [0, {KAPPA_MAX:g}] (standard deviations below the mean)",
-        "lcb: standard deviations below the mean (default 1)",
-        "PlannerConfig.risk_kappa",
-        upper=KAPPA_MAX,
-    ),
-    Field(
-        "root_rule",
-        "choice",
-        "one of " + ", ".join(ROOT_RULES),
-        "how the root spends the queries: the paper's epsilon-greedy, racing or "
-        "Sequential Halving (halving) on the risk-averse score (raqmdp/planning/allocation.py, "
-        "docs/allocation.md)",
-        "PlannerConfig.root_rule",
-    ),
-    Field(
-        "split",
-        "choice",
-        "one of " + ", ".join(SPLITS),
-        "how the queries are split over the belief samples: even (the paper's) or adaptive",
-        "PlannerConfig.split",
-    ),
-    Field(
-        "rounds",
-        "int>=1",
-        "an integer in [1, 64]",
-        "search rounds of racing / the adaptive split (default 8; halving has its own phases)",
-        "PlannerConfig.rounds",
-        upper=64,
-    ),
-    Field(
-        "terminal_steps",
-        "int>=0",
-        "an integer in [0, 600] (planner steps past the horizon)",
-        "terminal value at the horizon: the rollout policy continued this many 0.5 s steps "
-        "past depth (0: none, the paper's; docs/planner.md)",
-        "PlannerConfig.terminal_steps",
-        upper=600,
-    ),
-    Field(
-        "dominated",
-        "choice",
-        "one of " + ", ".join(DOMINATED),
-        "eq. 1's argmax over every action (allowed, the paper's) or only over those no "
-        "other action beats in every belief sample (excluded); default allowed",
-        "PlannerConfig.dominated",
-    ),
-    Field(
-        "actions",
-        "choice",
-        "one of " + ", ".join(ACTION_SPACES),
-        "the planner's action space: lane-keep (the paper's five intervals), lane-change "
-        "(+ LaneChange_L/R), lane-change-yield (+ Yield) (default: the scenario's; "
-        "docs/lanes.md)",
-        "EpisodeConfig.actions",
-    ),
-    Field(
-        "intention",
-        "choice",
-        "one of " + ", ".join(INTENTION_MODES),
-        "the merging vehicle's intention in the belief: none (it always goes) or "
-        "estimate (p(yield) from perception; docs/intention.md; default none)",
-        "IntentionConfig.mode",
-    ),
-    Field(
-        "yield_share",
-        "float01",
-        "a number in [0, 1] (share of seeds the merger yields)",
-        "share of seeds in which the merging vehicle yields, seed-matched across shares "
-        "(default: the scenario's [intention] yield_share)",
-        "IntentionConfig.yield_share",
-    ),
-    Field(
-        "intention_prior",
-        "float(0,1)",
-        "a number in (0, 1)",
-        "the intention estimate's prior p(yield) (default 0.5)",
-        "IntentionConfig.prior",
-    ),
+    from_dataclass(IntentionConfig, "prior", "intention_prior"),
     Field(
         "sumo_outputs",
         "outputs",
@@ -325,15 +222,3 @@ DECLARATIONS: tuple[Field, ...] = (
 )
 BY_NAME = {f.name: f for f in DECLARATIONS}
 FIELDS: dict[str, tuple[str, str]] = {f.name: (f.kind, f.allowed) for f in DECLARATIONS}
-UPPER: dict[str, float] = {f.name: f.upper for f in DECLARATIONS if f.upper is not None}
-CHOICES = {
-    "cost_profile": profile_names(),
-    "backup": BACKUPS,
-    "phantom": PHANTOM_MODELS,
-    "risk": RISK_MEASURES,
-    "root_rule": ROOT_RULES,
-    "split": SPLITS,
-    "actions": tuple(ACTION_SPACES),
-    "dominated": DOMINATED,
-    "intention": INTENTION_MODES,
-}

@@ -33,19 +33,12 @@ from typing import Any
 from raqmdp.planning.registry import REGISTRY, planner_spec  # the planner registry
 
 # The fields are declared once, in runners/sweeps/fields.py; re-exported here for the sweep code.
-from .fields import (  # noqa: F401
-    BACKUPS,
-    CHOICES,
-    COST_KEYS,
-    FIELDS,
-    NOT_IN_KEY,
-    SUMO_OUTPUTS,
-    UPPER,  # inclusive upper bounds, declared with each field
-)
+from .fields import BY_NAME, COST_KEYS, FIELDS, NOT_IN_KEY, SUMO_OUTPUTS  # noqa: F401
 from .plugins import plugin_problem
 from .sumo_args import refusal
 
 CONFIG_COLUMNS = tuple(FIELDS)
+FIELD_RULES = {f.name: f.rule for f in BY_NAME.values() if f.rule is not None}
 REQUIRED = ("scenario", "planner", "seed")
 GRID_KEYS = tuple(k for k in FIELDS if k != "seed") + ("seeds", "timeout_s")
 DEFAULT_TIMEOUT_S = 600.0
@@ -127,33 +120,29 @@ def normalize_value(key: str, value: Any, source: str = "<config>", name: str | 
         if problem:
             raise bad(f"not a planner plug-in ({value.partition(':')[2]} {problem}):")
         return value
-    if kind == "choice":
-        if value not in CHOICES[key]:
+    return _ruled_value(FIELD_RULES[key], value, bad)
+
+
+def _ruled_value(rule, value: Any, bad) -> Any:
+    """The canonical value of an "int", "float" or "choice" field by its declared rule
+    (the dataclass's own: `runners.sweeps.fields`), or `bad(why)` raised."""
+    if rule.kind == "choice":
+        if not rule.allows(value):
             raise bad("unknown value" if isinstance(value, str) else "wrong type")
         return value
-    if kind.startswith("int"):
+    if rule.kind == "int":
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         if not isinstance(value, int):
             raise bad("wrong type")
-        lowest = 1 if kind == "int>=1" else 0
-        if not lowest <= value <= UPPER.get(key, value):
+        if not rule.allows(value):
             raise bad("out-of-range value")
         return value
     if not isinstance(value, (int, float)):
         raise bad("wrong type")
     number = float(value) + 0.0  # + 0.0 turns -0.0 into 0.0, so both hash alike
-    if not math.isfinite(number):
-        raise bad("non-finite value")
-    in_range = {
-        "float": True,
-        "float>=0": number >= 0.0,
-        "float>0": number > 0.0,
-        "float01": 0.0 <= number <= 1.0,
-        "float(0,1)": 0.0 < number < 1.0,
-    }[kind]
-    if not in_range or abs(number) > UPPER.get(key, math.inf):
-        raise bad("out-of-range value")
+    if not rule.allows(number):
+        raise bad("out-of-range value" if math.isfinite(number) else "non-finite value")
     return number
 
 

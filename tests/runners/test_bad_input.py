@@ -313,8 +313,8 @@ def test_a_failed_run_keeps_an_existing_table(table, monkeypatch, capfd):
 @pytest.mark.parametrize(
     "args, allowed",
     [
-        (["--sensor-range-m", "1e308"], "<= 10000"),
-        (["--detection-width-m", "1e308"], "<= 10000"),
+        (["--sensor-range-m", "1e308"], "(0, 10000]"),
+        (["--detection-width-m", "1e308"], "(0, 10000]"),
         (["--seed", str(2**64)], "[0, 9223372036854775807]"),
         (["--seed", str(2**63)], "[0, 9223372036854775807]"),
     ],

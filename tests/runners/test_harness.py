@@ -23,6 +23,7 @@ import pytest
 from repo_paths import REPO
 
 from runners.cli import build_parser, main  # noqa: E402
+from runners.sweeps.fields import DECLARATIONS  # noqa: E402
 from runners.sweeps.table import EpisodeTable, TableError  # noqa: E402
 
 DOCS = REPO / "docs" / "sweeps.md"
@@ -182,11 +183,15 @@ def run_flags() -> list[str]:
     )
 
 
+# flags whose field takes inf (a sensor's unlimited range: raqmdp.perception.sensor_params)
+TAKES_INF = {f.flag for f in DECLARATIONS if f.rule is not None and f.rule.inf}
+
+
 def flag_cases() -> list[tuple[str, str, str]]:
     cases = [("SCENARIO", kind, value) for kind, value in BAD_VALUES.items()]
     for flag in run_flags():
         for kind, value in BAD_VALUES.items():
-            if flag in PATH_FLAGS and kind != "empty":
+            if flag in PATH_FLAGS and kind != "empty" or flag in TAKES_INF and kind == "inf":
                 continue
             cases.append((flag, kind, value))
     return cases
