@@ -101,3 +101,22 @@ def test_run_from_a_table_row_reruns_it_exactly(tmp_path):
         cli + ["--from", str(a), "--key", "nope"], capture_output=True, text=True, timeout=300
     )
     assert missing.returncode == 2 and "no such episode" in missing.stderr
+
+
+def test_from_reads_an_empty_sensor_range_back_as_unlimited(tmp_path):
+    """Rows hold finite numbers: an unlimited range is an empty cell, and --from reruns
+    it with inf (not the scenario's range)."""
+    import math
+
+    from runners.run_command import _table_config
+
+    table = tmp_path / "t.csv"
+    table.write_text(
+        "scenario,planner,seed,sensor_range_m,alpha,status,episode_key\n"
+        "stationary-object,ra-qmdp,3,,0.01,ok,k1\n"
+        "stationary-object,ra-qmdp,3,70.0,,ok,k2\n"
+    )
+    assert _table_config(str(table), "k1")["sensor_range_m"] == math.inf
+    config = _table_config(str(table), "k2")
+    assert config["sensor_range_m"] == 70.0 and "alpha" not in config  # empty: not given
+    assert normalize_value("sensor_range_m", math.inf) == math.inf
