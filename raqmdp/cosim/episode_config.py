@@ -18,7 +18,7 @@ from ..rules import Rule, check_fields, ruled
 from .merger_intention import IntentionConfig
 from .motion import MotionConfig
 from .scenario import Scenario
-from .session import SumoBackend
+from .sumo_command import SumoBackend
 from .trace import EpisodeTrace
 
 SUMO_STREAM = 2
