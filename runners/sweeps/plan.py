@@ -1,5 +1,6 @@
 """Which episodes of a sweep run, and under which key.
 
+`checked_configs` checks every config (and the sweep's options) before anything runs;
 `identities_of` identifies each distinct scenario once, before anything runs; `plan_of`
 keys the configs (by scenario content where the table does) and leaves out the keys the
 table has finished; `as_simulated` re-keys a result by the scenario content its episode
@@ -8,16 +9,86 @@ actually ran (the worker hashes the scenario when the episode starts and ends).
 
 from __future__ import annotations
 
+import importlib.util
 import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from .grid_file import GridError, episode_key
+from .episodes import sumo_output_dir
+from .grid_file import MAX_EPISODES, GridError, check_timeout, episode_key, validate_config
+from .inputs import InputError, check_output_dir
 from .scenarios import ScenarioIdentity
+from .sumo_args import sumo_rejects
 from .table import EpisodeTable, provenance, revision_of
 
 log = logging.getLogger(__name__)
+
+# Which finished rows count as done: any row ("any"), or only rows written by this
+# revision of the code and libraries ("revision": `runners.sweeps.table.REVISION_COLUMNS`).
+RESUME_MODES = ("any", "revision")
+
+
+def checked_configs(
+    configs: Sequence[dict],
+    out_path: str | Path,
+    timeout_s: float,
+    source: str,
+    episode_fn: str,
+    episodes_per_process: int,
+    resume: str,
+) -> list[dict]:
+    """The configs checked and canonical (`GridError` for anything that cannot run)."""
+    if resume not in RESUME_MODES:
+        raise GridError(f"resume {resume!r}: allowed: {', '.join(RESUME_MODES)}")
+    check_timeout(timeout_s, f"{source}: timeout_s")
+    if (
+        isinstance(episodes_per_process, bool)
+        or not isinstance(episodes_per_process, int)
+        or episodes_per_process < 1
+    ):
+        raise GridError(
+            f"episodes per process: bad value {episodes_per_process!r}; allowed: an integer >= 1"
+        )
+    if len(configs) > MAX_EPISODES:
+        raise GridError(f"{source}: {len(configs)} episodes; allowed: at most {MAX_EPISODES}")
+    checked = [validate_config(c, f"{source}[{i}]") for i, c in enumerate(configs)]
+    beside = str(sumo_output_dir(out_path))  # SUMO outputs go beside the table by default
+    checked = [
+        {**c, "sumo_output_dir": beside}
+        if c.get("sumo_outputs") and "sumo_output_dir" not in c
+        else c
+        for c in checked
+    ]
+    _check_episode_fn(episode_fn)
+    _check_files_and_options(checked, source)
+    return checked
+
+
+def _check_episode_fn(episode_fn: str) -> None:
+    module = episode_fn.partition(":")[0]
+    if ":" not in episode_fn or not module:
+        raise ValueError(f"episode function {episode_fn!r}: expected 'package.module:function'")
+    try:
+        found = importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        raise ValueError(f"episode function {episode_fn!r}: module {module!r} not found")
+
+
+def _check_files_and_options(checked: Sequence[dict], source: str) -> None:
+    """Each distinct sumo_output_dir must be a folder that can be made, and each distinct
+    sumo_args must be taken by SUMO (checked without simulating); `GridError` if not."""
+    for folder in dict.fromkeys(c["sumo_output_dir"] for c in checked if "sumo_output_dir" in c):
+        try:
+            check_output_dir(folder, "sumo_output_dir")
+        except InputError as exc:
+            raise GridError(f"{source}: key {exc}") from None
+    for text in dict.fromkeys(c["sumo_args"] for c in checked if "sumo_args" in c):
+        why = sumo_rejects(text)
+        if why:
+            raise GridError(f"{source}: key 'sumo_args': {text!r}: {why}")
 
 
 def identities_of(
