@@ -1,4 +1,6 @@
-"""results/README.md: each claim of the paper's section 4, checked against our tables.
+"""Each claim of the paper's section 4, checked against our tables (experiment 1's
+claims 1-8 and the trade-off's 9-10, experiment 2's), as results/README.md's lines;
+`runners.paper.results_readme` writes the README around them.
 
 Verdicts are computed from the CSV tables by the rules written next to each claim; the
 explanations are fixed text that says what the testbed does differently. Nothing here is
@@ -14,13 +16,12 @@ import pandas as pd
 
 from raqmdp.tree.models import safe_distance
 
-from ..sweeps.statuses import OK, latest
 from .exp1 import TABLE_RANGE_M
 
 V_DESIRED = 29.17
 
 
-def _read(path: Path) -> pd.DataFrame | None:
+def read_if_exists(path: Path) -> pd.DataFrame | None:
     return pd.read_csv(path) if path.exists() else None
 
 
@@ -44,8 +45,8 @@ def _f(x, digits=2) -> str:
 
 
 def exp1_claims(out: Path) -> list[str]:
-    rng = _read(out / "exp1_range_summary.csv")
-    t1 = _read(out / "exp1_table1.csv")
+    rng = read_if_exists(out / "exp1_range_summary.csv")
+    t1 = read_if_exists(out / "exp1_table1.csv")
     if rng is None or t1 is None:
         return ["Experiment 1 was not run (`raqmdp reproduce --only exp1`)."]
     return [line for _, _, line in exp1_verdicts(rng, t1) if line]
@@ -196,9 +197,9 @@ def _table1_verdicts(t1: pd.DataFrame, range_m: float) -> list[tuple[str, str, s
 
 
 def exp2_claims(out: Path, info: dict) -> list[str]:
-    t2 = _read(out / "exp2_table2.csv")
-    mc = _read(out / "exp2_mc_summary.csv")
-    paired = _read(out / "exp2_paired.csv")
+    t2 = read_if_exists(out / "exp2_table2.csv")
+    mc = read_if_exists(out / "exp2_mc_summary.csv")
+    paired = read_if_exists(out / "exp2_paired.csv")
     if t2 is None or mc is None or paired is None:
         return ["Experiment 2 was not run (`raqmdp reproduce --only exp2`)."]
     seed = info.get("exp2", {}).get("paper_seed")
@@ -262,24 +263,9 @@ def exp2_claims(out: Path, info: dict) -> list[str]:
     return lines
 
 
-def _failures(out: Path) -> str:
-    """Failed episodes per table (last row per episode): never counted as safe episodes."""
-    parts = []
-    for name in ("exp1_episodes.csv", "exp2_episodes.csv"):
-        df = _read(out / name)
-        if df is not None and "status" in df.columns:
-            status = latest(df)["status"]
-            counts = status[status != OK].value_counts()
-            detail = ", ".join(f"{n} {s}" for s, n in counts.items())
-            parts.append(f"{name} {int(counts.sum())}" + (f" ({detail})" if detail else ""))
-    return "- failed episodes (killed, timeout, error; counted apart, never as safe episodes): " + (
-        "; ".join(parts) or "-"
-    )
-
-
 def tradeoff_lines(out: Path) -> list[str]:
     """The calibrated P1 behaviour and the trade-off order over the main range sweep."""
-    rng = _read(out / "exp1_range_summary.csv")
+    rng = read_if_exists(out / "exp1_range_summary.csv")
     if rng is None:
         return []
     piv_v = rng.pivot(index="sensor_range_m", columns="planner", values="v_mean_mps")
@@ -314,278 +300,3 @@ def tradeoff_lines(out: Path) -> list[str]:
         + "."
     )
     return lines
-
-
-def calibration_lines(out: Path, info: dict) -> list[str]:
-    cal = _read(out / "exp1_calibration.csv")
-    sens = _read(out / "exp1_sensitivity.csv")
-    lines = []
-    if cal is not None and len(cal):
-        best = cal.iloc[0]
-        lines.append(
-            f"- Calibration search (`exp1_calibration.md`, rule in docs/cost.md): {len(cal)} "
-            f"candidates; the best (score {best['score']:.2f}) has speed {best['cost_speed']:g}, "
-            f"hard brake {best['cost_hard_brake']:g} above "
-            f"{best['cost_hard_brake_threshold_mps2']:g} m/s^2, jerk {best['cost_jerk']:g}; "
-            "it is the default profile: "
-            + ("yes." if info.get("calibration", {}).get("best_is_default") else "**no**.")
-        )
-    if sens is not None and len(sens):
-        for _, row in sens.iterrows():
-            shown = (
-                "yes"
-                if row["all_shown"]
-                else "where s*(v_des) > R"
-                if row["all_shown_where_needed"]
-                else "no"
-            )
-            lines.append(
-                f"- `{row['configuration']}`: trade-off shown: {shown} (a: "
-                f"{'yes' if row['a_alpha_crosses_r'] else 'no'}, b: "
-                f"{int(row['b_order_hits'])}/{int(row['b_order_ranges'])}, c: "
-                f"{int(row['c_p1_ra_crashes'])} crashes, d: "
-                f"{'yes' if row['d_p1_monotone'] else 'no'}); at 60 m P0 / P1 / RA(0,1) / "
-                f"RA(0.01,1) / RA(0.1,1) = {row['v60 P0']:.2f} / {row['v60 P1']:.2f} / "
-                f"{row['v60 RA(0,1)']:.2f} / {row['v60 RA(0.01,1)']:.2f} / "
-                f"{row['v60 RA(0.1,1)']:.2f} m/s."
-            )
-    return lines
-
-
-def allocation_lines(out: Path) -> list[str]:
-    path = out / "allocation.md"
-    if not path.exists():
-        return []
-    target = [line for line in path.read_text().splitlines() if line.startswith("Target")]
-    return [
-        "## Spending the queries: racing, an adaptive split, Sequential Halving",
-        "",
-        "Files: `allocation.md/.csv/.png` (agreement with a 10x-budget reference and "
-        "regret vs the budget, per rule, on the recorded beliefs; docs/allocation.md).",
-        "",
-        *target,
-        "",
-    ]
-
-
-def risk_lines(out: Path) -> list[str]:
-    path = out / "risk_measures.md"
-    if not path.exists():
-        return []
-    text = path.read_text()
-    verdicts = text.split("## Which measure gives the better trade-off", 1)[-1].strip()
-    return [
-        "## Risk measures beside mean-variance (CVaR, lower confidence bound)",
-        "",
-        "Files: `risk_measures.md/.csv/.png` (RA-QMDP with each measure at three levels, "
-        "experiments 1 and 2). The rule and the answer:",
-        "",
-        verdicts,
-        "",
-    ]
-
-
-def exp3_lines(out: Path) -> list[str]:
-    from .exp3 import readme_lines
-
-    return readme_lines(out)
-
-
-def intention_lines(out: Path) -> list[str]:
-    path = out / "intention.md"
-    if not path.exists():
-        return []
-    text = path.read_text()
-    findings = text.split("## Findings", 1)[-1].strip()
-    ece = [line for line in text.splitlines() if line.startswith("Expected calibration error")]
-    return [
-        "## The merging vehicle's intention (highway-ramp-yield)",
-        "",
-        "Files: `intention.md/.csv/.png` (RA-QMDP with and without the intention "
-        "variable, MCTS-Genie with the true and MCTS-Noisy with the most likely intention, "
-        "at yield shares 0, 0.3, 0.7; the reliability of p(yield); docs/intention.md).",
-        "",
-        findings,
-        "",
-        *[f"- reliability of p(yield): {line}" for line in ece],
-        "",
-    ]
-
-
-def exp4_lines(out: Path) -> list[str]:
-    from .exp4 import readme_lines
-
-    return readme_lines(out)
-
-
-def network_lines(out: Path) -> list[str]:
-    path = out / "exp2_curved_ramp.md"
-    if not path.exists():
-        return []
-    findings = [line for line in path.read_text().splitlines() if line.startswith("- ")]
-    return [
-        "## Experiment 2 on a real-world-shaped network (curved-ramp)",
-        "",
-        "Files: `exp2_curved_ramp.md/.csv`, `exp2_curved_ramp_episodes.csv` (the same "
-        "planners and seeds as experiment 2 on curves, several edges and a slip road "
-        "through a junction; docs/scenarios.md).",
-        "",
-        *findings,
-        "",
-    ]
-
-
-def _revision(sha, dirty) -> str:
-    sha = "" if not isinstance(sha, str) else sha
-    return (sha[:12] or "unknown") + (" (dirty)" if str(dirty) == "True" else "")
-
-
-def _seeds(df: pd.DataFrame) -> str:
-    """How many seeds a table holds: "2 seeds (0-1)", per scenario when it has several."""
-    if "seed" not in df.columns:
-        return "no seed column"
-
-    def count(g: pd.DataFrame) -> str:
-        seeds = pd.to_numeric(g["seed"], errors="coerce").dropna().astype(int)
-        n = seeds.nunique()
-        return f"{n} seed{'s' if n != 1 else ''} ({seeds.min()}-{seeds.max()})" if n else "-"
-
-    if "scenario" not in df.columns or df["scenario"].nunique() < 2:
-        return count(df)
-    return "seeds per scenario: " + ", ".join(
-        f"{name} {count(g)}" for name, g in df.groupby("scenario")
-    )
-
-
-def table_provenance(out: Path, info: dict) -> list[str]:
-    """Per episode table: the episodes the summaries read (last row per key), their seeds
-    and the revision(s) that wrote them; a table of several revisions, or of another
-    revision than this run's, says so with counts."""
-    this = _revision(info.get("git_sha", ""), info.get("git_dirty", ""))
-    lines = []
-    for path in sorted(out.glob("*_episodes.csv")):
-        df = latest(pd.read_csv(path, low_memory=False))
-        if df.empty:
-            continue
-        seen = _seeds(df)
-        revs = pd.Series(
-            [
-                _revision(a, b)
-                for a, b in zip(
-                    df.get("git_sha", [""] * len(df)), df.get("git_dirty", [""] * len(df))
-                )
-            ]
-        )
-        counts = revs.value_counts()
-        if len(counts) > 1:
-            detail = ", ".join(
-                f"{n} of {rev}" + (" (this run's)" if rev == this else "")
-                for rev, n in counts.items()
-            )
-            where = f"**mixed revisions**: {detail}"
-        elif counts.index[0] != this:
-            where = (
-                f"revision {counts.index[0]}, **not this README's {this}** (rows of an "
-                "earlier run, reused)"
-            )
-        else:
-            where = f"revision {this}"
-        lines.append(f"- `{path.name}`: {len(df)} episodes, {seen}; {where}")
-    alloc = info.get("allocation")
-    if alloc and (out / "allocation.csv").exists():
-        lines.append(
-            f"- `allocation.csv`: {alloc.get('beliefs', '-')} of "
-            f"{alloc.get('recorded_beliefs', alloc.get('beliefs', '-'))} recorded "
-            f"beliefs; revision {this} (written by the last run of that part)"
-        )
-    return lines
-
-
-def _quick_banner(info: dict) -> list[str]:
-    if not info.get("quick"):
-        return []
-    return [
-        "**Quick run (`raqmdp reproduce --quick`)**: every part with fewer seeds, values, "
-        'calibration candidates and beliefs (docs/sweeps.md, "A quick reproduce"). '
-        "Its verdicts are indicative only: they check that the pipeline runs and point "
-        "the way, with wide intervals; the numbers of record are the full run's in "
-        "results/.",
-        "",
-    ]
-
-
-def write_readme(out: Path, info: dict) -> None:
-    e1 = info.get("exp1", {})
-    e2 = info.get("exp2", {})
-    sens = info.get("sensitivity", {})
-    text = [
-        "# Results" + (" (quick, indicative)" if info.get("quick") else ""),
-        "",
-        *_quick_banner(info),
-        "Everything in this folder is written by `raqmdp reproduce` (see `run_info.json` for "
-        "the command, git sha, versions and wall times); nothing here is edited by hand.",
-        "",
-        "## Where the numbers come from",
-        "",
-        "Each episode table with the episodes its summaries read (the last row per "
-        "episode), their seeds and the revision that simulated them:",
-        "",
-        *table_provenance(out, info),
-        "",
-        f"- last command: `{info.get('command', '')}`, finished {info.get('finished_at', '')}, "
-        f"git {info.get('git_sha', '')[:12]}"
-        f"{' (dirty)' if info.get('git_dirty') == 'True' else ''}",
-        f"- experiment 1: {e1.get('episodes', '-')} episodes, {e1.get('seeds', '-')} seeds "
-        f"per configuration; experiment 2: {e2.get('episodes', '-')} episodes, "
-        f"{e2.get('seeds', '-')} noise seeds; the last run that simulated episodes took "
-        f"{e1.get('episodes_wall_s_last', '-')} s and {e2.get('episodes_wall_s_last', '-')} s "
-        f"with {e1.get('workers', '-')} worker processes on {info.get('host_cpus', '-')} cores",
-        _failures(out),
-        "",
-        "Definitions (docs/metrics.md): `v_mean_mps` is the mean EV speed over the 10 s before "
-        "the object is first detected (experiment 1) or from the start to the merge "
-        "(experiment 2); `max_abs_jerk_mps3` is the largest |jerk| of the EV acceleration "
-        "sampled at the 2 Hz decision instants (the paper's magnitudes), the 20 Hz figure is "
-        "beside it; the merge instant is when the second of EV and MV passes the merge point.",
-        "",
-        "## Experiment 1: stationary object beyond sensor range",
-        "",
-        "Files: `exp1_episodes.csv` (every episode), `exp1_table1.md` (the paper's Table 1 "
-        "beside ours), `exp1_range_summary.md`, `exp1_fig1_velocity_jerk.png` (Fig. 1), "
-        "`exp1_speed_r60.png`, `exp1_detection_width.md`.",
-        "",
-        "Calibrated (docs/cost.md, `exp1_calibration.md`): MCTS-P1's behaviour (claim 9) and "
-        "the risk-neutral row's s*(v_mean) > R (claim 6, first half). Every other claim, and "
-        "all of experiment 2, is held out.",
-        "",
-        *exp1_claims(out),
-        *tradeoff_lines(out),
-        "",
-        "## Experiment 1: calibration and sensitivity to the open choices",
-        "",
-        "Files: `exp1_calibration.md/.csv`, `exp1_sensitivity.md/.csv`, `exp1_sensitivity.png`"
-        " (speed vs R per planner, one panel per configuration). Criteria a-d are defined in "
-        f"`exp1_sensitivity.md` ({sens.get('seeds', '-')} seeds, R in 40, 60, 80, 120 m; "
-        f"configurations: {sens.get('configurations', 'all')}).",
-        "",
-        *calibration_lines(out, info),
-        "",
-        *risk_lines(out),
-        *intention_lines(out),
-        *allocation_lines(out),
-        "## Experiment 2: highway ramp with limited field of view",
-        "",
-        "Files: `exp2_episodes.csv`, `exp2_table2.md` (Table 2 beside ours), "
-        "`exp2_fig3_speed.png` (Fig. 3), `exp2_mc_summary.md` and `exp2_distributions.png` "
-        "(Monte Carlo), `exp2_offset_sweep.md/.png` (the dilemma).",
-        "",
-        *exp2_claims(out, info),
-        "",
-        *network_lines(out),
-        *exp3_lines(out),
-        *exp4_lines(out),
-    ]
-    notes = out.parent / "docs" / "results_notes.md"
-    if notes.exists():
-        text += ["## Notes", "", "Interpretation and explanations: `docs/results_notes.md`.", ""]
-    (out / "README.md").write_text("\n".join(text))

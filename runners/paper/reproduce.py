@@ -37,7 +37,7 @@ from . import (
     risk_study,
     sensitivity,
 )
-from .claims import write_readme
+from .results_readme import write_readme
 
 log = logging.getLogger(__name__)
 

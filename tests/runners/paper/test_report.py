@@ -7,7 +7,7 @@ import csv
 import numpy as np
 
 from runners.paper import exp1, exp2
-from runners.paper.claims import write_readme
+from runners.paper.results_readme import write_readme
 from runners.sweeps.episodes import COLUMNS
 
 
@@ -127,7 +127,7 @@ def test_report_pipeline_writes_every_file(tmp_path):
 
 
 def test_readme_counts_failures_apart(tmp_path):
-    from runners.paper.claims import _failures
+    from runners.paper.results_readme import _failures
 
     rows = _exp2_rows()
     rows[0] = {**rows[0], "status": "timeout", "crashed": None}

@@ -12,7 +12,7 @@ import pytest
 
 from runners import cli
 from runners.paper import reproduce as rep
-from runners.paper.claims import table_provenance, write_readme
+from runners.paper.results_readme import table_provenance, write_readme
 from runners.sweeps.progress import Progress
 
 
