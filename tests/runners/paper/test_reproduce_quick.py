@@ -3,7 +3,6 @@ which revisions and seeds their numbers come from."""
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 
@@ -12,7 +11,9 @@ import pytest
 
 from runners import cli
 from runners.paper import reproduce as rep
+from runners.paper import studies
 from runners.paper.results_readme import table_provenance, write_readme
+from runners.paper.study import Run
 from runners.sweeps.progress import Progress
 
 
@@ -83,20 +84,30 @@ def test_quick_writes_to_its_own_folder_and_refuses_the_committed_results(tmp_pa
 
 
 def test_quick_reduces_every_part():
-    full, quick = dataclasses.asdict(rep.FULL), dataclasses.asdict(rep.QUICK)
-    assert all(quick[k] != full[k] for k in full)  # every size is smaller
-    cands = rep.nearest_candidates(rep.QUICK.calibration_candidates)
+    for study in studies.STUDIES:  # every size of every study is smaller
+        assert set(study.quick) == set(study.full) and study.quick, study.name
+        assert all(study.quick[k] != study.full[k] for k in study.full), study.name
+    cands = studies.nearest_candidates(studies.CALIBRATION.quick["candidates"])
     from raqmdp.planning.profiles import DEFAULT_PROFILE, cost_profile
 
     default = cost_profile(DEFAULT_PROFILE).weights
     assert all(getattr(default, k[5:]) == v for k, v in cands[0].items())
-    assert len(rep.nearest_candidates(None)) == len(rep.calibrate.candidates())
+    assert len(studies.nearest_candidates(None)) == len(studies.calibrate.candidates())
+
+
+def test_every_study_declares_what_it_writes_and_results_holds_nothing_else():
+    declared = {"README.md", "run_info.json"}
+    for study in studies.STUDIES:
+        declared |= {*study.writes, *([study.table] if study.table else [])}
+        assert (study.table is None) == (study.episodes is None), study.name
+    assert {p.name for p in rep.COMMITTED_DIR.iterdir()} == declared
+    assert list(rep.PARTS) == [s.name for s in studies.STUDIES]  # --only's names, in order
 
 
 def test_the_belief_subset_is_spread_and_counted():
     items = list(range(100))
-    assert rep.belief_subset(items, 4) == [0, 25, 50, 75]
-    assert rep.belief_subset(items, None) == items
+    assert studies.belief_subset(items, 4) == [0, 25, 50, 75]
+    assert studies.belief_subset(items, None) == items
     from runners.paper.allocation_study import parallel_map
 
     stream = io.StringIO()
@@ -115,8 +126,8 @@ def test_the_belief_subset_is_spread_and_counted():
 
 @pytest.mark.parametrize("quick", [True, False])
 def test_parts_record_their_seed_counts(quick, tmp_path):
-    run = rep.Run(tmp_path, quick, None, "revision", {})
-    assert run.sizes is (rep.QUICK if quick else rep.FULL)
+    run = Run(tmp_path, quick, None, "revision", {})
+    assert all(run.sizes(s) is (s.quick if quick else s.full) for s in studies.STUDIES)
 
 
 def test_a_table_of_several_scenarios_gives_its_seeds_per_scenario(tmp_path):

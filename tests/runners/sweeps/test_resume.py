@@ -15,7 +15,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
 from runners.cli import build_parser, main  # noqa: E402
-from runners.paper import reproduce  # noqa: E402
+from runners.paper import risk_study, studies, study  # noqa: E402
 from runners.sweeps.grid_file import GridError  # noqa: E402
 from runners.sweeps.statuses import latest  # noqa: E402
 from runners.sweeps.sweep import run_configs  # noqa: E402
@@ -99,17 +99,17 @@ def test_unknown_resume_mode_is_refused(tmp_path):
 def test_reproduce_resumes_by_revision_unless_told(tmp_path, monkeypatch):
     assert build_parser().parse_args(["reproduce"]).resume == "revision"
     assert build_parser().parse_args(["reproduce", "--resume", "any"]).resume == "any"
-    monkeypatch.setattr(reproduce, "run_configs", functools.partial(run_configs, episode_fn=FAKE))
+    monkeypatch.setattr(study, "run_configs", functools.partial(run_configs, episode_fn=FAKE))
     out = tmp_path / "exp1_episodes.csv"
     info: dict = {}
-    run = reproduce.Run(tmp_path, False, 1, "revision", info, progress=False)
-    reproduce._run(run, CONFIGS, out.name, "exp1")
+    run = study.Run(tmp_path, False, 1, "revision", info, progress=False)
+    study.run_episodes(run, CONFIGS, out.name, "exp1")
     _rewrite(out, "git_sha", "committed-by-another-revision")
-    reproduce._run(run, CONFIGS, out.name, "exp1")  # a fresh clone: simulates again
+    study.run_episodes(run, CONFIGS, out.name, "exp1")  # a fresh clone: simulates again
     assert info["exp1"]["episodes_ran_last"] == 4
     info.clear()
     run.resume = "any"
-    reproduce._run(run, CONFIGS, out.name, "exp1")
+    study.run_episodes(run, CONFIGS, out.name, "exp1")
     assert "episodes_ran_last" not in info["exp1"]
 
 
@@ -117,3 +117,49 @@ def test_reproduce_refuses_a_bad_resume_value(capsys):
     assert main(["reproduce", "--resume", "never"]) == 2  # one line, no usage
     err = capsys.readouterr().err
     assert "--resume" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_risk_study_reuses_rows_of_another_revision_under_resume_any(
+    tmp_path, monkeypatch, no_sumo
+):
+    """`raqmdp reproduce --resume any` once re-simulated the risk study's episodes (its
+    part did not pass --resume on): rows committed by another revision must count."""
+    monkeypatch.setattr(study, "run_configs", functools.partial(run_configs, episode_fn=FAKE))
+    monkeypatch.setattr(risk_study, "load", lambda path: path)  # fake rows: no report
+    monkeypatch.setattr(risk_study, "write", lambda rows, out_dir: None)
+    info: dict = {}
+    run = study.Run(tmp_path, True, 1, "revision", info, progress=False, quiet=True)
+    study.run_study(studies.RISK, run)
+    out = tmp_path / studies.RISK.table
+    episodes = info["risk"]["episodes"]
+    assert episodes > 0 and info["risk"]["episodes_ran_last"] == episodes
+    _rewrite(out, "git_sha", "committed-by-another-revision")
+    rows = out.read_bytes()
+    info.clear()
+    run.resume = "any"
+    study.run_study(studies.RISK, run)
+    assert "episodes_ran_last" not in info["risk"] and out.read_bytes() == rows
+    run.resume = "revision"
+    study.run_study(studies.RISK, run)
+    assert info["risk"]["episodes_ran_last"] == episodes  # a fresh clone: simulates again
+
+
+class _Asked(Exception):
+    pass
+
+
+@pytest.mark.parametrize("resume", ["any", "revision"])
+def test_every_study_with_episodes_passes_resume_on(resume, tmp_path, monkeypatch, no_sumo):
+    asked = {}
+
+    def spy(configs, out_path, **options):
+        asked[Path(out_path).name] = options["resume"]
+        raise _Asked
+
+    monkeypatch.setattr(study, "run_configs", spy)
+    run = study.Run(tmp_path, True, 1, resume, {}, progress=False, quiet=True)
+    with_table = [s for s in studies.STUDIES if s.table]
+    for each in with_table:
+        with pytest.raises(_Asked):
+            study.run_study(each, run)
+    assert asked == {s.table: resume for s in with_table}
