@@ -101,6 +101,26 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
     ax_x, ax_v, ax_g, ax_q = axes
     ax_x.plot(steps.time_s, steps.ev_position_m, "k-", lw=2, label="EV")
     ax_v.plot(steps.time_s, steps.ev_speed_mps, "k-", lw=2, label="EV")
+    _vehicles(ax_x, ax_v, vehicles)
+    ax_x.set_ylabel("position [m]")
+    ax_v.set_ylabel("speed [m/s]")
+    _gaps(ax_g, steps)
+    _q_values(ax_q, decisions)
+    ax_q.set_xlabel("time [s]  (dots: the chosen action)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best")
+    fig.suptitle(trace_title(title, steps, decisions, path), fontsize=10)
+    fig.tight_layout()
+    out = Path(out_png)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _vehicles(ax_x, ax_v, vehicles: pd.DataFrame) -> None:
+    """The other vehicles' positions and speeds, the tracker's estimate +- one sigma."""
     many = len(vehicles) and vehicles["id"].nunique() > MAX_LABELLED
     for vid, g in vehicles.groupby("id") if len(vehicles) else ():
         (line,) = ax_x.plot(g.time_s, g.position_m, lw=1, label=None if many else str(vid))
@@ -124,8 +144,10 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
                 label=None if many else f"{vid} (tracked)",
             )
             ax_v.fill_between(tr.time_s, est - std, est + std, color=line.get_color(), alpha=0.2)
-    ax_x.set_ylabel("position [m]")
-    ax_v.set_ylabel("speed [m/s]")
+
+
+def _gaps(ax_g, steps: pd.DataFrame) -> None:
+    """The gap the motion planner knew against the true one, and the EV's lane."""
     for col, style, name in (
         ("known_gap_m", "b-", "known to the motion planner"),
         ("true_gap_m", "r:", "true"),
@@ -138,6 +160,10 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
         ax_lane.step(steps.time_s, steps.ev_lane, "g-", where="post", lw=1)
         ax_lane.set_ylabel("EV lane (green)")
         ax_lane.set_yticks(sorted(steps["ev_lane"].unique()))
+
+
+def _q_values(ax_q, decisions: pd.DataFrame) -> None:
+    """Each action's Q mean +- std at every decision, the chosen one marked."""
     q_values = pd.to_numeric(decisions["q_mean"], errors="coerce") if len(decisions) else []
     if len(decisions) and not np.isfinite(q_values).any():  # a planner without a tree
         ax_q.text(
@@ -170,14 +196,3 @@ def plot_trace(path: str | Path, out_png: str | Path, title: str = "") -> Path:
         ax_q.set_ylabel("Q mean +- std (reward, symlog)")
     else:
         ax_q.set_ylabel("Q (none)")
-    ax_q.set_xlabel("time [s]  (dots: the chosen action)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, loc="best")
-    fig.suptitle(trace_title(title, steps, decisions, path), fontsize=10)
-    fig.tight_layout()
-    out = Path(out_png)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out

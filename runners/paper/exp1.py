@@ -107,7 +107,17 @@ def _summarise(group: pd.DataFrame) -> dict:
 
 
 def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
+    """The range sweep, Table 1 and the detection width's tables (csv and md) in out_dir."""
     width = df["detection_width_m"].fillna(3.0)
+    return {
+        "by_range": _range_summary(df, width, out_dir),
+        "table1": _table1(df, width, out_dir),
+        "widths": _detection_widths(df, out_dir),
+    }
+
+
+def _range_summary(df: pd.DataFrame, width: pd.Series, out_dir: Path) -> pd.DataFrame:
+    """Per planner and sensor range, at the paper's detection width (Fig. 1's numbers)."""
     main = df[(width == 3.0) & main_rows(df)]
     rows = []
     for (planner, r), g in main.groupby(["planner", "sensor_range_m"]):
@@ -142,7 +152,11 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
         "v_mean in m/s, jerk = max |jerk| of the 2 Hz-sampled acceleration in m/s^3, "
         "20 Hz jerk beside it; min_gap over episodes without a crash.\n\n" + markdown_table(md)
     )
+    return by_range
 
+
+def _table1(df: pd.DataFrame, width: pd.Series, out_dir: Path) -> pd.DataFrame:
+    """The paper's Table 1 (RA-QMDP's alpha and epsilon at R = 60 m) beside ours."""
     rows = []
     at60 = df[
         (df["planner"] == "ra-qmdp") & (df["sensor_range_m"] == TABLE_RANGE_M) & (width == 3.0)
@@ -194,7 +208,11 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
         "RA-QMDP(alpha, epsilon); ours = mean [95% CI] over seeds; units m/s, m, m/s^3.\n\n"
         + markdown_table(md)
     )
+    return table1
 
+
+def _detection_widths(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
+    """Per planner and detection curve width k at R = 60 m."""
     rows = []
     at = df[df["sensor_range_m"] == TABLE_RANGE_M]
     at = at[main_rows(at)]
@@ -221,7 +239,7 @@ def summaries(df: pd.DataFrame, out_dir: Path) -> dict[str, pd.DataFrame]:
             ]
         )
     )
-    return {"by_range": by_range, "table1": table1, "widths": widths}
+    return widths
 
 
 def rss_safe_speed(range_m: float, params: IDMParams = IDMParams()) -> float:

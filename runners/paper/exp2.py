@@ -112,34 +112,10 @@ def table2(df: pd.DataFrame, paper_seed: int, out_dir: Path) -> pd.DataFrame:
 
 
 def mc_summary(df: pd.DataFrame, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The Monte Carlo summary per planner and RA-QMDP's paired differences by seed
+    (exp2_mc_summary.csv/.md, exp2_paired.csv), over the episodes at offset 0."""
     mc = df[df["ego_start_offset_m"] == 0.0]
-    rows = []
-    for planner in PLANNERS:
-        g = mc[mc["planner"] == planner]
-        done = g[g["status"] == OK]  # finished episodes; failures are counted apart
-        entry = {
-            "planner": planner,
-            "episodes": len(g),
-            "crashes": int(done["crashed"].sum()),
-            "failed": int(len(g) - len(done)),
-        }
-        for metric in METRICS:
-            m, lo, hi, _ = mean_ci(done[metric])
-            entry[metric] = m
-            entry[metric + "_lo"] = lo
-            entry[metric + "_hi"] = hi
-        below = int((done["headway_at_merge_s"] < 1.0).sum())
-        share, lo, hi = proportion_ci(below, int(done["headway_at_merge_s"].notna().sum()))
-        entry.update(
-            {
-                "headway_below_1s": below,
-                "headway_below_1s_share": share,
-                "headway_below_1s_lo": lo,
-                "headway_below_1s_hi": hi,
-            }
-        )
-        rows.append(entry)
-    summary = pd.DataFrame(rows)
+    summary = pd.DataFrame([_planner_summary(mc, planner) for planner in PLANNERS])
     summary.to_csv(out_dir / "exp2_mc_summary.csv", index=False)
     md = pd.DataFrame(
         {
@@ -158,6 +134,54 @@ def mc_summary(df: pd.DataFrame, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFr
             ],
         }
     )
+    paired = _paired(mc)
+    paired.to_csv(out_dir / "exp2_paired.csv", index=False)
+    (out_dir / "exp2_mc_summary.md").write_text(
+        "# Experiment 2: Monte Carlo over noise seeds (mean [95% CI])\n\n"
+        "Seed-matched: the same seed gives every planner the same noise draws. Units m, s, "
+        "m/s, m/s^3.\n\n"
+        + markdown_table(md)
+        + "\n## Paired differences (same seed)\n\n"
+        + markdown_table(
+            paired.assign(diff=[fmt_ci(r.mean_diff, r.lo, r.hi) for r in paired.itertuples()])[
+                ["comparison", "metric", "diff", "pairs", "ra_better_share"]
+            ]
+        )
+    )
+    return summary, paired
+
+
+def _planner_summary(mc: pd.DataFrame, planner: str) -> dict:
+    """One planner's row: episodes, crashes, failures, each metric's mean and CI, and the
+    merges with a headway below 1 s."""
+    g = mc[mc["planner"] == planner]
+    done = g[g["status"] == OK]  # finished episodes; failures are counted apart
+    entry = {
+        "planner": planner,
+        "episodes": len(g),
+        "crashes": int(done["crashed"].sum()),
+        "failed": int(len(g) - len(done)),
+    }
+    for metric in METRICS:
+        m, lo, hi, _ = mean_ci(done[metric])
+        entry[metric] = m
+        entry[metric + "_lo"] = lo
+        entry[metric + "_hi"] = hi
+    below = int((done["headway_at_merge_s"] < 1.0).sum())
+    share, lo, hi = proportion_ci(below, int(done["headway_at_merge_s"].notna().sum()))
+    entry.update(
+        {
+            "headway_below_1s": below,
+            "headway_below_1s_share": share,
+            "headway_below_1s_lo": lo,
+            "headway_below_1s_hi": hi,
+        }
+    )
+    return entry
+
+
+def _paired(mc: pd.DataFrame) -> pd.DataFrame:
+    """RA-QMDP minus each MCTS baseline, per metric, over the seeds both ran."""
     paired_rows = []
     for other in ("mcts-noisy", "mcts-genie"):
         a = mc[mc["planner"] == "ra-qmdp"].set_index("seed")
@@ -182,21 +206,7 @@ def mc_summary(df: pd.DataFrame, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFr
                     "ra_better_share": float((diff > 0).mean()) if n else np.nan,
                 }
             )
-    paired = pd.DataFrame(paired_rows)
-    paired.to_csv(out_dir / "exp2_paired.csv", index=False)
-    (out_dir / "exp2_mc_summary.md").write_text(
-        "# Experiment 2: Monte Carlo over noise seeds (mean [95% CI])\n\n"
-        "Seed-matched: the same seed gives every planner the same noise draws. Units m, s, "
-        "m/s, m/s^3.\n\n"
-        + markdown_table(md)
-        + "\n## Paired differences (same seed)\n\n"
-        + markdown_table(
-            paired.assign(diff=[fmt_ci(r.mean_diff, r.lo, r.hi) for r in paired.itertuples()])[
-                ["comparison", "metric", "diff", "pairs", "ra_better_share"]
-            ]
-        )
-    )
-    return summary, paired
+    return pd.DataFrame(paired_rows)
 
 
 def offset_sweep(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:

@@ -306,42 +306,49 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
         *verdicts(table),
         "",
     ]
-    ytable, ylines = yield_table(df)
-    if len(ytable):
-        ytable.to_csv(out_dir / "exp3_yield.csv", index=False)
-        shown = ytable.copy()
-        shown["headway_s"] = [
-            f"{v:.2f} [{lo:.2f}, {hi:.2f}]"
-            for v, lo, hi in zip(ytable["headway_s"], ytable["headway_lo"], ytable["headway_hi"])
-        ]
-        text += [
-            "## Yield on experiment 2's ramp",
-            "",
-            "Experiment 2's scenario (no lane to move to) with the five LaneKeep "
-            "intervals (lane-keep: experiment 2's own rows) and with Yield added "
-            "(lane-keep-yield; docs/lanes.md), the same seeds; headway at the merge "
-            "with its 95% CI, mean speed to the merge.",
-            "",
-            markdown_table(
-                shown[
-                    [
-                        "actions",
-                        "planner",
-                        "n",
-                        "crashes",
-                        "headway_s",
-                        "v_mean",
-                        "min_time_headway_s",
-                    ]
-                ]
-            ),
-            "",
-            *ylines,
-            "",
-        ]
+    text += _yield_section(df, out_dir)
     (out_dir / "exp3_lanes.md").write_text("\n".join(text))
     figure(lanes, out_dir)
     return table
+
+
+def _yield_section(df: pd.DataFrame, out_dir: Path) -> list[str]:
+    """The Yield study's lines of exp3_lanes.md and its exp3_yield.csv (none without its
+    rows)."""
+    ytable, ylines = yield_table(df)
+    if not len(ytable):
+        return []
+    ytable.to_csv(out_dir / "exp3_yield.csv", index=False)
+    shown = ytable.copy()
+    shown["headway_s"] = [
+        f"{v:.2f} [{lo:.2f}, {hi:.2f}]"
+        for v, lo, hi in zip(ytable["headway_s"], ytable["headway_lo"], ytable["headway_hi"])
+    ]
+    return [
+        "## Yield on experiment 2's ramp",
+        "",
+        "Experiment 2's scenario (no lane to move to) with the five LaneKeep "
+        "intervals (lane-keep: experiment 2's own rows) and with Yield added "
+        "(lane-keep-yield; docs/lanes.md), the same seeds; headway at the merge "
+        "with its 95% CI, mean speed to the merge.",
+        "",
+        markdown_table(
+            shown[
+                [
+                    "actions",
+                    "planner",
+                    "n",
+                    "crashes",
+                    "headway_s",
+                    "v_mean",
+                    "min_time_headway_s",
+                ]
+            ]
+        ),
+        "",
+        *ylines,
+        "",
+    ]
 
 
 def readme_lines(out: Path) -> list[str]:

@@ -218,45 +218,9 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
         "epsilon_unstable",
     ]
     verdicts = table[["configuration"] + claims].copy()
-    crit = table.assign(
-        a=table["a_alpha_crosses_r"].map({True: "yes", False: "no"}),
-        b=[
-            f"{h}/{n} ({hn}/{nn} where s*(v_des) > R)"
-            for h, n, hn, nn in zip(
-                table.b_order_hits,
-                table.b_order_ranges,
-                table.b_order_hits_where_needed,
-                table.b_order_ranges_where_needed,
-            )
-        ],
-        c=table["c_p1_ra_crashes"],
-        d=table["d_p1_monotone"].map({True: "yes", False: "no"}),
-        shown=[
-            ("yes" if x else ("where needed" if y else "no"))
-            for x, y in zip(table.all_shown, table.all_shown_where_needed)
-        ],
-    )[["configuration", "a", "b", "c", "d", "shown"]]
+    crit = _criteria_table(table)
     names = [n for n, *_ in VARIANTS]
-    head = pd.DataFrame(
-        {
-            "configuration": table["configuration"],
-            **{
-                n: [f"{v:.2f} ({s:.1f})" for v, s in zip(table[f"v60 {n}"], table[f"s60 {n}"])]
-                for n in names
-            },
-        }
-    )
-    eps = pd.DataFrame(
-        {
-            "configuration": table["configuration"],
-            **{
-                f"{n} v / jerk": [
-                    f"{v:.2f} / {j:.1f}" for v, j in zip(table[f"v60 {n}"], table[f"jerk60 {n}"])
-                ]
-                for n in ("RA(0.01,0)", "RA(0.01,0.5)", "RA(0.01,1)")
-            },
-        }
-    )
+    head, eps = _headline_tables(table, names)
     seeds = int(
         df.groupby(["planner", "sensor_range_m", "cost_profile", "backup"])["seed"].nunique().min()
     )
@@ -288,6 +252,53 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     (out_dir / "exp1_sensitivity.md").write_text("\n".join(text))
     figure(curves, out_dir)
     return table
+
+
+def _criteria_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The trade-off criteria a-d per configuration, as exp1_sensitivity.md shows them."""
+    return table.assign(
+        a=table["a_alpha_crosses_r"].map({True: "yes", False: "no"}),
+        b=[
+            f"{h}/{n} ({hn}/{nn} where s*(v_des) > R)"
+            for h, n, hn, nn in zip(
+                table.b_order_hits,
+                table.b_order_ranges,
+                table.b_order_hits_where_needed,
+                table.b_order_ranges_where_needed,
+            )
+        ],
+        c=table["c_p1_ra_crashes"],
+        d=table["d_p1_monotone"].map({True: "yes", False: "no"}),
+        shown=[
+            ("yes" if x else ("where needed" if y else "no"))
+            for x, y in zip(table.all_shown, table.all_shown_where_needed)
+        ],
+    )[["configuration", "a", "b", "c", "d", "shown"]]
+
+
+def _headline_tables(table: pd.DataFrame, names: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """At R = 60 m: each planner's v_mean (s*), and epsilon's v_mean / max |jerk|."""
+    head = pd.DataFrame(
+        {
+            "configuration": table["configuration"],
+            **{
+                n: [f"{v:.2f} ({s:.1f})" for v, s in zip(table[f"v60 {n}"], table[f"s60 {n}"])]
+                for n in names
+            },
+        }
+    )
+    eps = pd.DataFrame(
+        {
+            "configuration": table["configuration"],
+            **{
+                f"{n} v / jerk": [
+                    f"{v:.2f} / {j:.1f}" for v, j in zip(table[f"v60 {n}"], table[f"jerk60 {n}"])
+                ]
+                for n in ("RA(0.01,0)", "RA(0.01,0.5)", "RA(0.01,1)")
+            },
+        }
+    )
+    return head, eps
 
 
 def figure(curves: dict[str, dict[str, pd.DataFrame]], out_dir: Path) -> None:
