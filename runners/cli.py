@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -257,6 +258,9 @@ def _add_reproduce(rep: argparse.ArgumentParser) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # the command draws into files only: matplotlib's file backend, chosen by the program
+    # (a library module never sets it), unless the user's environment names one
+    os.environ.setdefault("MPLBACKEND", "Agg")
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     try:

@@ -21,7 +21,7 @@ from ..planning.registry import BehaviorPlanner, PlannerContext, planner_spec
 from .decision_point import DecisionPoint  # noqa: F401 (API)
 from .episode_config import (
     EpisodeConfig,
-    EpisodeResult,  # noqa: F401 (API)
+    EpisodeResult,
     episode_actions,
     stream_seeds,
 )

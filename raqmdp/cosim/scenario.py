@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..perception.sensor_params import TABLE_DEFAULTS, TABLE_RULES
+from ..rules import Rule
 from .kinds import CUSTOM, END_RULES, ROLES, WINDOWS, Kind
 from .kinds import KINDS as KIND_REGISTRY
 from .net import NetGeometryError
@@ -36,7 +37,7 @@ from .scenario_files import (
     parse_xml,
     read_toml,
 )
-from .scenario_tables import Problems, as_float, finite_nonnegative, finite_positive
+from .scenario_tables import Problems, as_float, finite_positive
 
 SCENARIO_FILE = "scenario.toml"
 KINDS = tuple(KIND_REGISTRY)  # the preset kinds (raqmdp.cosim.kinds)
@@ -83,6 +84,17 @@ class EpisodeSpec:
     @property
     def end_x_m(self) -> float | None:  # the older name of end_s_m
         return self.end_s_m
+
+
+# [traffic] density_per_km and the episode's `traffic_density` override: one rule (a
+# standstill jam holds about 140 vehicles per km and lane)
+DENSITY_RULE = Rule(
+    "float",
+    0,
+    200.0,
+    unit="vehicles per km per lane",
+    help="generated traffic on the scenario's [traffic] lanes (0: none; docs/scenarios.md)",
+)
 
 
 @dataclass(frozen=True)
@@ -274,11 +286,11 @@ def validate_sensor(
 
 def check_density(path, field: str, raw: Any) -> float:
     value = as_float(raw)
-    if value is None or not finite_nonnegative(value):
+    if value is None or not DENSITY_RULE.allows(value):
         raise ScenarioError(
             path,
             field,
-            f"{raw!r} is not allowed: must be a finite number >= 0 (vehicles per km per lane)",
+            f"{raw!r} is not allowed: must be {DENSITY_RULE.allowed} ({DENSITY_RULE.unit})",
         )
     return value + 0.0
 

@@ -17,6 +17,7 @@ from .kinds import MERGING, ROLES
 from .net import NetGeometryError
 from .roadframe import RouteFrame, net_of
 from .scenario import (
+    DENSITY_RULE,
     MERGE_TOLERANCE_M,
     SCENARIO_ACTION_SPACES,
     TOP_TABLES,
@@ -355,8 +356,8 @@ def _traffic_where(
         table,
         "traffic",
         "density_per_km",
-        finite_nonnegative,
-        "a finite number >= 0 (vehicles per km per lane)",
+        DENSITY_RULE.allows,
+        f"{DENSITY_RULE.allowed} ({DENSITY_RULE.unit})",
     )
     lane_list = p.lane_list(table, "traffic", "lanes", lanes)
     bounds = [

@@ -22,20 +22,17 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from raqmdp import Belief, PlannerConfig, RAQMDPPlanner  # noqa: E402
-from raqmdp.actions import ACTION_SPACES  # noqa: E402
-from raqmdp.planning.allocation import HALVING, HalvingSettings  # noqa: E402
+from raqmdp import Belief, PlannerConfig, RAQMDPPlanner
+from raqmdp.actions import ACTION_SPACES
+from raqmdp.planning.allocation import HALVING, HalvingSettings
 
 # The beliefs, their halves and their recording live in recorded_beliefs.py; the study's
 # users (halving_calibration, the tests, docs/allocation.md) name them from here too.
-from .recorded_beliefs import (  # noqa: E402
+from .recorded_beliefs import (
     BELIEFS_PATH,
     HALF_BLOCK,
     HALF_SEED,
@@ -43,7 +40,7 @@ from .recorded_beliefs import (  # noqa: E402
     load_beliefs,
     record,
 )
-from .stats import markdown_table  # noqa: E402
+from .stats import markdown_table
 
 BUDGETS = (2_000, 5_000, 10_000, 20_000)
 REFERENCE_QUERIES = 200_000

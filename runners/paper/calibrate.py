@@ -37,7 +37,7 @@ from raqmdp.planning.profiles import DEFAULT_PROFILE, cost_profile
 from raqmdp.tree.models import safe_distance
 
 from ..sweeps.sweep import run_configs
-from .exp1 import RANGES_M, SCENARIO, TABLE_RANGE_M
+from .exp1 import SCENARIO, TABLE_RANGE_M, ranges_m
 from .stats import markdown_table
 
 GRID = {
@@ -55,9 +55,10 @@ def candidates() -> list[dict]:
     return [dict(zip(keys, values)) for values in itertools.product(*GRID.values())]
 
 
-def configs(candidate_list: list[dict] | None = None, ranges: tuple = RANGES_M) -> list[dict]:
+def configs(candidate_list: list[dict] | None = None, ranges: tuple | None = None) -> list[dict]:
     """MCTS-P1 at each range and RA-QMDP(0, 1) at 60 m, per candidate (default: all of
-    `candidates()`; --quick: a few, at fewer ranges)."""
+    `candidates()`; --quick: a few, at fewer ranges; default ranges: experiment 1's)."""
+    ranges = ranges or ranges_m()
     out = []
     base = cost_profile(BASE_PROFILE)
     fixed = {"cost_profile": BASE_PROFILE}
@@ -94,7 +95,8 @@ def changed(cand: dict) -> int:
     return sum(getattr(base, k.removeprefix("cost_")) != v for k, v in cand.items())
 
 
-def score(df: pd.DataFrame, ranges: tuple = RANGES_M) -> pd.DataFrame:
+def score(df: pd.DataFrame, ranges: tuple | None = None) -> pd.DataFrame:
+    ranges = ranges or ranges_m()
     df = df.copy()
     for col in ("sensor_range_m", "v_mean_mps", "alpha", *GRID):
         df[col] = pd.to_numeric(df[col], errors="coerce")
@@ -144,7 +146,8 @@ def best_is_default(table: pd.DataFrame) -> bool:
     return calibrated_weights(table) == cost_profile(DEFAULT_PROFILE).weights
 
 
-def write(table: pd.DataFrame, out_dir: Path, ranges: tuple = RANGES_M) -> None:
+def write(table: pd.DataFrame, out_dir: Path, ranges: tuple | None = None) -> None:
+    ranges = ranges or ranges_m()
     table.to_csv(out_dir / "exp1_calibration.csv", index=False)
     head = table.head(12)
     text = [

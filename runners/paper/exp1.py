@@ -9,26 +9,23 @@ exp1_detection_width.{csv,md}, exp1_fig1_velocity_jerk.png, exp1_speed_r60.png.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from raqmdp.params import IDMParams
+from raqmdp.tree.models import safe_distance
 
-from raqmdp.params import IDMParams  # noqa: E402
-from raqmdp.tree.models import safe_distance  # noqa: E402
-
-from ..sweeps.statuses import OK, latest  # noqa: E402
-from .plots import speed_over_time  # noqa: E402
-from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
-from .study_grids import axis, grid_configs  # noqa: E402
+from ..sweeps.statuses import OK, latest
+from .plots import speed_over_time
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci
+from .study_grids import axis, grid_configs
 
 SCENARIO = "stationary-object"
 GRIDS = ("exp1_range.toml", "exp1_alpha.toml", "exp1_epsilon.toml", "exp1_width.toml")
-RANGES_M = tuple(int(r) for r in axis("exp1_range.toml", "sensor_range_m"))
 RANGES_QUICK_M = (40, 60, 80, 120)
 PLANNERS = ("mcts-p0", "mcts-p1", "ra-qmdp")
 LABELS = {"mcts-p0": "MCTS-P0", "mcts-p1": "MCTS-P1", "ra-qmdp": "RA-QMDP(0.01, 1)"}
@@ -41,6 +38,12 @@ TABLE1 = (  # (alpha, epsilon, paper v_mean, paper s*(v_mean, 0), paper max |jer
     (0.01, 0.0, 16.48, 40.22, 5.5),
 )
 TABLE_RANGE_M = 60.0
+
+
+@lru_cache(maxsize=None)
+def ranges_m() -> tuple[int, ...]:
+    """Experiment 1's sensor ranges R [m], from its grid file (read when first asked)."""
+    return tuple(int(r) for r in axis("exp1_range.toml", "sensor_range_m"))
 
 
 def main_rows(df: pd.DataFrame) -> pd.Series:

@@ -13,17 +13,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from ..sweeps.statuses import OK, latest  # noqa: E402
-from .plots import merge_over_time  # noqa: E402
-from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
-from .study_grids import axis, grid_configs  # noqa: E402
+from ..sweeps.statuses import OK, latest
+from .plots import merge_over_time
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci
+from .study_grids import grid_configs
 
 SCENARIO = "highway-ramp"
 PLANNERS = ("mcts-genie", "mcts-noisy", "ra-qmdp")
@@ -45,7 +42,6 @@ METRICS = (
     "min_time_headway_s",
     "min_gap_m",
 )
-OFFSETS_M = (0.0,) + axis("exp2_offset.toml", "ego_start_offset_m")  # 0: MV 3 m ahead
 OFFSETS_QUICK_M = (-5.0, 0.0, 3.0)
 
 

@@ -20,17 +20,14 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
+import pandas as pd
+from matplotlib.ticker import MaxNLocator
 
-from ..sweeps.statuses import OK, latest  # noqa: E402
-from .stats import markdown_table, mean_ci  # noqa: E402
-from .study_grids import grid_configs  # noqa: E402
+from ..sweeps.statuses import OK, latest
+from .stats import markdown_table, mean_ci
+from .study_grids import grid_configs
 
 GRIDS = ("exp3_object.toml", "exp3_highway.toml", "exp3_ramp.toml")
 YIELD_GRID = "exp3_ramp_yield.toml"  # experiment 2's ramp with Yield, and without (paired)

@@ -15,16 +15,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import pandas as pd
+from scipy import stats
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
-
-from ..sweeps.statuses import OK, latest  # noqa: E402
-from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci  # noqa: E402
-from .study_grids import GRID_DIR, grid_configs  # noqa: E402
+from ..sweeps.statuses import OK, latest
+from .stats import fmt_ci, markdown_table, mean_ci, proportion_ci
+from .study_grids import GRID_DIR, grid_configs
 
 GRIDS = {
     "hazard-cut-out": "exp4_cut_out.toml",

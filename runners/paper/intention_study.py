@@ -13,17 +13,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from ..checks.intention_calibration import expected_calibration_error, reliability  # noqa: E402
-from ..sweeps.statuses import OK, latest  # noqa: E402
-from .stats import markdown_table, mean_ci  # noqa: E402
-from .study_grids import axis, grid_configs  # noqa: E402
+from ..checks.intention_calibration import expected_calibration_error, reliability
+from ..sweeps.statuses import OK, latest
+from .stats import markdown_table, mean_ci
+from .study_grids import axis, grid_configs
 
 GRID = "exp2_intention.toml"
 SEEDS, SEEDS_QUICK = 50, 10

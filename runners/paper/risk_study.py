@@ -12,18 +12,15 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+from raqmdp.tree.models import safe_distance
 
-from raqmdp.tree.models import safe_distance  # noqa: E402
-
-from ..sweeps.statuses import OK, latest  # noqa: E402
-from .exp1 import SCENARIO as EXP1_SCENARIO  # noqa: E402
-from .exp2 import SCENARIO as EXP2_SCENARIO  # noqa: E402
-from .stats import markdown_table, mean_ci  # noqa: E402
+from ..sweeps.statuses import OK, latest
+from .exp1 import SCENARIO as EXP1_SCENARIO
+from .exp2 import SCENARIO as EXP2_SCENARIO
+from .stats import markdown_table, mean_ci
 
 # (label, config keys of the risk measure)
 VARIANTS = (

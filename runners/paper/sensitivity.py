@@ -16,22 +16,18 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+from raqmdp.params import BACKUPS, IDMParams
+from raqmdp.tree.models import safe_distance
 
-from raqmdp.params import IDMParams  # noqa: E402
-from raqmdp.tree.models import safe_distance  # noqa: E402
-
-from ..sweeps.statuses import latest  # noqa: E402
-from .claims import exp1_verdicts  # noqa: E402
-from .exp1 import SCENARIO, TABLE_RANGE_M, _summarise  # noqa: E402
-from .stats import markdown_table  # noqa: E402
+from ..sweeps.statuses import latest
+from .claims import exp1_verdicts
+from .exp1 import SCENARIO, TABLE_RANGE_M, _summarise
+from .stats import markdown_table
 
 PROFILES = ("calibrated", "testbed-v1", "plain")
-BACKUPS = ("max", "mean")
 PHANTOMS = ("at-range", "spread")
 CONFIGURATIONS = tuple(
     {"cost_profile": c, "backup": b, "phantom": p}

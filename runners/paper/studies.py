@@ -122,13 +122,13 @@ def nearest_candidates(n: int | None) -> list[dict]:
 
 def _calibration_episodes(run: Run, sizes: dict) -> tuple[list[dict], dict]:
     cands = nearest_candidates(sizes["candidates"])
-    ranges = sizes["ranges"] or calibrate.RANGES_M
+    ranges = sizes["ranges"] or exp1.ranges_m()
     record = {"candidates": len(cands), "seeds": 1, "ranges": list(ranges)}
     return calibrate.configs(cands, ranges), record
 
 
 def _calibration_outputs(run: Run, sizes: dict, path: Path | None) -> None:
-    ranges = sizes["ranges"] or calibrate.RANGES_M
+    ranges = sizes["ranges"] or exp1.ranges_m()
     table = calibrate.score(sensitivity.load(path), ranges)
     calibrate.write(table, run.out_dir, ranges)
     run.info["calibration"]["best_is_default"] = calibrate.best_is_default(table)

@@ -23,6 +23,7 @@ from typing import Any
 
 from raqmdp.cosim.episode_config import EpisodeConfig
 from raqmdp.cosim.merger_intention import IntentionConfig
+from raqmdp.cosim.scenario import DENSITY_RULE
 from raqmdp.params import CostWeights, PlannerConfig
 from raqmdp.perception.sensor_params import LENGTH_MAX_M, SensorParams
 from raqmdp.planning.profiles import DEFAULT_PROFILE, WEIGHT_KEYS, profile_names
@@ -37,7 +38,6 @@ COST_KEYS = tuple(f"cost_{k}" for k in WEIGHT_KEYS)  # cost_<CostWeights field>
 # value, and so the episode keys of the older ones, stay as they were)
 SUMO_OUTPUTS = ("fcd", "ssm", "tripinfo", "emission", "lanechange")
 NOT_IN_KEY = ("sumo_output_dir",)
-DENSITY_MAX_PER_KM = 200.0  # a standstill jam holds about 140 vehicles per km and lane
 SCENARIOS = "the scenario's"  # the default of a field a scenario gives
 PROFILES = "the cost profile's"  # the default of a field a cost profile gives
 
@@ -146,13 +146,7 @@ DECLARATIONS: tuple[Field, ...] = (
     ),
     ruled_field(
         "traffic_density",
-        Rule(
-            "float",
-            0,
-            DENSITY_MAX_PER_KM,
-            unit="vehicles per km per lane",
-            help="generated traffic on the scenario's [traffic] lanes (0: none; docs/scenarios.md)",
-        ),
+        DENSITY_RULE,
         "Scenario.traffic.density_per_km (with_overrides)",
         SCENARIOS,
     ),

@@ -32,7 +32,7 @@ def plugin_problem(target: object) -> str | None:
     if inspect.isfunction(target):
         try:
             marked = inspect.getattr_static(target, FACTORY_MARK, False) is True
-        except Exception:  # noqa: BLE001 - a strange object is not a plug-in
+        except Exception:
             marked = False
         return None if marked else f"is a function not marked {FACTORY_MARK} = True"
     return f"is a {type(target).__name__}, not a class or a marked factory"

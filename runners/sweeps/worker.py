@@ -139,7 +139,7 @@ def scenario_hash(config: dict) -> str | None:
         from .scenarios import identify
 
         return identify(config["scenario"]).hash
-    except Exception:  # noqa: BLE001 - a fake scenario of a test, or one gone
+    except Exception:
         return None
 
 
