@@ -20,7 +20,7 @@ import numpy as np
 from ..actions import LANE_KEEP_FIVE, Action, ActionSpace
 from ..params import CostWeights, IDMParams, PlannerConfig, StopParams, kernel_params
 from ..tree.costs import TERMS
-from ..tree.mcts import TreeBuffers, run_search
+from ..tree.mcts import Queries, Root, Scene, TreeBuffers, run_search
 from ..tree.road import lane_rows
 from ..tree.rollout import step_terms_k
 from .allocation import (
@@ -140,6 +140,19 @@ def split_queries(total: int, n_samples: int) -> list[int]:
     return [base + (1 if i < extra else 0) for i in range(n_samples)]
 
 
+def _root(ego) -> Root:
+    """The kernels' root state of a sample's EV (`raqmdp.planning.belief.EgoState`)."""
+    lane, target, remaining = ego.lateral
+    return Root(
+        float(ego.position_m),
+        float(ego.speed_mps),
+        float(ego.accel_mps2),
+        int(lane),
+        int(target),
+        int(remaining),
+    )
+
+
 class RAQMDPPlanner:
     """The behavior planner: `decide(belief) -> Decision`.
 
@@ -183,27 +196,10 @@ class RAQMDPPlanner:
     def _search(self, sample: Sample, n_queries: int, road: np.ndarray, n_lanes: int):
         uniforms = self._rng.random(n_queries)
         objs, lane_start = lane_rows(sample.objects, n_lanes)
-        ego = sample.ego
-        lane, target, remaining = ego.lateral
+        scene = Scene(objs, lane_start, road, self._acts, float(self.sampling.ego_length_m))
+        queries = Queries(self.config.depth, n_queries, uniforms, None, 0)
         run_search(
-            float(ego.position_m),
-            float(ego.speed_mps),
-            float(ego.accel_mps2),
-            objs,
-            float(self.sampling.ego_length_m),
-            self._acts,
-            self.config.depth,
-            n_queries,
-            uniforms,
-            self._params,
-            self._buffers,
-            self._out_q,
-            self._out_n,
-            lane_start=lane_start,
-            road=road,
-            ego_lane=lane,
-            ego_target=target,
-            ego_remaining=remaining,
+            self._buffers, _root(sample.ego), scene, queries, self._params, self._out_q, self._out_n
         )
         return self._out_q.copy(), self._out_n.copy()
 
@@ -280,30 +276,18 @@ class RAQMDPPlanner:
             if n_queries < 1:
                 continue
             forced = None if keep is None else forced_roots(state["visits"][i], keep, n_queries)
-            ego = sample.ego
-            lane, target, remaining = ego.lateral
             rows = state["rows"][i]
+            scene = Scene(rows[0], rows[1], road, self._acts, float(self.sampling.ego_length_m))
+            draws = self._rng.random(n_queries)
+            queries = Queries(c.depth, n_queries, draws, forced, state["nodes"][i])
             state["nodes"][i] = run_search(
-                float(ego.position_m),
-                float(ego.speed_mps),
-                float(ego.accel_mps2),
-                rows[0],
-                float(self.sampling.ego_length_m),
-                self._acts,
-                c.depth,
-                n_queries,
-                self._rng.random(n_queries),
-                self._params,
                 self._round_buffers[i],
+                _root(sample.ego),
+                scene,
+                queries,
+                self._params,
                 self._out_q,
                 self._out_n,
-                forced,
-                state["nodes"][i],
-                lane_start=rows[1],
-                road=road,
-                ego_lane=lane,
-                ego_target=target,
-                ego_remaining=remaining,
             )
             state["q"][i], state["visits"][i] = self._out_q, self._out_n
             state["spent"][i] += n_queries
