@@ -33,7 +33,11 @@ from .tree_arrays import UNTRIED, Queries, Root, Scene, TreeBuffers, init_node_k
 __all__ = ["Queries", "Root", "Scene", "TreeBuffers", "run_search", "search"]
 
 
-@kernel
+# Without numba's reference counting (_nrt=False): every read of an array field of a
+# NamedTuple argument is a new reference, so the phases inlined into the query loop paid
+# an incref/decref call pair (an atomic add each) per field and query: 2-3x slower,
+# measured. The kernel allocates nothing, and the caller holds every array for the call.
+@kernel(_nrt=False)
 def search_k(tree, tables, root, scene, queries, p, out_q, out_n):
     """Run `queries.n_queries` MCTS queries from `root`; write root Q and visits.
 
@@ -60,7 +64,7 @@ def search_k(tree, tables, root, scene, queries, p, out_q, out_n):
         )
         ev = (root.x, root.v, root.a, root.lane, root.target, root.remaining)
         init_node_k(tree, zero, offered, False, 0.0, ev)
-        tree.value[zero] = -UNTRIED
+        tree.values[zero].value = -UNTRIED
         next_free = np.uint64(1)
     else:
         next_free = np.uint64(queries.start_nodes)
@@ -74,8 +78,8 @@ def search_k(tree, tables, root, scene, queries, p, out_q, out_n):
         backup_k(tree, tables, plen, nxt, p)
     for a in range(n_act):
         ua = np.uint64(a)
-        out_n[a] = tree.edge_visits[zero, ua]
-        out_q[a] = tree.q[zero, ua] if out_n[a] > 0 else np.nan
+        out_n[a] = tree.links[zero].edge_visits[ua]
+        out_q[a] = tree.values[zero].q[ua] if out_n[a] > 0 else np.nan
     return int(next_free)
 
 

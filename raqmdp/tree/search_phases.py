@@ -56,20 +56,21 @@ def offered_k(acts, always, others, x, v, lane, remaining, road, p):
 def root_action_k(tree, forced, u, n_act, epsilon):
     """The root's action of a query: `forced` if >= 0 and offered at the root, else with
     u < epsilon the least-visited offered action, else the stored UCT choice."""
-    zero = np.uint64(0)
-    if forced >= 0 and tree.q[zero, np.uint64(forced)] > -UNTRIED:  # offered only
+    links = tree.links[0]
+    q = tree.values[0].q
+    if forced >= 0 and q[np.uint64(forced)] > -UNTRIED:  # offered only
         return np.uint64(forced)
     if u < epsilon:
-        a_sel = zero
+        a_sel = np.uint64(0)
         best_n = np.uint32(0xFFFFFFFF)
         for a in range(n_act):
             ua = np.uint64(a)
-            n_a = tree.edge_visits[zero, ua]
-            fewer = n_a < best_n and tree.q[zero, ua] > -UNTRIED  # offered at the root
+            n_a = links.edge_visits[ua]
+            fewer = n_a < best_n and q[ua] > -UNTRIED  # offered at the root
             best_n = n_a if fewer else best_n
             a_sel = ua if fewer else a_sel
         return a_sel
-    return np.uint64(tree.best[zero])
+    return np.uint64(links.best)
 
 
 @kernel(inline="always")
@@ -81,9 +82,10 @@ def select_k(tree, forced, u, n_act, depth, p):
     the path ends at the horizon or at a crash, and nxt's stored value is the leaf's.
     """
     zero = np.uint64(0)
+    links = tree.links
     node = zero
     a_sel = root_action_k(tree, forced, u, n_act, p.epsilon)
-    nxt = np.uint64(tree.child[zero, a_sel])
+    nxt = np.uint64(links[zero].child[a_sel])
     d = 0
     plen = 0
     while True:
@@ -95,11 +97,11 @@ def select_k(tree, forced, u, n_act, depth, p):
         d += 1
         # A node at the horizon keeps the terminal value its expansion stored (0 without
         # one, and for a crash): the path's value is that, not 0.
-        if d >= depth or tree.terminal[nxt] != 0:
+        if d >= depth or links[nxt].terminal != 0:
             break
         node = nxt
-        a_sel = np.uint64(tree.best[node])
-        nxt = np.uint64(tree.best_child[node])
+        a_sel = np.uint64(links[node].best)
+        nxt = np.uint64(links[node].best_child)
     return plen, nxt, d
 
 
@@ -110,13 +112,14 @@ def expand_k(tree, scene, plen, d, new, horizon, always, others, p):
     node = tree.path_node[plen - 1]
     a_sel = tree.path_act[plen - 1]
     acts = scene.acts
+    s = tree.states[node]
     ev = step_k(
-        tree.ev_x[node],
-        tree.ev_v[node],
-        tree.ev_a[node],
-        tree.ev_lane[node],
-        tree.ev_target[node],
-        tree.ev_remaining[node],
+        s.x,
+        s.v,
+        s.a,
+        s.lane,
+        s.target,
+        s.remaining,
         d * p.dt,
         acts[a_sel, LO],
         acts[a_sel, HI],
@@ -130,13 +133,13 @@ def expand_k(tree, scene, plen, d, new, horizon, always, others, p):
     x1, v1, a1, l1, g1, r1, cost, crashed = ev
     offered = offered_k(acts, always, others, x1, v1, l1, r1, scene.road, p)
     init_node_k(tree, new, offered, crashed, -cost, (x1, v1, a1, l1, g1, r1))
-    tree.child[node, a_sel] = new
+    tree.links[node].child[a_sel] = new
     leaf = 0.0
     if not crashed and d + 1 < horizon:
         leaf = rollout_k(
             x1, v1, a1, l1, g1, r1, d + 1, horizon, scene.objs, scene.lane_start, scene.ego_len, p
         )
-    tree.value[new] = leaf
+    tree.values[new].value = leaf
 
 
 @kernel(inline="always")
@@ -147,34 +150,36 @@ def backup_k(tree, tables, plen, leaf_node, p):
     zero = np.uint64(0)
     u32_one = np.uint32(1)
     max_backup = p.max_backup > 0.5
-    g = tree.value[leaf_node]  # a new leaf: its rollout; else its stored value
+    g = tree.values[leaf_node].value  # a new leaf: its rollout; else its stored value
     below = leaf_node
     for i in range(plen - 1, -1, -1):
         nd = tree.path_node[i]
         a = tree.path_act[i]
-        r = tree.reward[below]
+        links = tree.links[nd]
+        values = tree.values[nd]
+        r = tree.values[below].reward
         below = nd
-        n_a = tree.edge_visits[nd, a] + u32_one
-        tree.edge_visits[nd, a] = n_a
+        n_a = links.edge_visits[a] + u32_one
+        links.edge_visits[a] = n_a
         if max_backup:
             q_new = r + p.discount * g
-            tree.q[nd, a] = q_new
-            g = max(tree.value[nd], q_new)  # a select: the test is unpredictable
-            tree.value[nd] = g
+            values.q[a] = q_new
+            g = max(values.value, q_new)  # a select: the test is unpredictable
+            values.value = g
         else:
             g = r + p.discount * g
-            q_old = tree.q[nd, a] if n_a > u32_one else 0.0  # UNTRIED is no mean
-            tree.q[nd, a] = q_old + (g - q_old) * tables.inv_n[n_a]
-        n_s = tree.visits[nd] + u32_one
-        tree.visits[nd] = n_s
+            q_old = values.q[a] if n_a > u32_one else 0.0  # UNTRIED is no mean
+            values.q[a] = q_old + (g - q_old) * tables.inv_n[n_a]
+        n_s = links.visits + u32_one
+        links.visits = n_s
         bonus = p.uct_c * tables.sqrt_log[n_s]
         choice = zero
-        best = tree.q[nd, zero] + bonus * tables.inv_sqrt[tree.edge_visits[nd, zero]]
+        best = values.q[zero] + bonus * tables.inv_sqrt[links.edge_visits[zero]]
         for b in range(1, len(tree.slots)):
             ub = np.uint64(b)
-            score = tree.q[nd, ub] + bonus * tables.inv_sqrt[tree.edge_visits[nd, ub]]
+            score = values.q[ub] + bonus * tables.inv_sqrt[links.edge_visits[ub]]
             better = score > best
             best = score if better else best
             choice = ub if better else choice
-        tree.best[nd] = choice
-        tree.best_child[nd] = tree.child[nd, choice]
+        links.best = choice
+        links.best_child = links.child[choice]

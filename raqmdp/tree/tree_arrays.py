@@ -1,12 +1,19 @@
-"""The search tree as named arrays, and the named groups of the search's other inputs.
+"""The search tree as named per-node records, and the named groups of the search's inputs.
 
 A node is a row index (the root is 0; a child index of 0 means "not expanded yet": the
-root is nobody's child). Per-edge arrays are [M, S]: S >= A action slots, S = 8, 16, 32
-or 64, so that a node's row of `q` (float64) starts on a 64-byte line and spans whole
-lines; a slot beyond the actions, or an action the road does not offer at the node,
-holds q = -UNTRIED and is never chosen. S reaches the kernels as the length of the tuple
-`Tree.slots`: numba compiles one specialisation per S and unrolls the argmax over the
-slots (5-10% faster than a count known only at run time).
+root is nobody's child). The tree is three record arrays with one row per node, each
+field named for what it holds (`Tree`). A row of `links` and a row of `values` are one
+64-byte line each for up to 6 actions: a level of the descent reads one line and the
+backup two per node, so a tree of 10K nodes stays in the core's L2 cache. (One array per
+field, a line per field, measured 1.5-3x slower: docs/planner.md.) The fields' offsets
+and a row's size are part of the records' numba type, so they compile to constants.
+
+A row has S >= A action slots, S = 6, 14, 30 or 62, so that a row of links (2S + 4
+uint32) and of values (S + 2 float64) has the same size, 64, 128, 256 or 512 bytes. A
+slot beyond the actions, or an action the road does not offer at the node, holds
+q = -UNTRIED and is never chosen. S also reaches the kernels as the length of the tuple
+`Tree.slots`: numba unrolls the argmax over the slots (5-10% faster than a count known
+only at run time).
 
 The kernels (`raqmdp.tree.search_phases`, `raqmdp.tree.mcts`) take these NamedTuples;
 `TreeBuffers` allocates them once per planner and they are reused across decisions.
@@ -21,32 +28,51 @@ import numpy as np
 from .jit import kernel
 
 UNTRIED = 1.0e300  # q of an untried edge: above every UCT score (finite: fastmath)
-MAX_SLOTS = 64
+MAX_SLOTS = 62
+
+
+def links_dtype(slots: int) -> np.dtype:
+    """A node's row read by the descent: its edges' children and visits, its stored UCT
+    choice (`best`, an action slot, and `best_child`, that edge's child), its crash flag
+    (`terminal`: the edge into it crashed) and its visits N(s)."""
+    return np.dtype(
+        [
+            ("child", np.uint32, (slots,)),  # the node an edge leads to (0: not expanded)
+            ("edge_visits", np.uint32, (slots,)),  # N(s, a)
+            ("best", np.uint32),
+            ("best_child", np.uint32),
+            ("terminal", np.uint32),
+            ("visits", np.uint32),
+        ]
+    )
+
+
+def values_dtype(slots: int) -> np.dtype:
+    """A node's row of values: Q(s, a) per edge (UNTRIED untried, -UNTRIED never chosen),
+    V(s) (max backup; the rollout's value at a leaf) and the reward of the edge into it."""
+    return np.dtype([("q", np.float64, (slots,)), ("value", np.float64), ("reward", np.float64)])
+
+
+STATE_DTYPE = np.dtype(  # the EV at a node, read only when a child of it is expanded
+    {
+        "names": ["x", "v", "a", "lane", "target", "remaining"],
+        "formats": [np.float64] * 3 + [np.int64] * 3,  # lateral state: raqmdp.tree.road
+        "itemsize": 64,  # one line
+    }
+)
 
 
 class Tree(NamedTuple):
-    """One search tree: per-edge [M, S], per-node [M], and the descent's path [depth + 1].
+    """One search tree: three record arrays [M] and the descent's path [depth + 1].
 
-    The stored UCT choice (`best`, `best_child`) is what a descent reads at each level;
-    the backup recomputes it whenever it passes a node (`raqmdp.tree.search_phases`).
-    The EV state at a node (ev_*) is read only when a child of the node is expanded.
+    The stored UCT choice (`links.best`, `links.best_child`) is what a descent reads at
+    each level; the backup recomputes it whenever it passes a node
+    (`raqmdp.tree.search_phases`).
     """
 
-    child: np.ndarray  # uint32 [M, S]: the node an edge leads to (0: not expanded)
-    edge_visits: np.ndarray  # uint32 [M, S]: N(s, a)
-    q: np.ndarray  # float64 [M, S]: Q(s, a); UNTRIED untried, -UNTRIED never chosen
-    visits: np.ndarray  # uint32 [M]: N(s)
-    best: np.ndarray  # uint32 [M]: the stored UCT choice (an action slot)
-    best_child: np.ndarray  # uint32 [M]: child[node, best[node]]
-    terminal: np.ndarray  # uint8 [M]: 1 if the edge into the node crashed
-    value: np.ndarray  # float64 [M]: V(s) (max backup) or the leaf's rollout value
-    reward: np.ndarray  # float64 [M]: the reward (minus the cost) of the edge into it
-    ev_x: np.ndarray  # float64 [M]: the EV's position at the node [m]
-    ev_v: np.ndarray  # float64 [M]: speed [m/s]
-    ev_a: np.ndarray  # float64 [M]: acceleration [m/s^2]
-    ev_lane: np.ndarray  # int64 [M]: lateral state (`raqmdp.tree.road`)
-    ev_target: np.ndarray  # int64 [M]
-    ev_remaining: np.ndarray  # int64 [M]
+    links: np.ndarray  # links_dtype(S) [M]
+    values: np.ndarray  # values_dtype(S) [M]
+    states: np.ndarray  # STATE_DTYPE [M]
     path_node: np.ndarray  # uint64 [depth + 1]: the nodes of the current query's path
     path_act: np.ndarray  # uint64 [depth + 1]: the action taken at each
     slots: tuple  # S zeros: S as part of the type (a compile-time constant)
@@ -98,22 +124,25 @@ def init_node_k(tree, node, offered, crashed, reward, ev):
 
     offered: bit mask of the actions offered here. The value is the caller's to set.
     """
+    links = tree.links[node]
+    values = tree.values[node]
     for b in range(len(tree.slots)):
         ub = np.uint64(b)
-        tree.child[node, ub] = 0
-        tree.edge_visits[node, ub] = 0
-        tree.q[node, ub] = UNTRIED if (offered >> ub) & np.uint64(1) else -UNTRIED
-    tree.best[node] = 0
-    tree.best_child[node] = 0
-    tree.terminal[node] = 1 if crashed else 0
-    tree.visits[node] = 0
-    tree.reward[node] = reward
-    tree.ev_x[node] = ev[0]
-    tree.ev_v[node] = ev[1]
-    tree.ev_a[node] = ev[2]
-    tree.ev_lane[node] = ev[3]
-    tree.ev_target[node] = ev[4]
-    tree.ev_remaining[node] = ev[5]
+        links.child[ub] = 0
+        links.edge_visits[ub] = 0
+        values.q[ub] = UNTRIED if (offered >> ub) & np.uint64(1) else -UNTRIED
+    links.best = 0
+    links.best_child = 0
+    links.terminal = 1 if crashed else 0
+    links.visits = 0
+    values.reward = reward
+    state = tree.states[node]
+    state.x = ev[0]
+    state.v = ev[1]
+    state.a = ev[2]
+    state.lane = ev[3]
+    state.target = ev[4]
+    state.remaining = ev[5]
 
 
 def _aligned(shape, dtype, align: int = 64) -> np.ndarray:
@@ -126,10 +155,10 @@ def _aligned(shape, dtype, align: int = 64) -> np.ndarray:
 
 
 def slots_for(n_actions: int) -> int:
-    """The action slots of a tree of `n_actions` actions: the smallest of 8, 16, 32, 64."""
-    slots = 8
+    """The action slots of a tree of `n_actions` actions: the smallest of 6, 14, 30, 62."""
+    slots = 6
     while slots < n_actions:
-        slots *= 2
+        slots = 2 * slots + 2
     if slots > MAX_SLOTS:
         raise ValueError(f"{n_actions} actions: the tree holds at most {MAX_SLOTS}")
     return slots
@@ -146,25 +175,10 @@ class TreeBuffers:
             raise ValueError(f"a tree of {max_queries} queries does not fit 32-bit node ids")
         self.capacity = max_queries
         self.n_actions = n_actions
-        per_node = {
-            "visits": np.uint32,
-            "best": np.uint32,
-            "best_child": np.uint32,
-            "terminal": np.uint8,
-            "value": np.float64,
-            "reward": np.float64,
-            "ev_x": np.float64,
-            "ev_v": np.float64,
-            "ev_a": np.float64,
-            "ev_lane": np.int64,
-            "ev_target": np.int64,
-            "ev_remaining": np.int64,
-        }
         self.tree = Tree(
-            child=_aligned((m, slots), np.uint32),
-            edge_visits=_aligned((m, slots), np.uint32),
-            q=_aligned((m, slots), np.float64),
-            **{name: _aligned((m,), dtype) for name, dtype in per_node.items()},
+            links=_aligned((m,), links_dtype(slots)),
+            values=_aligned((m,), values_dtype(slots)),
+            states=_aligned((m,), STATE_DTYPE),
             path_node=np.zeros(depth + 1, dtype=np.uint64),
             path_act=np.zeros(depth + 1, dtype=np.uint64),
             slots=(0,) * slots,
