@@ -113,7 +113,9 @@ class Queries(NamedTuple):
     depth: int
     n_queries: int
     uniforms: np.ndarray  # float64 [n_queries] in [0, 1): the epsilon-greedy draws
-    forced: np.ndarray  # int64 [n_queries]: root action per query, -1 the kernel's rule
+    # int64 [n_queries]: root action per query, -1 the kernel's rule; None: none forced
+    # (`raqmdp.tree.mcts.run_search` passes the kernel -1 for every query then)
+    forced: np.ndarray | None
     start_nodes: int  # 0: a new tree; n > 0: continue the tree of n nodes
 
 

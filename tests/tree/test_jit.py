@@ -70,6 +70,8 @@ def test_the_key_covers_the_kernels_and_what_they_import_only():
     # modules that define kernels, and the modules whose constants they inline
     assert {
         "tree/mcts.py",
+        "tree/search_phases.py",
+        "tree/tree_arrays.py",
         "tree/rollout.py",
         "tree/road.py",
         "tree/costs.py",

@@ -10,7 +10,7 @@ from raqmdp import LANE_KEEP_FIVE, CostWeights, IDMParams, PlannerConfig
 from raqmdp.params import StopParams, kernel_params
 from raqmdp.tree import rollout as tree_model
 from raqmdp.tree.jit import BIG
-from raqmdp.tree.mcts import TreeBuffers, object_rows, search
+from raqmdp.tree.mcts import TreeBuffers, object_rows, search, search_k
 from raqmdp.tree.road import lane_rows
 
 
@@ -231,9 +231,44 @@ def test_search_with_other_action_counts_matches_exhaustive(bounds):
     np.testing.assert_allclose(q_all, values, rtol=1e-12)
 
 
-def test_tree_buffers_refuse_trees_beyond_32_bit_offsets():
+def test_tree_buffers_refuse_trees_beyond_32_bit_node_ids():
     with pytest.raises(ValueError, match="32-bit"):
-        TreeBuffers(2**28, 5, 15)
+        TreeBuffers(2**32, 5, 15)  # refused before anything is allocated
+
+
+@pytest.mark.parametrize("n_actions, line", [(5, 64), (6, 64), (7, 128), (14, 128), (15, 256)])
+def test_tree_rows_are_whole_aligned_cache_lines(n_actions, line):
+    tree = TreeBuffers(100, n_actions, 15).tree
+    assert len(tree.slots) >= n_actions
+    assert tree.links.dtype.itemsize == tree.values.dtype.itemsize == line
+    assert tree.states.dtype.itemsize == 64
+    for rows in (tree.links, tree.values, tree.states):
+        assert rows.ctypes.data % 64 == 0
+
+
+def test_the_search_kernel_runs_without_reference_counting():
+    # numba's reference counting of the NamedTuples' array fields made the search 2-3x
+    # slower (raqmdp.tree.mcts): a refactor must not bring it back
+    assert search_k.targetoptions["_nrt"] is False
+
+
+def test_the_tree_after_a_search_is_consistent():
+    objs = np.array([[40.0, 15.0, 5.0, -BIG]])
+    n = 3000
+    buffers = TreeBuffers(n, 5, 15)
+    p = kernel_params(planner=PlannerConfig(epsilon=0.3))
+    u = np.random.default_rng(1).random(n)
+    _, visits, used = search(0.0, 20.0, 0.0, objs, 5.0, BOUNDS, 15, n, u, p, buffers)
+    links = buffers.tree.links[:used]
+    assert used == n + 1 and links["visits"][0] == n == visits.sum()
+    # every node's visits are its edges' (a node at the horizon or a crash has none)
+    np.testing.assert_array_equal(links["visits"], links["edge_visits"].sum(axis=1))
+    # the stored UCT choice is a child of the node; an unvisited edge has no child
+    rows = np.arange(used)
+    np.testing.assert_array_equal(links["best_child"], links["child"][rows, links["best"]])
+    assert np.all((links["child"] == 0) == (links["edge_visits"] == 0)[:, :])
+    children = links["child"][links["child"] > 0]
+    assert sorted(children) == list(range(1, used))  # each node is the child of one edge
 
 
 def test_epsilon_one_spreads_root_visits_epsilon_zero_concentrates():
