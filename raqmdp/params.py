@@ -137,7 +137,7 @@ class StopParams:
         _check_finite_nonnegative(self, "stationary_lead_mps")
 
 
-MAX_QUERIES = 10_000_000  # a tree takes about 160 bytes per query (raqmdp.tree.mcts.TreeBuffers)
+MAX_QUERIES = 10_000_000  # a tree takes 192 bytes per node, one per query (tree_arrays.TreeBuffers)
 MAX_DEPTH = 64
 MAX_ROUNDS = 64  # racing / the adaptive split: beyond it a round has too few queries to rank
 MAX_TERMINAL_STEPS = 600  # 5 minutes of rollout at 0.5 s
