@@ -6,7 +6,8 @@ The machine is shared and its speed changes over minutes, so two `raqmdp bench` 
 at different times do not compare. This script checks REV out in a temporary worktree and
 alternates `raqmdp bench --json --quick` between REV and the working tree, `rounds` times
 each, each side with its own numba cache. It prints the median of each side's medians and
-the ratio, per belief. A benchmark, not a test.
+the ratio, per belief row both sides report (exp1, exp2, the lane beliefs, ...). A
+benchmark, not a test.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]  # runners/checks/ -> the checkout
-BELIEFS = ("exp1", "exp2")
 
 
 class CompareError(RuntimeError):
@@ -59,6 +59,11 @@ def bench_once(tree: Path, cache: Path, decisions: int) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def belief_medians(report: dict) -> dict[str, float]:
+    """{belief row: its median decision time [ms]} of one bench report."""
+    return {k: v["p50_ms"] for k, v in report.items() if isinstance(v, dict) and "p50_ms" in v}
+
+
 def compare(rev: str, rounds: int, decisions: int) -> dict:
     sha = _git("rev-parse", "--verify", f"{rev}^{{commit}}")
     with tempfile.TemporaryDirectory(prefix="raqmdp-compare-") as tmp:
@@ -70,16 +75,16 @@ def compare(rev: str, rounds: int, decisions: int) -> dict:
                 "old": (old_tree, tmp_path / "cache-old"),
                 "new": (REPO, tmp_path / "cache-new"),
             }
-            p50 = {side: {b: [] for b in BELIEFS} for side in sides}
+            p50: dict[str, dict[str, list[float]]] = {side: {} for side in sides}
             for _ in range(rounds):
                 for side, (tree, cache) in sides.items():
-                    report = bench_once(tree, cache, decisions)
-                    for b in BELIEFS:
-                        p50[side][b].append(report[b]["p50_ms"])
+                    for b, p in belief_medians(bench_once(tree, cache, decisions)).items():
+                        p50[side].setdefault(b, []).append(p)
         finally:
             _git("worktree", "remove", "--force", str(old_tree))
-    out = {"rev": rev, "sha": sha, "rounds": rounds, "decisions": decisions}
-    for b in BELIEFS:
+    out: dict = {"rev": rev, "sha": sha, "rounds": rounds, "decisions": decisions}
+    out["beliefs"] = beliefs = [b for b in p50["new"] if b in p50["old"]]
+    for b in beliefs:
         old, new = statistics.median(p50["old"][b]), statistics.median(p50["new"][b])
         out[b] = {
             "old_p50_ms": old,
@@ -115,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         f"decision time, working tree vs {args.rev} ({result['sha'][:10]}), "
         f"{args.rounds} alternating bench runs per side, median of their medians:"
     )
-    for b in BELIEFS:
+    for b in result["beliefs"]:
         r = result[b]
         print(f"  {b}: {r['old_p50_ms']:.2f} ms -> {r['new_p50_ms']:.2f} ms (x{r['ratio']:.3f})")
     return 0
