@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 from ..world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
+from .lanegeom import _pos_fast
 from .roadframe import NO_LANE, RouteFrame
 
 # TraCI protocol variable ids (libsumo and traci.constants share them)
@@ -42,6 +43,7 @@ class TruthReader:
         self._sizes: dict[str, tuple[float, float]] = {}  # id -> (length, width) [m]
         self._subscribed: set[str] = set()
         self._context_m: float | None = None  # radius of the ego's context subscription
+        self._lanes: dict[str, tuple] = {}  # SUMO lane id -> _lane_info
 
     def _size(self, vehicle, vid: str) -> tuple[float, float]:
         size = self._sizes.get(vid)
@@ -80,18 +82,21 @@ class TruthReader:
         """The snapshot of the current step from the subscriptions (`ids`: SUMO's
         vehicle id list, in its order; near_m: the session's truth_range_m)."""
         results = self._results(vehicle, ids, near_m)
-        ego_row = results[self.ego_id]
+        ego_id = self.ego_id
+        ego_row = results[ego_id]
         ego_lane = self.frame.road_lane(ego_row[VAR_LANE_ID])
         ego_x, ego_y = ego_row[VAR_POSITION] if math.isfinite(near_m) else (0.0, 0.0)
-        found: list[tuple[str, VehicleTruth]] = []
+        truth, hypot = self._truth, math.hypot
+        ego = None
+        others = []
         for vid in ids:
             row = results.get(vid)
             if row is None:
                 continue  # outside the ego's context: beyond truth_range_m
             x, y = row[VAR_POSITION]
-            if vid != self.ego_id and math.hypot(x - ego_x, y - ego_y) > near_m:
+            if vid != ego_id and hypot(x - ego_x, y - ego_y) > near_m:
                 continue  # beyond truth_range_m: not in the snapshot
-            truth = self._truth(
+            one = truth(
                 vehicle,
                 vid,
                 ego_lane,
@@ -103,8 +108,12 @@ class TruthReader:
                 row[VAR_ACCELERATION],
                 row[VAR_ANGLE],
             )
-            found.append((vid, truth))
-        return self._snapshot(time_s, found)
+            if vid == ego_id:
+                ego = one
+            else:
+                others.append(one)
+        assert ego is not None  # the ego is in ids (SumoSession.snapshot checks)
+        return WorldSnapshot(time_s=time_s, ego=ego, others=tuple(others))
 
     def read_by_getters(self, vehicle, ids, time_s: float, near_m: float) -> WorldSnapshot:
         """The same snapshot through the per-vehicle getters (the reference of `read`)."""
@@ -151,32 +160,96 @@ class TruthReader:
         angle: float,
     ) -> VehicleTruth:
         """One vehicle in the road frame (raqmdp.world's lane_from_m / road_from_m)."""
-        frame = self.frame
-        road_lane = frame.road_lane(lane)
-        join = frame.join_s_m(lane)  # off the route: where it joins road_lane
+        info = self._lanes.get(lane)
+        if info is None:
+            info = self._lanes[lane] = self._lane_info(lane)
+        road_lane, join, lane_index, edge, road_from, route = info
         if vid == self.ego_id:
             lane_from = IN_LANE
         elif road_lane != ego_road_lane or road_lane == NO_LANE:
             lane_from = NEVER_IN_LANE
         else:
             lane_from = IN_LANE if join is None else join
-        length, width = self._size(vehicle, vid)
-        net_lane = frame.net.lanes[lane]
-        return VehicleTruth(
-            id=vid,
-            position_m=frame.position_m(lane, lane_pos, x, y),
-            speed_mps=speed,
-            accel_mps2=accel,
-            length_m=length,
-            lane_index=net_lane.index,
-            edge_id=net_lane.edge,
-            lane_from_m=lane_from,
-            road_lane=int(road_lane),
-            road_from_m=(
-                join if join is not None else IN_LANE if road_lane != NO_LANE else NEVER_IN_LANE
-            ),
-            x_m=x,
-            y_m=y,
-            angle_deg=angle,
-            width_m=width,
+        size = self._sizes.get(vid)
+        if size is None:
+            size = self._size(vehicle, vid)
+        if route is None:
+            position = self.frame.position_m(lane, lane_pos, x, y)
+        else:  # RouteFrame.position_m of a route lane, its lookups made once per lane
+            offset, scale, table = route
+            position = float(offset + scale * _pos_fast(table, lane_pos, x, y))
+        return _vehicle_truth(
+            vid,
+            position,
+            speed,
+            accel,
+            size[0],
+            lane_index,
+            edge,
+            lane_from,
+            road_lane,
+            road_from,
+            x,
+            y,
+            angle,
+            size[1],
         )
+
+    def _lane_info(self, lane: str) -> tuple:
+        """What a snapshot needs of a SUMO lane, fixed for the session (the road frame's
+        lanes never change once made): road lane, merge point, lane index, edge,
+        road_from_m and, for a route lane, (offset, scale, position table), else None."""
+        frame = self.frame
+        road_lane = frame.road_lane(lane)
+        join = frame.join_s_m(lane)  # off the route: where it joins road_lane
+        net_lane = frame.net.lanes[lane]
+        road_from = join if join is not None else IN_LANE if road_lane != NO_LANE else NEVER_IN_LANE
+        lane_frame = frame.frame(lane)
+        route = None
+        if lane_frame.on_route:
+            frame.position_m(lane, 0.0, math.nan, math.nan)  # makes its position table
+            route = (lane_frame.offset_m, lane_frame.scale, frame._pos_tables[lane])
+        return int(road_lane), join, net_lane.index, net_lane.edge, road_from, route
+
+
+_new = object.__new__
+
+
+def _vehicle_truth(
+    vid,
+    position,
+    speed,
+    accel,
+    length,
+    lane_index,
+    edge,
+    lane_from,
+    road_lane,
+    road_from,
+    x,
+    y,
+    angle,
+    width,
+) -> VehicleTruth:
+    """VehicleTruth(...) without the frozen dataclass's per-field object.__setattr__ (a
+    third of a snapshot's time on dense-highway): the same fields, the same values, the
+    same object (VehicleTruth has no __post_init__ and no __slots__; tests/cosim/test_truth.py
+    checks it equals the constructor's)."""
+    truth = _new(VehicleTruth)
+    truth.__dict__.update(
+        id=vid,
+        position_m=position,
+        speed_mps=speed,
+        accel_mps2=accel,
+        length_m=length,
+        lane_index=lane_index,
+        edge_id=edge,
+        lane_from_m=lane_from,
+        road_lane=road_lane,
+        road_from_m=road_from,
+        x_m=x,
+        y_m=y,
+        angle_deg=angle,
+        width_m=width,
+    )
+    return truth
