@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from ..perception.frozen import record_maker
 from ..world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
 from .lanegeom import _pos_fast
 from .roadframe import NO_LANE, RouteFrame
@@ -212,44 +213,4 @@ class TruthReader:
         return int(road_lane), join, net_lane.index, net_lane.edge, road_from, route
 
 
-_new = object.__new__
-
-
-def _vehicle_truth(
-    vid,
-    position,
-    speed,
-    accel,
-    length,
-    lane_index,
-    edge,
-    lane_from,
-    road_lane,
-    road_from,
-    x,
-    y,
-    angle,
-    width,
-) -> VehicleTruth:
-    """VehicleTruth(...) without the frozen dataclass's per-field object.__setattr__ (a
-    third of a snapshot's time on dense-highway): the same fields, the same values, the
-    same object (VehicleTruth has no __post_init__ and no __slots__; tests/cosim/test_truth.py
-    checks it equals the constructor's)."""
-    truth = _new(VehicleTruth)
-    truth.__dict__.update(
-        id=vid,
-        position_m=position,
-        speed_mps=speed,
-        accel_mps2=accel,
-        length_m=length,
-        lane_index=lane_index,
-        edge_id=edge,
-        lane_from_m=lane_from,
-        road_lane=road_lane,
-        road_from_m=road_from,
-        x_m=x,
-        y_m=y,
-        angle_deg=angle,
-        width_m=width,
-    )
-    return truth
+_vehicle_truth = record_maker(VehicleTruth)  # VehicleTruth(*values) without its __init__

@@ -77,7 +77,7 @@ class Perception:
     def observe(self, world: WorldSnapshot) -> tuple[Track, ...]:
         """One frame: detect, measure, track. Tracks sorted by id."""
         detections = self.sensor.measure(world)
-        present = frozenset(v.id for v in world.others if self.sensor.tracking(v.id))
+        present = self.sensor.tracked_ids()  # the snapshot's vehicles `tracking` holds for
         return self.tracker.update(world.time_s, detections, present)
 
     def lane_hidden_from_m(self, lane_xy: np.ndarray, lane_s: np.ndarray) -> np.ndarray:

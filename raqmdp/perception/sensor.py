@@ -49,6 +49,7 @@ import numpy as np
 from scipy.special import expit
 
 from ..world import VehicleTruth, WorldSnapshot
+from .frozen import record_maker
 from .occlusion import Sight, snapshot_sight
 from .sensor_params import SensorParams  # its rules: raqmdp.perception.sensor_params
 
@@ -98,14 +99,30 @@ class SpeedNoise:
         self.standardized_bias: list[float] = []  # u_t, one per measurement
 
     def draw(self, dt_s: float) -> tuple[float, float, float]:
-        e, white, position = self._rng.standard_normal(3)
+        # tolist: the three doubles as Python floats, what float() of each gave
+        e, white, position = self._rng.standard_normal(3).tolist()
         if self._u is None:
-            self._u = float(e)
+            self._u = e
         else:
-            phi = math.exp(-dt_s / self._corr_s)
-            self._u = phi * self._u + math.sqrt(1.0 - phi * phi) * float(e)
+            phi, keep = _ar1(dt_s, self._corr_s)
+            self._u = phi * self._u + keep * e
         self.standardized_bias.append(self._u)
-        return self._u, float(white), float(position)
+        return self._u, white, position
+
+
+_AR1: dict[tuple[float, float], tuple[float, float]] = {}  # (dt, tau) -> (phi, sqrt(1-phi^2))
+
+
+def _ar1(dt_s: float, corr_s: float) -> tuple[float, float]:
+    """phi = exp(-dt / tau) and sqrt(1 - phi^2), computed once per (dt, tau): every
+    frame of a sweep has the same dt (the same doubles as computing them each draw)."""
+    pair = _AR1.get((dt_s, corr_s))
+    if pair is None:
+        if len(_AR1) >= 4096:
+            _AR1.clear()
+        phi = math.exp(-dt_s / corr_s)
+        pair = _AR1[dt_s, corr_s] = (phi, math.sqrt(1.0 - phi * phi))
+    return pair
 
 
 def _child_generator(rng: np.random.Generator) -> np.random.Generator:
@@ -163,6 +180,13 @@ class Detection:
     road_from_m: float | None = None  # from where it is on that lane (None: lane_from_m) [m]
 
 
+_detection = record_maker(Detection)  # Detection(*values) without the frozen __init__
+
+
+def _by_id(vehicle: VehicleTruth) -> str:
+    return vehicle.id
+
+
 NEGLIGIBLE_WIDTHS = 21.0  # expit(-21) < 1e-9: a vehicle this many k beyond d50 is not drawn
 
 
@@ -205,6 +229,8 @@ class Sensor:
         self._first_measured_s: dict[str, float] = {}  # age 0 of the bias std decay
         self._last_measured_s: dict[str, float] = {}
         self._last_ids: tuple[str, ...] = ()
+        # sigma_b when it does not age (None: it does), read once instead of per draw
+        self._bias_std = None if params.speed_noise_decays else params.speed_bias_std_mps
 
     def is_of_interest(self, vehicle_id: str) -> bool:
         return self._interest is None or vehicle_id in self._interest
@@ -268,31 +294,42 @@ class Sensor:
             )
             self.visible_shares = dict(zip(self.sight.ids, self.sight.shares.tolist()))
         out = []
-        for vehicle in sorted(world.others, key=lambda v: v.id):
-            if not self.is_modelled(vehicle.id):
+        ego, noise, every_one = world.ego, self._noise, not self._exact_others
+        ranged = not math.isinf(self.params.tracking_range_m)
+        for vehicle in sorted(world.others, key=_by_id):
+            vid = vehicle.id
+            if not (every_one or self.is_of_interest(vid)):  # not is_modelled: exact
                 out.append(
-                    Detection(
-                        vehicle.id,
+                    _detection(
+                        vid,
                         world.time_s,
                         vehicle.position_m,
                         vehicle.speed_mps,
                         vehicle.length_m,
                         vehicle.lane_from_m,
-                        exact=True,
-                        lane=vehicle.road_lane,
-                        road_from_m=vehicle.road_from_m,
+                        True,
+                        vehicle.road_lane,
+                        vehicle.road_from_m,
                     )
                 )
                 continue
-            if self.detected(vehicle.id) and not self._in_tracking_range(world.ego, vehicle):
-                self._lose(vehicle.id)
+            detected = vid in noise  # self.detected(vid) of a modelled vehicle
+            if detected and ranged and not self._in_tracking_range(ego, vehicle):
+                self._lose(vid)
                 continue
             if not self.visible(vehicle):
                 continue
-            if not self.detected(vehicle.id) and not self._detect(world.ego, vehicle):
+            if not detected and not self._detect(ego, vehicle):
                 continue
             out.append(self._noisy(world.time_s, vehicle))
         return tuple(out)
+
+    def tracked_ids(self) -> frozenset[str]:
+        """The ids of the last snapshot's vehicles that `tracking` holds for."""
+        if not self._exact_others:  # every vehicle modelled: tracking = detected
+            noise = self._noise
+            return frozenset(vid for vid in self._last_ids if vid in noise)
+        return frozenset(vid for vid in self._last_ids if self.tracking(vid))
 
     def tracking(self, vehicle_id: str) -> bool:
         """Whether the vehicle is tracked now: measured exactly, or detected and not lost."""
@@ -334,20 +371,22 @@ class Sensor:
         return hit
 
     def _noisy(self, time_s: float, vehicle: VehicleTruth) -> Detection:
-        p = self.params
-        last_s = self._last_measured_s.get(vehicle.id)
+        p, vid = self.params, vehicle.id
+        last_s = self._last_measured_s.get(vid)
         dt_s = p.frame_s if last_s is None else max(time_s - last_s, 0.0)
-        self._last_measured_s[vehicle.id] = time_s
-        age_s = time_s - self._first_measured_s.setdefault(vehicle.id, time_s)
-        u, white, position = self._noise[vehicle.id].draw(dt_s)
-        speed = vehicle.speed_mps + p.speed_bias_std_at(age_s) * u + p.speed_white_std_mps * white
-        return Detection(
-            vehicle.id,
+        self._last_measured_s[vid] = time_s
+        age_s = time_s - self._first_measured_s.setdefault(vid, time_s)
+        u, white, position = self._noise[vid].draw(dt_s)
+        bias_std = self._bias_std if self._bias_std is not None else p.speed_bias_std_at(age_s)
+        speed = vehicle.speed_mps + bias_std * u + p.speed_white_std_mps * white
+        return _detection(
+            vid,
             time_s,
             vehicle.position_m + p.position_noise_m * position,
             speed,
             vehicle.length_m,
             vehicle.lane_from_m,
-            lane=vehicle.road_lane,
-            road_from_m=vehicle.road_from_m,
+            False,
+            vehicle.road_lane,
+            vehicle.road_from_m,
         )

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .frozen import record_maker
 from .sensor import Detection, SensorParams
 
 H = np.array([1.0, 0.0, 1.0])  # z = v + b + w
@@ -83,6 +84,9 @@ class Track:
     measured_speed_mps: float = math.nan  # latest raw speed measurement, for traces [m/s]
     lane: int = 0  # main-road lane it is on or merges into (raqmdp.world.road_lane)
     road_from_m: float | None = None  # from where it is on that lane (None: lane_from_m) [m]
+
+
+_track = record_maker(Track)  # Track(*values) without the frozen dataclass's __init__
 
 
 class SpeedFilter:
@@ -244,15 +248,17 @@ class Tracker:
 
     def tracks(self, time_s: float) -> tuple[Track, ...]:
         out = []
-        for vehicle_id in sorted(self._tracks):
-            state = self._tracks[vehicle_id]
-            if state.speed_filter is None:
+        tracks = self._tracks
+        for vehicle_id in sorted(tracks):
+            state = tracks[vehicle_id]
+            flt = state.speed_filter
+            if flt is None:
                 speed, var = state.measured_speed_mps, 0.0
             else:
-                speed = float(state.speed_filter.mean[0])
-                var = float(state.speed_filter.cov[0, 0])
+                speed = float(flt.mean[0])
+                var = float(flt.cov[0, 0])
             out.append(
-                Track(
+                _track(
                     vehicle_id,
                     state.position_m,
                     speed,

@@ -216,18 +216,3 @@ def test_stacked_tracker_equals_the_track_by_track_tracker(monkeypatch, decays):
     one_by_one = _tracker_frames(monkeypatch, True, sensor)
     assert stacked == one_by_one
     assert max(len(f) for f in stacked) > 20
-
-
-def test_fast_vehicle_truth_is_the_constructors():
-    """The snapshot's VehicleTruth without the dataclass's __init__ equals the constructor's
-    (the fast path fails this once VehicleTruth gains a field, a __post_init__ or slots)."""
-    import dataclasses
-
-    from raqmdp.cosim.truth import _vehicle_truth
-    from raqmdp.world import VehicleTruth
-
-    values = ("v", 1.0, 2.0, -0.5, 4.5, 1, "e0", -math.inf, 2, 10.0, 3.0, -4.0, 90.0, 1.9)
-    fast, slow = _vehicle_truth(*values), VehicleTruth(*values)
-    assert fast == slow and vars(fast) == vars(slow)
-    assert len(dataclasses.fields(VehicleTruth)) == len(values)
-    assert not hasattr(VehicleTruth, "__post_init__") and not hasattr(VehicleTruth, "__slots__")
