@@ -65,10 +65,12 @@ class EndCondition:
         self.after_merge_s = scenario.episode.end_after_merge_s
         self.end_s_m = scenario.episode.end_s_m
         self.stopped_since: float | None = None
+        # each rule's method, looked up once (check runs every step)
+        self._checks = tuple(getattr(self, "_" + rule.replace("-", "_")) for rule in rules)
 
     def check(self, world, metrics, detected: Callable[[str], bool]) -> str | None:
-        for rule in self.rules:
-            reason = getattr(self, "_" + rule.replace("-", "_"))(world, metrics, detected)
+        for rule_check in self._checks:
+            reason = rule_check(world, metrics, detected)
             if reason is not None:
                 return reason
         return None

@@ -74,6 +74,12 @@ def detection_probability(distance_m, params: SensorParams):
     return float(p) if p.ndim == 0 else p
 
 
+def _probability(gap_m: float, params: SensorParams) -> float:
+    """`detection_probability` of one finite-range gap, without the array round trip:
+    the same double operations and the same expit."""
+    return float(expit(-(gap_m - params.d50_m) / params.detection_width_m))
+
+
 def episode_seed_sequences(seed: int) -> list[np.random.SeedSequence]:
     """The episode's independent streams: SeedSequence(seed).spawn(EPISODE_STREAMS)."""
     return np.random.SeedSequence(seed).spawn(EPISODE_STREAMS)
@@ -363,7 +369,7 @@ class Sensor:
         if gap_m < 0 or math.isinf(self.params.range_m):
             hit = True  # overlapping or behind the EV, or unlimited range: no draw
         else:
-            hit = detection_rng.random() < detection_probability(gap_m, self.params)
+            hit = detection_rng.random() < _probability(gap_m, self.params)
         if hit:
             self._noise[vehicle.id] = SpeedNoise(
                 _child_generator(noise_rng), self.params.speed_bias_corr_s
