@@ -278,7 +278,8 @@ class Episode:
         if self.config.keep_trace:
             self.result.trace.add_vehicles(world, tracks)
             phase["trace"] += perf_counter() - t2
-        for obj_id in self._stationary:
+        # the first detection only (on_detection keeps the first): none searched after it
+        for obj_id in self._stationary if self.metrics.first_detection_s is None else ():
             if self.perception.detected(obj_id):
                 obj = world.other(obj_id)
                 gap = obj.position_m - obj.length_m - ego.position_m if obj else math.nan
