@@ -10,7 +10,9 @@ episode the wall time, search_s = decisions x decision_ms_median / 1000 (the row
 columns, as issue 22 measures it), their ratio and the step loop's phases
 (EpisodeResult.phase_s: SUMO's start, simulation steps, snapshots, perception, belief
 building, metrics, trace) with `other` = wall - search - phases (the config's checks, the
-planner's warm-up, the decision calls beyond their median, Python's loop). `--compare
+planner's warm-up, the decision calls beyond their median, Python's loop) and, of it,
+`decide+` = the decide() calls' own total - search_s (what the median misses: planning
+time the row's columns count as overhead). `--compare
 TREE` runs the same episodes with another checkout's code (PYTHONPATH=TREE) interleaved
 with this one, round by round (the machine is shared: only runs side by side compare);
 a tree without phase_s shows wall and search only. Each tree first runs one unmeasured
@@ -142,6 +144,7 @@ def summary(rows: list[dict]) -> dict:
         out["other"] = statistics.median(
             r["wall_s"] - r["search_s"] - sum(r["phase_s"].values()) for r in rows
         )
+        out["decide+"] = statistics.median(r["decide_s"] - r["search_s"] for r in rows)
     return out
 
 
@@ -152,7 +155,7 @@ def _line(label: str, tree: str, s: dict) -> str:
     )
     if "other" not in s:
         return head
-    return head + "  | " + " ".join(f"{p} {s[p]:.2f}" for p in PHASES + ("other",))
+    return head + "  | " + " ".join(f"{p} {s[p]:.3f}" for p in PHASES + ("other", "decide+"))
 
 
 def main(argv: list[str] | None = None) -> int:
