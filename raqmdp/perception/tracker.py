@@ -159,43 +159,104 @@ class SpeedFilter:
         self.cov = i_kh @ self.cov @ i_kh.T + self.r * (gain[:, None] * gain)  # Joseph form
 
 
+# A filter's covariance path is a function of its inputs' bits alone (P' = F P F^T + Q; K
+# and P'' of P' and r), and every filter of a sensor starts from the same P0 and is mostly
+# measured at the same dt, so most steps repeat one already made: stationary-object's
+# filters cycle among 17 covariances after 13 frames, dense-highway's settle within 259,
+# and each new filter retraces the first one's. Looked up by the bytes of the inputs and
+# made once (read-only, shared): the arrays the products give, without the ~20 numpy calls.
+_PREDICTED: dict[tuple[bytes, bytes, bytes], np.ndarray] = {}  # (P, F, Q) -> P'
+_UPDATED: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] = {}  # (P', r) -> K, P''
+_MAX_MEMO = 16384  # entries per table (~10 MB), cleared when full
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+def _predicted_covs(covs: list, fq: list) -> list:
+    """F P F^T + Q of each (P, (F, Q)): SpeedFilter.predict's product, stacked when several."""
+    if len(covs) == 1:
+        (f, q), cov = fq[0], covs[0]
+        return [_read_only(f @ cov @ f.T + q)]
+    f = np.array([a for a, _ in fq])
+    out = np.matmul(np.matmul(f, np.array(covs)), f.transpose(0, 2, 1)) + np.array(
+        [b for _, b in fq]
+    )
+    return list(_read_only(out))
+
+
 def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
-    """`flt.predict(dt)` of each pair, as one stacked product (np.matmul of the [n, 3, 3]
-    stack runs the same kernel per slice: the same bits, tests/cosim/test_truth.py)."""
+    """`flt.predict(dt)` of each pair, the means as one stacked product (np.matmul of the
+    [n, 3, 3] stack runs the same kernel per slice: the same bits, tests/cosim/test_truth.py)
+    and each covariance from _PREDICTED or, made once, from `_predicted_covs`."""
     pairs = [(flt, dt) for flt, dt in zip(filters, dts) if dt > 0]
-    if len(pairs) < 2:
-        for flt, dt in pairs:
-            flt.predict(dt)
+    if not pairs:
         return
     fq = [flt._fq(dt) for flt, dt in pairs]
-    f = np.array([a for a, _ in fq])
-    mean = np.matmul(f, np.array([flt.mean for flt, _ in pairs])[:, :, None])[:, :, 0]
-    cov = np.matmul(
-        np.matmul(f, np.array([flt.cov for flt, _ in pairs])), f.transpose(0, 2, 1)
-    ) + np.array([b for _, b in fq])
-    for i, (flt, dt) in enumerate(pairs):
-        flt.mean, flt.cov = mean[i], cov[i]
+    keys = [(flt.cov.tobytes(), f.tobytes(), q.tobytes()) for (flt, _), (f, q) in zip(pairs, fq)]
+    covs: list[np.ndarray | None] = [_PREDICTED.get(key) for key in keys]
+    missing = [i for i, cov in enumerate(covs) if cov is None]
+    if missing:
+        if len(_PREDICTED) + len(missing) > _MAX_MEMO:
+            _PREDICTED.clear()
+        made = _predicted_covs([pairs[i][0].cov for i in missing], [fq[i] for i in missing])
+        for i, cov in zip(missing, made):
+            covs[i] = _PREDICTED[keys[i]] = cov
+    if len(pairs) == 1:
+        means = [fq[0][0] @ pairs[0][0].mean]
+    else:
+        f = np.array([a for a, _ in fq])
+        means = list(np.matmul(f, np.array([flt.mean for flt, _ in pairs])[:, :, None])[:, :, 0])
+    for (flt, dt), mean, cov in zip(pairs, means, covs):
+        assert cov is not None  # every one found or made above
+        flt.mean, flt.cov = mean, cov
         flt.age_s += dt
 
 
-def update_many(filters: list[SpeedFilter], z_mps: list[float]) -> None:
-    """`flt.update(z)` of each pair, stacked (the same bits as one by one)."""
-    if len(filters) < 2:
-        for flt, z in zip(filters, z_mps):
-            flt.update(z)
-        return
-    cov = np.array([flt.cov for flt in filters])
-    mean = np.array([flt.mean for flt in filters])
-    r = np.array([flt.r for flt in filters])
+def _updated_covs(covs: list, rs: list) -> list:
+    """(K, P'') of each (P', r): SpeedFilter.update's products, stacked when several."""
+    if len(covs) == 1:
+        cov, r = covs[0], rs[0]
+        s = H @ cov @ H + r
+        gain = cov @ H / s
+        i_kh = _EYE - gain[:, None] * H  # np.outer(gain, H), the same product
+        return [(_read_only(gain), _read_only(i_kh @ cov @ i_kh.T + r * (gain[:, None] * gain)))]
+    cov, r = np.array(covs), np.array(rs)
     s = np.matmul(np.matmul(H, cov), H) + r
     gain = np.matmul(cov, H) / s[:, None]
-    mean = mean + gain * (np.array(z_mps, dtype=np.float64) - np.matmul(mean, H))[:, None]
     i_kh = _EYE - gain[:, :, None] * H
     cov = np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1)) + r[:, None, None] * (
         gain[:, :, None] * gain[:, None, :]
     )
+    return list(zip(_read_only(gain), _read_only(cov)))
+
+
+def update_many(filters: list[SpeedFilter], z_mps: list[float]) -> None:
+    """`flt.update(z)` of each pair (the same bits as one by one): the means stacked, the
+    gains and covariances from _UPDATED or, made once, from `_updated_covs`."""
+    if not filters:
+        return
+    keys = [(flt.cov.tobytes(), flt.r) for flt in filters]
+    found = [_UPDATED.get(key) for key in keys]
+    missing = [i for i, m in enumerate(found) if m is None]
+    if missing:
+        if len(_UPDATED) + len(missing) > _MAX_MEMO:
+            _UPDATED.clear()
+        new = _updated_covs([filters[i].cov for i in missing], [filters[i].r for i in missing])
+        for i, m in zip(missing, new):
+            found[i] = _UPDATED[keys[i]] = m
+    made = [m for m in found if m is not None]  # all of them, found or made above
+    if len(filters) == 1:
+        flt, (gain, cov) = filters[0], made[0]
+        flt.mean, flt.cov = flt.mean + gain * (z_mps[0] - H @ flt.mean), cov
+        return
+    mean = np.array([flt.mean for flt in filters])
+    gain = np.array([m[0] for m in made])
+    mean = mean + gain * (np.array(z_mps, dtype=np.float64) - np.matmul(mean, H))[:, None]
     for i, flt in enumerate(filters):
-        flt.mean, flt.cov = mean[i], cov[i]
+        flt.mean, flt.cov = mean[i], made[i][1]
 
 
 @dataclass

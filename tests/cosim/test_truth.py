@@ -216,3 +216,22 @@ def test_stacked_tracker_equals_the_track_by_track_tracker(monkeypatch, decays):
     one_by_one = _tracker_frames(monkeypatch, True, sensor)
     assert stacked == one_by_one
     assert max(len(f) for f in stacked) > 20
+
+
+def test_tracker_covariances_looked_up_equal_those_made(monkeypatch):
+    """A second run, whose every covariance and gain comes from the tracker's tables
+    (tracker._PREDICTED, _UPDATED), gives the frames of the first, which made them, and of
+    the per-track filters."""
+    from raqmdp.perception import SensorParams
+    from raqmdp.perception import tracker as tracker_module
+
+    sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3)
+    monkeypatch.setattr(tracker_module, "_PREDICTED", {})
+    monkeypatch.setattr(tracker_module, "_UPDATED", {})
+    made = _tracker_frames(monkeypatch, False, sensor)
+    sizes = len(tracker_module._PREDICTED), len(tracker_module._UPDATED)
+    looked_up = _tracker_frames(monkeypatch, False, sensor)
+    assert (len(tracker_module._PREDICTED), len(tracker_module._UPDATED)) == sizes  # all found
+    assert sizes[0] > 100 and sizes[1] > 100
+    assert not next(iter(tracker_module._PREDICTED.values())).flags.writeable  # shared
+    assert made == looked_up == _tracker_frames(monkeypatch, True, sensor)
