@@ -105,9 +105,33 @@ def lane_step_k(x, v, a_prev, t0, lo, hi, objs, j0, j1, ego_len, p):
     return x1, v1, ae, cost, crashed
 
 
+# steady_k's verdicts: stepping on may change the cost; every later step repeats the last
+# one's cost (summed in a loop of its own); so does every later step, at the speed cost
+# alone, with an object closing in (summed in the rollout's loop, so the sum is the
+# stepped one's to the bit).
+UNSTEADY, STEADY, SETTLED = 0, 1, 2
+SETTLE_GAP_M = 1e-6  # margins against rounding for a closing object (steady_k) [m]
+SETTLE_ACCEL = 1e-9  # [m/s^2]
+
+
 @kernel(inline="always")
-def steady_k(x, v, t, objs, j0, j1, ego_len, p):
-    """Whether every later rollout step repeats the cost of the last one.
+def closing_ok_k(v, vj, gap, t_left, ahead, p):
+    """Whether an object closing in on the EV at constant speeds (ahead and slower, or
+    behind and faster) costs nothing over the t_left seconds left and, ahead, leaves
+    IDM/RSS toward it > 0 all along: its gap then, the least, still beyond s* (closeness 0,
+    no crash, it stays on its side), and a_ref there > 0 (a_ref grows with the gap; the
+    comfortable stop only lowers it below 0). Margins keep the steps' rounding inside."""
+    gap_end = gap - abs(v - vj) * t_left - SETTLE_GAP_M
+    if ahead:
+        if gap_end < safe_distance_k(v, vj, p):
+            return False
+        return reference_accel_k(v, gap_end, vj, p) >= SETTLE_ACCEL
+    return gap_end >= safe_distance_k(vj, v, p)
+
+
+@kernel(inline="always")
+def steady_k(x, v, t, t_end, objs, j0, j1, ego_len, p):
+    """Whether every later rollout step, to t_end, repeats the cost of the last one.
 
     Call at the end of a rollout step after which the EV held a = 0 for two steps (so the
     speed, brake and jerk costs repeat), did not crash and is not changing lanes (rows
@@ -116,17 +140,22 @@ def steady_k(x, v, t, objs, j0, j1, ego_len, p):
 
     - stopped (v = 0) with rollout_hi <= 0: the clipped command keeps the EV where it is;
     - moving: the command stays 0 if no object is ahead (the free-road IDM is constant),
-      or rollout_hi = 0 and the IDM toward every object ahead is >= 0, each of them at
-      least as fast as the EV (its gap never shrinks, so its IDM term never grows);
-    - objects behind are not faster than the EV, so they never come ahead;
+      or rollout_hi = 0 and the IDM toward every object ahead is >= 0 all along: toward
+      one at least as fast as the EV now (its gap never shrinks, IDM grows with the gap);
     - an object costs nothing now and later if it never enters the lane (out of it and not
       moving) or keeps a gap >= s* (its distance cannot shrink); otherwise it must stay in
-      the lane at a constant distance (same speed as the EV).
+      the lane at a constant distance (same speed as the EV);
+    - closing objects (`closing_ok_k`: ahead and slower, behind and faster) are allowed
+      when their gap at t_end is still beyond s* and, ahead, IDM toward it there > 0:
+      they cost nothing to t_end, and stay on their side of the EV.
     Objects of other lanes never enter the EV's (constant lanes). These are sufficient
     conditions: whenever they hold, stepping on gives the same sum up to floating-point
-    rounding.
+    rounding; with a closing object every closeness must be 0 (no object at a constant
+    distance inside s*), so that every later step costs the speed cost alone, to the bit.
     """
     lead = False
+    closing = False
+    holding = False  # an object inside s* at a constant distance (its closeness > 0)
     for j in range(j0, j1):
         lane_from = objs[j, LANE_FROM]
         if lane_from >= BIG:
@@ -134,18 +163,22 @@ def steady_k(x, v, t, objs, j0, j1, ego_len, p):
         vj = objs[j, SPEED]
         xj = objs[j, POS] + vj * t
         d = xj - x
-        if d > 0.0:  # ahead, as in lead_k
-            if vj < v:
-                return False
-            gap = d - objs[j, LENGTH]
+        ahead = d > 0.0  # as in lead_k
+        if ahead:
             lead = True
+            gap = d - objs[j, LENGTH]
+        else:
+            gap = -d - ego_len
+        if (vj < v) if ahead else (vj > v):
+            if not closing_ok_k(v, vj, gap, t_end - t, ahead, p):
+                return UNSTEADY
+            closing = True
+            continue
+        if ahead:
             if v > 0.0 and reference_accel_k(v, gap, vj, p) < 0.0:
-                return False
+                return UNSTEADY
             s_star = safe_distance_k(v, vj, p)
         else:
-            if vj > v:
-                return False
-            gap = -d - ego_len
             s_star = safe_distance_k(vj, v, p)
         in_lane = xj >= lane_from
         if not in_lane and vj <= 0.0:
@@ -153,10 +186,13 @@ def steady_k(x, v, t, objs, j0, j1, ego_len, p):
         if gap >= s_star:
             continue
         if not (in_lane and vj == v):
-            return False
-    if v > 0.0:
-        return not lead or p.rollout_hi == 0.0
-    return p.rollout_hi <= 0.0
+            return UNSTEADY
+        holding = True
+    if closing and holding:
+        return UNSTEADY
+    if (not lead or p.rollout_hi == 0.0) if v > 0.0 else p.rollout_hi <= 0.0:
+        return SETTLED if closing else STEADY
+    return UNSTEADY
 
 
 @kernel(inline="always")
@@ -197,25 +233,25 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
         if crashed:
             end = d
     j0, j1 = span_k(lane, lane, lane_start)  # then one lane: its objects only
+    held = False
     while d < end:
-        a_before = a_prev
-        x, v, a_prev, cost, crashed = lane_step_k(
-            x, v, a_prev, d * p.dt, p.rollout_lo, p.rollout_hi, objs, j0, j1, ego_len, p
-        )
+        if not held:
+            a_before = a_prev
+            x, v, a_prev, cost, crashed = lane_step_k(
+                x, v, a_prev, d * p.dt, p.rollout_lo, p.rollout_hi, objs, j0, j1, ego_len, p
+            )
         total -= scale * cost
         scale *= p.discount
         d += 1
-        if crashed:
-            end = d
-        elif (
-            a_prev == 0.0
-            and a_before == 0.0
-            and d < end
-            and steady_k(x, v, d * p.dt, objs, j0, j1, ego_len, p)
-        ):
-            # Steady state (see steady_k): every remaining step costs the same.
-            for _ in range(d, end):
-                total -= scale * cost
-                scale *= p.discount
-            end = d
+        if held or crashed:
+            end = d if crashed else end
+        elif a_prev == 0.0 and a_before == 0.0 and d < end:
+            steady = steady_k(x, v, d * p.dt, end * p.dt, objs, j0, j1, ego_len, p)
+            if steady == STEADY:
+                # Steady state (see steady_k): every remaining step costs the same.
+                for _ in range(d, end):
+                    total -= scale * cost
+                    scale *= p.discount
+                end = d
+            held = steady == SETTLED
     return total
