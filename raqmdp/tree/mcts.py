@@ -192,6 +192,10 @@ def run_search(
     queries.start_nodes: continue a tree of that many nodes (the previous call's return
     value). Returns the nodes in the tree after the call.
     """
+    if scene.acts.shape[0] > buffers.n_actions:  # the UCT argmax covers n_actions only
+        raise ValueError(
+            f"{scene.acts.shape[0]} actions, but the tree buffers hold {buffers.n_actions}"
+        )
     if queries.forced is None:
         queries = queries._replace(forced=buffers.no_forcing(queries.n_queries))
     return int(search_k(buffers.tree, buffers.tables, root, scene, queries, params, out_q, out_n))

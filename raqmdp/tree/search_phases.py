@@ -175,7 +175,7 @@ def backup_k(tree, tables, plen, leaf_node, p):
         bonus = p.uct_c * tables.sqrt_log[n_s]
         choice = zero
         best = values.q[zero] + bonus * tables.inv_sqrt[links.edge_visits[zero]]
-        for b in range(1, len(tree.slots)):
+        for b in range(1, len(tree.actions)):
             ub = np.uint64(b)
             score = values.q[ub] + bonus * tables.inv_sqrt[links.edge_visits[ub]]
             better = score > best

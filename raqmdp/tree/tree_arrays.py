@@ -11,9 +11,12 @@ and a row's size are part of the records' numba type, so they compile to constan
 A row has S >= A action slots, S = 6, 14, 30 or 62, so that a row of links (2S + 4
 uint32) and of values (S + 2 float64) has the same size, 64, 128, 256 or 512 bytes. A
 slot beyond the actions, or an action the road does not offer at the node, holds
-q = -UNTRIED and is never chosen. S also reaches the kernels as the length of the tuple
-`Tree.slots`: numba unrolls the argmax over the slots (5-10% faster than a count known
-only at run time).
+q = -UNTRIED and is never chosen. A, the number of actions, reaches the kernels as the
+length of the tuple `Tree.actions`: numba unrolls the UCT argmax over the A actions, not
+the S slots (5-10% faster than a count known only at run time; over S, 7 actions in 14
+slots paid for 7 slots that never win: lanes_following 6.4 -> 4.9 ms). A slot beyond
+A holds q = -UNTRIED and never wins the argmax, so the choice is the same. `Tree.slots`
+(S zeros) is S as a constant, for the loops over a whole row (`init_node_k`).
 
 The kernels (`raqmdp.tree.search_phases`, `raqmdp.tree.mcts`) take these NamedTuples;
 `TreeBuffers` allocates them once per planner and they are reused across decisions.
@@ -76,6 +79,7 @@ class Tree(NamedTuple):
     path_node: np.ndarray  # uint64 [depth + 1]: the nodes of the current query's path
     path_act: np.ndarray  # uint64 [depth + 1]: the action taken at each
     slots: tuple  # S zeros: S as part of the type (a compile-time constant)
+    actions: tuple  # A zeros: the argmax's length, A <= S, a compile-time constant too
 
 
 class UctTables(NamedTuple):
@@ -184,6 +188,7 @@ class TreeBuffers:
             path_node=np.zeros(depth + 1, dtype=np.uint64),
             path_act=np.zeros(depth + 1, dtype=np.uint64),
             slots=(0,) * slots,
+            actions=(0,) * n_actions,
         )
         self._no_forcing = np.full(max_queries, -1, dtype=np.int64)
         n = np.arange(m, dtype=np.float64)

@@ -7,11 +7,21 @@ import numpy as np
 import pytest
 
 from raqmdp import LANE_KEEP_FIVE, CostWeights, IDMParams, PlannerConfig
+from raqmdp.actions import LANE_CHANGE_SEVEN
 from raqmdp.params import StopParams, kernel_params
 from raqmdp.tree import rollout as tree_model
 from raqmdp.tree.jit import BIG
-from raqmdp.tree.mcts import TreeBuffers, object_rows, search, search_k
-from raqmdp.tree.road import lane_rows
+from raqmdp.tree.mcts import (
+    Queries,
+    Root,
+    Scene,
+    TreeBuffers,
+    object_rows,
+    run_search,
+    search,
+    search_k,
+)
+from raqmdp.tree.road import Road, lane_rows
 
 
 def step_k(x, v, a_prev, t0, lo, hi, objs, ego_len, p):
@@ -239,7 +249,7 @@ def test_tree_buffers_refuse_trees_beyond_32_bit_node_ids():
 @pytest.mark.parametrize("n_actions, line", [(5, 64), (6, 64), (7, 128), (14, 128), (15, 256)])
 def test_tree_rows_are_whole_aligned_cache_lines(n_actions, line):
     tree = TreeBuffers(100, n_actions, 15).tree
-    assert len(tree.slots) >= n_actions
+    assert len(tree.slots) >= n_actions and len(tree.actions) == n_actions
     assert tree.links.dtype.itemsize == tree.values.dtype.itemsize == line
     assert tree.states.dtype.itemsize == 64
     for rows in (tree.links, tree.values, tree.states):
@@ -269,6 +279,41 @@ def test_the_tree_after_a_search_is_consistent():
     assert np.all((links["child"] == 0) == (links["edge_visits"] == 0)[:, :])
     children = links["child"][links["child"] > 0]
     assert sorted(children) == list(range(1, used))  # each node is the child of one edge
+
+
+def test_the_stored_choice_is_the_uct_argmax_over_every_slot():
+    # 7 actions in 14 slots: the backup's argmax runs over the 7 actions only, and must
+    # choose as the argmax over the whole row would (the lowest index of the best)
+    rng = np.random.default_rng(5)
+    lanes = np.arange(18) % 3
+    x = 1000.0 + rng.uniform(-100.0, 200.0, 18)
+    objs = np.column_stack([x, rng.uniform(18.0, 28.0, 18), np.full(18, 5.0), -BIG + 0 * x, lanes])
+    objs = objs[(lanes != 1) | (np.abs(x - 1000.0) > 10.0)]
+    n = 4000
+    buffers = TreeBuffers(n, len(LANE_CHANGE_SEVEN), 15)
+    p = kernel_params(planner=PlannerConfig(epsilon=0.3))
+    u = rng.random(n)
+    args = (1000.0, 25.0, 0.0, objs, 5.0, LANE_CHANGE_SEVEN, 15, n, u, p, buffers)
+    _, _, used = search(*args, road=Road.straight(3), ego_lane=1)
+    links, values = buffers.tree.links[:used], buffers.tree.values[:used]
+    seen = links["visits"] > 0
+    n_s = links["visits"][seen].astype(np.float64)
+    n_a = links["edge_visits"][seen].astype(np.float64)
+    inv = np.where(n_a > 0, 1.0 / np.sqrt(np.maximum(n_a, 1.0)), 0.0)
+    scores = values["q"][seen] + (p.uct_c * np.sqrt(np.log(n_s)))[:, None] * inv
+    assert scores.shape[1] == 14 and seen.sum() > 1000
+    np.testing.assert_array_equal(links["best"][seen], np.argmax(scores, axis=1))
+
+
+def test_run_search_refuses_more_actions_than_its_buffers_hold():
+    buffers = TreeBuffers(10, 5, 15)
+    objs, start = lane_rows(np.zeros((0, 5)), 1)
+    scene = Scene(objs, start, Road().array(), LANE_CHANGE_SEVEN.table(), 5.0)
+    queries = Queries(15, 10, np.zeros(10), None, 0)
+    root = Root(0.0, 20.0, 0.0, 0, 0, 0)
+    out_q, out_n = np.empty(7), np.empty(7, dtype=np.int64)
+    with pytest.raises(ValueError, match="7 actions, but the tree buffers hold 5"):
+        run_search(buffers, root, scene, queries, kernel_params(), out_q, out_n)
 
 
 def test_epsilon_one_spreads_root_visits_epsilon_zero_concentrates():
