@@ -234,6 +234,8 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
             end = d
     j0, j1 = span_k(lane, lane, lane_start)  # then one lane: its objects only
     held = False
+    # typed here too: a caller's constant remaining = 0 prunes the loop above
+    cost, crashed, a_before = 0.0, False, a_prev
     while d < end:
         if not held:
             a_before = a_prev
