@@ -233,6 +233,9 @@ def rollout_k(x, v, a_prev, lane, target, remaining, d0, depth, objs, lane_start
         if crashed:
             end = d
     j0, j1 = span_k(lane, lane, lane_start)  # then one lane: its objects only
+    # held: settled with an object closing in (steady_k's SETTLED); its repeated cost is
+    # summed here, as the stepped steps were, not in a loop of its own: that loop's sum
+    # rounds differently (fastmath), an ulp in Q in 15 of 288 cases compared.
     held = False
     # typed here too: a caller's constant remaining = 0 prunes the loop above
     cost, crashed, a_before = 0.0, False, a_prev
