@@ -35,7 +35,8 @@ from numba.core import caching
 
 BIG = 1.0e9  # stands for +inf inside kernels (no lead, never in lane) [m]
 PACKAGE = Path(__file__).resolve().parents[1]  # the raqmdp package
-COMPILE_ESTIMATE_S = 15  # a cold first episode's compilation on one core (measured)
+COMPILE_ESTIMATE_S = 20  # a cold first decision: 16-18 s on one core (2026-12-24; 8 s before the
+# phase kernels and the steady-state shortcut: inlined phases compile slower, decide faster)
 _KERNEL_MODULE = re.compile(
     r"^\s*(from\s+\S*jit\s+import\s+[^\n]*\bkernel\b|import numba"
     r"|from numba)",
