@@ -26,6 +26,7 @@ from raqmdp.planning.registry import planner_spec
 
 from .fields import BY_NAME, DECLARATIONS
 from .grid_file import CONFIG_COLUMNS, episode_key, validate_config
+from .table_columns import METRIC_COLUMNS
 
 
 def _config(first: str, last: str) -> tuple[str, ...]:
@@ -40,19 +41,7 @@ def _config(first: str, last: str) -> tuple[str, ...]:
 COLUMNS = (
     *_config("scenario", "seed"),
     "status",
-    "crashed",
-    "v_mean_mps",
-    "s_star_v_mean_m",
-    "max_abs_jerk_mps3",
-    "min_gap_m",
-    "min_time_headway_s",
-    "gap_at_merge_m",
-    "headway_at_merge_s",
-    "ev_speed_at_merge_mps",
-    "mv_speed_at_merge_mps",
-    "decisions",
-    "decision_ms_median",
-    "decision_ms_max",
+    *METRIC_COLUMNS,  # the metrics every table has (runners.sweeps.table_columns)
     "raqmdp_version",
     "git_sha",
     "sumo_version",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+from fnmatch import fnmatch
 
 import pandas as pd
 import pytest
@@ -100,7 +101,11 @@ def test_every_study_declares_what_it_writes_and_results_holds_nothing_else():
     for study in studies.STUDIES:
         declared |= {*study.writes, *([study.table] if study.table else [])}
         assert (study.table is None) == (study.episodes is None), study.name
-    assert {p.name for p in rep.COMMITTED_DIR.iterdir()} == declared
+    # what a run leaves beside the tables and .gitignore keeps out of git: table locks,
+    # rescued tables, SUMO's output folders
+    left = ("*.csv.lock", "*.csv.rescued-*.csv", "*.sumo")
+    names = {p.name for p in rep.COMMITTED_DIR.iterdir()}
+    assert {n for n in names if not any(fnmatch(n, g) for g in left)} == declared
     assert list(rep.PARTS) == [s.name for s in studies.STUDIES]  # --only's names, in order
 
 
