@@ -11,7 +11,8 @@ No import-time side effect: nothing is hashed, created, deleted or set in numba'
 configuration until a kernel is first compiled or loaded (`_LazyCache`). The folder is
 raqmdp/__pycache__/numba-<key> (the project's own: other keys' folders there are pruned),
 or $NUMBA_CACHE_DIR/raqmdp-<key> when that is set (nothing there is ever deleted).
-Before the first compile of a process one line says so on stderr (`compile_notice`).
+Before the first compile of a process one line says so on stderr (`compile_notice`), and
+numba's IR inliner gets its compile-time fix (`raqmdp.tree.inline_copy`).
 `error_model="numpy"` drops the zero-division checks from the hot loops (the kernels
 guard their divisions themselves). Kernels use large finite sentinels instead of
 infinities (see `BIG`).
@@ -33,10 +34,12 @@ from typing import Any
 import numba
 from numba.core import caching
 
+from . import inline_copy
+
 BIG = 1.0e9  # stands for +inf inside kernels (no lead, never in lane) [m]
 PACKAGE = Path(__file__).resolve().parents[1]  # the raqmdp package
-COMPILE_ESTIMATE_S = 20  # a cold first decision: 16-18 s on one core (2026-12-24; 8 s before the
-# phase kernels and the steady-state shortcut: inlined phases compile slower, decide faster)
+COMPILE_ESTIMATE_S = 10  # a cold first decision: 6 s on one core (2026-12-24, with
+# raqmdp.tree.inline_copy; 19 s without it)
 _KERNEL_MODULE = re.compile(
     r"^\s*(from\s+\S*jit\s+import\s+[^\n]*\bkernel\b|import numba"
     r"|from numba)",
@@ -183,7 +186,8 @@ class _LazyCache:
 
     def load_overload(self, sig, target_context):
         data = self._cache().load_overload(sig, target_context)
-        if data is None:
+        if data is None:  # about to compile
+            inline_copy.apply()
             compile_notice()
         return data
 
