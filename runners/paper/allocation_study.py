@@ -250,6 +250,43 @@ def verdict(table: pd.DataFrame) -> list[str]:
     ]
 
 
+SOURCE_COLUMNS = (("epsilon 1", 5_000), ("halving", 5_000), ("epsilon 1", 20_000))
+
+
+def regret_sources(df: pd.DataFrame, half: str = "held-out") -> pd.DataFrame:
+    """Per recorded episode (source) of one half: its beliefs and its part of the half's
+    mean regret (its regret sum over the half's beliefs) for SOURCE_COLUMNS' rule and
+    budget, largest part first."""
+    part = df[df.half == half] if "half" in df else df
+    n = part["belief"].nunique()
+    out = part.drop_duplicates("belief").groupby("source", sort=False).size().rename("beliefs")
+    cols = [out]
+    for rule, budget in SOURCE_COLUMNS:
+        g = part[(part.rule == rule) & (part.queries == budget)]
+        cols.append((g.groupby("source").regret.sum() / n).rename(f"{rule} {budget // 1000}K"))
+    table = pd.concat(cols, axis=1).fillna(0.0).reset_index()
+    return table.sort_values(f"halving {SOURCE_COLUMNS[1][1] // 1000}K", ascending=False)
+
+
+def sources_text(df: pd.DataFrame) -> list[str]:
+    """The held-out half's regret by source, as markdown (nothing without regret rows)."""
+    table = regret_sources(df)
+    if not len(table) or "regret" not in df:
+        return []
+    shown = table.copy()
+    for rule, budget in SOURCE_COLUMNS:
+        shown[f"{rule} {budget // 1000}K"] = shown[f"{rule} {budget // 1000}K"].map("{:.4f}".format)
+    return [
+        "### Where the held-out half's mean regret comes from",
+        "",
+        "Each recorded episode's part of the mean regret (its beliefs' regret summed, over "
+        "all the half's beliefs; a column sums to the table's mean regret).",
+        "",
+        markdown_table(shown),
+        "",
+    ]
+
+
 def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
     table = summary(df)
     table.to_csv(out_dir / "allocation.csv", index=False)
@@ -285,6 +322,7 @@ def write(df: pd.DataFrame, out_dir: Path) -> pd.DataFrame:
             "",
             *verdict(held),
             "",
+            *sources_text(df),
         ]
     for half in ("tuning", "all"):
         if len(per_half[half]):
