@@ -109,7 +109,8 @@ def span_k(lane, target, lane_start):
     """Rows [j0, j1) of the objects in the lanes the EV occupies (lane, and target)."""
     lo = min(lane, target)
     hi = max(lane, target)
-    return lane_start[lo], lane_start[hi + 1]
+    # unsigned rows: the loops over them index without negative-index wraparound
+    return np.uint64(lane_start[lo]), np.uint64(lane_start[hi + 1])
 
 
 @kernel(inline="always")
