@@ -76,7 +76,7 @@ def object_costs_k(cost, x, x1, v1, t0, t1, objs, j0, j1, ego_len, p):
         ahead = d1 > 0.0  # the follower's s* toward the leader; selects, not branches
         g = (d1 - lj) if ahead else (-d1 - ego_len)
         s_star = safe_distance_k(v1 if ahead else vj, vj if ahead else v1, p)
-        if g < s_star:
+        if g < s_star:  # beyond s*, close = 0 adds 0.0: the same sum, without the division
             close = max(1.0 - g / s_star, 0.0)
             c = p.w_close * close * close
             cost += c
