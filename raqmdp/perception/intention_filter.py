@@ -138,21 +138,65 @@ def hypothesis_accels(
     return (min(max(a_go, low), model.accel_mps2), min(max(a_yield, low), model.accel_mps2))
 
 
-class _HypothesisFilter:
-    """Kalman filter over [v, b] (speed, sensor bias) driven by one hypothesis' a_h:
-    v_k = v_{k-1} + a_h dt + n, b as the sensor makes it (the tracker's bias model),
-    z = v + b + w. `step` returns ln N(innovation; 0, S) of a measurement."""
+# The filters' covariance path by its inputs (P's bytes, dt, the age, whether measured,
+# the model): (f_bb, P, S, K) after the step. It depends on the measurement times alone,
+# never on a hypothesis' acceleration or a measured value, and every estimator starts from
+# the same P0 at the same dt, so a warm sweep's episodes retrace it: made once, read-only.
+_PATHS: dict[tuple, tuple] = {}
+_MAX_PATHS = 16384
+
+
+class _HypothesisFilters:
+    """The two hypotheses' Kalman filters over [v, b] (speed, sensor bias), each driven by
+    its a_h: v_k = v_{k-1} + a_h dt + n, b as the sensor makes it (the tracker's bias
+    model), z = v + b + w. Both start from the same P0 and take the same steps, so their
+    covariances, innovation variances S and gains are one (made once per input, _PATHS);
+    each keeps its own mean. `step` returns each one's ln N(innovation; 0, S)."""
 
     def __init__(self, z0_mps: float, sensor: SensorParams, model_var_rate: float):
         self.sensor = sensor
         self.q = model_var_rate  # variance added to v per second [(m/s)^2/s]
         self.r = max(sensor.speed_white_std_mps**2, 1e-6)
         s0 = sensor.speed_bias_std_at(0.0)
-        self.mean = np.array([z0_mps, 0.0])
+        self.means = ((z0_mps, 0.0), (z0_mps, 0.0))  # [v, b] of go, of yield
         self.cov = np.array([[s0 * s0 + self.r, -s0 * s0], [-s0 * s0, s0 * s0]])
         self.age_s = 0.0
+        self._model = (  # every input of the covariance path but P, dt, the age and z
+            self.q,
+            self.r,
+            sensor.speed_bias_corr_s,
+            sensor.speed_bias_std_mps,
+            sensor.speed_bias_final_std_mps,
+            sensor.speed_noise_decay_s,
+        )
 
-    def step(self, dt_s: float, accel_mps2: float, z_mps: float | None) -> float:
+    def step(
+        self, dt_s: float, accels_mps2: tuple[float, float], z_mps: float | None
+    ) -> tuple[float, float]:
+        key = (self.cov.tobytes(), dt_s, self.age_s, z_mps is not None, self._model)
+        path = _PATHS.get(key)
+        if path is None:
+            if len(_PATHS) >= _MAX_PATHS:
+                _PATHS.clear()
+            path = _PATHS[key] = self._covariance_path(dt_s, z_mps is not None)
+        f_bb, self.cov, s, (k_v, k_b) = path
+        self.age_s += dt_s
+        # f @ mean + [a dt, 0] with F = diag(1, f_bb): its zero products are exact, so in
+        # floats (the + 0.0 too: it makes a -0.0 what numpy's sum makes it, +0.0)
+        means = tuple((v + a * dt_s, f_bb * b + 0.0) for (v, b), a in zip(self.means, accels_mps2))
+        if z_mps is None:
+            self.means = means
+            return 0.0, 0.0
+        out, updated = [], []
+        for v, b in means:
+            innovation = z_mps - v - b
+            updated.append((v + k_v * innovation, b + k_b * innovation))
+            out.append(-0.5 * (math.log(2.0 * math.pi * s) + innovation * innovation / s))
+        self.means = tuple(updated)
+        return out[0], out[1]
+
+    def _covariance_path(self, dt_s: float, measured: bool) -> tuple:
+        """(f_bb, P after the step, S, K as floats; S and K None unless measured)."""
         phi = math.exp(-dt_s / self.sensor.speed_bias_corr_s)
         s_prev = self.sensor.speed_bias_std_at(self.age_s)
         s_next = self.sensor.speed_bias_std_at(self.age_s + dt_s)
@@ -162,19 +206,17 @@ class _HypothesisFilter:
             else (0.0, s_next * s_next)
         )
         f = np.array([[1.0, 0.0], [0.0, f_bb]])
-        self.mean = f @ self.mean + np.array([accel_mps2 * dt_s, 0.0])
-        self.cov = f @ self.cov @ f.T + np.diag([self.q * dt_s, q_bb])
-        self.age_s += dt_s
-        if z_mps is None:
-            return 0.0
-        innovation = z_mps - self.mean[0] - self.mean[1]
-        s = self.cov[0, 0] + 2.0 * self.cov[0, 1] + self.cov[1, 1] + self.r
-        gain = (self.cov @ np.array([1.0, 1.0])) / s
-        self.mean = self.mean + gain * innovation
+        cov = f @ self.cov @ f.T + np.diag([self.q * dt_s, q_bb])
+        if not measured:
+            cov.setflags(write=False)
+            return f_bb, cov, None, (0.0, 0.0)
+        s = cov[0, 0] + 2.0 * cov[0, 1] + cov[1, 1] + self.r
+        gain = (cov @ np.array([1.0, 1.0])) / s
         h = np.array([[1.0, 1.0]])
         i_kh = np.eye(2) - np.outer(gain, h)
-        self.cov = i_kh @ self.cov @ i_kh.T + self.r * np.outer(gain, gain)
-        return -0.5 * (math.log(2.0 * math.pi * s) + innovation * innovation / s)
+        cov = i_kh @ cov @ i_kh.T + self.r * np.outer(gain, gain)
+        cov.setflags(write=False)
+        return f_bb, cov, float(s), tuple(gain.tolist())
 
 
 class IntentionEstimator:
@@ -201,7 +243,7 @@ class IntentionEstimator:
         self.prior = float(prior)
         self._prior_log_odds = math.log(prior / (1.0 - prior))
         self.log_odds = self._prior_log_odds
-        self._filters: tuple[_HypothesisFilter, _HypothesisFilter] | None = None
+        self._filters: _HypothesisFilters | None = None
         self._last_s: float | None = None
         self.settled = False
 
@@ -225,10 +267,7 @@ class IntentionEstimator:
             if not fresh:
                 return self.p_yield
             rate = m.model_std_mps2**2 * m.correlation_s
-            self._filters = (
-                _HypothesisFilter(track.measured_speed_mps, self.sensor, rate),
-                _HypothesisFilter(track.measured_speed_mps, self.sensor, rate),
-            )
+            self._filters = _HypothesisFilters(track.measured_speed_mps, self.sensor, rate)
             self._last_s = time_s
             return self.p_yield
         assert self._last_s is not None  # set with the filters
@@ -237,14 +276,15 @@ class IntentionEstimator:
             return self.p_yield
         self._last_s = time_s
         z = track.measured_speed_mps if fresh else None
-        go, stay = self._filters
+        (v_go, _), (v_yield, _) = self._filters.means
         a_go, _ = hypothesis_accels(
-            m, track.position_m, float(go.mean[0]), self.merge_x_m, ego_position_m, ego_speed_mps
+            m, track.position_m, float(v_go), self.merge_x_m, ego_position_m, ego_speed_mps
         )
         _, a_yield = hypothesis_accels(
-            m, track.position_m, float(stay.mean[0]), self.merge_x_m, ego_position_m, ego_speed_mps
+            m, track.position_m, float(v_yield), self.merge_x_m, ego_position_m, ego_speed_mps
         )
-        evidence = stay.step(dt, a_yield, z) - go.step(dt, a_go, z)
+        go, stay = self._filters.step(dt, (a_go, a_yield), z)
+        evidence = stay - go
         relax = max(0.0, 1.0 - dt / m.forget_s)
         log_odds = self._prior_log_odds + relax * (self.log_odds - self._prior_log_odds) + evidence
         self.log_odds = min(max(log_odds, -m.clip_log_odds), m.clip_log_odds)

@@ -39,10 +39,17 @@ from .sensor import Detection, SensorParams
 
 H = np.array([1.0, 0.0, 1.0])  # z = v + b + w
 _EYE = np.eye(3)
-# F and Q by (dt, tau, q, sigma_b) for sensors whose bias std does not change with the
-# age: the very arrays `SpeedFilter.transition` builds, made once (read-only once made)
-_TRANSITIONS: dict[tuple[float, float, float, float], tuple[np.ndarray, np.ndarray]] = {}
+# F, Q and their bytes by (dt, the age if the bias std ages, the filter's model): the very
+# arrays `SpeedFilter.transition` builds of those inputs, made once and read-only
+_TRANSITIONS: dict[tuple, tuple[np.ndarray, np.ndarray, bytes]] = {}
 _MAX_TRANSITIONS = 4096
+STACK_FROM = 8  # fewer filters than this: their means one product each (cheaper than
+# stacking them; np.matmul of a stack runs the same kernel per slice, the same bits)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 @dataclass(frozen=True)
@@ -102,7 +109,15 @@ class SpeedFilter:
         self._q = params.jerk_psd_m2ps5
         self.r = max(sensor.speed_white_std_mps**2, params.min_measurement_var_mps2)
         self.age_s = 0.0
-        self._constant_bias = not sensor.speed_noise_decays  # F, Q depend on dt only
+        self._ages = sensor.speed_noise_decays  # whether F, Q depend on the age (or dt only)
+        # every input of `transition` but dt and the age: the key of _TRANSITIONS
+        self._model = (
+            self._tau,
+            self._q,
+            sensor.speed_bias_std_mps,
+            sensor.speed_bias_final_std_mps,
+            sensor.speed_noise_decay_s,
+        )
         bias_var = sensor.speed_bias_std_at(0.0) ** 2
         self.mean = np.array([z0_mps, 0.0, 0.0])
         self.cov = np.array(
@@ -134,22 +149,22 @@ class SpeedFilter:
     def predict(self, dt_s: float) -> None:
         if dt_s <= 0:
             return
-        f, q = self._fq(dt_s)
+        f, q, _ = self._fq(dt_s)
         self.mean = f @ self.mean
         self.cov = f @ self.cov @ f.T + q
         self.age_s += dt_s
 
-    def _fq(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """`transition(dt_s)`, made once per dt for a bias std that does not age."""
-        if self._constant_bias:
-            key = (dt_s, self._tau, self._q, self._sensor.speed_bias_std_mps)
-            cached = _TRANSITIONS.get(key)
-            if cached is None:
-                if len(_TRANSITIONS) >= _MAX_TRANSITIONS:
-                    _TRANSITIONS.clear()
-                cached = _TRANSITIONS[key] = self.transition(dt_s)
-            return cached
-        return self.transition(dt_s)
+    def _fq(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, bytes]:
+        """(F, Q, their bytes) of `transition(dt_s)`, made once per input: a sweep's
+        frames share dt, and every track's ages run through the same doubles."""
+        key = (dt_s, self.age_s if self._ages else 0.0, self._model)
+        cached = _TRANSITIONS.get(key)
+        if cached is None:
+            if len(_TRANSITIONS) >= _MAX_TRANSITIONS:
+                _TRANSITIONS.clear()
+            f, q = self.transition(dt_s)
+            cached = _TRANSITIONS[key] = (_read_only(f), _read_only(q), f.tobytes() + q.tobytes())
+        return cached
 
     def update(self, z_mps: float) -> None:
         s = H @ self.cov @ H + self.r
@@ -165,14 +180,9 @@ class SpeedFilter:
 # filters cycle among 17 covariances after 13 frames, dense-highway's settle within 259,
 # and each new filter retraces the first one's. Looked up by the bytes of the inputs and
 # made once (read-only, shared): the arrays the products give, without the ~20 numpy calls.
-_PREDICTED: dict[tuple[bytes, bytes, bytes], np.ndarray] = {}  # (P, F, Q) -> P'
-_UPDATED: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] = {}  # (P', r) -> K, P''
+_PREDICTED: dict[tuple[bytes, bytes], np.ndarray] = {}  # (P, F and Q) -> P'
+_UPDATED: dict[tuple[bytes, float], tuple] = {}  # (P', r) -> K, P'', K as floats
 _MAX_MEMO = 16384  # entries per table (~10 MB), cleared when full
-
-
-def _read_only(a: np.ndarray) -> np.ndarray:
-    a.setflags(write=False)
-    return a
 
 
 def _predicted_covs(covs: list, fq: list) -> list:
@@ -188,26 +198,26 @@ def _predicted_covs(covs: list, fq: list) -> list:
 
 
 def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
-    """`flt.predict(dt)` of each pair, the means as one stacked product (np.matmul of the
-    [n, 3, 3] stack runs the same kernel per slice: the same bits, tests/cosim/test_truth.py)
-    and each covariance from _PREDICTED or, made once, from `_predicted_covs`."""
+    """`flt.predict(dt)` of each pair, each covariance from _PREDICTED or, made once, from
+    `_predicted_covs`; the means one product each or, from STACK_FROM on, one stacked
+    product (the same kernel per slice: the same bits, tests/cosim/test_truth.py)."""
     pairs = [(flt, dt) for flt, dt in zip(filters, dts) if dt > 0]
     if not pairs:
         return
     fq = [flt._fq(dt) for flt, dt in pairs]
-    keys = [(flt.cov.tobytes(), f.tobytes(), q.tobytes()) for (flt, _), (f, q) in zip(pairs, fq)]
+    keys = [(flt.cov.tobytes(), fq_bytes) for (flt, _), (_, _, fq_bytes) in zip(pairs, fq)]
     covs: list[np.ndarray | None] = [_PREDICTED.get(key) for key in keys]
     missing = [i for i, cov in enumerate(covs) if cov is None]
     if missing:
         if len(_PREDICTED) + len(missing) > _MAX_MEMO:
             _PREDICTED.clear()
-        made = _predicted_covs([pairs[i][0].cov for i in missing], [fq[i] for i in missing])
+        made = _predicted_covs([pairs[i][0].cov for i in missing], [fq[i][:2] for i in missing])
         for i, cov in zip(missing, made):
             covs[i] = _PREDICTED[keys[i]] = cov
-    if len(pairs) == 1:
-        means = [fq[0][0] @ pairs[0][0].mean]
+    if len(pairs) < STACK_FROM:
+        means = [f @ flt.mean for (flt, _), (f, _, _) in zip(pairs, fq)]
     else:
-        f = np.array([a for a, _ in fq])
+        f = np.array([a for a, _, _ in fq])
         means = list(np.matmul(f, np.array([flt.mean for flt, _ in pairs])[:, :, None])[:, :, 0])
     for (flt, dt), mean, cov in zip(pairs, means, covs):
         assert cov is not None  # every one found or made above
@@ -216,13 +226,15 @@ def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
 
 
 def _updated_covs(covs: list, rs: list) -> list:
-    """(K, P'') of each (P', r): SpeedFilter.update's products, stacked when several."""
+    """(K, P'', K as floats) of each (P', r): SpeedFilter.update's products, stacked when
+    several."""
     if len(covs) == 1:
         cov, r = covs[0], rs[0]
         s = H @ cov @ H + r
         gain = cov @ H / s
         i_kh = _EYE - gain[:, None] * H  # np.outer(gain, H), the same product
-        return [(_read_only(gain), _read_only(i_kh @ cov @ i_kh.T + r * (gain[:, None] * gain)))]
+        cov = i_kh @ cov @ i_kh.T + r * (gain[:, None] * gain)
+        return [(_read_only(gain), _read_only(cov), tuple(gain.tolist()))]
     cov, r = np.array(covs), np.array(rs)
     s = np.matmul(np.matmul(H, cov), H) + r
     gain = np.matmul(cov, H) / s[:, None]
@@ -230,12 +242,14 @@ def _updated_covs(covs: list, rs: list) -> list:
     cov = np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1)) + r[:, None, None] * (
         gain[:, :, None] * gain[:, None, :]
     )
-    return list(zip(_read_only(gain), _read_only(cov)))
+    return [(k, c, tuple(k.tolist())) for k, c in zip(_read_only(gain), _read_only(cov))]
 
 
 def update_many(filters: list[SpeedFilter], z_mps: list[float]) -> None:
-    """`flt.update(z)` of each pair (the same bits as one by one): the means stacked, the
-    gains and covariances from _UPDATED or, made once, from `_updated_covs`."""
+    """`flt.update(z)` of each pair (the same bits): the gains and covariances from
+    _UPDATED or, made once, from `_updated_covs`; the means in floats, element by element
+    as numpy's mean + K (z - H mean) makes them. H mean = 1 v + 0 a + 1 b: its products
+    are exact, so the sum is v + b whatever order or fused multiply-add a kernel uses."""
     if not filters:
         return
     keys = [(flt.cov.tobytes(), flt.r) for flt in filters]
@@ -247,16 +261,13 @@ def update_many(filters: list[SpeedFilter], z_mps: list[float]) -> None:
         new = _updated_covs([filters[i].cov for i in missing], [filters[i].r for i in missing])
         for i, m in zip(missing, new):
             found[i] = _UPDATED[keys[i]] = m
-    made = [m for m in found if m is not None]  # all of them, found or made above
-    if len(filters) == 1:
-        flt, (gain, cov) = filters[0], made[0]
-        flt.mean, flt.cov = flt.mean + gain * (z_mps[0] - H @ flt.mean), cov
-        return
-    mean = np.array([flt.mean for flt in filters])
-    gain = np.array([m[0] for m in made])
-    mean = mean + gain * (np.array(z_mps, dtype=np.float64) - np.matmul(mean, H))[:, None]
-    for i, flt in enumerate(filters):
-        flt.mean, flt.cov = mean[i], made[i][1]
+    for flt, z, made in zip(filters, z_mps, found):
+        assert made is not None  # every one found or made above
+        _, cov, (k_v, k_a, k_b) = made
+        v, a, b = flt.mean.tolist()
+        innovation = z - (v + b)
+        flt.mean = np.array([v + k_v * innovation, a + k_a * innovation, b + k_b * innovation])
+        flt.cov = cov
 
 
 @dataclass
