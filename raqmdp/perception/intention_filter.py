@@ -158,7 +158,8 @@ class _HypothesisFilters:
         self.q = model_var_rate  # variance added to v per second [(m/s)^2/s]
         self.r = max(sensor.speed_white_std_mps**2, 1e-6)
         s0 = sensor.speed_bias_std_at(0.0)
-        self.means = ((z0_mps, 0.0), (z0_mps, 0.0))  # [v, b] of go, of yield
+        # [v, b] of go, of yield
+        self.means: tuple[tuple[float, float], ...] = ((z0_mps, 0.0), (z0_mps, 0.0))
         self.cov = np.array([[s0 * s0 + self.r, -s0 * s0], [-s0 * s0, s0 * s0]])
         self.age_s = 0.0
         self._model = (  # every input of the covariance path but P, dt, the age and z
@@ -196,7 +197,7 @@ class _HypothesisFilters:
         return out[0], out[1]
 
     def _covariance_path(self, dt_s: float, measured: bool) -> tuple:
-        """(f_bb, P after the step, S, K as floats; S and K None unless measured)."""
+        """(f_bb, P after the step, S, K as floats); unmeasured: S None, K zeros."""
         phi = math.exp(-dt_s / self.sensor.speed_bias_corr_s)
         s_prev = self.sensor.speed_bias_std_at(self.age_s)
         s_next = self.sensor.speed_bias_std_at(self.age_s + dt_s)

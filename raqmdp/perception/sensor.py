@@ -302,6 +302,8 @@ class Sensor:
         out = []
         ego, noise, every_one = world.ego, self._noise, not self._exact_others
         ranged = not math.isinf(self.params.tracking_range_m)
+        # `visible` without the call when only the field of view decides (no line of sight)
+        sight, view_from = self.params.line_of_sight, self.params.visible_from_m
         for vehicle in sorted(world.others, key=_by_id):
             vid = vehicle.id
             if not (every_one or self.is_of_interest(vid)):  # not is_modelled: exact
@@ -323,7 +325,7 @@ class Sensor:
             if detected and ranged and not self._in_tracking_range(ego, vehicle):
                 self._lose(vid)
                 continue
-            if not self.visible(vehicle):
+            if not self.visible(vehicle) if sight else vehicle.position_m < view_from:
                 continue
             if not detected and not self._detect(ego, vehicle):
                 continue

@@ -26,8 +26,10 @@ def test_a_made_record_is_the_constructors(cls):
     assert fast == slow and vars(fast) == vars(slow) and type(fast) is cls
     with pytest.raises(dataclasses.FrozenInstanceError):
         fast.id = "other"  # still frozen
-    with pytest.raises(TypeError, match="values"):
+    with pytest.raises(TypeError, match="missing 1 required positional argument"):
         record_maker(cls)(*values[:-1])  # a default is never filled in silently
+    with pytest.raises(TypeError, match="positional arguments but"):
+        record_maker(cls)(*values, None)
 
 
 def test_a_dataclass_with_post_init_or_slots_is_refused():
