@@ -180,8 +180,10 @@ class SpeedFilter:
 # filters cycle among 17 covariances after 13 frames, dense-highway's settle within 259,
 # and each new filter retraces the first one's. Looked up by the bytes of the inputs and
 # made once (read-only, shared): the arrays the products give, without the ~20 numpy calls.
-_PREDICTED: dict[tuple[bytes, bytes], np.ndarray] = {}  # (P, F and Q) -> P'
-_UPDATED: dict[tuple[bytes, float], tuple] = {}  # (P', r) -> K, P'', K as floats
+_PREDICTED: dict[tuple[bytes, bytes], np.ndarray] = {}  # (P, F and Q) -> P' (a coasting step)
+# (P, F and Q or b"" for no predict, r) -> (P'', K as floats): a measured step, predict and
+# update, in one look-up
+_STEPPED: dict[tuple[bytes, bytes, float], tuple[np.ndarray, tuple]] = {}
 _MAX_MEMO = 16384  # entries per table (~10 MB), cleared when full
 
 
@@ -197,10 +199,43 @@ def _predicted_covs(covs: list, fq: list) -> list:
     return list(_read_only(out))
 
 
+def _updated_covs(covs: list, rs: list) -> list:
+    """(K, P'') of each (P', r): SpeedFilter.update's products, stacked when several."""
+    if len(covs) == 1:
+        cov, r = covs[0], rs[0]
+        s = H @ cov @ H + r
+        gain = cov @ H / s
+        i_kh = _EYE - gain[:, None] * H  # np.outer(gain, H), the same product
+        return [(gain, _read_only(i_kh @ cov @ i_kh.T + r * (gain[:, None] * gain)))]
+    cov, r = np.array(covs), np.array(rs)
+    s = np.matmul(np.matmul(H, cov), H) + r
+    gain = np.matmul(cov, H) / s[:, None]
+    i_kh = _EYE - gain[:, :, None] * H
+    cov = np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1)) + r[:, None, None] * (
+        gain[:, :, None] * gain[:, None, :]
+    )
+    return list(zip(gain, _read_only(cov)))
+
+
+def _predicted_means(filters: list[SpeedFilter], fq: list) -> list:
+    """F x of each filter with an (F, Q, bytes) (its mean where None): one product each or,
+    from STACK_FROM on, one stacked product (the same kernel per slice, the same bits)."""
+    moved = [i for i, t in enumerate(fq) if t is not None]
+    means = [flt.mean for flt in filters]
+    if len(moved) < STACK_FROM:
+        for i in moved:
+            means[i] = fq[i][0] @ means[i]
+        return means
+    f = np.array([fq[i][0] for i in moved])
+    stacked = np.matmul(f, np.array([means[i] for i in moved])[:, :, None])[:, :, 0]
+    for i, mean in zip(moved, stacked):
+        means[i] = mean
+    return means
+
+
 def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
-    """`flt.predict(dt)` of each pair, each covariance from _PREDICTED or, made once, from
-    `_predicted_covs`; the means one product each or, from STACK_FROM on, one stacked
-    product (the same kernel per slice: the same bits, tests/cosim/test_truth.py)."""
+    """`flt.predict(dt)` of each pair (the same bits): each covariance from _PREDICTED or,
+    made once, from `_predicted_covs`; the means by `_predicted_means`."""
     pairs = [(flt, dt) for flt, dt in zip(filters, dts) if dt > 0]
     if not pairs:
         return
@@ -214,60 +249,52 @@ def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
         made = _predicted_covs([pairs[i][0].cov for i in missing], [fq[i][:2] for i in missing])
         for i, cov in zip(missing, made):
             covs[i] = _PREDICTED[keys[i]] = cov
-    if len(pairs) < STACK_FROM:
-        means = [f @ flt.mean for (flt, _), (f, _, _) in zip(pairs, fq)]
-    else:
-        f = np.array([a for a, _, _ in fq])
-        means = list(np.matmul(f, np.array([flt.mean for flt, _ in pairs])[:, :, None])[:, :, 0])
+    means = _predicted_means([flt for flt, _ in pairs], fq)
     for (flt, dt), mean, cov in zip(pairs, means, covs):
         assert cov is not None  # every one found or made above
         flt.mean, flt.cov = mean, cov
         flt.age_s += dt
 
 
-def _updated_covs(covs: list, rs: list) -> list:
-    """(K, P'', K as floats) of each (P', r): SpeedFilter.update's products, stacked when
-    several."""
-    if len(covs) == 1:
-        cov, r = covs[0], rs[0]
-        s = H @ cov @ H + r
-        gain = cov @ H / s
-        i_kh = _EYE - gain[:, None] * H  # np.outer(gain, H), the same product
-        cov = i_kh @ cov @ i_kh.T + r * (gain[:, None] * gain)
-        return [(_read_only(gain), _read_only(cov), tuple(gain.tolist()))]
-    cov, r = np.array(covs), np.array(rs)
-    s = np.matmul(np.matmul(H, cov), H) + r
-    gain = np.matmul(cov, H) / s[:, None]
-    i_kh = _EYE - gain[:, :, None] * H
-    cov = np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1)) + r[:, None, None] * (
-        gain[:, :, None] * gain[:, None, :]
-    )
-    return [(k, c, tuple(k.tolist())) for k, c in zip(_read_only(gain), _read_only(cov))]
+def _stepped_covs(filters: list[SpeedFilter], fq: list) -> list:
+    """(P'', K as floats) of each filter's predict (none where fq is None) and update."""
+    moved = [i for i, t in enumerate(fq) if t is not None]
+    covs = [flt.cov for flt in filters]
+    predicted = _predicted_covs([covs[i] for i in moved], [fq[i][:2] for i in moved])
+    for i, cov in zip(moved, predicted):
+        covs[i] = cov
+    updated = _updated_covs(covs, [flt.r for flt in filters])
+    return [(cov, tuple(gain.tolist())) for gain, cov in updated]
 
 
-def update_many(filters: list[SpeedFilter], z_mps: list[float]) -> None:
-    """`flt.update(z)` of each pair (the same bits): the gains and covariances from
-    _UPDATED or, made once, from `_updated_covs`; the means in floats, element by element
-    as numpy's mean + K (z - H mean) makes them. H mean = 1 v + 0 a + 1 b: its products
-    are exact, so the sum is v + b whatever order or fused multiply-add a kernel uses."""
+def step_many(filters: list[SpeedFilter], dts: list[float], z_mps: list[float]) -> None:
+    """`flt.predict(dt)` then `flt.update(z)` of each triple (the same bits): the covariance
+    and gain from _STEPPED or, made once, from `_stepped_covs`; the predicted means by
+    `_predicted_means`, the updated ones in floats, element by element as numpy's
+    x + K (z - H x) makes them. H x = 1 v + 0 a + 1 b: its products are exact, so the sum
+    is v + b whatever order or fused multiply-add a kernel uses."""
     if not filters:
         return
-    keys = [(flt.cov.tobytes(), flt.r) for flt in filters]
-    found = [_UPDATED.get(key) for key in keys]
+    fq = [flt._fq(dt) if dt > 0 else None for flt, dt in zip(filters, dts)]
+    keys = [(flt.cov.tobytes(), b"" if t is None else t[2], flt.r) for flt, t in zip(filters, fq)]
+    found = [_STEPPED.get(key) for key in keys]
     missing = [i for i, m in enumerate(found) if m is None]
     if missing:
-        if len(_UPDATED) + len(missing) > _MAX_MEMO:
-            _UPDATED.clear()
-        new = _updated_covs([filters[i].cov for i in missing], [filters[i].r for i in missing])
-        for i, m in zip(missing, new):
-            found[i] = _UPDATED[keys[i]] = m
-    for flt, z, made in zip(filters, z_mps, found):
-        assert made is not None  # every one found or made above
-        _, cov, (k_v, k_a, k_b) = made
-        v, a, b = flt.mean.tolist()
+        if len(_STEPPED) + len(missing) > _MAX_MEMO:
+            _STEPPED.clear()
+        made = _stepped_covs([filters[i] for i in missing], [fq[i] for i in missing])
+        for i, m in zip(missing, made):
+            found[i] = _STEPPED[keys[i]] = m
+    means = _predicted_means(filters, fq)
+    for flt, dt, z, mean, step in zip(filters, dts, z_mps, means, found):
+        assert step is not None  # every one found or made above
+        cov, (k_v, k_a, k_b) = step
+        v, a, b = mean.tolist()
         innovation = z - (v + b)
         flt.mean = np.array([v + k_v * innovation, a + k_a * innovation, b + k_b * innovation])
         flt.cov = cov
+        if dt > 0:
+            flt.age_s += dt
 
 
 @dataclass
@@ -307,15 +334,15 @@ class Tracker:
             gone = present_ids is not None and vehicle_id not in present_ids
             if gone or (state.speed_filter is None and vehicle_id not in measured):
                 del self._tracks[vehicle_id]
-        predicted: tuple[list, list] = ([], [])  # (filters, dt): one stacked predict
-        updated: tuple[list, list] = ([], [])  # (filters, z): one stacked update after it
+        coasting: tuple[list, list] = ([], [])  # (filters, dt): predicted only
+        measured_steps: tuple[list, list, list] = ([], [], [])  # (filters, dt, z)
         for vehicle_id, state in self._tracks.items():
             if vehicle_id not in measured:
-                self._coast(state, time_s, predicted)
+                self._coast(state, time_s, coasting)
         for detection in detections:
-            self._fuse(detection, predicted, updated)
-        predict_many(*predicted)
-        update_many(*updated)
+            self._fuse(detection, measured_steps)
+        predict_many(*coasting)
+        step_many(*measured_steps)
         return self.tracks(time_s)
 
     def tracks(self, time_s: float) -> tuple[Track, ...]:
@@ -356,7 +383,7 @@ class Tracker:
             predicted[1].append(dt_s)
         state.time_s = time_s
 
-    def _fuse(self, d: Detection, predicted: tuple[list, list], updated: tuple[list, list]) -> None:
+    def _fuse(self, d: Detection, steps: tuple[list, list, list]) -> None:
         """A detection into its track; its filter's predict and update are queued."""
         state = self._tracks.get(d.id)
         if state is None:
@@ -375,10 +402,9 @@ class Tracker:
             )
             return
         if state.speed_filter is not None:
-            predicted[0].append(state.speed_filter)
-            predicted[1].append(d.time_s - state.time_s)
-            updated[0].append(state.speed_filter)
-            updated[1].append(d.speed_mps)
+            steps[0].append(state.speed_filter)
+            steps[1].append(d.time_s - state.time_s)
+            steps[2].append(d.speed_mps)
         state.time_s = state.last_seen_s = d.time_s
         state.position_m = d.position_m
         state.length_m = d.length_m

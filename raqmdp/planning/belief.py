@@ -116,7 +116,11 @@ class Belief:
                     f"Belief.covariance has shape {cov.shape}, expected "
                     f"({2 * k}, {2 * k}) for {k} objects"
                 )
-            if not np.all(np.isfinite(cov)) or not np.allclose(cov, cov.T, atol=1e-9):
+            # np.allclose(cov, cov.T, atol=1e-9) of a finite matrix, without isclose's
+            # generality (~25 us a decision): |a - b| <= atol + rtol |b|, rtol = 1e-5
+            if not np.all(np.isfinite(cov)) or not np.all(
+                np.abs(cov - cov.T) <= 1e-9 + 1e-5 * np.abs(cov.T)
+            ):
                 raise ValueError("Belief.covariance must be finite and symmetric")
             object.__setattr__(self, "covariance", cov)
 

@@ -175,7 +175,9 @@ def _tracker_frames(monkeypatch, one_by_one: bool, sensor) -> list:
             lambda fs, dts: [f.predict(dt) for f, dt in zip(fs, dts)],
         )
         monkeypatch.setattr(
-            tracker_module, "update_many", lambda fs, zs: [f.update(z) for f, z in zip(fs, zs)]
+            tracker_module,
+            "step_many",
+            lambda fs, dts, zs: [(f.predict(dt), f.update(z)) for f, dt, z in zip(fs, dts, zs)],
         )
     rng = np.random.default_rng(5)
     tracker, frames = Tracker(sensor, TrackerParams()), []
@@ -220,18 +222,18 @@ def test_stacked_tracker_equals_the_track_by_track_tracker(monkeypatch, decays):
 
 def test_tracker_covariances_looked_up_equal_those_made(monkeypatch):
     """A second run, whose every covariance and gain comes from the tracker's tables
-    (tracker._PREDICTED, _UPDATED), gives the frames of the first, which made them, and of
+    (tracker._PREDICTED, _STEPPED), gives the frames of the first, which made them, and of
     the per-track filters."""
     from raqmdp.perception import SensorParams
     from raqmdp.perception import tracker as tracker_module
 
     sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3)
     monkeypatch.setattr(tracker_module, "_PREDICTED", {})
-    monkeypatch.setattr(tracker_module, "_UPDATED", {})
+    monkeypatch.setattr(tracker_module, "_STEPPED", {})
     made = _tracker_frames(monkeypatch, False, sensor)
-    sizes = len(tracker_module._PREDICTED), len(tracker_module._UPDATED)
+    sizes = len(tracker_module._PREDICTED), len(tracker_module._STEPPED)
     looked_up = _tracker_frames(monkeypatch, False, sensor)
-    assert (len(tracker_module._PREDICTED), len(tracker_module._UPDATED)) == sizes  # all found
+    assert (len(tracker_module._PREDICTED), len(tracker_module._STEPPED)) == sizes  # all found
     assert sizes[0] > 100 and sizes[1] > 100
     assert not next(iter(tracker_module._PREDICTED.values())).flags.writeable  # shared
     assert made == looked_up == _tracker_frames(monkeypatch, True, sensor)
