@@ -145,9 +145,10 @@ class EpisodeMetrics:
         self.speeds.append(ego.speed_mps)
         self.accels.append(applied_accel_mps2)
         self._lanes(world)
-        gap_ahead = math.inf
+        gap_ahead, lane = math.inf, ego.road_lane
         for other in world.others:
-            if not shares_lane(ego, other):
+            # not shares_lane(ego, other), without the call (dense-highway: ~37 a step)
+            if other.road_lane != lane or not other.position_m >= other.road_from_m:
                 continue
             gap, follower_speed, _, closing = _pair(ego, other)
             if other.position_m - ego.position_m > 0:
