@@ -222,18 +222,52 @@ def test_stacked_tracker_equals_the_track_by_track_tracker(monkeypatch, decays):
 
 def test_tracker_covariances_looked_up_equal_those_made(monkeypatch):
     """A second run, whose every covariance and gain comes from the tracker's tables
-    (tracker._PREDICTED, _STEPPED), gives the frames of the first, which made them, and of
+    (filter_steps._PREDICTED, _STEPPED), gives the frames of the first, which made them, and of
     the per-track filters."""
-    from raqmdp.perception import SensorParams
-    from raqmdp.perception import tracker as tracker_module
+    from raqmdp.perception import SensorParams, filter_steps
 
     sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3)
-    monkeypatch.setattr(tracker_module, "_PREDICTED", {})
-    monkeypatch.setattr(tracker_module, "_STEPPED", {})
+    monkeypatch.setattr(filter_steps, "_PREDICTED", {})
+    monkeypatch.setattr(filter_steps, "_STEPPED", {})
     made = _tracker_frames(monkeypatch, False, sensor)
-    sizes = len(tracker_module._PREDICTED), len(tracker_module._STEPPED)
+    sizes = len(filter_steps._PREDICTED), len(filter_steps._STEPPED)
     looked_up = _tracker_frames(monkeypatch, False, sensor)
-    assert (len(tracker_module._PREDICTED), len(tracker_module._STEPPED)) == sizes  # all found
+    assert (len(filter_steps._PREDICTED), len(filter_steps._STEPPED)) == sizes  # all found
     assert sizes[0] > 100 and sizes[1] > 100
-    assert not next(iter(tracker_module._PREDICTED.values())).flags.writeable  # shared
+    assert not next(iter(filter_steps._PREDICTED.values())).flags.writeable  # shared
     assert made == looked_up == _tracker_frames(monkeypatch, True, sensor)
+
+
+def _repeated_time_frames(monkeypatch, one_by_one: bool) -> list:
+    """Frames of 10 vehicles in which each time comes twice (dt = 0: an update alone)."""
+    import numpy as np
+
+    from raqmdp.perception import SensorParams, Tracker, TrackerParams
+    from raqmdp.perception import tracker as tracker_module
+    from raqmdp.perception.sensor import Detection
+
+    if one_by_one:
+        monkeypatch.setattr(
+            tracker_module,
+            "step_many",
+            lambda fs, dts, zs: [(f.predict(dt), f.update(z)) for f, dt, z in zip(fs, dts, zs)],
+        )
+    sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3)
+    rng = np.random.default_rng(11)
+    tracker, frames = Tracker(sensor, TrackerParams()), []
+    for k in range(40):
+        t = round((k // 2) * 0.05, 2)
+        dets = tuple(
+            Detection(f"v{i}", t, 10.0 * i + 20.0 * t, 20.0 + rng.normal(), 4.5, -math.inf)
+            for i in range(10 if k % 4 else 3)  # 3 filters (one by one) or 10 (stacked)
+        )
+        frames.append(tracker.update(t, dets))
+    return frames
+
+
+def test_a_repeated_frame_time_updates_without_a_predict(monkeypatch):
+    """A frame at the time of the last (dt = 0) runs every filter's update without its
+    predict, as SpeedFilter.predict and update one by one do."""
+    fused = _repeated_time_frames(monkeypatch, False)
+    assert fused == _repeated_time_frames(monkeypatch, True)
+    assert fused[2] != fused[3]  # the second frame at a time still moved the estimates
