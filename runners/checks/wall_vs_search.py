@@ -1,10 +1,12 @@
 """An episode's wall time against its search time, from the tables' own columns (issue 22).
 
 `python -m runners.checks.wall_vs_search [FOLDER] [--against OTHER_FOLDER]`: for every
-*_episodes.csv of FOLDER (default results/), the episodes, the sum of wall_s, the search
-time estimated as decisions x decision_ms_median, their ratio (target 1.3), and the sum
-of wall_s / workers (what the part costs on that many cores); with --against, the same
-tables of another folder beside (e.g. the previous revision's rows), matched by file name.
+*_episodes.csv of FOLDER (default results/), the episodes (each its last row, as the
+tables' summaries count them: a table keeps earlier revisions' rows too), the sum of
+wall_s, the search time estimated as decisions x decision_ms_median, their ratio (target
+1.3), and the sum of wall_s / workers (what the part costs on that many cores); with
+--against, the same tables of another folder beside (e.g. the previous revision's rows),
+matched by file name.
 """
 
 from __future__ import annotations
@@ -15,9 +17,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from runners.sweeps.statuses import latest
+
 
 def table_figures(path: Path) -> dict:
-    df = pd.read_csv(path, low_memory=False)
+    df = latest(pd.read_csv(path, low_memory=False))
     df = df[df["status"] == "ok"] if "status" in df else df
     search = (df["decisions"].fillna(0) * df["decision_ms_median"].fillna(0) / 1e3).sum()
     wall = df["wall_s"].sum()
