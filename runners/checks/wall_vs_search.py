@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from runners.sweeps.statuses import latest
+from ..sweeps.statuses import latest
 
 
 def table_figures(path: Path) -> dict:
