@@ -4,13 +4,14 @@ Times `decisions` decisions (after warm-up) of 20K queries at depth 15 for the E
 belief (2 samples: object at R with weight 0.1, road clear), the Experiment 2 belief
 (3 sigma points of the merging vehicle's speed) and two lane beliefs (`lanes_belief`: 20
 vehicles in 3 lanes, 7 actions; with a phantom in the EV's lane, 2 samples) and the dense
-traffic of `following_belief` (11 vehicles, every lane as slow as the EV), on one thread; \
-the JIT compile time in a
-cold process (empty numba cache) and the load time with a warm cache (both in fresh
-subprocesses); and how the time grows with queries, depth and the number of vehicles. Two
-fixed reference loops, timed before and after the decisions, show how fast the shared
-machine was meanwhile (`machine_reference`). One perception row: a frame's line of sight
-(`line_of_sight_frame`: 30 vehicles, 20 occluder edges), target 0.2 ms.
+traffic of `following_belief` (11 vehicles, every lane as slow as the EV), on one thread;
+the JIT compile time in a cold process (empty numba cache) and the load time with a warm
+cache (both in fresh subprocesses); and how the time grows with queries, depth and the
+number of vehicles. Two fixed reference loops, timed before and after the decisions, show
+how fast the shared machine was meanwhile (`machine_reference`). One perception row: a
+frame's line of sight (`line_of_sight_frame`: 30 vehicles, 20 occluder edges), target
+0.2 ms. The step loop's overhead: short episodes (and dense-highway) in this process,
+wall / search and where the rest goes (`step_loop.bench_report`; target 1.3).
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from raqmdp.actions import LANE_CHANGE_SEVEN, LANE_KEEP_FIVE, ActionSpace
 from raqmdp.perception.occlusion import snapshot_sight, vehicle_outlines, visible_shares
 from raqmdp.tree.road import Road
 from raqmdp.world import IN_LANE, NEVER_IN_LANE, VehicleTruth, WorldSnapshot
+
+from . import step_loop
 
 
 def exp1_belief(range_m: float = 60.0, speed_mps: float = 20.0) -> Belief:
@@ -326,6 +329,7 @@ def run_bench(decisions: int = 30, quick: bool = False) -> dict:
     cold, warm = compile_and_load_s()
     report["jit_compile_cold_s"] = round(cold, 3)
     report["cache_load_warm_s"] = round(warm, 3)
+    report["step_loop"] = step_loop.bench_report(quick)
     if not quick:
         report["by_queries"] = []
         for q in (5_000, 10_000, 20_000, 40_000):
@@ -379,6 +383,7 @@ def main_bench(json_output: bool = False, decisions: int = 30, quick: bool = Fal
     )
     print(f"  JIT compile + first decision, cold process: {report['jit_compile_cold_s']:.2f} s")
     print(f"  cache load + first decision, warm cache:    {report['cache_load_warm_s']:.2f} s")
+    print("\n".join(step_loop.bench_lines(report["step_loop"])))
     if "by_queries" in report:
         print(
             "  queries -> median ms (exp2 belief): "

@@ -28,6 +28,7 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -156,6 +157,64 @@ def _line(label: str, tree: str, s: dict) -> str:
     if "other" not in s:
         return head
     return head + "  | " + " ".join(f"{p} {s[p]:.3f}" for p in PHASES + ("other", "decide+"))
+
+
+# `raqmdp bench`'s step-loop rows: in the bench's own (warm) process, one episode each
+BENCH_LABELS = ("highway-ramp ra-qmdp", "stationary-object ra-qmdp")
+BENCH_FULL_LABELS = BENCH_LABELS + ("dense-highway ra-qmdp",)
+OURS = ("snapshot", "perception", "belief", "metrics", "trace")  # the project's own phases
+
+
+def in_process(config: dict) -> dict:
+    """One episode in this process: wall, search (the row's own columns) and phases."""
+    from raqmdp.cosim.episode import run_episode
+
+    from ..sweeps.episodes import prepare_episode, row_of
+
+    t0 = time.perf_counter()
+    given, episode, paths = prepare_episode(config)
+    result = run_episode(episode)
+    row = row_of(config, given, episode, result, paths, "")
+    wall = time.perf_counter() - t0
+    search = float(row.get("decisions") or 0) * float(row.get("decision_ms_median") or 0) / 1e3
+    return {"wall_s": wall, "search_s": search, "phase_s": dict(result.phase_s)}
+
+
+def bench_report(quick: bool) -> dict:
+    """Per episode of BENCH_LABELS (and dense-highway unless quick), after one warm-up
+    episode: wall / search and, as shares of the search, SUMO (start and steps), the
+    project's own phases (OURS) and the rest (the loop, setup, decisions beyond the median)."""
+    in_process(WARM)
+    report = {}
+    for label, config in EPISODES:
+        if label not in (BENCH_LABELS if quick else BENCH_FULL_LABELS):
+            continue
+        m = in_process(config)
+        search, phases = m["search_s"] or float("nan"), m["phase_s"]
+        sumo = phases.get("start", 0.0) + phases.get("sumo_step", 0.0)
+        ours = sum(phases.get(p, 0.0) for p in OURS)
+        report[label] = {
+            "wall_s": round(m["wall_s"], 4),
+            "search_s": round(m["search_s"], 4),
+            "ratio": round(m["wall_s"] / search, 3),
+            "sumo_x_search": round(sumo / search, 3),
+            "ours_x_search": round(ours / search, 3),
+            "rest_x_search": round((m["wall_s"] - m["search_s"] - sumo - ours) / search, 3),
+        }
+    return report
+
+
+def bench_lines(report: dict) -> list[str]:
+    """The bench's printed step-loop lines (target: ratio <= 1.3, issue 22)."""
+    lines = ["  step loop, warm process, one episode each (wall / search, target 1.3; the rest"]
+    lines.append("  as shares of the search: SUMO, our phases, the loop and setup):")
+    for label, r in report.items():
+        lines.append(
+            f"    {label}: wall {r['wall_s']:.2f} s, search {r['search_s']:.2f} s, "
+            f"ratio {r['ratio']:.2f} = 1 + SUMO {r['sumo_x_search']:.2f} + ours "
+            f"{r['ours_x_search']:.2f} + rest {r['rest_x_search']:.2f}"
+        )
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:

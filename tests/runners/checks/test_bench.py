@@ -27,3 +27,10 @@ def test_bench_json_has_the_contract_keys():
         assert math.isfinite(report[key]) and report[key] > 0
     for key in ("reference_before", "reference_after"):
         assert report[key]["chain_ms"] > 0 and report[key]["chase_ms"] > 0
+    loop = report["step_loop"]
+    assert set(loop) == {"highway-ramp ra-qmdp", "stationary-object ra-qmdp"}  # quick
+    for r in loop.values():
+        assert 0 < r["search_s"] < r["wall_s"] and r["ratio"] > 1
+        parts = 1 + r["sumo_x_search"] + r["ours_x_search"] + r["rest_x_search"]
+        assert abs(parts - r["ratio"]) < 0.01  # the shares add up to the ratio
+        assert r["sumo_x_search"] > 0 and r["ours_x_search"] > 0
