@@ -30,10 +30,15 @@ from .stepping import DECISION_EVERY, IDM_ACTION, Episode  # noqa: F401 (API)
 logger = logging.getLogger(__name__)
 
 
+_WARMED: set[tuple] = set()  # the warm-up planners' inputs this process has decided with
+
+
 def _warm_up(config: EpisodeConfig, actions: ActionSpace = LANE_KEEP_FIVE) -> None:
     """Load the compiled kernels before the clock starts (own planner: the episode's
-    random stream is untouched), so decision times measure planning, not the cache."""
-    planner = RAQMDPPlanner(
+    random stream is untouched), so decision times measure planning, not the cache.
+    Once per process and inputs (a sweep's worker runs many episodes of one config):
+    the same inputs give the kernels the same argument types, already loaded."""
+    inputs = (
         replace(config.planner_config, queries=50),
         actions,
         config.idm,
@@ -41,7 +46,16 @@ def _warm_up(config: EpisodeConfig, actions: ActionSpace = LANE_KEEP_FIVE) -> No
         config.sampling,
         config.stop,
     )
+    try:
+        if inputs in _WARMED:
+            return
+        hashable = True
+    except TypeError:  # an unhashable field: warm up every time
+        hashable = False
+    planner = RAQMDPPlanner(*inputs)
     planner.decide(Belief(EgoState(0.0, 20.0), (ObjectEstimate("warm-up", 60.0, 0.0),)))
+    if hashable:
+        _WARMED.add(inputs)
 
 
 def make_planner(config: EpisodeConfig, warm_up: bool = True) -> BehaviorPlanner | None:

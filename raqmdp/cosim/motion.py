@@ -27,7 +27,8 @@ from dataclasses import dataclass
 
 from ..actions import Action
 from ..params import IDMParams, StopParams, kernel_params
-from ..tree.models import reference_acceleration
+from ..tree.jit import BIG
+from ..tree.models import reference_accel_call
 
 
 @dataclass(frozen=True)
@@ -54,12 +55,13 @@ class MotionPlanner:
         self.config = config
         self.stop = stop
         self._kernel_params = kernel_params(idm=idm, stop=stop)  # validates stop vs idm
+        self._a_ref = reference_accel_call(self._kernel_params)
 
     def safety_acceleration(self, speed_mps: float, gap_m: float, lead_speed_mps: float) -> float:
-        """Rule 1: a_ref toward the lead (free-road IDM when gap_m is inf)."""
-        return reference_acceleration(
-            speed_mps, gap_m, lead_speed_mps, kernel_p=self._kernel_params
-        )
+        """Rule 1: a_ref toward the lead (free-road IDM when gap_m is inf): what
+        `reference_acceleration` gives, through `reference_accel_call`'s direct call."""
+        gap = BIG if not math.isfinite(gap_m) else float(gap_m)
+        return float(self._a_ref(float(speed_mps), gap, float(lead_speed_mps), self._kernel_params))
 
     def command(
         self,

@@ -25,6 +25,7 @@ from typing import Any, Mapping
 
 from ..perception.sensor_params import TABLE_DEFAULTS, TABLE_RULES
 from ..rules import Rule
+from .file_stamps import StampedCache, folder_paths, stamps
 from .kinds import CUSTOM, END_RULES, ROLES, WINDOWS, Kind
 from .kinds import KINDS as KIND_REGISTRY
 from .net import NetGeometryError
@@ -185,13 +186,29 @@ def scenarios_dir() -> Path:
     return Path(__file__).resolve().parents[2] / "sumo_scenarios"
 
 
+_LOADED = StampedCache()  # (folder, cache dir) -> Scenario, while its files are unchanged
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load and validate a scenario: a folder name under `scenarios_dir()` or a folder path.
-    Every problem of its scenario.toml is reported in one ScenarioError."""
+    Every problem of its scenario.toml is reported in one ScenarioError.
+
+    Cached in the process while the folder's files and the files its .sumocfg names keep
+    their stamps (raqmdp.cosim.file_stamps; a sweep's worker loads the same scenario for
+    every episode): the same Scenario object, shared: treat it as read-only."""
     from .scenario_load import read_scenario
 
     folder = _find_folder(name_or_path)
-    return read_scenario(folder, folder / SCENARIO_FILE, read_toml(folder / SCENARIO_FILE))
+    key = (folder, os.environ.get("RAQMDP_CACHE_DIR"), os.environ.get("XDG_CACHE_HOME"))
+    cached = _LOADED.get(key)
+    if cached is not None:
+        return cached
+    paths = folder_paths(folder)
+    before = stamps(paths)
+    scenario = read_scenario(folder, folder / SCENARIO_FILE, read_toml(folder / SCENARIO_FILE))
+    named = (scenario.sumocfg, scenario.net, *scenario.routes, *scenario.additional)
+    _LOADED.put(key, paths + [p for p in named if p not in paths], before, scenario)
+    return scenario
 
 
 def _find_folder(name_or_path: str | Path) -> Path:

@@ -52,6 +52,7 @@ from ..world import VehicleTruth, WorldSnapshot
 from .frozen import record_maker
 from .occlusion import Sight, snapshot_sight
 from .sensor_params import SensorParams  # its rules: raqmdp.perception.sensor_params
+from .speed_noise import SpeedNoise
 
 EPISODE_STREAMS = 3  # numpy.random.SeedSequence(seed).spawn(EPISODE_STREAMS)
 PERCEPTION_STREAM = 0  # index of the perception stream (detection + sensor noise)
@@ -88,47 +89,6 @@ def episode_seed_sequences(seed: int) -> list[np.random.SeedSequence]:
 def perception_rng(seed: int) -> np.random.Generator:
     """The perception Generator of the episode with this seed (stream PERCEPTION_STREAM)."""
     return np.random.Generator(np.random.PCG64(episode_seed_sequences(seed)[PERCEPTION_STREAM]))
-
-
-class SpeedNoise:
-    """One object's measurement noise stream: AR(1) standardized bias u, white and position.
-
-    `draw(dt_s)` returns (u, white, position), the last two standard normals. The first draw
-    is u_0 ~ N(0, 1) (stationary); afterwards u_t = phi u_{t-1} + sqrt(1 - phi^2) e_t with
-    phi = exp(-dt_s / tau). Every call draws three normals.
-    """
-
-    def __init__(self, rng: np.random.Generator, corr_s: float):
-        self._rng = rng
-        self._corr_s = corr_s
-        self._u: float | None = None
-        self.standardized_bias: list[float] = []  # u_t, one per measurement
-
-    def draw(self, dt_s: float) -> tuple[float, float, float]:
-        # tolist: the three doubles as Python floats, what float() of each gave
-        e, white, position = self._rng.standard_normal(3).tolist()
-        if self._u is None:
-            self._u = e
-        else:
-            phi, keep = _ar1(dt_s, self._corr_s)
-            self._u = phi * self._u + keep * e
-        self.standardized_bias.append(self._u)
-        return self._u, white, position
-
-
-_AR1: dict[tuple[float, float], tuple[float, float]] = {}  # (dt, tau) -> (phi, sqrt(1-phi^2))
-
-
-def _ar1(dt_s: float, corr_s: float) -> tuple[float, float]:
-    """phi = exp(-dt / tau) and sqrt(1 - phi^2), computed once per (dt, tau): every
-    frame of a sweep has the same dt (the same doubles as computing them each draw)."""
-    pair = _AR1.get((dt_s, corr_s))
-    if pair is None:
-        if len(_AR1) >= 4096:
-            _AR1.clear()
-        phi = math.exp(-dt_s / corr_s)
-        pair = _AR1[dt_s, corr_s] = (phi, math.sqrt(1.0 - phi * phi))
-    return pair
 
 
 def _child_generator(rng: np.random.Generator) -> np.random.Generator:

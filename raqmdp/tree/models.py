@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ..params import IDMParams, KernelParams, StopParams, kernel_params
@@ -103,6 +104,17 @@ def _kp(params: IDMParams, stop: StopParams = StopParams()) -> KernelParams:
 @kernel
 def _reference_accel(v, gap, v_lead, p):
     return reference_accel_k(v, gap, v_lead, p)
+
+
+def reference_accel_call(kernel_p: KernelParams):
+    """`_reference_accel` compiled for kernel_p's type, as a callable without numba's
+    dispatch, whose typing of the 26-field KernelParams is ~1.4 us of a ~1.6 us call (the
+    motion planner calls it every 0.05 s step): the same compiled code, called with three
+    floats (gap BIG for a free road) and kernel_p."""
+    _reference_accel(1.0, BIG, 0.0, kernel_p)  # compiled, or loaded from the cache
+    overloads = getattr(_reference_accel, "overloads", {})  # none with NUMBA_DISABLE_JIT
+    overload = overloads.get((numba.float64,) * 3 + (numba.typeof(kernel_p),))
+    return _reference_accel if overload is None else overload.entry_point
 
 
 @kernel

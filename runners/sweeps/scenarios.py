@@ -23,6 +23,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from raqmdp.cosim.file_stamps import StampedCache, stamps
 from raqmdp.cosim.scenario import SCENARIO_FILE, Scenario, ScenarioError, load_scenario
 
 ALLOW_OUTSIDE_ENV = "RAQMDP_ALLOW_OUTSIDE_FILES"
@@ -123,18 +124,31 @@ def _check_ego_depart(scenario: Scenario) -> None:
                 return
 
 
+# (folder, outside files allowed) -> identity, while the hashed files and the folder keep
+# their stamps (raqmdp.cosim.file_stamps): a sweep's worker asks twice an episode
+_IDENTITIES = StampedCache()
+
+
 def identify(name_or_path: str | Path) -> ScenarioIdentity:
     """Validate the scenario and return its identity; `ScenarioError` (a ValueError)
     naming the file and field if it cannot run."""
     scenario = load_scenario(name_or_path)
+    key = (scenario.folder, os.environ.get(ALLOW_OUTSIDE_ENV))
+    cached = _IDENTITIES.get(key)
+    if cached is not None:
+        return cached
     _check_folder_name(scenario.folder)
     _check_ego_depart(scenario)
+    files = scenario_files(scenario)
+    before = stamps([scenario.folder, *files])
     digest = hashlib.sha256()
-    for path in scenario_files(scenario):
+    for path in files:
         name = os.path.relpath(path, scenario.folder)
         try:
             data = path.read_bytes()
         except OSError as exc:
             raise ScenarioError(path, "file", f"cannot read: {exc.strerror or exc}") from None
         digest.update(f"{name}\0{len(data)}\0".encode() + data)
-    return ScenarioIdentity(str(scenario.folder), digest.hexdigest()[:16])
+    identity = ScenarioIdentity(str(scenario.folder), digest.hexdigest()[:16])
+    _IDENTITIES.put(key, [scenario.folder, *files], before, identity)
+    return identity

@@ -114,3 +114,17 @@ def test_emergency_stop_gets_the_emergency_jerk():
     cfg = MotionConfig()
     a = MP.command(widest, 29.17, 0.0, 50.0, 0.0)
     assert a == pytest.approx(-cfg.emergency_jerk_mps3 * cfg.step_s)
+
+
+def test_safety_acceleration_calls_the_compiled_kernel_directly_with_its_bits():
+    from raqmdp.tree import models
+
+    stop = StopParams(gap_m=5.0)
+    planner = MotionPlanner(stop=stop)
+    assert planner._a_ref is not models._reference_accel  # the overload, not the dispatcher
+    for v in (0.0, 0.3, 12.5, 29.17, 40.0):
+        for gap in (math.inf, 1e9, 80.0, 12.0, 2.5, 0.0, -1.0):
+            for lead in (0.0, 10.0, 31.0):
+                got = planner.safety_acceleration(v, gap, lead)
+                want = reference_acceleration(v, gap, lead, stop=stop)
+                assert got.hex() == want.hex(), (v, gap, lead)

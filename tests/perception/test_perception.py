@@ -23,6 +23,7 @@ from raqmdp.perception import (
     perception_rng,
 )
 from raqmdp.perception.sensor import Sensor
+from raqmdp.perception.speed_noise import DRAW_AHEAD
 from raqmdp.world import VehicleTruth, WorldSnapshot
 
 DT = 0.05
@@ -215,6 +216,13 @@ def test_bias_is_a_stationary_ar1_with_the_stated_correlation():
     phi = math.exp(-DT / 2.0)
     assert np.std(u) == pytest.approx(1.0, abs=0.1)
     assert np.corrcoef(u[:-1], u[1:])[0, 1] == pytest.approx(phi, abs=0.01)
+
+
+def test_noise_drawn_ahead_is_what_single_draws_of_three_give():
+    n = 3 * DRAW_AHEAD + 5  # across block boundaries
+    stream, alone = SpeedNoise(perception_rng(11), corr_s=2.0), perception_rng(11)
+    drawn = [stream._three() for _ in range(n)]
+    assert drawn == [tuple(alone.standard_normal(3).tolist()) for _ in range(n)]  # bit for bit
 
 
 def test_speed_measurement_is_truth_plus_scaled_bias_draws():

@@ -4,10 +4,12 @@ gets a failure row (run again on resume); one that started after the edit is key
 the new content."""
 
 import shutil
+import time
 
 import pytest
 from repo_paths import REPO
 
+from raqmdp.cosim.file_stamps import SETTLE_S
 from runners.cli import main  # noqa: E402
 from runners.sweeps.grid_file import episode_key  # noqa: E402
 from runners.sweeps.scenarios import identify  # noqa: E402
@@ -30,7 +32,18 @@ def configs(folder):
 
 @pytest.mark.parametrize("edit_at", range(SEEDS))
 def test_rows_describe_the_scenario_their_episode_simulated(tmp_path, monkeypatch, edit_at):
+    edited_during_sweep(scenario(tmp_path), tmp_path, monkeypatch, edit_at)
+
+
+def test_a_settled_scenario_the_worker_has_cached_is_still_seen_edited(tmp_path, monkeypatch):
+    """Files older than SETTLE_S are cached by stamp in the worker (load and hash,
+    raqmdp.cosim.file_stamps): the edit during the third episode still tells."""
     folder = scenario(tmp_path)
+    time.sleep(SETTLE_S + 0.2)
+    edited_during_sweep(folder, tmp_path, monkeypatch, 2)
+
+
+def edited_during_sweep(folder, tmp_path, monkeypatch, edit_at):
     old = identify(folder).hash
     monkeypatch.setenv("EDIT_AT_SEED", str(edit_at))
     out = tmp_path / "t.csv"
