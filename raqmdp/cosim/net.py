@@ -70,6 +70,18 @@ class Lane:
         a, b = self.shape[i], self.shape[i + 1]
         return float(a[0] + t * (b[0] - a[0])), float(a[1] + t * (b[1] - a[1]))
 
+    def points_at(self, pos_m: np.ndarray) -> np.ndarray:
+        """`point_at` of each lane position [n] at once, [n, 2]: the same double
+        operations element by element (numpy's ufuncs fuse none), so the same bits."""
+        cum, shape = self.cum_m, self.shape
+        i = np.clip(np.searchsorted(cum, pos_m, side="right") - 1, 0, len(shape) - 2)
+        span = cum[i + 1] - cum[i]
+        flat = span <= 0
+        t = np.minimum(1.0, np.maximum(0.0, (pos_m - cum[i]) / np.where(flat, 1.0, span)))
+        t[flat] = 0.0
+        a, b = shape[i], shape[i + 1]
+        return a + t[:, None] * (b - a)
+
 
 @dataclass(frozen=True)
 class Connection:

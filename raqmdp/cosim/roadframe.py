@@ -247,6 +247,18 @@ class RouteFrame:
                 return lane.point_at(pos)
         return None
 
+    def lane_points(self, road_lane: int, s_m: np.ndarray) -> np.ndarray:
+        """`lane_point` of each s [n] at once: world x, y [n, 2], NaN off the lane."""
+        out = np.full((len(s_m), 2), np.nan)
+        todo = np.ones(len(s_m), dtype=bool)
+        for lane, offset, scale in self._lane_chain.get(road_lane, []):
+            pos = (s_m - offset) / scale
+            hit = todo & (pos >= 0.0) & (pos <= lane.length_m)
+            if hit.any():
+                out[hit] = lane.points_at(pos[hit])
+                todo &= ~hit
+        return out
+
     def road(self) -> Road:
         """The planner's Road: each road lane over the s it spans on the route's normal
         edges (first to last; a gap between is not modelled), and the merge, if any."""

@@ -100,10 +100,7 @@ def _hidden_from(perception, frame, ego, lanes: tuple[int, ...], sensor) -> tupl
     s = ego.position_m + np.arange(LANE_SAMPLE_M, reach + LANE_SAMPLE_M, LANE_SAMPLE_M)
     xy = np.full((len(lanes), len(s), 2), np.nan)
     for i, lane in enumerate(lanes):
-        for k, sk in enumerate(s):
-            point = frame.lane_point(lane, float(sk))
-            if point is not None:
-                xy[i, k] = point
+        xy[i] = frame.lane_points(lane, s)  # NaN off the lane
     out = [math.inf] * frame.n_lanes
     hidden = perception.lane_hidden_from_m(xy, np.broadcast_to(s, xy.shape[:2]))
     for lane, first in zip(lanes, hidden):

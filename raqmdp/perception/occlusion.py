@@ -341,18 +341,20 @@ def snapshot_sight(
     blocks (the EV's own excepted), and the occluder segments [m, 4]. Raises ValueError
     naming a vehicle without world-frame geometry (x_m, y_m, angle_deg, width_m)."""
     vehicles = (world.ego,) + tuple(world.others)
-    for v in vehicles:
-        if not all(math.isfinite(a) for a in (v.x_m, v.y_m, v.angle_deg, v.width_m)):
-            raise ValueError(
-                f"line of sight: vehicle {v.id!r} has no world-frame "
-                f"geometry (x_m, y_m, angle_deg, width_m must be finite)"
-            )
-    outlines = vehicle_outlines(
-        *(
-            np.array([getattr(v, name) for v in vehicles])
-            for name in ("x_m", "y_m", "angle_deg", "length_m", "width_m")
-        )
-    )
+    rows = np.array([(v.x_m, v.y_m, v.angle_deg, v.length_m, v.width_m) for v in vehicles]).T
+    # every check of vehicle_outlines in two reductions (a finite sum that overflowed
+    # takes the checked path, which then computes the same outlines)
+    if math.isfinite(rows.sum()) and rows[3:].min() > 0.0:
+        outlines = np.empty((len(vehicles), 4, 2))
+        _outlines_kernel(*np.ascontiguousarray(rows), outlines)  # its kernel, its arrays
+    else:
+        for v in vehicles:
+            if not all(math.isfinite(a) for a in (v.x_m, v.y_m, v.angle_deg, v.width_m)):
+                raise ValueError(
+                    f"line of sight: vehicle {v.id!r} has no world-frame "
+                    f"geometry (x_m, y_m, angle_deg, width_m must be finite)"
+                )
+        outlines = vehicle_outlines(*rows)  # raises what is wrong
     ego = world.ego
     sensor_xy = sensor_point(ego.x_m, ego.y_m, ego.angle_deg, mount_x_m, mount_y_m)
     shares = visible_shares(

@@ -254,3 +254,21 @@ def test_the_lanes_are_hidden_only_by_what_the_sensor_sees():
     from raqmdp.perception.occlusion import lane_hidden_from_m
 
     assert lane_hidden_from_m(sight.sensor_xy, with_car, xy, s)[1] == 580.0
+
+
+def test_a_snapshots_outlines_are_vehicle_outlines_and_bad_geometry_is_named():
+    from raqmdp.perception.occlusion import vehicle_outlines
+
+    for snapshot in truck_leaving_frames(n=30):
+        vehicles = (snapshot.ego, *snapshot.others)
+        want = vehicle_outlines(
+            *(
+                np.array([getattr(v, f) for v in vehicles])
+                for f in ("x_m", "y_m", "angle_deg", "length_m", "width_m")
+            )
+        )
+        assert snapshot_sight(snapshot).outlines.tobytes() == want.tobytes()
+    with pytest.raises(ValueError, match="'car' has no world-frame geometry"):
+        snapshot_sight(world(0.0, truth("car", 30.0, x=math.nan)))
+    with pytest.raises(ValueError, match="length_m and width_m must be > 0"):
+        snapshot_sight(world(0.0, truth("car", 30.0, length=0.0)))

@@ -14,15 +14,23 @@ def test_figures_from_the_rows_own_columns(tmp_path, capsys):
         {"status": "ok", "wall_s": 3.0, "decisions": 10, "decision_ms_median": 100.0},
         {"status": "ok", "wall_s": 1.0, "decisions": 4, "decision_ms_median": 250.0},
         {"status": "error", "wall_s": 9.0, "decisions": None, "decision_ms_median": None},
+        {"status": "ok", "wall_s": 5.0, "decisions": 12, "decision_ms_median": 0.0},  # sumo
     ]
     _table(tmp_path / "a_episodes.csv", rows)
     f = table_figures(tmp_path / "a_episodes.csv")
-    assert f == {"episodes": 2, "wall_s": 4.0, "search_s": 2.0, "ratio": 2.0}
+    assert f == {
+        "episodes": 2,
+        "wall_s": 4.0,
+        "search_s": 2.0,
+        "ratio": 2.0,
+        "unsearched": 1,
+        "unsearched_wall_s": 5.0,
+    }
     old = tmp_path / "old"
     old.mkdir()
     _table(old / "a_episodes.csv", [{**rows[0], "wall_s": 6.0}])
     lines = report(tmp_path, old, workers=2)
-    assert lines[1].split()[1:] == ["2", "4", "2", "2.00", "2", "6", "6.00"]
+    assert lines[1].split()[1:] == ["2", "4", "2", "2.00", "4", "1", "5", "6", "6.00"]
     assert main([str(tmp_path / "missing")]) == 2
     assert main([str(tmp_path)]) == 0 and "a_episodes" in capsys.readouterr().out
 
@@ -46,4 +54,6 @@ def test_an_episode_counts_once_its_last_row(tmp_path):
         "wall_s": 4.0,
         "search_s": 2.0,
         "ratio": 2.0,
+        "unsearched": 0,
+        "unsearched_wall_s": 0.0,
     }

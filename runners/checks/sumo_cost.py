@@ -1,0 +1,146 @@
+"""What SUMO's own step costs in an episode, and why: SUMO alone, with the episode's command.
+
+    python -m runners.checks.sumo_cost [--scenario NAME] [--steps 2800] [--rounds 3]
+        [--set actions=lane-change --set traffic_density=20 ...]
+
+Builds the episode of the config (`prepare_episode`: its generated traffic, its seeds) and
+runs SUMO through libsumo with the episode's command line for --steps steps, nothing else
+in the loop: no subscription, no ego command (SUMO drives the ego), then the same with
+variants of the command. Prints the median ms per step of each (fresh processes,
+alternated round by round; the machine is shared) and its ratio to the episode's command:
+
+- `episode`: the command an episode starts SUMO with;
+- `no continuous lane change`: without `--lanechange.duration` (the lane-change action
+  spaces run SUMO with it, so that the ego and the traffic move over in the action's
+  3 s): lane changes are instant, the dynamics differ (a cost comparison only);
+- `no collision check`: with `--ignore-accidents`: SUMO detects no collision, which the
+  episode needs (it ends on the ego's first one): a cost comparison only.
+
+With --lanechange.duration SUMO's collision check pairs every vehicle of a lane with
+every other on it (MSLane::detectCollisions, "check each in myVehicles against all
+others"), at four stages of every step; without it, each vehicle with its leader only.
+On dense-highway's ~270 vehicles (~90 a lane) that is most of SUMO's step: the numbers
+are in docs/design_notes.md. A benchmark, not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+
+VARIANTS = {
+    "episode": (),
+    "no continuous lane change": ("drop", "--lanechange.duration"),
+    "no collision check": ("add", "--ignore-accidents", "true"),
+}
+BASE_CONFIG = {"planner": "sumo", "seed": 0}
+DEFAULT_CONFIG = {  # without --scenario: experiment 3's dense highway
+    "scenario": "dense-highway",
+    "actions": "lane-change",
+    "traffic_density": 20,
+}
+
+
+def episode_command(config: dict) -> list[str]:
+    """The SUMO command line the config's episode starts with (its traffic generated)."""
+    from raqmdp.cosim.session import SumoSession
+    from raqmdp.cosim.stepping import Episode
+
+    from ..sweeps.episodes import prepare_episode
+
+    _, episode_config, _ = prepare_episode(config)
+    episode = Episode(episode_config)
+    session = SumoSession(episode.scenario, seed=episode.sumo_seed, extra_args=episode._sumo_args())
+    return session.command()
+
+
+def variant(command: list[str], change: tuple) -> list[str]:
+    """The command with a VARIANTS change: ("drop", option) removes the option and its
+    value, ("add", option, value) appends them."""
+    if not change:
+        return list(command)
+    if change[0] == "drop":
+        out, skip = [], False
+        for arg in command:
+            if skip:
+                skip = False
+            elif arg == change[1]:
+                skip = True
+            else:
+                out.append(arg)
+        return out
+    return list(command) + list(change[1:])
+
+
+def time_steps(command: list[str], steps: int) -> dict:
+    """SUMO alone on `command` for `steps` steps in this process: ms per step, vehicles."""
+    import libsumo
+
+    libsumo.start(command)
+    try:
+        most = 0
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            libsumo.simulationStep()
+            most = max(most, libsumo.vehicle.getIDCount())
+        elapsed = time.perf_counter() - t0
+    finally:
+        libsumo.close()
+    return {"ms_per_step": 1e3 * elapsed / steps, "max_vehicles": most}
+
+
+MODULE = __spec__.name if __spec__ is not None else __name__  # run with -m: not __main__
+
+
+def _child(command: list[str], steps: int) -> dict:
+    out = subprocess.run(
+        [sys.executable, "-m", MODULE, "--child", json.dumps(command), "--steps", str(steps)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m runners.checks.sumo_cost")
+    parser.add_argument("--scenario", help="default: dense-highway as experiment 3 runs it")
+    parser.add_argument("--steps", type=int, default=2800)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="a config field"
+    )
+    parser.add_argument("--child", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(time_steps(json.loads(args.child), args.steps)))
+        return 0
+    config = dict(BASE_CONFIG, **(DEFAULT_CONFIG if args.scenario is None else {}))
+    if args.scenario is not None:
+        config["scenario"] = args.scenario
+    for item in args.set:
+        key, _, value = item.partition("=")
+        config[key] = json.loads(value) if value[:1].isdigit() or value[:1] == "-" else value
+    command = episode_command(config)
+    print("episode command:", " ".join(command[1:]))
+    runs: dict[str, list[dict]] = {name: [] for name in VARIANTS}
+    for _ in range(args.rounds):
+        for name, change in VARIANTS.items():
+            runs[name].append(_child(variant(command, change), args.steps))
+    base = statistics.median(r["ms_per_step"] for r in runs["episode"])
+    for name, rows in runs.items():
+        ms = statistics.median(r["ms_per_step"] for r in rows)
+        print(
+            f"  {name:28s} {ms:7.3f} ms a step  x{ms / base:5.2f}"
+            f"  (up to {rows[0]['max_vehicles']} vehicles, {args.steps} steps,"
+            f" median of {args.rounds})"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
