@@ -221,6 +221,10 @@ class SumoSession:
             self._id_list = self._sim().vehicle.getIDList()
         return self._id_list
 
+    def vehicle_count(self) -> int:
+        """How many vehicles are in the simulation now (the ego included)."""
+        return len(self._ids())
+
     @property
     def time_s(self) -> float:
         return self._sim().simulation.getTime()

@@ -4,9 +4,9 @@
         [--set actions=lane-change --set traffic_density=20 ...]
 
 Builds the episode of the config (`prepare_episode`: its generated traffic, its seeds) and
-runs SUMO through libsumo with the episode's command line for --steps steps, nothing else
-in the loop: no subscription, no ego command (SUMO drives the ego), then the same with
-variants of the command. Prints the median ms per step of each (fresh processes,
+runs its SUMO session (raqmdp.cosim.session, the episode's command line) for --steps
+steps, nothing else in the loop: no snapshot, no ego command (SUMO drives the ego), then
+the same with variants of the command. Prints the median ms per step of each (fresh processes,
 alternated round by round; the machine is shared) and its ratio to the episode's command:
 
 - `episode`: the command an episode starts SUMO with;
@@ -45,8 +45,9 @@ DEFAULT_CONFIG = {  # without --scenario: experiment 3's dense highway
 }
 
 
-def episode_command(config: dict) -> list[str]:
-    """The SUMO command line the config's episode starts with (its traffic generated)."""
+def episode_session(config: dict, change: tuple = ()):
+    """The SUMO session the config's episode starts (its traffic generated, its seed),
+    its extra options changed by a VARIANTS change, not started."""
     from raqmdp.cosim.session import SumoSession
     from raqmdp.cosim.stepping import Episode
 
@@ -54,18 +55,18 @@ def episode_command(config: dict) -> list[str]:
 
     _, episode_config, _ = prepare_episode(config)
     episode = Episode(episode_config)
-    session = SumoSession(episode.scenario, seed=episode.sumo_seed, extra_args=episode._sumo_args())
-    return session.command()
+    extra = variant(list(episode._sumo_args()), change)
+    return SumoSession(episode.scenario, seed=episode.sumo_seed, extra_args=tuple(extra))
 
 
-def variant(command: list[str], change: tuple) -> list[str]:
-    """The command with a VARIANTS change: ("drop", option) removes the option and its
+def variant(args: list[str], change: tuple) -> list[str]:
+    """SUMO options with a VARIANTS change: ("drop", option) removes the option and its
     value, ("add", option, value) appends them."""
     if not change:
-        return list(command)
+        return list(args)
     if change[0] == "drop":
         out, skip = [], False
-        for arg in command:
+        for arg in args:
             if skip:
                 skip = False
             elif arg == change[1]:
@@ -73,32 +74,29 @@ def variant(command: list[str], change: tuple) -> list[str]:
             else:
                 out.append(arg)
         return out
-    return list(command) + list(change[1:])
+    return list(args) + list(change[1:])
 
 
-def time_steps(command: list[str], steps: int) -> dict:
-    """SUMO alone on `command` for `steps` steps in this process: ms per step, vehicles."""
-    import libsumo
-
-    libsumo.start(command)
-    try:
+def time_steps(config: dict, change: tuple, steps: int) -> dict:
+    """SUMO alone (SumoSession.step, nothing else) for `steps` steps in this process:
+    ms per step and the most vehicles at once."""
+    with episode_session(config, change) as session:
         most = 0
         t0 = time.perf_counter()
         for _ in range(steps):
-            libsumo.simulationStep()
-            most = max(most, libsumo.vehicle.getIDCount())
+            session.step()
+            most = max(most, session.vehicle_count())
         elapsed = time.perf_counter() - t0
-    finally:
-        libsumo.close()
     return {"ms_per_step": 1e3 * elapsed / steps, "max_vehicles": most}
 
 
 MODULE = __spec__.name if __spec__ is not None else __name__  # run with -m: not __main__
 
 
-def _child(command: list[str], steps: int) -> dict:
+def _child(config: dict, name: str, steps: int) -> dict:
+    job = json.dumps({"config": config, "variant": name})
     out = subprocess.run(
-        [sys.executable, "-m", MODULE, "--child", json.dumps(command), "--steps", str(steps)],
+        [sys.executable, "-m", MODULE, "--child", job, "--steps", str(steps)],
         capture_output=True,
         text=True,
         check=True,
@@ -117,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
-        print(json.dumps(time_steps(json.loads(args.child), args.steps)))
+        job = json.loads(args.child)
+        print(json.dumps(time_steps(job["config"], VARIANTS[job["variant"]], args.steps)))
         return 0
     config = dict(BASE_CONFIG, **(DEFAULT_CONFIG if args.scenario is None else {}))
     if args.scenario is not None:
@@ -125,12 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     for item in args.set:
         key, _, value = item.partition("=")
         config[key] = json.loads(value) if value[:1].isdigit() or value[:1] == "-" else value
-    command = episode_command(config)
-    print("episode command:", " ".join(command[1:]))
+    print("episode command:", " ".join(episode_session(config).command()[1:]))
     runs: dict[str, list[dict]] = {name: [] for name in VARIANTS}
     for _ in range(args.rounds):
-        for name, change in VARIANTS.items():
-            runs[name].append(_child(variant(command, change), args.steps))
+        for name in VARIANTS:
+            runs[name].append(_child(config, name, args.steps))
     base = statistics.median(r["ms_per_step"] for r in runs["episode"])
     for name, rows in runs.items():
         ms = statistics.median(r["ms_per_step"] for r in rows)
