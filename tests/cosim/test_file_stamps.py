@@ -104,3 +104,21 @@ def test_a_settled_scenario_hash_follows_every_edit(tmp_path, settle_now):
     (folder / "stationary-object.rou.xml").unlink()
     with pytest.raises(ValueError):
         identify(folder)
+
+
+def test_a_settled_plain_source_scenario_is_rebuilt_when_a_source_changes(
+    tmp_path, settle_now, monkeypatch
+):
+    monkeypatch.setenv("RAQMDP_CACHE_DIR", str(tmp_path / "cache"))  # its own builds
+    folder = _copy(tmp_path, "hazard-curve")
+    first = load_scenario(folder)
+    assert load_scenario(folder) is first
+    edges = next(folder.glob("*.edg.xml"))
+    time.sleep(TICK_S)
+    edges.write_text(edges.read_text() + "<!-- edited -->\n")
+    rebuilt = load_scenario(folder)
+    assert rebuilt is not first and rebuilt.net != first.net  # netconvert ran on the new source
+    assert load_scenario(folder) is rebuilt
+    rebuilt.net.unlink()  # a file the scenario names (in the cache) is gone: built again
+    again = load_scenario(folder)
+    assert again is not rebuilt and again.net.is_file()
