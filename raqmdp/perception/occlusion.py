@@ -69,7 +69,7 @@ def _outlines_kernel(x_m, y_m, angle_deg, length_m, width_m, out):
 
 
 def _finite(name: str, array: np.ndarray) -> np.ndarray:
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():  # the method: np.all's Python wrapper costs more
         raise ValueError(
             f"{name}: every value must be finite (a vehicle without "
             f"world-frame geometry cannot be placed)"
@@ -342,9 +342,7 @@ def snapshot_sight(
     naming a vehicle without world-frame geometry (x_m, y_m, angle_deg, width_m)."""
     vehicles = (world.ego,) + tuple(world.others)
     rows = np.array([(v.x_m, v.y_m, v.angle_deg, v.length_m, v.width_m) for v in vehicles]).T
-    # every check of vehicle_outlines in two reductions (a finite sum that overflowed
-    # takes the checked path, which then computes the same outlines)
-    if math.isfinite(rows.sum()) and rows[3:].min() > 0.0:
+    if np.isfinite(rows).all() and rows[3:].min() > 0.0:  # every check of vehicle_outlines
         outlines = np.empty((len(vehicles), 4, 2))
         _outlines_kernel(*np.ascontiguousarray(rows), outlines)  # its kernel, its arrays
     else:

@@ -328,6 +328,10 @@ def test_bad_geometry_is_refused():
         visible_shares((0, 0), scene([(0, 10, 0, CAR_L, CAR_W)]), [[0, 1, math.inf, 1]])
     with pytest.raises(ValueError, match="ego_index"):
         visible_shares((0, 0), scene([(0, 10, 0, CAR_L, CAR_W)]), None, ego_index=1)
+    with pytest.raises(ValueError, match="segments"):  # inf and -inf: a NaN sum
+        visible_shares((0, 0), scene([(0, 10, 0, CAR_L, CAR_W)]), [[-math.inf, 1, math.inf, 1]])
+    huge = [[1e308, 0.0, 1e308, 5.0]]  # finite values whose sum overflows: accepted
+    assert visible_shares((0, 0), scene([(0, 10, 0, CAR_L, CAR_W)]), huge).shape == (1,)
 
 
 def lanes(xs, ys, s_offset):
