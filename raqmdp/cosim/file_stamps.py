@@ -88,6 +88,3 @@ class StampedCache:
         if len(self._entries) >= self.max_entries:
             self._entries.clear()
         self._entries[key] = (paths, stamp, value)
-
-    def clear(self) -> None:
-        self._entries.clear()

@@ -137,7 +137,9 @@ class Episode:
         assert self.world is not None, "no snapshot before start()"
         return self.world
 
-    def _sumo_args(self) -> tuple[str, ...]:
+    def sumo_args(self) -> tuple[str, ...]:
+        """The options SUMO starts with beyond the scenario's: the config's, and
+        continuous lane changes when the action space changes lanes."""
         args = tuple(self.config.sumo_args)
         if lane_changes_enabled(self.config):
             args = ("--lanechange.duration", repr(self.actions.lane_change_s)) + args
@@ -164,7 +166,7 @@ class Episode:
         sim = SumoSession(
             self.scenario,
             seed=self.sumo_seed,
-            extra_args=self._sumo_args(),
+            extra_args=self.sumo_args(),
             backend=self.config.backend,
         )
         self.sim = sim.start()

@@ -55,7 +55,7 @@ def episode_session(config: dict, change: tuple = ()):
 
     _, episode_config, _ = prepare_episode(config)
     episode = Episode(episode_config)
-    extra = variant(list(episode._sumo_args()), change)
+    extra = variant(list(episode.sumo_args()), change)
     return SumoSession(episode.scenario, seed=episode.sumo_seed, extra_args=tuple(extra))
 
 
