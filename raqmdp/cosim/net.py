@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .file_stamps import StampedCache, stamps
+
 
 class NetGeometryError(ValueError):
     """The network does not fit the road frame (raised with a message for the user)."""
@@ -219,19 +221,18 @@ def read_net(net_path: str | Path) -> Net:
     return net
 
 
-_CACHE: dict[tuple[str, int, int], Net] = {}
+_CACHE = StampedCache(max_entries=16)
 
 
 def net_of(net_path: str | Path) -> Net:
-    """read_net, cached in the process by path, size and modification time (a sweep's
-    worker loads the same net for every episode). The Net is shared: treat it as
-    read-only."""
+    """read_net, cached in the process while the file keeps its stamp (path, inode, size,
+    modification and change time: `file_stamps`; a net written in the last SETTLE_S is
+    read every time). A sweep's worker loads the same net for every episode. The Net is
+    shared: treat it as read-only."""
     path = Path(net_path).resolve()
-    stat = path.stat()
-    key = (str(path), stat.st_size, stat.st_mtime_ns)
-    net = _CACHE.get(key)
+    net = _CACHE.get(path)
     if net is None:
-        if len(_CACHE) > 16:
-            _CACHE.clear()
-        net = _CACHE[key] = read_net(path)
+        before = stamps((path,))
+        net = read_net(path)
+        _CACHE.put(path, (path,), before, net)
     return net

@@ -122,3 +122,33 @@ def test_a_settled_plain_source_scenario_is_rebuilt_when_a_source_changes(
     rebuilt.net.unlink()  # a file the scenario names (in the cache) is gone: built again
     again = load_scenario(folder)
     assert again is not rebuilt and again.net.is_file()
+
+
+def test_net_of_reads_an_edited_net_again_even_with_its_size_and_modification_time(
+    tmp_path, settle_now
+):
+    """net_of keeps a net while its file keeps its whole stamp: a same-size rewrite with
+    the modification time set back (what a cache keyed on size and mtime missed) is read
+    again."""
+    from raqmdp.cosim.net import net_of
+
+    (path,) = _copy(tmp_path).glob("*.net.xml")
+    first = net_of(path)
+    assert net_of(path) is first  # settled, unchanged: the cached net
+    st = path.stat()
+    time.sleep(TICK_S)
+    text = path.read_text()
+    path.write_text(text.replace('shape="0.00,-4.80 ', 'shape="0.00,-5.80 ', 1))  # same size
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert path.stat().st_size == st.st_size
+    again = net_of(path)
+    assert again is not first
+    assert first.lanes["main_0"].shape[0][1] == -4.8
+    assert again.lanes["main_0"].shape[0][1] == -5.8
+
+
+def test_net_of_does_not_keep_a_net_that_has_not_settled(tmp_path):
+    from raqmdp.cosim.net import net_of
+
+    (path,) = _copy(tmp_path).glob("*.net.xml")
+    assert net_of(path) is not net_of(path)  # just copied: read each time
