@@ -12,7 +12,8 @@ columns, as issue 22 measures it), their ratio and the step loop's phases
 building, metrics, trace) with `other` = wall - search - phases (the config's checks, the
 planner's warm-up, the decision calls beyond their median, Python's loop) and, of it,
 `decide+` = the decide() calls' own total - search_s (what the median misses: planning
-time the row's columns count as overhead). `--compare
+time the row's columns count as overhead), and `floor` = (decide() calls + SUMO's start
+and steps) / search_s: the ratio if our own loop cost nothing. `--compare
 TREE` runs the same episodes with another checkout's code (PYTHONPATH=TREE) interleaved
 with this one, round by round (the machine is shared: only runs side by side compare);
 a tree without phase_s shows wall and search only. Each tree first runs one unmeasured
@@ -146,7 +147,19 @@ def summary(rows: list[dict]) -> dict:
             r["wall_s"] - r["search_s"] - sum(r["phase_s"].values()) for r in rows
         )
         out["decide+"] = statistics.median(r["decide_s"] - r["search_s"] for r in rows)
+        out["floor"] = statistics.median(floor(r) for r in rows)
     return out
+
+
+def floor(run: dict) -> float:
+    """The ratio if the project's own step loop cost nothing: (the decide() calls' total
+    + SUMO's start and steps) / search_s. What stays of the ratio whatever our snapshot,
+    perception, metrics and loop cost (decisions beyond their median, SUMO)."""
+    if not run["search_s"]:
+        return float("inf")
+    phases = run["phase_s"]
+    sumo = phases.get("start", 0.0) + phases.get("sumo_step", 0.0)
+    return (run["decide_s"] + sumo) / run["search_s"]
 
 
 def _line(label: str, tree: str, s: dict) -> str:
@@ -156,7 +169,11 @@ def _line(label: str, tree: str, s: dict) -> str:
     )
     if "other" not in s:
         return head
-    return head + "  | " + " ".join(f"{p} {s[p]:.3f}" for p in PHASES + ("other", "decide+"))
+    return (
+        head
+        + f"  floor {s['floor']:5.2f}  | "
+        + " ".join(f"{p} {s[p]:.3f}" for p in PHASES + ("other", "decide+"))
+    )
 
 
 # `raqmdp bench`'s step-loop rows: in the bench's own (warm) process, one episode each
