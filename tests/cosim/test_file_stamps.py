@@ -14,6 +14,7 @@ from repo_paths import LIBRARY
 
 from raqmdp.cosim import file_stamps
 from raqmdp.cosim.file_stamps import SETTLE_S, StampedCache, settled, stamps
+from raqmdp.cosim.net import net_of
 from raqmdp.cosim.scenario import load_scenario
 from runners.sweeps.scenarios import identify
 
@@ -130,8 +131,6 @@ def test_net_of_reads_an_edited_net_again_even_with_its_size_and_modification_ti
     """net_of keeps a net while its file keeps its whole stamp: a same-size rewrite with
     the modification time set back (what a cache keyed on size and mtime missed) is read
     again."""
-    from raqmdp.cosim.net import net_of
-
     (path,) = _copy(tmp_path).glob("*.net.xml")
     first = net_of(path)
     assert net_of(path) is first  # settled, unchanged: the cached net
@@ -148,7 +147,5 @@ def test_net_of_reads_an_edited_net_again_even_with_its_size_and_modification_ti
 
 
 def test_net_of_does_not_keep_a_net_that_has_not_settled(tmp_path):
-    from raqmdp.cosim.net import net_of
-
     (path,) = _copy(tmp_path).glob("*.net.xml")
     assert net_of(path) is not net_of(path)  # just copied: read each time
