@@ -17,14 +17,17 @@ and steps) / search_s: the ratio if our own loop cost nothing. `--compare
 TREE` runs the same episodes with another checkout's code (PYTHONPATH=TREE) interleaved
 with this one, round by round (the machine is shared: only runs side by side compare);
 a tree without phase_s shows wall and search only. Each tree first runs one unmeasured
-episode (its numba cache is keyed by its sources). Medians over rounds. A benchmark, not
-a test.
+episode (its numba cache is keyed by its sources). Medians over rounds. `--frames`
+instead times, in this process, each frame by its index after a decision (the median
+over the episodes, at least 3): the first frames after a search find the caches cold.
+A benchmark, not a test.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -197,6 +200,69 @@ def in_process(config: dict) -> dict:
     return {"wall_s": wall, "search_s": search, "phase_s": dict(result.phase_s)}
 
 
+def frame_times(config: dict, episodes: int = 3) -> dict[str, list[float]]:
+    """Median times [us] by a frame's index after a decision (0: the frame that executes
+    the decision, ..., DECISION_EVERY - 1), over `episodes` runs of `config` in this (warm)
+    process: "frame", from one snapshot to the next (the step, the snapshot, perception
+    and the rest of the frame's work; the decisions left out), and "snapshot", the
+    snapshot's own call."""
+    import raqmdp.cosim.session as session
+    import raqmdp.planning.planner as planner
+    from raqmdp.cosim.stepping import DECISION_EVERY
+
+    mark: dict = {"since": 0, "at": None}
+    times: dict[str, list[tuple[int, float]]] = {"frame": [], "snapshot": []}
+    decide, snapshot = planner.RAQMDPPlanner.decide, session.SumoSession.snapshot
+
+    def timed_decide(self, *args, **kwargs):
+        out = decide(self, *args, **kwargs)
+        mark.update(since=0, at=time.perf_counter())
+        return out
+
+    def timed_snapshot(self, *args, **kwargs):
+        start = time.perf_counter()
+        out = snapshot(self, *args, **kwargs)
+        now = time.perf_counter()
+        if mark["at"] is not None and mark["since"] < DECISION_EVERY:
+            times["frame"].append((mark["since"], now - mark["at"]))
+            times["snapshot"].append((mark["since"], now - start))
+        mark.update(since=mark["since"] + 1, at=now)
+        return out
+
+    planner.RAQMDPPlanner.decide = timed_decide  # type: ignore[method-assign]
+    session.SumoSession.snapshot = timed_snapshot  # type: ignore[method-assign]
+    try:
+        for _ in range(episodes):
+            mark.update(since=0, at=None)
+            in_process(config)
+    finally:
+        planner.RAQMDPPlanner.decide = decide  # type: ignore[method-assign]
+        session.SumoSession.snapshot = snapshot  # type: ignore[method-assign]
+    return {
+        name: [
+            1e6 * statistics.median([t for k, t in pairs if k == i] or [math.nan])
+            for i in range(DECISION_EVERY)
+        ]
+        for name, pairs in times.items()
+    }
+
+
+def frames_lines(label: str, times: dict[str, list[float]]) -> list[str]:
+    """A line per series of `frame_times`: each index's median, and the first half's
+    excess over the steady frames (the second half's median): what the caches cost a
+    decision."""
+    lines = []
+    for name, us in times.items():
+        steady = statistics.median(us[len(us) // 2 :])
+        excess = sum(max(t - steady, 0.0) for t in us[: len(us) // 2])
+        lines.append(
+            f"{label}: {name} by index after a decision [us] "
+            + " ".join(f"{i}:{t:.0f}" for i, t in enumerate(us))
+            + f"  | steady {steady:.0f} us, the first ones' excess {excess:.0f} us a decision"
+        )
+    return lines
+
+
 def bench_report(quick: bool) -> dict:
     """Per episode of BENCH_LABELS (and dense-highway unless quick), after one warm-up
     episode: wall / search and, as shares of the search, SUMO (start and steps), the
@@ -246,7 +312,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--cold", action="store_true", help="measure in a cold process (no warm-up episode before)"
     )
+    parser.add_argument(
+        "--frames",
+        action="store_true",
+        help="in this process: each frame's time by its index after a decision (caches)",
+    )
     args = parser.parse_args(argv)
+    if args.frames:
+        in_process(WARM)
+        for label, config in EPISODES[: args.episodes]:
+            if config["planner"] == "ra-qmdp":
+                print("\n".join(frames_lines(label, frame_times(config, max(args.rounds, 3)))))
+        return 0
     trees = [("this", Path(args.this).resolve())] + (
         [("compare", Path(args.compare).resolve())] if args.compare else []
     )
