@@ -24,6 +24,7 @@ from .inputs import InputError, OneLineParser, number, values_joined
 from .plan import checked_configs, identities_of, plan_of
 from .scenarios import identify
 from .table import EpisodeTable, TableError
+from .warm import warm_kernels
 from .worker import DEFAULT_MAX_EPISODES
 
 log = logging.getLogger(__name__)
@@ -103,7 +104,9 @@ def run_configs(
         plan = plan_of(table, checked, identities, resume, out_path, source)
         if not plan.todo:
             return SweepSummary(plan.total, plan.skipped, 0, 0)
-        executor = _executor(scheduler, workers, len(plan.todo), episodes_per_process)
+        # a user's episode function may not run the project's episodes: nothing to warm
+        warm = plan.todo if episode_fn == DEFAULT_EPISODE_FN else []
+        executor = _executor(scheduler, workers, len(plan.todo), warm, episodes_per_process)
         with StopRequest() as stop:
             label = progress and progress_label
             ran, failed = drive(
@@ -117,29 +120,24 @@ def run_configs(
     return summary
 
 
-def _executor(scheduler: str | None, workers: int | None, todo: int, episodes_per_process: int):
+def _executor(
+    scheduler: str | None,
+    workers: int | None,
+    todo: int,
+    warm: list[tuple[str, dict]],
+    episodes_per_process: int,
+):
     """Where the episodes run: the Dask cluster at `scheduler`, else local processes (at
-    most one per episode to run; the kernels compiled first when there are several)."""
+    most one per episode to run; with several, the kernels the `warm` episodes load
+    compiled first, once: `runners.sweeps.warm`)."""
     if scheduler:
         return DaskExecutor(scheduler, episodes_per_process)
     n_workers = max(1, min(workers or os.cpu_count() or 1, todo))
     if n_workers > 1:
-        warm_kernels()
+        warmed = warm_kernels([config for _, config in warm], n_workers)
+        if warmed:
+            log.info("compiled the kernels of %s before the workers start", ", ".join(warmed))
     return LocalExecutor(n_workers, episodes_per_process)
-
-
-def warm_kernels() -> bool:
-    """On a cold kernel cache, compile the planner's kernels once in this process before
-    the workers start (each worker would otherwise compile them itself, all at once);
-    whether it compiled."""
-    from raqmdp.tree import jit
-
-    if not jit.is_cold():
-        return False
-    from raqmdp import Belief, EgoState, PlannerConfig, RAQMDPPlanner
-
-    RAQMDPPlanner(PlannerConfig(queries=50)).decide(Belief(EgoState(0.0, 20.0, 0.0), ()))
-    return True
 
 
 def run_sweep(

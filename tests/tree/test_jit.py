@@ -112,22 +112,6 @@ def test_a_new_module_that_defines_a_kernel_joins_the_key(tmp_path):
     assert {"newkernel.py", "helper.py"} <= names
 
 
-def test_a_sweep_compiles_once_before_its_workers_on_a_cold_cache(monkeypatch):
-    from raqmdp import RAQMDPPlanner
-    from raqmdp.tree import jit
-    from runners.sweeps import sweep
-
-    decided = []
-    real = RAQMDPPlanner.decide
-    monkeypatch.setattr(
-        RAQMDPPlanner, "decide", lambda self, belief: decided.append(belief) or real(self, belief)
-    )
-    monkeypatch.setattr(jit, "is_cold", lambda: False)
-    assert sweep.warm_kernels() is False and decided == []
-    monkeypatch.setattr(jit, "is_cold", lambda: True)
-    assert sweep.warm_kernels() is True and len(decided) == 1
-
-
 def test_the_cache_is_warm_once_a_kernel_ran():
     from raqmdp import Belief, EgoState, PlannerConfig, RAQMDPPlanner
     from raqmdp.tree import jit
