@@ -101,19 +101,34 @@ def warm_kernels(
     """Warm up each kind of `configs` not stamped in `folder` yet (see the module), in up
     to `workers` processes at once; the kinds stamped now."""
     todo = missing_kinds(configs, folder)
-    if len(todo) <= 1 or workers <= 1:
+    groups = process_groups(todo, workers)
+    if len(groups) <= 1:
         warm_here(todo, folder)
     else:
-        n = min(workers, len(todo))
         if logging.getLogger("raqmdp").isEnabledFor(logging.WARNING):
             print(
                 f"raqmdp: compiling the kernels of {', '.join(k for k, _ in todo)} once, "
-                f"{n} at a time, before the workers start",
+                f"{len(groups)} at a time, before the workers start",
                 file=sys.stderr,
                 flush=True,
             )
-        _in_processes([todo[i::n] for i in range(n)], folder)
+        _in_processes(groups, folder)
     return [key for key, _ in todo if stamp_path(key, folder).exists()]
+
+
+def process_groups(todo: list[tuple[str, dict]], workers: int) -> list[list[tuple[str, dict]]]:
+    """`todo` split over at most `workers` processes: the line-of-sight kinds together
+    (their occlusion kernels are one compilation), the others spread one by one over the
+    processes after them; no empty group."""
+    n = max(1, min(workers, len(todo)))
+    groups: list[list[tuple[str, dict]]] = [[] for _ in range(n)]
+    sight = [t for t in todo if t[0].endswith("-sight")]
+    groups[0] = sight
+    rest = [t for t in todo if not t[0].endswith("-sight")]
+    others = groups[1:] if sight and n > 1 else groups
+    for i, t in enumerate(rest):
+        others[i % len(others)].append(t)
+    return [g for g in groups if g]
 
 
 def warm_here(todo: Sequence[tuple[str, dict]], folder: Path | None = None) -> None:

@@ -41,6 +41,23 @@ def test_a_warm_up_writes_no_sumo_outputs(tmp_path):
     assert not set(warm.NOT_FOR_WARMING) & set(warm_config)
 
 
+def test_the_line_of_sight_kinds_share_a_process_and_the_others_spread():
+    todo = [("lane-keep-sight", {}), ("lane-change", {}), ("lane-change-sight", {}), ("x", {})]
+    assert [[k for k, _ in g] for g in warm.process_groups(todo, 2)] == [
+        ["lane-keep-sight", "lane-change-sight"],
+        ["lane-change", "x"],
+    ]
+    assert [[k for k, _ in g] for g in warm.process_groups(todo[2:], 3)] == [
+        ["lane-change-sight"],
+        ["x"],
+    ]
+    (one,) = warm.process_groups(todo, 1)  # one process: every kind in it
+    assert sorted(one) == sorted(todo)
+    assert warm.process_groups([], 2) == []
+    no_sight = [("a", {}), ("b", {}), ("c", {})]
+    assert [[k for k, _ in g] for g in warm.process_groups(no_sight, 2)] == [["a", "c"], ["b"]]
+
+
 def test_a_failed_warm_up_leaves_its_kind_to_the_workers(tmp_path, monkeypatch):
     def fails(episode, decisions=2):
         raise RuntimeError("libsumo went away")
