@@ -99,7 +99,10 @@ def warm_kernels(
     configs: Sequence[dict], workers: int = 1, folder: Path | None = None
 ) -> list[str]:
     """Warm up each kind of `configs` not stamped in `folder` yet (see the module), in up
-    to `workers` processes at once; the kinds stamped now."""
+    to `workers` processes at once; the kinds stamped now. Nothing when the cache folder
+    cannot be written (numba then compiles in every process anyway)."""
+    if not _writable(stamp_path("x", folder).parent):
+        return []
     todo = missing_kinds(configs, folder)
     groups = process_groups(todo, workers)
     if len(groups) <= 1:
@@ -114,6 +117,14 @@ def warm_kernels(
             )
         _in_processes(groups, folder)
     return [key for key, _ in todo if stamp_path(key, folder).exists()]
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(folder, os.W_OK)
 
 
 def process_groups(todo: list[tuple[str, dict]], workers: int) -> list[list[tuple[str, dict]]]:
@@ -142,9 +153,10 @@ def warm_here(todo: Sequence[tuple[str, dict]], folder: Path | None = None) -> N
         except Exception as exc:  # noqa: BLE001 - a warm-up never stops a sweep
             log.debug("the warm-up of %s failed: %s", key, exc)
             continue
-        stamp = stamp_path(key, folder)
-        stamp.parent.mkdir(parents=True, exist_ok=True)
-        stamp.touch()
+        try:
+            stamp_path(key, folder).touch()
+        except OSError as exc:  # the workers compile it, as before
+            log.debug("no stamp for %s: %s", key, exc)
 
 
 _CHILD = (

@@ -67,6 +67,14 @@ def test_a_failed_warm_up_leaves_its_kind_to_the_workers(tmp_path, monkeypatch):
     assert not warm.stamp_path("lane-keep", tmp_path).exists()
 
 
+def test_no_warm_up_where_the_cache_cannot_be_written(tmp_path, monkeypatch):
+    ran = []
+    monkeypatch.setattr(warm, "first_decisions", lambda episode, decisions=2: ran.append(1))
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    assert warm.warm_kernels([OBJECT], workers=2, folder=blocked / "cache") == [] and ran == []
+
+
 @pytest.mark.sumo
 def test_each_kind_is_warmed_once_in_processes_of_its_own(tmp_path):
     configs = [OBJECT, YIELD, {**OBJECT, "seed": 3}]
