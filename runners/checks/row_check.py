@@ -6,10 +6,12 @@
     python -m runners.checks.row_check --against REV TABLE.csv [TABLE.csv ...]
         compare every episode of each table (its last row) with the same episode in the
         table as committed at git revision REV, without simulating; --by-config matches
-        episodes by their config columns (those both tables have) instead of
-        `episode_key`, which holds the scenario's content hash: after a change to a
-        scenario's files that must not change its episodes (a scenario.toml whose [merge]
-        now comes from the net).
+        episodes by their config columns (those both tables have, but the SUMO output
+        folder) instead of `episode_key`, which holds the scenario's content hash: after
+        a change to a scenario's files that must not change its episodes (a
+        scenario.toml whose [merge] now comes from the net). --from DIR reads the new
+        tables from DIR (a `raqmdp reproduce --out-dir DIR` run), each by its file name,
+        against the committed TABLE.csv.
 
 A change that must not change the experiments (the multi-lane road model, the sensor model
 on every vehicle) is checked this way. Prints the differing metrics per row, and
@@ -23,6 +25,7 @@ import io
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import pandas as pd
 
@@ -97,7 +100,12 @@ def _last(df: pd.DataFrame, columns: list[str] | None = None) -> pd.DataFrame:
     return df.drop_duplicates("_config", keep="last").set_index("_config")
 
 
-def against(rev: str, tables: list[str], by_config: bool = False) -> int:
+NOT_MATCHED = ("sumo_output_dir",)  # where SUMO's files went: not what the episode was
+
+
+def against(
+    rev: str, tables: list[str], by_config: bool = False, new_dir: str | None = None
+) -> int:
     from ..sweeps.grid_file import CONFIG_COLUMNS
 
     bad = total = 0
@@ -105,8 +113,14 @@ def against(rev: str, tables: list[str], by_config: bool = False) -> int:
         old_text = subprocess.run(
             ["git", "show", f"{rev}:{table}"], capture_output=True, text=True, check=True
         ).stdout
-        old, new = pd.read_csv(io.StringIO(old_text)), pd.read_csv(table)
-        columns = [c for c in CONFIG_COLUMNS if c in old and c in new] if by_config else None
+        new_path = Path(new_dir) / Path(table).name if new_dir else Path(table)
+        old = pd.read_csv(io.StringIO(old_text), low_memory=False)
+        new = pd.read_csv(new_path, low_memory=False)
+        columns = (
+            [c for c in CONFIG_COLUMNS if c in old and c in new and c not in NOT_MATCHED]
+            if by_config
+            else None
+        )
         old, new = _last(old, columns), _last(new, columns)
         shared = old.index.intersection(new.index)
         for key in shared:
@@ -115,7 +129,7 @@ def against(rev: str, tables: list[str], by_config: bool = False) -> int:
             if diffs:
                 bad += 1
                 print(table, key, diffs)
-        print(f"{table}: {len(shared)} episodes in both ({len(old)} at {rev}, {len(new)} now)")
+        print(f"{new_path}: {len(shared)} episodes in both ({len(old)} at {rev}, {len(new)} now)")
     print(f"{total - bad}/{total} rows identical")
     return 1 if bad else 0
 
@@ -131,10 +145,16 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="with --against: match episodes by their config columns",
     )
+    parser.add_argument(
+        "--from",
+        dest="new_dir",
+        metavar="DIR",
+        help="with --against: the new tables are DIR/<each table's file name>",
+    )
     parser.add_argument("tables", nargs="*", help="tables for --against")
     args = parser.parse_args(argv)
     if args.against:
-        return against(args.against, args.tables or list(TABLES), args.by_config)
+        return against(args.against, args.tables or list(TABLES), args.by_config, args.new_dir)
     return rerun(args.rows)
 
 

@@ -110,8 +110,9 @@ def warm_kernels(
     else:
         if logging.getLogger("raqmdp").isEnabledFor(logging.WARNING):
             print(
-                f"raqmdp: compiling the kernels of {', '.join(k for k, _ in todo)} once, "
-                f"{len(groups)} at a time, before the workers start",
+                f"raqmdp: compiling (or loading from the cache) the kernels of "
+                f"{', '.join(k for k, _ in todo)} once, {len(groups)} at a time, before the "
+                "workers start",
                 file=sys.stderr,
                 flush=True,
             )

@@ -181,3 +181,15 @@ def test_row_check_by_config_matches_episodes_whose_keys_changed(tmp_path, monke
     assert row_check.against("HEAD", [table], by_config=True) == 0
     rows.assign(episode_key=["c", "d"], v_mean_mps=[20.0, 21.5]).to_csv(table, index=False)
     assert row_check.against("HEAD", [table], by_config=True) == 1
+    # --from: the new table of another folder (reproduce --out-dir), its SUMO output folder
+    # another path: matched by config all the same
+    other = tmp_path / "out"
+    other.mkdir()
+    moved = rows.assign(episode_key=["e", "f"], sumo_output_dir=[str(other)] * 2)
+    moved.to_csv(other / table, index=False)
+    rows.assign(sumo_output_dir=["results"] * 2).to_csv(table, index=False)
+    commit = ["-c", "user.email=x@y", "-c", "user.name=x", "commit", "-qam", "u"]
+    subprocess.run(["git", *commit], cwd=repo, check=True)
+    assert row_check.against("HEAD", [table], by_config=True, new_dir=str(other)) == 0
+    moved.assign(v_mean_mps=[20.0, 22.0]).to_csv(other / table, index=False)
+    assert row_check.main(["--against", "HEAD", "--by-config", "--from", str(other), table]) == 1
