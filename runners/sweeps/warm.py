@@ -41,19 +41,14 @@ NOT_FOR_WARMING = ("sumo_outputs", "sumo_output_dir", "sumo_args")  # no files f
 def warm_key(episode) -> str:
     """The kind of kernels an episode (`EpisodeConfig`) loads: its action space's name
     and `-sight` when its sensor looks with line of sight."""
+    from raqmdp.actions import ACTION_SPACES
     from raqmdp.cosim.episode_config import episode_actions
     from raqmdp.perception.sensor_params import SensorParams
 
     actions = episode_actions(episode)
-    name = next(n for n, space in _spaces().items() if space == actions)
+    name = next(n for n, space in ACTION_SPACES.items() if space == actions)
     sight = SensorParams(**episode.scenario.sensor).line_of_sight
     return name + ("-sight" if sight else "")
-
-
-def _spaces() -> dict:
-    from raqmdp.actions import ACTION_SPACES
-
-    return ACTION_SPACES
 
 
 def stamp_path(key: str, folder: Path | None = None) -> Path:
