@@ -1,7 +1,24 @@
-"""The tracker's Kalman steps over many speed filters at once (raqmdp.perception.tracker):
-each frame's coasting predicts (`predict_many`) and measured predicts and updates
-(`step_many`), bit for bit what `SpeedFilter.predict` and `update` give one filter at a
-time (tests/cosim/test_truth.py), with every covariance made once per input."""
+"""The tracker's Kalman steps over many speed filters (raqmdp.perception.tracker): each
+frame's coasting predicts (`predict_many`) and measured predicts and updates
+(`step_many`), bit for bit what numpy's products in `SpeedFilter.transition`'s F, Q and
+the Joseph update give one filter at a time (tests/cosim/test_truth.py), with every
+covariance made once per input and the means in Python floats.
+
+A filter's covariance path is a function of its inputs' bits alone (P' = F P F^T + Q; K
+and P'' of P' and r), and every filter of a sensor starts from the same P0 and is mostly
+measured at the same dt, so most steps repeat one already made: stationary-object's
+filters cycle among 17 covariances after 13 frames, dense-highway's settle within 259,
+and each new filter retraces the first one's. So a covariance is a `CovState`, interned
+by its bytes (`state_of`), that holds its read-only array, its speed variance and the
+states one step leads to (by the step's inputs): a frame's step is one dict look-up per
+filter, without the ~20 numpy calls of the products or the bytes of the array.
+
+The means: F x with F = [[1, dt, 0], [0, 1, 0], [0, 0, f_bb]] in floats, each row's three
+products summed left to right as numpy's matrix-vector product does (no fused
+multiply-add: tests/cosim/test_truth.py compares with numpy); x + K (z - H x) element by
+element as numpy makes it. H x = 1 v + 0 a + 1 b: its products are exact, so the sum is
+v + b whatever order a kernel uses.
+"""
 
 from __future__ import annotations
 
@@ -14,8 +31,8 @@ if TYPE_CHECKING:
 
 H = np.array([1.0, 0.0, 1.0])  # z = v + b + w
 EYE = np.eye(3)
-STACK_FROM = 8  # fewer filters than this: their means one product each (cheaper than
-# stacking them; np.matmul of a stack runs the same kernel per slice, the same bits)
+_MAX_STATES = 32768  # interned covariances (about 1 KB each with a step), cleared when full
+_MAX_STEPS = 64  # steps kept per state (distinct dt, age or r), cleared when full
 
 
 def read_only(a: np.ndarray) -> np.ndarray:
@@ -24,125 +41,93 @@ def read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-# A filter's covariance path is a function of its inputs' bits alone (P' = F P F^T + Q; K
-# and P'' of P' and r), and every filter of a sensor starts from the same P0 and is mostly
-# measured at the same dt, so most steps repeat one already made: stationary-object's
-# filters cycle among 17 covariances after 13 frames, dense-highway's settle within 259,
-# and each new filter retraces the first one's. Looked up by the bytes of the inputs and
-# made once (read-only, shared): the arrays the products give, without the ~20 numpy calls.
-_PREDICTED: dict[tuple[bytes, bytes], np.ndarray] = {}  # (P, F and Q) -> P' (a coasting step)
-# (P, F and Q or b"" for no predict, r) -> (P'', K as floats): a measured step, predict and
-# update, in one look-up
-_STEPPED: dict[tuple[bytes, bytes, float], tuple[np.ndarray, tuple]] = {}
-_MAX_MEMO = 16384  # entries per table (~10 MB), cleared when full
+class CovState:
+    """One interned covariance: the read-only array, its P_vv as a float and the states
+    a step leads to: `predicted` by F and Q's bytes (a coasting step), `stepped` by
+    (F and Q's bytes or b"" for no predict, r) -> (the updated state, K as floats)."""
+
+    __slots__ = ("cov", "var_v", "predicted", "stepped")
+
+    def __init__(self, cov: np.ndarray):
+        self.cov = read_only(cov)
+        self.var_v = float(cov[0, 0])
+        self.predicted: dict[bytes, CovState] = {}
+        self.stepped: dict[tuple[bytes, float], tuple[CovState, tuple]] = {}
 
 
-def _predicted_covs(covs: list, fq: list) -> list:
-    """F P F^T + Q of each (P, (F, Q)): SpeedFilter.predict's product, stacked when several."""
-    if len(covs) == 1:
-        (f, q), cov = fq[0], covs[0]
-        return [read_only(f @ cov @ f.T + q)]
-    f = np.array([a for a, _ in fq])
-    out = np.matmul(np.matmul(f, np.array(covs)), f.transpose(0, 2, 1)) + np.array(
-        [b for _, b in fq]
-    )
-    return list(read_only(out))
+_STATES: dict[bytes, CovState] = {}  # a covariance's bytes -> its state
+MADE = {"predicted": 0, "stepped": 0}  # steps made (not looked up), for the tests
 
 
-def _updated_covs(covs: list, rs: list) -> list:
-    """(K, P'') of each (P', r): SpeedFilter.update's products, stacked when several."""
-    if len(covs) == 1:
-        cov, r = covs[0], rs[0]
+def state_of(cov: np.ndarray) -> CovState:
+    """The interned state of a covariance [3, 3] (made, from a copy, on first sight)."""
+    cov = np.ascontiguousarray(cov, dtype=np.float64)
+    key = cov.tobytes()
+    state = _STATES.get(key)
+    if state is None:
+        if len(_STATES) >= _MAX_STATES:
+            _STATES.clear()  # live filters keep theirs; new ones are interned afresh
+        state = _STATES[key] = CovState(cov.copy())
+    return state
+
+
+def _predicted(state: CovState, fq: tuple) -> CovState:
+    """F P F^T + Q of the state (SpeedFilter.predict's product), looked up or made."""
+    f, q, key, _ = fq
+    out = state.predicted.get(key)
+    if out is None:
+        if len(state.predicted) >= _MAX_STEPS:
+            state.predicted.clear()
+        out = state.predicted[key] = state_of(f @ state.cov @ f.T + q)
+        MADE["predicted"] += 1
+    return out
+
+
+def _stepped(state: CovState, fq: tuple | None, r: float) -> tuple[CovState, tuple]:
+    """(P'', K as floats) of the state's predict (none where fq is None) and update."""
+    key = (b"" if fq is None else fq[2], r)
+    out = state.stepped.get(key)
+    if out is None:
+        cov = state.cov if fq is None else _predicted(state, fq).cov
         s = H @ cov @ H + r
         gain = cov @ H / s
         i_kh = EYE - gain[:, None] * H  # np.outer(gain, H), the same product
-        return [(gain, read_only(i_kh @ cov @ i_kh.T + r * (gain[:, None] * gain)))]
-    cov, r = np.array(covs), np.array(rs)
-    s = np.matmul(np.matmul(H, cov), H) + r
-    gain = np.matmul(cov, H) / s[:, None]
-    i_kh = EYE - gain[:, :, None] * H
-    cov = np.matmul(np.matmul(i_kh, cov), i_kh.transpose(0, 2, 1)) + r[:, None, None] * (
-        gain[:, :, None] * gain[:, None, :]
+        updated = i_kh @ cov @ i_kh.T + r * (gain[:, None] * gain)  # Joseph form
+        if len(state.stepped) >= _MAX_STEPS:
+            state.stepped.clear()
+        out = state.stepped[key] = (state_of(updated), tuple(gain.tolist()))
+        MADE["stepped"] += 1
+    return out
+
+
+def predicted_mean(mean: tuple, fq: tuple) -> tuple[float, float, float]:
+    """F x in floats, each row's products summed left to right (numpy's bits)."""
+    v, a, b = mean
+    f00, f01, f02, f10, f11, f12, f20, f21, f22 = fq[3]
+    return (
+        f00 * v + f01 * a + f02 * b,
+        f10 * v + f11 * a + f12 * b,
+        f20 * v + f21 * a + f22 * b,
     )
-    return list(zip(gain, read_only(cov)))
-
-
-def _predicted_means(filters: list[SpeedFilter], fq: list) -> list:
-    """F x of each filter with an (F, Q, bytes) (its mean where None): one product each or,
-    from STACK_FROM on, one stacked product (the same kernel per slice, the same bits)."""
-    moved = [i for i, t in enumerate(fq) if t is not None]
-    means = [flt.mean for flt in filters]
-    if len(moved) < STACK_FROM:
-        for i in moved:
-            means[i] = fq[i][0] @ means[i]
-        return means
-    f = np.array([fq[i][0] for i in moved])
-    stacked = np.matmul(f, np.array([means[i] for i in moved])[:, :, None])[:, :, 0]
-    for i, mean in zip(moved, stacked):
-        means[i] = mean
-    return means
 
 
 def predict_many(filters: list[SpeedFilter], dts: list[float]) -> None:
-    """`flt.predict(dt)` of each pair (the same bits): each covariance from _PREDICTED or,
-    made once, from `_predicted_covs`; the means by `_predicted_means`."""
-    pairs = [(flt, dt) for flt, dt in zip(filters, dts) if dt > 0]
-    if not pairs:
-        return
-    fq = [flt._fq(dt) for flt, dt in pairs]
-    keys = [(flt.cov.tobytes(), fq_bytes) for (flt, _), (_, _, fq_bytes) in zip(pairs, fq)]
-    covs: list[np.ndarray | None] = [_PREDICTED.get(key) for key in keys]
-    missing = [i for i, cov in enumerate(covs) if cov is None]
-    if missing:
-        if len(_PREDICTED) + len(missing) > _MAX_MEMO:
-            _PREDICTED.clear()
-        made = _predicted_covs([pairs[i][0].cov for i in missing], [fq[i][:2] for i in missing])
-        for i, cov in zip(missing, made):
-            covs[i] = _PREDICTED[keys[i]] = cov
-    means = _predicted_means([flt for flt, _ in pairs], fq)
-    for (flt, dt), mean, cov in zip(pairs, means, covs):
-        assert cov is not None  # every one found or made above
-        flt.mean, flt.cov = mean, cov
-        flt.age_s += dt
-
-
-def _stepped_covs(filters: list[SpeedFilter], fq: list) -> list:
-    """(P'', K as floats) of each filter's predict (none where fq is None) and update."""
-    moved = [i for i, t in enumerate(fq) if t is not None]
-    covs = [flt.cov for flt in filters]
-    if moved:  # dt <= 0 (a frame at the same time): no predict, the update alone
-        predicted = _predicted_covs([covs[i] for i in moved], [fq[i][:2] for i in moved])
-        for i, cov in zip(moved, predicted):
-            covs[i] = cov
-    updated = _updated_covs(covs, [flt.r for flt in filters])
-    return [(cov, tuple(gain.tolist())) for gain, cov in updated]
+    """`flt.predict(dt)` of each pair (dt <= 0: nothing)."""
+    for flt, dt in zip(filters, dts):
+        if dt > 0:
+            fq = flt._fq(dt)
+            flt._m = predicted_mean(flt._m, fq)
+            flt._state = _predicted(flt._state, fq)
+            flt.age_s += dt
 
 
 def step_many(filters: list[SpeedFilter], dts: list[float], z_mps: list[float]) -> None:
-    """`flt.predict(dt)` then `flt.update(z)` of each triple (the same bits): the covariance
-    and gain from _STEPPED or, made once, from `_stepped_covs`; the predicted means by
-    `_predicted_means`, the updated ones in floats, element by element as numpy's
-    x + K (z - H x) makes them. H x = 1 v + 0 a + 1 b: its products are exact, so the sum
-    is v + b whatever order or fused multiply-add a kernel uses."""
-    if not filters:
-        return
-    fq = [flt._fq(dt) if dt > 0 else None for flt, dt in zip(filters, dts)]
-    keys = [(flt.cov.tobytes(), b"" if t is None else t[2], flt.r) for flt, t in zip(filters, fq)]
-    found = [_STEPPED.get(key) for key in keys]
-    missing = [i for i, m in enumerate(found) if m is None]
-    if missing:
-        if len(_STEPPED) + len(missing) > _MAX_MEMO:
-            _STEPPED.clear()
-        made = _stepped_covs([filters[i] for i in missing], [fq[i] for i in missing])
-        for i, m in zip(missing, made):
-            found[i] = _STEPPED[keys[i]] = m
-    means = _predicted_means(filters, fq)
-    for flt, dt, z, mean, step in zip(filters, dts, z_mps, means, found):
-        assert step is not None  # every one found or made above
-        cov, (k_v, k_a, k_b) = step
-        v, a, b = mean.tolist()
+    """`flt.predict(dt)` then `flt.update(z)` of each triple (dt <= 0: the update alone)."""
+    for flt, dt, z in zip(filters, dts, z_mps):
+        fq = flt._fq(dt) if dt > 0 else None
+        flt._state, (k_v, k_a, k_b) = _stepped(flt._state, fq, flt.r)
+        v, a, b = flt._m if fq is None else predicted_mean(flt._m, fq)
         innovation = z - (v + b)
-        flt.mean = np.array([v + k_v * innovation, a + k_a * innovation, b + k_b * innovation])
-        flt.cov = cov
+        flt._m = (v + k_v * innovation, a + k_a * innovation, b + k_b * innovation)
         if dt > 0:
             flt.age_s += dt

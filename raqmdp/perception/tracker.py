@@ -34,13 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .filter_steps import EYE, H, predict_many, read_only, step_many
+from .filter_steps import EYE, H, predict_many, read_only, state_of, step_many
 from .frozen import record_maker
 from .sensor import Detection, SensorParams
 
 # F, Q and their bytes by (dt, the age if the bias std ages, the filter's model): the very
 # arrays `SpeedFilter.transition` builds of those inputs, made once and read-only
-_TRANSITIONS: dict[tuple, tuple[np.ndarray, np.ndarray, bytes]] = {}
+_TRANSITIONS: dict[tuple, tuple[np.ndarray, np.ndarray, bytes, tuple]] = {}
 _MAX_TRANSITIONS = 4096
 
 
@@ -110,15 +110,42 @@ class SpeedFilter:
             sensor.speed_bias_final_std_mps,
             sensor.speed_noise_decay_s,
         )
+        self._fq_dt = math.nan  # the last dt of `_fq` when F, Q depend on dt alone
+        self._fq_last: tuple | None = None
         bias_var = sensor.speed_bias_std_at(0.0) ** 2
-        self.mean = np.array([z0_mps, 0.0, 0.0])
-        self.cov = np.array(
-            [
-                [bias_var + self.r, 0.0, -bias_var],
-                [0.0, params.initial_accel_std_mps2**2, 0.0],
-                [-bias_var, 0.0, bias_var],
-            ]
+        self._m = (float(z0_mps), 0.0, 0.0)  # the mean [v, a, b] as floats
+        self._state = state_of(
+            np.array(
+                [
+                    [bias_var + self.r, 0.0, -bias_var],
+                    [0.0, params.initial_accel_std_mps2**2, 0.0],
+                    [-bias_var, 0.0, bias_var],
+                ]
+            )
         )
+
+    @property
+    def mean(self) -> np.ndarray:
+        """[v, a, b], a new array (the filter keeps floats)."""
+        return np.array(self._m)
+
+    @mean.setter
+    def mean(self, value) -> None:
+        self._m = tuple(np.asarray(value, dtype=np.float64).tolist())
+
+    @property
+    def cov(self) -> np.ndarray:
+        """[3, 3], read-only: the interned covariance (raqmdp.perception.filter_steps)."""
+        return self._state.cov
+
+    @cov.setter
+    def cov(self, value) -> None:
+        self._state = state_of(value)
+
+    @property
+    def speed_var_mps2(self) -> float:
+        """P_vv, the reported sigma_N^2."""
+        return self._state.var_v
 
     def transition(self, dt_s: float, age_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """F and Q over dt_s from track age age_s (default: the filter's current age)."""
@@ -139,23 +166,26 @@ class SpeedFilter:
         return f, q
 
     def predict(self, dt_s: float) -> None:
-        if dt_s <= 0:
-            return
-        f, q, _ = self._fq(dt_s)
-        self.mean = f @ self.mean
-        self.cov = f @ self.cov @ f.T + q
-        self.age_s += dt_s
+        predict_many([self], [dt_s])
 
-    def _fq(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, bytes]:
-        """(F, Q, their bytes) of `transition(dt_s)`, made once per input: a sweep's
-        frames share dt, and every track's ages run through the same doubles."""
+    def _fq(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, bytes, tuple]:
+        """(F, Q, their bytes, F's entries as floats) of `transition(dt_s)`, made once per
+        input: a sweep's frames share dt, and every track's ages run through the same
+        doubles. Without the bias decay the last dt's are kept on the filter too."""
+        if dt_s == self._fq_dt:
+            assert self._fq_last is not None  # set with _fq_dt below
+            return self._fq_last
         key = (dt_s, self.age_s if self._ages else 0.0, self._model)
         cached = _TRANSITIONS.get(key)
         if cached is None:
             if len(_TRANSITIONS) >= _MAX_TRANSITIONS:
                 _TRANSITIONS.clear()
             f, q = self.transition(dt_s)
-            cached = _TRANSITIONS[key] = (read_only(f), read_only(q), f.tobytes() + q.tobytes())
+            entries = tuple(f.ravel().tolist())
+            cached = (read_only(f), read_only(q), f.tobytes() + q.tobytes(), entries)
+            _TRANSITIONS[key] = cached
+        if not self._ages:
+            self._fq_dt, self._fq_last = dt_s, cached
         return cached
 
     def update(self, z_mps: float) -> None:
@@ -223,8 +253,7 @@ class Tracker:
             if flt is None:
                 speed, var = state.measured_speed_mps, 0.0
             else:
-                speed = float(flt.mean[0])
-                var = float(flt.cov[0, 0])
+                speed, var = flt._m[0], flt._state.var_v
             out.append(
                 _track(
                     vehicle_id,
@@ -246,7 +275,7 @@ class Tracker:
     def _coast(self, state: _TrackState, time_s: float, predicted: tuple[list, list]) -> None:
         dt_s = time_s - state.time_s
         if state.speed_filter is not None and dt_s > 0:
-            v, a = state.speed_filter.mean[0], state.speed_filter.mean[1]
+            v, a, _ = state.speed_filter._m
             state.position_m += v * dt_s + 0.5 * a * dt_s * dt_s
             predicted[0].append(state.speed_filter)
             predicted[1].append(dt_s)

@@ -160,6 +160,15 @@ def test_speed_filter_is_bit_for_bit_the_reference(decays):
     assert len(set(dts)) > 1  # the cache saw several dt
 
 
+def _numpy_predict(flt, dt: float) -> None:
+    """SpeedFilter.predict as numpy's products make it (the reference of the floats)."""
+    if dt > 0:
+        f, q = flt.transition(dt)
+        flt.mean = f @ flt.mean
+        flt.cov = f @ flt.cov @ f.T + q
+        flt.age_s += dt
+
+
 def _tracker_frames(monkeypatch, one_by_one: bool, sensor) -> list:
     """The tracks of 400 frames of 30 vehicles that come, go, hide and reappear."""
     import numpy as np
@@ -168,16 +177,18 @@ def _tracker_frames(monkeypatch, one_by_one: bool, sensor) -> list:
     from raqmdp.perception import tracker as tracker_module
     from raqmdp.perception.sensor import Detection
 
-    if one_by_one:  # the filters' own predict and update, one track after the other
+    if one_by_one:  # numpy's products of F, Q and the update, one track after the other
         monkeypatch.setattr(
             tracker_module,
             "predict_many",
-            lambda fs, dts: [f.predict(dt) for f, dt in zip(fs, dts)],
+            lambda fs, dts: [_numpy_predict(f, dt) for f, dt in zip(fs, dts)],
         )
         monkeypatch.setattr(
             tracker_module,
             "step_many",
-            lambda fs, dts, zs: [(f.predict(dt), f.update(z)) for f, dt, z in zip(fs, dts, zs)],
+            lambda fs, dts, zs: [
+                (_numpy_predict(f, dt), f.update(z)) for f, dt, z in zip(fs, dts, zs)
+            ],
         )
     rng = np.random.default_rng(5)
     tracker, frames = Tracker(sensor, TrackerParams()), []
@@ -221,21 +232,35 @@ def test_stacked_tracker_equals_the_track_by_track_tracker(monkeypatch, decays):
 
 
 def test_tracker_covariances_looked_up_equal_those_made(monkeypatch):
-    """A second run, whose every covariance and gain comes from the tracker's tables
-    (filter_steps._PREDICTED, _STEPPED), gives the frames of the first, which made them, and of
-    the per-track filters."""
+    """A second run, whose every covariance and gain comes from the tracker's interned
+    states (filter_steps._STATES and their steps), gives the frames of the first, which
+    made them, and of numpy's per-track products."""
     from raqmdp.perception import SensorParams, filter_steps
 
     sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3)
-    monkeypatch.setattr(filter_steps, "_PREDICTED", {})
-    monkeypatch.setattr(filter_steps, "_STEPPED", {})
+    monkeypatch.setattr(filter_steps, "_STATES", {})
+    monkeypatch.setattr(filter_steps, "MADE", {"predicted": 0, "stepped": 0})
     made = _tracker_frames(monkeypatch, False, sensor)
-    sizes = len(filter_steps._PREDICTED), len(filter_steps._STEPPED)
+    counts, states = dict(filter_steps.MADE), len(filter_steps._STATES)
     looked_up = _tracker_frames(monkeypatch, False, sensor)
-    assert (len(filter_steps._PREDICTED), len(filter_steps._STEPPED)) == sizes  # all found
-    assert sizes[0] > 100 and sizes[1] > 100
-    assert not next(iter(filter_steps._PREDICTED.values())).flags.writeable  # shared
+    assert filter_steps.MADE == counts and len(filter_steps._STATES) == states  # all found
+    assert counts["predicted"] > 100 and counts["stepped"] > 100
+    assert not next(iter(filter_steps._STATES.values())).cov.flags.writeable  # shared
     assert made == looked_up == _tracker_frames(monkeypatch, True, sensor)
+
+
+def test_interned_states_are_bounded_and_keep_live_filters_exact(monkeypatch):
+    """With room for few states the tables are cleared again and again mid-run: every
+    frame still equals numpy's per-track products."""
+    from raqmdp.perception import SensorParams, filter_steps
+
+    sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3)
+    monkeypatch.setattr(filter_steps, "_STATES", {})
+    monkeypatch.setattr(filter_steps, "_MAX_STATES", 8)
+    monkeypatch.setattr(filter_steps, "_MAX_STEPS", 2)
+    small = _tracker_frames(monkeypatch, False, sensor)
+    assert len(filter_steps._STATES) <= 8
+    assert small == _tracker_frames(monkeypatch, True, sensor)
 
 
 def _repeated_time_frames(monkeypatch, one_by_one: bool) -> list:
@@ -250,7 +275,9 @@ def _repeated_time_frames(monkeypatch, one_by_one: bool) -> list:
         monkeypatch.setattr(
             tracker_module,
             "step_many",
-            lambda fs, dts, zs: [(f.predict(dt), f.update(z)) for f, dt, z in zip(fs, dts, zs)],
+            lambda fs, dts, zs: [
+                (_numpy_predict(f, dt), f.update(z)) for f, dt, z in zip(fs, dts, zs)
+            ],
         )
     sensor = SensorParams(range_m=60.0, speed_bias_std_mps=2.5, speed_white_std_mps=0.3)
     rng = np.random.default_rng(11)
