@@ -46,8 +46,10 @@ def _lead_from_tracks(
     """
     gap, speed = math.inf, 0.0
     for t in tracks:
+        if t.position_m <= ego_x:
+            continue  # behind: its lane is not looked up
         lane, lane_from = track_lane(t)
-        if t.position_m <= ego_x or lane not in lanes:
+        if lane not in lanes:
             continue
         if t.position_m < lane_from and not include_merging:
             continue

@@ -26,6 +26,8 @@ class SpeedNoise:
         self.standardized_bias: list[float] = []  # u_t, one per measurement
         self._drawn: list[float] = []  # normals drawn ahead, taken three at a time
         self._next = 0
+        self._ar_dt = math.nan  # the last dt of `draw` and its (phi, sqrt(1 - phi^2))
+        self._ar = (math.nan, math.nan)
 
     def _three(self) -> tuple[float, float, float]:
         """The stream's next three standard normals. Drawn DRAW_AHEAD triples at a time:
@@ -42,11 +44,19 @@ class SpeedNoise:
         return drawn[i], drawn[i + 1], drawn[i + 2]
 
     def draw(self, dt_s: float) -> tuple[float, float, float]:
-        e, white, position = self._three()
+        i = self._next  # _three(), without the call (every measurement of every frame)
+        if i == len(self._drawn):
+            e, white, position = self._three()
+        else:
+            self._next = i + 3
+            drawn = self._drawn
+            e, white, position = drawn[i], drawn[i + 1], drawn[i + 2]
         if self._u is None:
             self._u = e
         else:
-            phi, keep = _ar1(dt_s, self._corr_s)
+            if dt_s != self._ar_dt:  # a sweep's frames share dt: _ar1 once per stream
+                self._ar_dt, self._ar = dt_s, _ar1(dt_s, self._corr_s)
+            phi, keep = self._ar
             self._u = phi * self._u + keep * e
         self.standardized_bias.append(self._u)
         return self._u, white, position
