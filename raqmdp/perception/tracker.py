@@ -142,11 +142,6 @@ class SpeedFilter:
     def cov(self, value) -> None:
         self._state = state_of(value)
 
-    @property
-    def speed_var_mps2(self) -> float:
-        """P_vv, the reported sigma_N^2."""
-        return self._state.var_v
-
     def transition(self, dt_s: float, age_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """F and Q over dt_s from track age age_s (default: the filter's current age)."""
         age_s = self.age_s if age_s is None else age_s

@@ -55,7 +55,7 @@ def test_the_filter_keeps_floats_and_an_interned_read_only_covariance():
         flt.predict(0.05)
         flt.update(20.5)
     assert one.cov is two.cov and not one.cov.flags.writeable  # one state, shared
-    assert one.speed_var_mps2 == float(one.cov[0, 0])
+    assert one._state.var_v == float(one.cov[0, 0])  # what a track reports as sigma_N^2
     mean = one.mean
     mean[0] = 0.0  # a copy: the filter's own mean is untouched
     assert one.mean[0] != 0.0
